@@ -1,0 +1,12 @@
+# The command line: a library shared by the dynamic binary and fixed deployment binaries.
+add_library(skyfix_cli STATIC cli.cc)
+target_link_libraries(skyfix_cli PUBLIC skyfix::core PRIVATE CLI11::CLI11)
+
+add_executable(skyfix main.cc)
+target_link_libraries(skyfix PRIVATE skyfix_cli)
+install(TARGETS skyfix RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+# skyfix-deploy: the io plugin linked in, no dlopen (the static registration path).
+add_executable(skyfix-deploy deploy_main.cc)
+target_link_libraries(skyfix-deploy PRIVATE skyfix_cli skyfix_plugin_io_static)
+install(TARGETS skyfix-deploy RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

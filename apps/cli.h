@@ -1,0 +1,27 @@
+// The skyfix command line, as a library: the dynamic `skyfix` binary and fixed deployment
+// binaries (plugins linked in statically, no dlopen) share it.
+//
+// Exit codes:
+//   0    success
+//   1    the run failed (a node threw, a file could not be read or written)
+//   2    usage error, or an invalid config (every problem printed as file:line:col: error: ...)
+//   130  stopped by Ctrl-C (after a clean shutdown: every node closed, outputs flushed)
+#pragma once
+
+#include <vector>
+
+#include "skyfix/core/plugin/plugin_abi.h"
+
+namespace skyfix::cli {
+
+struct Setup {
+  const char* program = "skyfix";
+  std::vector<const skyfix_plugin*> static_plugins;  // registered before anything else
+  bool load_dynamic_plugins = true;                  // false: a fixed deployment binary
+};
+
+int run_cli(int argc, char** argv, const Setup& setup);
+
+enum ExitCode { kOk = 0, kRunFailed = 1, kInvalid = 2, kInterrupted = 130 };
+
+}  // namespace skyfix::cli

@@ -1,0 +1,35 @@
+# In-tree helpers: one call declares a module, a plugin or a test (COLMAP/Ceres style).
+include(GoogleTest)
+include(${CMAKE_CURRENT_LIST_DIR}/SkyfixPlugin.cmake)
+
+# skyfix_add_module(NAME SOURCES src... [PUBLIC_LIBS ...] [PRIVATE_LIBS ...])
+# A shared library skyfix_<NAME> with alias skyfix::<NAME>, exported and installed with its headers.
+function(skyfix_add_module NAME)
+  cmake_parse_arguments(M "" "" "SOURCES;PUBLIC_LIBS;PRIVATE_LIBS" ${ARGN})
+  add_library(skyfix_${NAME} SHARED ${M_SOURCES})
+  add_library(skyfix::${NAME} ALIAS skyfix_${NAME})
+  set_target_properties(skyfix_${NAME} PROPERTIES EXPORT_NAME ${NAME} OUTPUT_NAME skyfix_${NAME}
+    VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
+  target_include_directories(skyfix_${NAME} PUBLIC
+    $<BUILD_INTERFACE:${SKYFIX_INCLUDE_ROOT}>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_link_libraries(skyfix_${NAME} PUBLIC ${M_PUBLIC_LIBS} PRIVATE ${M_PRIVATE_LIBS})
+  install(TARGETS skyfix_${NAME} EXPORT skyfixTargets
+    LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/skyfix/${NAME}
+    FILES_MATCHING PATTERN "*.h" PATTERN "*_test.h" EXCLUDE)
+endfunction()
+
+# skyfix_plugin(NAME SOURCES ... [LIBS ...]): an in-tree plugin, built into build/lib/skyfix/plugins.
+function(skyfix_plugin NAME)
+  skyfix_add_plugin(${NAME} ${ARGN} OUTPUT_DIR ${SKYFIX_PLUGIN_OUTPUT_DIR} INSTALL_DIR ${SKYFIX_INSTALL_PLUGIN_DIR})
+endfunction()
+
+# skyfix_add_test(NAME SOURCES src... [LIBS ...] [LABELS ...]): one gtest binary, each test its own ctest entry.
+function(skyfix_add_test NAME)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  add_executable(${NAME} ${T_SOURCES})
+  target_link_libraries(${NAME} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main GTest::gmock)
+  gtest_discover_tests(${NAME} DISCOVERY_TIMEOUT 60
+    PROPERTIES LABELS "${T_LABELS}" ENVIRONMENT "SKYFIX_PLUGIN_PATH=${SKYFIX_TEST_PLUGIN_DIR}/good;SKYFIX_LOG_LEVEL=warn")
+endfunction()

@@ -1,0 +1,26 @@
+# skyfix::core — the engine, the plugin ABI/loader, params, config and the shared messages.
+configure_file(version.h.in ${CMAKE_BINARY_DIR}/generated/skyfix/core/version.h @ONLY)
+
+skyfix_add_module(core
+  SOURCES
+    base/diagnostics.cc base/strings.cc base/log.cc
+    msg/message.cc msg/packet.cc msg/estimates.cc
+    params/params.cc
+    config/graph_spec.cc config/config.cc
+    graph/contract.cc graph/describe.cc graph/node.cc graph/registry.cc graph/graph.cc graph/input_state.cc
+    graph/runtime.cc graph/replay_executor.cc graph/realtime_executor.cc
+    plugin/plugin_loader.cc
+  PUBLIC_LIBS Eigen3::Eigen opencv_core spdlog::spdlog fmt::fmt Threads::Threads
+  PRIVATE_LIBS tomlplusplus::tomlplusplus ${CMAKE_DL_LIBS})
+target_include_directories(skyfix_core PUBLIC $<BUILD_INTERFACE:${CMAKE_BINARY_DIR}/generated>)
+install(FILES ${CMAKE_BINARY_DIR}/generated/skyfix/core/version.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/skyfix/core)
+set_source_files_properties(plugin/plugin_loader.cc PROPERTIES COMPILE_DEFINITIONS
+  "SKYFIX_INSTALL_PREFIX=\"${CMAKE_INSTALL_PREFIX}\";SKYFIX_INSTALL_PLUGIN_DIR=\"${SKYFIX_INSTALL_PLUGIN_DIR}\";SKYFIX_BUILD_PLUGIN_DIR=\"${SKYFIX_PLUGIN_OUTPUT_DIR}\"")
+
+if(SKYFIX_BUILD_TESTS)
+  skyfix_add_test(core_test
+    SOURCES base/strings_test.cc params/params_test.cc config/config_test.cc graph/input_state_test.cc
+            graph/graph_test.cc
+    LIBS skyfix::core
+    LABELS unit)
+endif()

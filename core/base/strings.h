@@ -1,0 +1,25 @@
+// Small string helpers shared by config parsing and error messages.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace skyfix {
+
+// Edit distance: insert, delete, substitute and swap two neighbours cost 1 each.
+std::size_t edit_distance(std::string_view a, std::string_view b);
+
+// The candidate closest to `name`, when it is close enough to be a likely typo:
+// at most max(1, len/3) edits, case-insensitive. Ties go to the first candidate.
+std::optional<std::string> closest_match(std::string_view name, const std::vector<std::string>& candidates);
+
+// " (did you mean 'x'?)" or "" when nothing is close.
+std::string did_you_mean(std::string_view name, const std::vector<std::string>& candidates);
+
+std::string join(const std::vector<std::string>& parts, std::string_view separator);
+std::vector<std::string> split(std::string_view s, char separator);
+std::string trim(std::string_view s);
+
+}  // namespace skyfix

@@ -1,0 +1,42 @@
+// GraphSpec: a pipeline as written, before validation: nodes, parameters, connections, and
+// where each was written. Built from TOML by load_config(), or in code (tests, NodeRunner).
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "skyfix/core/base/diagnostics.h"
+#include "skyfix/core/params/params.h"
+
+namespace skyfix {
+
+struct InputRef {
+  std::string port;       // input port of this node
+  std::string from_node;  // upstream node name
+  std::string from_port;  // upstream output port; empty: the upstream's only output
+  SourceLocation where;
+};
+
+struct NodeSpec {
+  std::string name;
+  std::string type;
+  SourceLocation where;       // the [[node]] header
+  SourceLocation type_where;  // the type = "..." value
+  ParamMap params;
+  std::vector<InputRef> inputs;
+  std::filesystem::path base_dir;  // directory of the file that declared the node
+};
+
+struct GraphSpec {
+  std::filesystem::path file;  // the top config file ("" when built in code)
+  std::vector<NodeSpec> nodes;
+  ParamMap executor;           // [executor] table, checked against ExecutorOptions
+  SourceLocation executor_where;
+  std::vector<std::filesystem::path> plugin_paths;  // [plugins] path, resolved
+
+  NodeSpec* find(std::string_view name);
+  const NodeSpec* find(std::string_view name) const;
+};
+
+}  // namespace skyfix

@@ -1,0 +1,87 @@
+// Node contracts: what a node type consumes, produces and accepts as parameters.
+//
+// A contract is static: graphs are validated from contracts alone, before any node exists.
+//
+// Input policies decide when a node runs and what it sees (see docs/architecture.md):
+//   any          every packet on this port triggers process(), alone, in timestamp order.
+//   sync         process() runs once per timestamp at which *every* connected sync input has
+//                a packet; a timestamp missing on one of them is dropped (counted).
+//   latest       not a trigger: the newest packet at or before the trigger's timestamp.
+//   interpolate  not a trigger: the value at the trigger's timestamp, interpolated between
+//                the samples either side (the port's type must be interpolable). The engine
+//                waits for the sample after the trigger, or for the stream to end.
+// latest and interpolate slots may be empty (no sample yet): check InputSet::has().
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "skyfix/core/msg/message.h"
+#include "skyfix/core/params/params.h"
+
+namespace skyfix {
+
+enum class InputPolicy { kAny, kSync, kLatest, kInterpolate };
+const char* to_string(InputPolicy p);
+inline bool is_trigger(InputPolicy p) { return p == InputPolicy::kAny || p == InputPolicy::kSync; }
+
+struct PortSpec {
+  std::string name;
+  const MessageType* type = nullptr;  // nullptr: any message type
+  std::string same_as;                // outputs only: carries the type connected to this input
+  InputPolicy policy = InputPolicy::kAny;
+  bool optional = false;              // inputs only: may be left unconnected
+  std::string doc;
+
+  std::string type_str() const;       // "Image", "any", "same as input 'in'"
+};
+
+struct NodeContract {
+  std::string type;         // the name used in configs: "sift", "csv_sink"
+  std::string doc;          // one line
+  std::string description;  // longer prose (optional)
+  std::vector<PortSpec> inputs, outputs;
+  std::vector<ParamSpec> params;
+
+  bool is_source() const { return inputs.empty(); }
+  int input_index(std::string_view name) const;   // -1 when absent
+  int output_index(std::string_view name) const;  // -1 when absent
+  std::vector<std::string> input_names() const;
+  std::vector<std::string> output_names() const;
+  std::vector<std::string> param_names() const;
+};
+
+// Fluent construction of a contract inside a node's static declare():
+//   c.doc("writes packets as CSV rows").input_any("in", InputPolicy::kAny, "what to write");
+class ContractBuilder {
+ public:
+  explicit ContractBuilder(NodeContract& c) : c_(c) {}
+  ContractBuilder& doc(std::string d) { c_.doc = std::move(d); return *this; }
+  ContractBuilder& description(std::string d) { c_.description = std::move(d); return *this; }
+
+  template <class T>
+  ContractBuilder& input(std::string name, InputPolicy policy, std::string doc, bool optional = false) {
+    return add_input(std::move(name), message_type<T>(), policy, std::move(doc), optional);
+  }
+  ContractBuilder& input_any(std::string name, InputPolicy policy, std::string doc, bool optional = false) {
+    return add_input(std::move(name), nullptr, policy, std::move(doc), optional);
+  }
+  template <class T>
+  ContractBuilder& output(std::string name, std::string doc) {
+    c_.outputs.push_back({std::move(name), message_type<T>(), "", InputPolicy::kAny, false, std::move(doc)});
+    return *this;
+  }
+  ContractBuilder& output_same_as(std::string name, std::string input, std::string doc) {
+    c_.outputs.push_back({std::move(name), nullptr, std::move(input), InputPolicy::kAny, false, std::move(doc)});
+    return *this;
+  }
+
+ private:
+  ContractBuilder& add_input(std::string name, const MessageType* t, InputPolicy p, std::string doc, bool opt) {
+    c_.inputs.push_back({std::move(name), t, "", p, opt, std::move(doc)});
+    return *this;
+  }
+  NodeContract& c_;
+};
+
+}  // namespace skyfix

@@ -1,0 +1,54 @@
+// Running a graph.
+//
+//   auto graph = Graph::build(spec, NodeRegistry::global(), diagnostics);
+//   RunStats stats = run_graph(*graph, RunOptions{});
+//
+// The graph's [executor] table picks the executor:
+//   replay    one thread, global timestamp order. Deterministic: the same inputs give
+//             bit-identical outputs. Tests, benchmarks and batch jobs use it.
+//   realtime  a worker pool for nodes and one thread per source. Sources are paced by the
+//             wall clock times `speed` (0: unpaced). Each input port has a bounded queue;
+//             when one is full, drop_oldest discards its oldest packet (counted) and block
+//             makes the sources wait (lossless).
+// Both executors advance timestamp bounds, end when every source has ended and every queue
+// has drained, call close() on every node, and stop early (cleanly, through close()) when
+// RunOptions::stop is set, e.g. by Ctrl-C.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "skyfix/core/graph/graph.h"
+
+namespace skyfix {
+
+struct RunOptions {
+  bool measure_latency = false;         // time every process() call (for --stats)
+  std::string trace_path;               // write a Chrome trace (chrome://tracing, Perfetto) here
+  const std::atomic<bool>* stop = nullptr;  // set to end the run early
+};
+
+struct NodeRunStats {
+  std::string name, type;
+  std::uint64_t calls = 0;                 // produce() or process() calls (close() not counted)
+  std::uint64_t packets_in = 0, packets_out = 0;
+  std::map<std::string, std::uint64_t> drops;  // reason -> count
+  double p50_us = 0, p90_us = 0, p99_us = 0, max_us = 0, total_ms = 0;  // with measure_latency
+};
+
+struct RunStats {
+  std::vector<NodeRunStats> nodes;  // in topological order
+  double wall_s = 0;
+  bool stopped = false;             // ended by a stop request
+  std::uint64_t total_drops() const;
+  std::string table() const;        // the --stats table
+};
+
+// Creates the nodes (configure), opens them, runs to the end and closes them.
+// Throws skyfix::Error naming the node when a node fails.
+RunStats run_graph(const Graph& graph, const RunOptions& options = {});
+
+}  // namespace skyfix

@@ -1,0 +1,146 @@
+#include "skyfix/core/graph/input_state.h"
+
+#include <algorithm>
+
+#include "skyfix/core/base/diagnostics.h"
+
+namespace skyfix {
+
+InputState::InputState(const NodeContract& contract, const std::vector<bool>& connected) {
+  ports_.resize(contract.inputs.size());
+  for (std::size_t i = 0; i < ports_.size(); ++i) {
+    ports_[i].policy = contract.inputs[i].policy;
+    ports_[i].connected = connected[i];
+    // An unconnected port has ended before it began.
+    if (!connected[i]) ports_[i].bound = kTimestampDone;
+    if (connected[i] && is_trigger(ports_[i].policy)) {
+      triggers_.push_back(i);
+      has_sync_ |= ports_[i].policy == InputPolicy::kSync;
+    }
+  }
+}
+
+void InputState::push(std::size_t port, Packet p) {
+  auto& q = ports_[port];
+  const Timestamp t = p.timestamp();
+  q.queue.push_back(std::move(p));
+  ++q.counters.received;
+  if (t >= q.bound) q.bound = t == kTimestampDone ? t : t + 1;
+}
+
+bool InputState::raise_bound(std::size_t port, Timestamp bound) {
+  auto& q = ports_[port];
+  if (bound <= q.bound) return false;
+  q.bound = bound;
+  return true;
+}
+
+void InputState::drop_oldest(std::size_t port) {
+  auto& q = ports_[port];
+  if (q.queue.empty()) return;
+  q.queue.pop_front();
+  ++q.counters.dropped_queue_full;
+}
+
+Timestamp InputState::output_bound() const {
+  Timestamp b = kTimestampDone;
+  for (std::size_t i : triggers_) {
+    const auto& q = ports_[i];
+    b = std::min(b, q.queue.empty() ? q.bound : q.queue.front().timestamp());
+  }
+  return b;
+}
+
+Packet InputState::sample_latest(Port& p, Timestamp t) {
+  // Keep the newest packet at or before t (a later trigger may still want it) and what follows.
+  auto& q = p.queue;
+  std::size_t k = 0;
+  while (k + 1 < q.size() && q[k + 1].timestamp() <= t) ++k;
+  if (k > 0) q.erase(q.begin(), q.begin() + static_cast<std::ptrdiff_t>(k));
+  if (q.empty() || q.front().timestamp() > t) return {};
+  return q.front();
+}
+
+Packet InputState::sample_interpolated(Port& p, Timestamp t) {
+  Packet before = sample_latest(p, t);  // prunes older samples too
+  if (before && before.timestamp() == t) return before;
+  const auto& q = p.queue;
+  const std::size_t after_idx = before ? 1 : 0;
+  if (!before || after_idx >= q.size()) {
+    ++p.counters.interpolate_missing;
+    return {};
+  }
+  const Packet& after = q[after_idx];
+  const MessageType* type = before.type();
+  if (!type || !type->interpolate)
+    throw Error("cannot interpolate packets of type " + before.type_name() + " (not a continuous signal)");
+  if (after.type() != type) throw Error("interpolate input mixes " + before.type_name() + " and " + after.type_name());
+  const double alpha = double(t - before.timestamp()) / double(after.timestamp() - before.timestamp());
+  return Packet(t, type, type->interpolate(before.data(), after.data(), alpha));
+}
+
+InputState::Status InputState::next(std::vector<Packet>& slots, Timestamp& t, std::size_t& trigger) {
+  while (true) {
+    // The earliest queued trigger packet (ties: lowest port index).
+    Timestamp tmin = kTimestampDone;
+    std::size_t tport = 0;
+    bool found = false;
+    for (std::size_t i : triggers_) {
+      const auto& q = ports_[i].queue;
+      if (!q.empty() && q.front().timestamp() < tmin) {
+        tmin = q.front().timestamp();
+        tport = i;
+        found = true;
+      }
+    }
+    if (!found) {
+      for (std::size_t i : triggers_)
+        if (ports_[i].bound != kTimestampDone) return Status::kWait;
+      return Status::kDone;
+    }
+    // Settled: nothing earlier than or equal to tmin can still arrive on any trigger port.
+    for (std::size_t i : triggers_)
+      if (ports_[i].queue.empty() && ports_[i].bound <= tmin) return Status::kWait;
+    for (auto& p : ports_) {
+      if (!p.connected) continue;
+      if (p.policy == InputPolicy::kLatest && p.bound <= tmin) return Status::kWait;
+      if (p.policy == InputPolicy::kInterpolate && p.bound != kTimestampDone &&
+          (p.queue.empty() || p.queue.back().timestamp() < tmin))
+        return Status::kWait;
+    }
+
+    slots.assign(ports_.size(), Packet{});
+    if (ports_[tport].policy == InputPolicy::kAny) {
+      slots[tport] = std::move(ports_[tport].queue.front());
+      ports_[tport].queue.pop_front();
+    } else {
+      bool complete = true;
+      for (std::size_t i : triggers_) {
+        auto& p = ports_[i];
+        if (p.policy != InputPolicy::kSync) continue;
+        if (!p.queue.empty() && p.queue.front().timestamp() == tmin) {
+          slots[i] = std::move(p.queue.front());
+          p.queue.pop_front();
+        } else {
+          complete = false;
+        }
+      }
+      if (!complete) {
+        for (std::size_t i : triggers_)
+          if (slots[i]) ++ports_[i].counters.dropped_sync_incomplete;
+        continue;
+      }
+    }
+    for (std::size_t i = 0; i < ports_.size(); ++i) {
+      auto& p = ports_[i];
+      if (!p.connected) continue;
+      if (p.policy == InputPolicy::kLatest) slots[i] = sample_latest(p, tmin);
+      else if (p.policy == InputPolicy::kInterpolate) slots[i] = sample_interpolated(p, tmin);
+    }
+    t = tmin;
+    trigger = tport;
+    return Status::kReady;
+  }
+}
+
+}  // namespace skyfix

@@ -1,0 +1,74 @@
+// InputState: the input queues of one node and the rule that decides when it may run.
+//
+// Every input port has a queue and a timestamp *bound*: the promise that no packet earlier
+// than the bound will arrive on that port. Bounds advance when packets arrive (a stream's
+// timestamps strictly increase) and when the upstream node reports progress without emitting
+// (a source's next timestamp, a filter that dropped its input, a stream that ended). Because
+// the engine advances bounds itself, a silent node never stalls its consumers.
+//
+// next() forms the next input set, in timestamp order, when it is certain to be complete:
+//   - the trigger (the earliest packet on an `any` or `sync` port) is settled when every
+//     trigger port's bound has passed it, so nothing earlier can still arrive;
+//   - `latest` ports must have their bound past the trigger;
+//   - `interpolate` ports need a sample at or after the trigger, or an ended stream.
+// Both executors use this class; the realtime executor calls it under its lock.
+#pragma once
+
+#include <cstdint>
+#include <deque>
+#include <string>
+#include <vector>
+
+#include "skyfix/core/graph/contract.h"
+#include "skyfix/core/msg/packet.h"
+
+namespace skyfix {
+
+struct PortCounters {
+  std::uint64_t received = 0;
+  std::uint64_t dropped_queue_full = 0;   // realtime drop_oldest
+  std::uint64_t dropped_sync_incomplete = 0;  // sync timestamp missing on another port
+  std::uint64_t interpolate_missing = 0;  // no sample on one side of the trigger
+};
+
+class InputState {
+ public:
+  enum class Status { kReady, kWait, kDone };
+
+  InputState() = default;
+  InputState(const NodeContract& contract, const std::vector<bool>& connected);
+
+  // Queues p on `port` (p.timestamp() must be >= the port's bound) and raises the bound past it.
+  void push(std::size_t port, Packet p);
+  // Raises the bound of `port` (never lowers it). Returns true when it moved.
+  bool raise_bound(std::size_t port, Timestamp bound);
+
+  // Fills `slots` (one per input port) and sets `t`/`trigger` when a set is ready.
+  Status next(std::vector<Packet>& slots, Timestamp& t, std::size_t& trigger);
+
+  // No trigger set earlier than this can ever become ready.
+  Timestamp output_bound() const;
+
+  std::size_t queued(std::size_t port) const { return ports_[port].queue.size(); }
+  // Removes the oldest packet of `port` (drop_oldest policy); counts it.
+  void drop_oldest(std::size_t port);
+  const PortCounters& counters(std::size_t port) const { return ports_[port].counters; }
+  std::size_t size() const { return ports_.size(); }
+
+ private:
+  struct Port {
+    std::deque<Packet> queue;
+    Timestamp bound = kTimestampMin;
+    InputPolicy policy = InputPolicy::kAny;
+    bool connected = false;
+    PortCounters counters;
+  };
+  Packet sample_latest(Port& p, Timestamp t);
+  Packet sample_interpolated(Port& p, Timestamp t);
+
+  std::vector<Port> ports_;
+  std::vector<std::size_t> triggers_;  // connected any/sync ports
+  bool has_sync_ = false;
+};
+
+}  // namespace skyfix

@@ -1,0 +1,126 @@
+// The input policies, at the level of one node's queues.
+#include "skyfix/core/graph/input_state.h"
+
+#include <gtest/gtest.h>
+
+#include "skyfix/core/msg/basic.h"
+
+namespace skyfix {
+namespace {
+
+NodeContract contract(std::initializer_list<InputPolicy> policies) {
+  NodeContract c;
+  c.type = "t";
+  int i = 0;
+  for (auto p : policies) c.inputs.push_back({"p" + std::to_string(i++), message_type<msg::Scalar>(), "", p, true, "x"});
+  return c;
+}
+Packet s(Timestamp t, double v) { return Packet::make(t, msg::Scalar{v}); }
+double val(const Packet& p) { return p.get<msg::Scalar>().value; }
+
+}  // namespace
+
+TEST(InputState, AnyWaitsUntilEveryTriggerPortIsSettled) {
+  const auto c = contract({InputPolicy::kAny, InputPolicy::kAny});
+  InputState st(c, {true, true});
+  std::vector<Packet> slots;
+  Timestamp t;
+  std::size_t trig;
+  st.push(0, s(10, 1));
+  EXPECT_EQ(st.next(slots, t, trig), InputState::Status::kWait) << "port 1 could still deliver t < 10";
+  st.raise_bound(1, 11);
+  ASSERT_EQ(st.next(slots, t, trig), InputState::Status::kReady);
+  EXPECT_EQ(t, 10);
+  EXPECT_EQ(trig, 0u);
+  EXPECT_FALSE(slots[1]);
+  EXPECT_EQ(st.output_bound(), 11);
+}
+
+TEST(InputState, LatestTakesNewestAtOrBeforeTheTrigger) {
+  const auto c = contract({InputPolicy::kAny, InputPolicy::kLatest});
+  InputState st(c, {true, true});
+  std::vector<Packet> slots;
+  Timestamp t;
+  std::size_t trig;
+  st.push(1, s(5, 0.5));
+  st.push(1, s(10, 1.0));
+  st.push(0, s(10, 9));
+  st.push(0, s(12, 9));
+  st.raise_bound(0, kTimestampDone);
+  ASSERT_EQ(st.next(slots, t, trig), InputState::Status::kReady);
+  EXPECT_EQ(val(slots[1]), 1.0) << "a packet at exactly the trigger time counts";
+  EXPECT_EQ(st.next(slots, t, trig), InputState::Status::kWait) << "latest bound 11 <= 12: a sample at 11 may come";
+  st.raise_bound(1, 13);
+  ASSERT_EQ(st.next(slots, t, trig), InputState::Status::kReady);
+  EXPECT_EQ(t, 12);
+  EXPECT_EQ(val(slots[1]), 1.0);
+}
+
+TEST(InputState, InterpolateWaitsForTheSampleAfterAndInterpolatesLinearly) {
+  const auto c = contract({InputPolicy::kAny, InputPolicy::kInterpolate});
+  InputState st(c, {true, true});
+  std::vector<Packet> slots;
+  Timestamp t;
+  std::size_t trig;
+  st.push(1, s(0, 0.0));
+  st.push(0, s(25, 0));
+  st.raise_bound(0, kTimestampDone);
+  st.raise_bound(1, 30);
+  EXPECT_EQ(st.next(slots, t, trig), InputState::Status::kWait) << "no sample at or after 25 yet";
+  st.push(1, s(100, 10.0));
+  ASSERT_EQ(st.next(slots, t, trig), InputState::Status::kReady);
+  EXPECT_EQ(slots[1].timestamp(), 25);
+  EXPECT_DOUBLE_EQ(val(slots[1]), 2.5);
+}
+
+TEST(InputState, InterpolateIsEmptyOutsideTheSignalAndWhenItEnded) {
+  const auto c = contract({InputPolicy::kAny, InputPolicy::kInterpolate});
+  InputState st(c, {true, true});
+  std::vector<Packet> slots;
+  Timestamp t;
+  std::size_t trig;
+  st.push(1, s(50, 1.0));
+  st.push(0, s(10, 0));
+  st.push(0, s(60, 0));
+  st.raise_bound(1, kTimestampDone);
+  st.raise_bound(0, kTimestampDone);
+  ASSERT_EQ(st.next(slots, t, trig), InputState::Status::kReady);
+  EXPECT_FALSE(slots[1]) << "before the first sample";
+  ASSERT_EQ(st.next(slots, t, trig), InputState::Status::kReady);
+  EXPECT_FALSE(slots[1]) << "after the last sample of an ended stream";
+  EXPECT_EQ(st.counters(1).interpolate_missing, 2u);
+  EXPECT_EQ(st.next(slots, t, trig), InputState::Status::kDone);
+}
+
+TEST(InputState, SyncFiresOnCommonTimestampsAndDropsIncompleteSets) {
+  const auto c = contract({InputPolicy::kSync, InputPolicy::kSync});
+  InputState st(c, {true, true});
+  std::vector<Packet> slots;
+  Timestamp t;
+  std::size_t trig;
+  st.push(0, s(10, 1));
+  st.push(0, s(20, 2));
+  st.push(1, s(20, 3));
+  st.raise_bound(0, kTimestampDone);
+  st.raise_bound(1, kTimestampDone);
+  ASSERT_EQ(st.next(slots, t, trig), InputState::Status::kReady);
+  EXPECT_EQ(t, 20);
+  EXPECT_EQ(val(slots[0]), 2);
+  EXPECT_EQ(val(slots[1]), 3);
+  EXPECT_EQ(st.counters(0).dropped_sync_incomplete, 1u);
+  EXPECT_EQ(st.next(slots, t, trig), InputState::Status::kDone);
+}
+
+TEST(InputState, UnconnectedPortsNeverBlock) {
+  const auto c = contract({InputPolicy::kAny, InputPolicy::kLatest, InputPolicy::kInterpolate});
+  InputState st(c, {true, false, false});
+  std::vector<Packet> slots;
+  Timestamp t;
+  std::size_t trig;
+  st.push(0, s(1, 1));
+  ASSERT_EQ(st.next(slots, t, trig), InputState::Status::kReady);
+  EXPECT_FALSE(slots[1]);
+  EXPECT_FALSE(slots[2]);
+}
+
+}  // namespace skyfix

@@ -1,0 +1,107 @@
+// Node: an instance of a plugin type, running inside a graph.
+//
+// Lifecycle, in this order, each call made by the executor:
+//   construction (configure)  from the validated options struct and a NodeContext;
+//   open()                    once, before any packet; acquire files and devices here;
+//   produce() | process()     sources: produce() until it returns false; others: process()
+//                             once per ready input set, in timestamp order;
+//   close()                   once, after the last input (end of data, or a stop request);
+//                             may emit final packets; release resources here.
+// Threading: the calls on one node never overlap. The replay executor makes all of them from
+// one thread; the realtime executor may use a different pool thread for each call, with a
+// happens-before edge between consecutive calls, so a node needs no locks of its own.
+//
+// Timestamps: every packet a node emits on one output must be later than the previous one
+// on that output, and process() must not emit earlier than the timestamp it was given. A
+// source's produce() emits packets of one timestamp per call, later than the previous call's.
+// Packets that break these rules are dropped and counted (see --stats).
+#pragma once
+
+#include <atomic>
+#include <filesystem>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "skyfix/core/graph/contract.h"
+#include "skyfix/core/msg/packet.h"
+
+namespace skyfix {
+
+// The inputs of one process() call.
+class InputSet {
+ public:
+  InputSet(const NodeContract* contract, std::vector<Packet>* slots) : contract_(contract), slots_(slots) {}
+
+  Timestamp timestamp() const { return t_; }
+  // The port whose packet triggered this call (for `sync` triggers, the first sync port).
+  std::size_t trigger_port() const { return trigger_; }
+
+  bool has(std::size_t port) const { return port < slots_->size() && !(*slots_)[port].empty(); }
+  bool has(std::string_view port) const { return has(index(port)); }
+  const Packet& operator[](std::size_t port) const { return (*slots_)[port]; }
+  const Packet& packet(std::string_view port) const { return (*slots_)[index(port)]; }
+  template <class T>
+  const T& get(std::string_view port) const {
+    return packet(port).get<T>();
+  }
+  template <class T>
+  const T& get(std::size_t port) const {
+    return (*slots_)[port].get<T>();
+  }
+
+  // Executor side.
+  void reset(Timestamp t, std::size_t trigger) { t_ = t; trigger_ = trigger; }
+
+ private:
+  std::size_t index(std::string_view port) const;
+
+  const NodeContract* contract_;
+  std::vector<Packet>* slots_;
+  Timestamp t_ = 0;
+  std::size_t trigger_ = 0;
+};
+
+// Where a node puts what it produces. Emitted packets are delivered after the call returns.
+class Outputs {
+ public:
+  explicit Outputs(const NodeContract* contract) : contract_(contract) {}
+
+  void emit(std::size_t port, Packet p) { pending_.emplace_back(port, std::move(p)); }
+  void emit(std::string_view port, Packet p) { emit(index(port), std::move(p)); }
+  template <class T>
+  void emit(std::string_view port, Timestamp t, T value) {
+    emit(index(port), Packet::make(t, std::move(value)));
+  }
+
+  // Executor side.
+  std::vector<std::pair<std::size_t, Packet>>& pending() { return pending_; }
+
+ private:
+  std::size_t index(std::string_view port) const;
+
+  const NodeContract* contract_;
+  std::vector<std::pair<std::size_t, Packet>> pending_;
+};
+
+// What a node may know about its surroundings.
+struct NodeContext {
+  std::string name;                       // the node's name in the config
+  std::filesystem::path config_dir;       // directory of the config file that declared it
+  const std::atomic<bool>* stop = nullptr;  // set when the run is asked to stop (Ctrl-C)
+
+  bool stop_requested() const { return stop && stop->load(std::memory_order_relaxed); }
+};
+
+class Node {
+ public:
+  virtual ~Node() = default;
+  virtual void open() {}
+  // Sources only: emit the next packets (one timestamp); return false at end of data.
+  virtual bool produce(Outputs& out) { return false; }
+  // Non-sources: handle one ready input set.
+  virtual void process(const InputSet& in, Outputs& out) {}
+  virtual void close(Outputs& out) {}
+};
+
+}  // namespace skyfix

@@ -1,0 +1,256 @@
+// The realtime executor: one thread per source, a worker pool for the other nodes.
+//
+// Scheduling state (queues, bounds, ready list) sits behind one mutex; node code runs
+// outside it. A node is never run by two workers at once: a worker takes it off the ready
+// list, forms up to kBatch ready sets under the lock, processes them unlocked, then routes
+// the outputs and publishes the node's bound under the lock again.
+//
+// Sources produce their next batch ahead of time, so their bound is known while they sleep
+// until the batch is due (wall clock x speed). Drop policies, when a queue is at queue_size:
+//   drop_oldest  the oldest packet of that queue is discarded and counted;
+//   block        sources wait while any busy node has a full queue (nodes never block, so
+//                the pool cannot deadlock; a queue whose node waits on another input may
+//                grow past queue_size rather than stall the graph).
+#include <algorithm>
+#include <chrono>
+#include <condition_variable>
+#include <exception>
+#include <thread>
+
+#include "skyfix/core/graph/runtime.h"
+
+namespace skyfix::detail {
+
+namespace {
+constexpr int kBatch = 16;
+using Clock = std::chrono::steady_clock;
+}  // namespace
+
+RunStats run_realtime(Runtime& rt, const ExecutorOptions& opt) {
+  auto& nodes = rt.nodes();
+  const std::size_t count = nodes.size();
+  const auto wall0 = Clock::now();
+  const bool block = opt.drop_policy == "block";
+  const std::size_t capacity = static_cast<std::size_t>(opt.queue_size);
+
+  std::mutex m;
+  std::condition_variable cv_work, cv_space, cv_done;
+  std::deque<int> ready;
+  std::vector<char> queued(count, 0), running(count, 0), rerun(count, 0);
+  std::size_t closed = 0;
+  std::exception_ptr failure;
+  bool abort = false;
+
+  // All of these run with `m` held.
+  auto mark = [&](int i) {
+    if (nodes[i].is_source || nodes[i].closed) return;
+    if (running[i]) {
+      rerun[i] = 1;
+    } else if (!queued[i]) {
+      queued[i] = 1;
+      ready.push_back(i);
+      cv_work.notify_one();
+    }
+  };
+  auto push = [&](int c, int port, const Packet& p) {
+    auto& in = nodes[c].inputs;
+    if (!block)
+      while (in.queued(port) >= capacity) in.drop_oldest(port);
+    in.push(port, p);
+    mark(c);
+  };
+  auto publish_bound = [&](RtNode& n, Timestamp b) {
+    if (b <= n.out_bound) return;
+    n.out_bound = b;
+    for (const auto& outs : n.consumers)
+      for (const auto& [c, port] : outs)
+        if (nodes[c].inputs.raise_bound(port, b)) mark(c);
+  };
+  auto mark_closed = [&](RtNode& n) {
+    n.closed = true;
+    publish_bound(n, kTimestampDone);
+    if (++closed == count) {
+      cv_work.notify_all();
+      cv_done.notify_all();
+    }
+  };
+  auto congested = [&] {
+    for (std::size_t i = 0; i < count; ++i) {
+      if (nodes[i].closed || !(running[i] || queued[i])) continue;
+      for (std::size_t p = 0; p < nodes[i].inputs.size(); ++p)
+        if (nodes[i].inputs.queued(p) >= capacity) return true;
+    }
+    return false;
+  };
+  auto fail = [&](std::exception_ptr e) {
+    if (!failure) failure = e;
+    abort = true;
+    cv_work.notify_all();
+    cv_space.notify_all();
+    cv_done.notify_all();
+  };
+
+  auto worker = [&](int thread) {
+    std::unique_lock<std::mutex> lock(m);
+    struct Set {
+      Timestamp t;
+      std::size_t trigger;
+      std::vector<Packet> slots;
+      std::vector<std::pair<std::size_t, Packet>> emitted;
+    };
+    std::vector<Set> batch;
+    while (true) {
+      cv_work.wait(lock, [&] { return abort || closed == count || !ready.empty(); });
+      if (abort || closed == count) return;
+      const int i = ready.front();
+      ready.pop_front();
+      queued[i] = 0;
+      RtNode& n = nodes[i];
+      if (n.closed) continue;
+      running[i] = 1;
+      rerun[i] = 0;
+      batch.clear();
+      bool done = false;
+      try {
+        while (static_cast<int>(batch.size()) < kBatch) {
+          Set s;
+          const auto status = n.inputs.next(s.slots, s.t, s.trigger);
+          if (status == InputState::Status::kReady) batch.push_back(std::move(s));
+          else {
+            done = status == InputState::Status::kDone;
+            break;
+          }
+        }
+      } catch (...) {
+        fail(std::current_exception());
+        return;
+      }
+      const bool full_batch = static_cast<int>(batch.size()) == kBatch;
+      lock.unlock();
+      std::vector<std::pair<std::size_t, Packet>> close_emitted;
+      try {
+        for (auto& s : batch) {
+          n.slots = std::move(s.slots);
+          n.in->reset(s.t, s.trigger);
+          try {
+            rt.timed(n, thread, [&] { n.node->process(*n.in, *n.out); });
+          } catch (const std::exception& e) {
+            rt.rethrow(n, "process", e);
+          }
+          s.emitted.swap(n.out->pending());
+        }
+        if (done) {
+          try {
+            rt.timed(n, thread, [&] { n.node->close(*n.out); }, false);
+          } catch (const std::exception& e) {
+            rt.rethrow(n, "close", e);
+          }
+          close_emitted.swap(n.out->pending());
+        }
+      } catch (...) {
+        lock.lock();
+        fail(std::current_exception());
+        return;
+      }
+      lock.lock();
+      try {
+        for (auto& s : batch) {
+          n.out->pending().swap(s.emitted);
+          rt.route(n, s.t, push);
+        }
+        if (done) {
+          n.out->pending().swap(close_emitted);
+          rt.route(n, kTimestampMin, push);
+          mark_closed(n);
+        } else {
+          publish_bound(n, n.inputs.output_bound());
+        }
+      } catch (...) {
+        fail(std::current_exception());
+        return;
+      }
+      running[i] = 0;
+      if (!n.closed && (rerun[i] || full_batch)) mark(i);
+      cv_space.notify_all();
+    }
+  };
+
+  // Sources produce their first batch before any thread starts, which fixes sensor time zero.
+  Timestamp sensor0 = kTimestampDone;
+  for (auto& n : nodes)
+    if (n.is_source) {
+      rt.refill(n);
+      sensor0 = std::min(sensor0, n.next_ts);
+    }
+  {
+    std::lock_guard<std::mutex> lock(m);
+    for (auto& n : nodes)
+      if (n.is_source && n.next_ts != kTimestampDone) publish_bound(n, n.next_ts);
+  }
+  const auto start = Clock::now();
+
+  auto source = [&](RtNode& n) {
+    try {
+      while (true) {
+        if (n.next_ts == kTimestampDone) {
+          try {
+            rt.timed(n, 0, [&] { n.node->close(*n.out); }, false);
+          } catch (const std::exception& e) {
+            rt.rethrow(n, "close", e);
+          }
+          std::lock_guard<std::mutex> lock(m);
+          rt.route(n, kTimestampMin, push);
+          mark_closed(n);
+          return;
+        }
+        if (opt.speed > 0) {
+          const auto due = start + std::chrono::nanoseconds(static_cast<std::int64_t>(
+                                       double(n.next_ts - sensor0) / opt.speed));
+          while (Clock::now() < due && !rt.stop_requested()) {
+            std::this_thread::sleep_until(std::min(due, Clock::now() + std::chrono::milliseconds(20)));
+            std::lock_guard<std::mutex> lock(m);
+            if (abort) return;
+          }
+        }
+        {
+          std::unique_lock<std::mutex> lock(m);
+          if (block)
+            while (!abort && !rt.stop_requested() && congested())
+              cv_space.wait_for(lock, std::chrono::milliseconds(20));
+          if (abort) return;
+          if (rt.stop_requested()) {
+            n.lookahead.clear();
+            n.source_ended = true;
+          } else {
+            n.out->pending().swap(n.lookahead);
+            rt.route(n, n.next_ts, push);
+          }
+        }
+        rt.refill(n);
+        std::lock_guard<std::mutex> lock(m);
+        if (n.next_ts != kTimestampDone) publish_bound(n, n.next_ts);
+      }
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(m);
+      fail(std::current_exception());
+    }
+  };
+
+  std::vector<std::thread> threads;
+  for (int w = 0; w < opt.threads; ++w) threads.emplace_back(worker, w + 1);
+  for (auto& n : nodes)
+    if (n.is_source) threads.emplace_back(source, std::ref(n));
+  {
+    std::unique_lock<std::mutex> lock(m);
+    cv_done.wait(lock, [&] { return abort || closed == count; });
+    abort = true;  // release the workers
+    cv_work.notify_all();
+    cv_space.notify_all();
+  }
+  for (auto& t : threads) t.join();
+  if (failure) std::rethrow_exception(failure);
+  const double wall = std::chrono::duration<double>(Clock::now() - wall0).count();
+  return rt.finish(wall, rt.stop_requested());
+}
+
+}  // namespace skyfix::detail

@@ -1,0 +1,122 @@
+// The replay executor: one thread, global timestamp order, deterministic.
+//
+// Nodes live in topological order, so everything a node emits goes to later positions. After
+// each source batch one forward sweep over the dirty nodes runs every set that became ready,
+// routes its outputs and publishes the node's new bound. The next batch comes from the source
+// with the earliest pending timestamp (ties: the earlier source in topological order).
+#include <algorithm>
+#include <chrono>
+
+#include "skyfix/core/graph/runtime.h"
+
+namespace skyfix::detail {
+
+RunStats run_replay(Runtime& rt) {
+  auto& nodes = rt.nodes();
+  const std::size_t count = nodes.size();
+  const auto wall0 = std::chrono::steady_clock::now();
+  std::vector<char> dirty(count, 0);
+  std::size_t first_dirty = count;
+
+  auto mark = [&](int i) {
+    dirty[i] = 1;
+    first_dirty = std::min(first_dirty, static_cast<std::size_t>(i));
+  };
+  auto push = [&](int c, int port, const Packet& p) {
+    nodes[c].inputs.push(port, p);
+    mark(c);
+  };
+  auto publish_bound = [&](RtNode& n, Timestamp b) {
+    if (b <= n.out_bound) return;
+    n.out_bound = b;
+    for (const auto& outs : n.consumers)
+      for (const auto& [c, port] : outs)
+        if (nodes[c].inputs.raise_bound(port, b)) mark(c);
+  };
+  auto close_node = [&](RtNode& n) {
+    try {
+      rt.timed(n, 0, [&] { n.node->close(*n.out); }, false);
+    } catch (const std::exception& e) {
+      rt.rethrow(n, "close", e);
+    }
+    rt.route(n, kTimestampMin, push);
+    n.closed = true;
+    publish_bound(n, kTimestampDone);
+  };
+  auto propagate = [&] {
+    const std::size_t start = first_dirty;
+    first_dirty = count;
+    for (std::size_t i = start; i < count; ++i) {
+      if (!dirty[i]) continue;
+      dirty[i] = 0;
+      RtNode& n = nodes[i];
+      if (n.closed || n.is_source) continue;
+      while (true) {
+        Timestamp t = 0;
+        std::size_t trigger = 0;
+        InputState::Status status;
+        try {
+          status = n.inputs.next(n.slots, t, trigger);
+          if (status == InputState::Status::kReady) {
+            n.in->reset(t, trigger);
+            rt.timed(n, 0, [&] { n.node->process(*n.in, *n.out); });
+          }
+        } catch (const std::exception& e) {
+          rt.rethrow(n, "process", e);
+        }
+        if (status == InputState::Status::kReady) {
+          rt.route(n, t, push);
+          continue;
+        }
+        if (status == InputState::Status::kDone) close_node(n);
+        break;
+      }
+      if (!n.closed) publish_bound(n, n.inputs.output_bound());
+    }
+    first_dirty = count;
+  };
+  auto advance_source = [&](RtNode& n) {
+    rt.refill(n);
+    if (n.next_ts == kTimestampDone) close_node(n);
+    else publish_bound(n, n.next_ts);
+  };
+
+  for (auto& n : nodes)
+    if (n.is_source) advance_source(n);
+  propagate();
+
+  bool stopped = false;
+  while (true) {
+    if (rt.stop_requested()) {
+      stopped = true;
+      for (auto& n : nodes)
+        if (n.is_source && !n.closed) {
+          n.lookahead.clear();
+          close_node(n);
+        }
+      propagate();
+      break;
+    }
+    RtNode* next = nullptr;
+    for (auto& n : nodes)
+      if (n.is_source && !n.closed && (!next || n.next_ts < next->next_ts)) next = &n;
+    if (!next) break;
+    next->out->pending().swap(next->lookahead);
+    rt.route(*next, next->next_ts, push);
+    advance_source(*next);
+    propagate();
+  }
+  // Every source has closed, so every bound is final; anything still open drains now.
+  for (auto& n : nodes) {
+    if (!n.closed) {
+      mark(n.index);
+      propagate();
+    }
+    if (!n.closed) close_node(n);
+    propagate();
+  }
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  return rt.finish(wall, stopped);
+}
+
+}  // namespace skyfix::detail

@@ -1,0 +1,210 @@
+#include "skyfix/core/graph/runtime.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <fstream>
+
+#include "skyfix/core/base/log.h"
+
+namespace skyfix {
+namespace detail {
+
+void LatencyRecorder::add(std::int64_t ns) {
+  ++seen_;
+  total_ += ns;
+  max_ = std::max(max_, ns);
+  if (samples_.size() < kMax) {
+    samples_.push_back(ns);
+    return;
+  }
+  // Reservoir sampling with a fixed-seed xorshift: runs stay reproducible.
+  rng_ ^= rng_ << 13;
+  rng_ ^= rng_ >> 7;
+  rng_ ^= rng_ << 17;
+  const std::uint64_t j = rng_ % seen_;
+  if (j < kMax) samples_[j] = ns;
+}
+
+void LatencyRecorder::fill(NodeRunStats& s) const {
+  if (samples_.empty()) return;
+  std::vector<std::int64_t> v = samples_;
+  auto pct = [&](double q) {
+    const std::size_t k = std::min(v.size() - 1, static_cast<std::size_t>(q * double(v.size() - 1) + 0.5));
+    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
+    return double(v[k]) * 1e-3;
+  };
+  s.p50_us = pct(0.5);
+  s.p90_us = pct(0.9);
+  s.p99_us = pct(0.99);
+  s.max_us = double(max_) * 1e-3;
+  s.total_ms = double(total_) * 1e-6;
+}
+
+Runtime::Runtime(const Graph& graph, const RunOptions& options) : graph_(graph), options_(options) {
+  const auto& order = graph.topological_order();
+  std::vector<int> position(graph.nodes().size());
+  for (std::size_t k = 0; k < order.size(); ++k) position[order[k]] = static_cast<int>(k);
+  nodes_.resize(order.size());
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    const auto& g = graph.nodes()[order[k]];
+    auto& n = nodes_[k];
+    n.info = &g;
+    n.index = static_cast<int>(k);
+    const auto& c = g.contract();
+    n.is_source = c.is_source();
+    std::vector<bool> connected;
+    for (const auto& e : g.input_from) connected.push_back(e.node >= 0);
+    n.inputs = InputState(c, connected);
+    n.in = std::make_unique<InputSet>(&c, &n.slots);
+    n.out = std::make_unique<Outputs>(&c);
+    n.last_out.assign(c.outputs.size(), kTimestampMin);
+    n.consumers.resize(c.outputs.size());
+    for (std::size_t o = 0; o < c.outputs.size(); ++o)
+      for (const auto& e : g.consumers[o]) n.consumers[o].push_back({position[e.node], e.port});
+    NodeContext ctx{g.spec.name, g.spec.base_dir, options.stop};
+    try {
+      n.node = g.entry->type.create(g.spec.params, ctx);
+    } catch (const std::exception& e) {
+      rethrow(n, "configure", e);
+    }
+  }
+}
+
+void Runtime::rethrow(const RtNode& n, const char* phase, const std::exception& e) const {
+  throw Error("node '" + n.info->spec.name + "' (" + n.info->spec.type + ") failed in " + phase + ": " + e.what() +
+              " [declared at " + n.info->spec.where.str() + "]");
+}
+
+void Runtime::open_all() {
+  for (auto& n : nodes_) {
+    try {
+      n.node->open();
+    } catch (const std::exception& e) {
+      rethrow(n, "open", e);
+    }
+  }
+}
+
+void Runtime::refill(RtNode& n) {
+  n.lookahead.clear();
+  while (!n.source_ended && n.lookahead.empty()) {
+    if (stop_requested()) {
+      n.source_ended = true;
+      break;
+    }
+    bool more = false;
+    try {
+      timed(n, 0, [&] { more = n.node->produce(*n.out); });
+    } catch (const std::exception& e) {
+      rethrow(n, "produce", e);
+    }
+    auto& pending = n.out->pending();
+    if (!pending.empty()) {
+      const Timestamp t = pending.front().second.timestamp();
+      bool same = true;
+      for (const auto& [_, p] : pending) same &= p.timestamp() == t;
+      if (!same)
+        throw Error("source '" + n.info->spec.name + "' (" + n.info->spec.type +
+                    ") emitted packets of different timestamps in one produce() call; emit one timestamp per call");
+      if (t < n.last_batch_ts) {
+        n.drops["source timestamp went backwards"] += pending.size();
+        SKYFIX_LOG_WARN("source '{}': timestamp {} ns is earlier than {} ns; dropped", n.info->spec.name, t,
+                        n.last_batch_ts);
+        pending.clear();
+      } else {
+        n.lookahead.swap(pending);
+        n.last_batch_ts = n.next_ts = t;
+      }
+    }
+    if (!more) n.source_ended = true;
+  }
+  if (n.lookahead.empty()) n.next_ts = kTimestampDone;
+}
+
+RunStats Runtime::finish(double wall_s, bool stopped) {
+  RunStats s;
+  s.wall_s = wall_s;
+  s.stopped = stopped;
+  for (auto& n : nodes_) {
+    NodeRunStats ns;
+    ns.name = n.info->spec.name;
+    ns.type = n.info->spec.type;
+    ns.calls = n.calls;
+    ns.packets_out = n.packets_out;
+    ns.drops = n.drops;
+    const auto& inputs = n.info->contract().inputs;
+    for (std::size_t i = 0; i < n.inputs.size(); ++i) {
+      const auto& c = n.inputs.counters(i);
+      ns.packets_in += c.received;
+      if (c.dropped_queue_full) ns.drops["queue full on '" + inputs[i].name + "'"] += c.dropped_queue_full;
+      if (c.dropped_sync_incomplete)
+        ns.drops["sync set incomplete on '" + inputs[i].name + "'"] += c.dropped_sync_incomplete;
+      if (c.interpolate_missing) ns.drops["no sample to interpolate '" + inputs[i].name + "'"] += c.interpolate_missing;
+    }
+    n.latency.fill(ns);
+    s.nodes.push_back(std::move(ns));
+  }
+  for (const auto& ns : s.nodes)
+    for (const auto& [reason, count] : ns.drops) SKYFIX_LOG_DEBUG("node '{}': {} x {}", ns.name, count, reason);
+
+  if (!options_.trace_path.empty()) {
+    std::ofstream f(options_.trace_path);
+    if (!f) throw Error("cannot write trace file '" + options_.trace_path + "'");
+    f << "{\"traceEvents\":[\n";
+    bool first = true;
+    for (const auto& n : nodes_) {
+      f << (first ? "" : ",\n")
+        << fmt::format(R"({{"name":"thread_name","ph":"M","pid":1,"tid":{},"args":{{"name":"{}"}}}})", n.index,
+                       n.info->spec.name);
+      first = false;
+    }
+    for (const auto& e : trace_) {
+      const auto& n = nodes_[e.node];
+      f << ",\n"
+        << fmt::format(R"({{"name":"{}","cat":"{}","ph":"X","pid":1,"tid":{},"ts":{:.3f},"dur":{:.3f},"args":{{"thread":{}}}}})",
+                       n.info->spec.name, n.info->spec.type, e.node, double(e.start_ns) * 1e-3,
+                       double(e.dur_ns) * 1e-3, e.thread);
+    }
+    f << "\n],\"displayTimeUnit\":\"ms\"}\n";
+  }
+  return s;
+}
+
+}  // namespace detail
+
+std::uint64_t RunStats::total_drops() const {
+  std::uint64_t n = 0;
+  for (const auto& s : nodes)
+    for (const auto& [_, c] : s.drops) n += c;
+  return n;
+}
+
+std::string RunStats::table() const {
+  std::string out = fmt::format("{:<20} {:<16} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>10}\n", "node", "type",
+                                "calls", "in", "out", "p50_us", "p90_us", "p99_us", "max_us", "total_ms");
+  for (const auto& n : nodes) {
+    out += fmt::format("{:<20} {:<16} {:>9} {:>9} {:>9} {:>9.1f} {:>9.1f} {:>9.1f} {:>9.1f} {:>10.2f}\n", n.name,
+                       n.type, n.calls, n.packets_in, n.packets_out, n.p50_us, n.p90_us, n.p99_us, n.max_us,
+                       n.total_ms);
+  }
+  bool header = false;
+  for (const auto& n : nodes)
+    for (const auto& [reason, count] : n.drops) {
+      if (!header) out += "dropped packets:\n";
+      header = true;
+      out += fmt::format("  {:<20} {:>9}  {}\n", n.name, count, reason);
+    }
+  out += fmt::format("wall time {:.3f} s{}\n", wall_s, stopped ? " (stopped early)" : "");
+  return out;
+}
+
+RunStats run_graph(const Graph& graph, const RunOptions& options) {
+  detail::Runtime rt(graph, options);
+  rt.open_all();
+  if (graph.executor().type == "realtime") return detail::run_realtime(rt, graph.executor());
+  return detail::run_replay(rt);
+}
+
+}  // namespace skyfix

@@ -1,0 +1,146 @@
+// Internal to the executors: a graph's nodes instantiated, their queues, and the rules for
+// delivering what they emit. Not part of the public API.
+#pragma once
+
+#include <chrono>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "skyfix/core/graph/executor.h"
+#include "skyfix/core/graph/input_state.h"
+
+namespace skyfix::detail {
+
+class LatencyRecorder {
+ public:
+  void add(std::int64_t ns);
+  void fill(NodeRunStats& s) const;
+
+ private:
+  std::vector<std::int64_t> samples_;  // reservoir of at most kMax samples
+  std::uint64_t seen_ = 0, rng_ = 0x9E3779B97F4A7C15ull;
+  std::int64_t max_ = 0, total_ = 0;
+  static constexpr std::size_t kMax = 1 << 20;
+};
+
+struct TraceEvent {
+  int node;
+  int thread;
+  std::int64_t start_ns, dur_ns;
+};
+
+struct RtNode {
+  const Graph::Node* info = nullptr;
+  int index = 0;  // position in topological order
+  std::unique_ptr<Node> node;
+  InputState inputs;
+  std::vector<Packet> slots;
+  std::unique_ptr<InputSet> in;
+  std::unique_ptr<Outputs> out;
+  std::vector<Timestamp> last_out;          // per output port
+  std::vector<std::vector<std::pair<int, int>>> consumers;  // per output: (runtime index, port)
+  Timestamp out_bound = kTimestampMin;
+  bool is_source = false, closed = false;
+  // Sources: the next batch, produced ahead so that its timestamp is known.
+  std::vector<std::pair<std::size_t, Packet>> lookahead;
+  Timestamp next_ts = kTimestampMin, last_batch_ts = kTimestampMin;
+  bool source_ended = false;
+  // Stats.
+  std::uint64_t calls = 0, packets_out = 0;
+  std::map<std::string, std::uint64_t> drops;
+  LatencyRecorder latency;
+};
+
+class Runtime {
+ public:
+  Runtime(const Graph& graph, const RunOptions& options);
+
+  std::vector<RtNode>& nodes() { return nodes_; }
+  const RunOptions& options() const { return options_; }
+  bool stop_requested() const { return options_.stop && options_.stop->load(std::memory_order_relaxed); }
+
+  // Checks and routes what `n` emitted while handling timestamp `t` (kTimestampMin: close()).
+  // `push` is called as push(consumer, port, packet) for every delivery.
+  template <class Push>
+  void route(RtNode& n, Timestamp t, Push&& push);
+
+  // Calls produce() until it emits or ends; fills n.lookahead and n.next_ts.
+  void refill(RtNode& n);
+
+  // Times a node call into stats and trace. `counted`: a produce()/process() call (close() is not).
+  template <class F>
+  void timed(RtNode& n, int thread, F&& f, bool counted = true);
+
+  void open_all();
+  RunStats finish(double wall_s, bool stopped);
+  [[noreturn]] void rethrow(const RtNode& n, const char* phase, const std::exception& e) const;
+
+ private:
+  const Graph& graph_;
+  RunOptions options_;
+  std::vector<RtNode> nodes_;
+  std::vector<TraceEvent> trace_;
+  std::chrono::steady_clock::time_point t0_ = std::chrono::steady_clock::now();
+  std::mutex trace_mutex_;
+};
+
+template <class Push>
+void Runtime::route(RtNode& n, Timestamp t, Push&& push) {
+  auto& pending = n.out->pending();
+  const auto& outputs = n.info->contract().outputs;
+  for (auto& [port, p] : pending) {
+    if (port >= outputs.size() || p.empty()) {
+      ++n.drops["empty packet or bad port"];
+      continue;
+    }
+    if (t != kTimestampMin && p.timestamp() < t) {
+      ++n.drops["emitted before the input's timestamp on '" + outputs[port].name + "'"];
+      continue;
+    }
+    if (p.timestamp() <= n.last_out[port]) {
+      ++n.drops["non-increasing timestamp on '" + outputs[port].name + "'"];
+      continue;
+    }
+    const MessageType* want = n.info->output_types[port];
+    if (want && p.type() != want)
+      throw Error("node '" + n.info->spec.name + "' emitted " + p.type_name() + " on output '" + outputs[port].name +
+                  "', which carries " + want->name);
+    n.last_out[port] = p.timestamp();
+    ++n.packets_out;
+    for (const auto& [c, cport] : n.consumers[port]) {
+      const MessageType* in_type = nodes_[c].info->contract().inputs[cport].type;
+      if (in_type && p.type() != in_type)
+        throw Error("node '" + nodes_[c].info->spec.name + "' input '" +
+                    nodes_[c].info->contract().inputs[cport].name + "' expects " + in_type->name + ", got " +
+                    p.type_name() + " from node '" + n.info->spec.name + "'");
+      push(c, cport, p);
+    }
+  }
+  pending.clear();
+}
+
+template <class F>
+void Runtime::timed(RtNode& n, int thread, F&& f, bool counted) {
+  if (counted) ++n.calls;
+  if (!options_.measure_latency && options_.trace_path.empty()) {
+    f();
+    return;
+  }
+  const auto a = std::chrono::steady_clock::now();
+  f();
+  const auto b = std::chrono::steady_clock::now();
+  const std::int64_t dur = std::chrono::duration_cast<std::chrono::nanoseconds>(b - a).count();
+  n.latency.add(dur);
+  if (!options_.trace_path.empty()) {
+    std::lock_guard<std::mutex> lock(trace_mutex_);
+    trace_.push_back({n.index, thread, std::chrono::duration_cast<std::chrono::nanoseconds>(a - t0_).count(), dur});
+  }
+}
+
+RunStats run_replay(Runtime& rt);
+RunStats run_realtime(Runtime& rt, const ExecutorOptions& options);
+
+}  // namespace skyfix::detail

@@ -1,0 +1,136 @@
+// Estimates: poses, detections, tracks and the swarm's agent states and setpoints.
+#pragma once
+
+#include <Eigen/Core>
+
+#include <string>
+#include <vector>
+
+#include "skyfix/core/msg/csv_cells.h"
+#include "skyfix/core/msg/message.h"
+
+namespace skyfix::msg {
+
+enum class FixStatus { kOk = 0, kRejected = 1, kLost = 2 };
+const char* to_string(FixStatus s);
+
+// A position (and heading) estimate with its uncertainty and provenance.
+struct PoseEstimate {
+  FixStatus status = FixStatus::kLost;
+  std::string reason;            // why rejected or lost; empty when ok
+  std::string source;            // which estimator produced it ("tile_matcher", "fusion", ...)
+  std::string image;             // the frame it belongs to, when there is one
+  double lat_deg = NAN, lon_deg = NAN, alt_m = NAN;  // WGS84; NaN when unknown
+  double east_m = NAN, north_m = NAN;                // UTM (or local ENU, see `frame`)
+  int utm_zone = 0;                                  // 0: east/north are local ENU
+  bool north_hemisphere = true;
+  double heading_deg = NAN;      // compass heading, clockwise from north
+  int inliers = 0;
+  Eigen::Matrix3d covariance_enu = Eigen::Matrix3d::Constant(NAN);  // m^2, east/north/up
+  double heading_var_deg2 = NAN;
+};
+
+struct Detection2D {
+  std::string camera_id;
+  double x_px = NAN, y_px = NAN;  // centre of the detection
+  double width_px = 0, height_px = 0;
+  double score = 0;
+};
+
+struct Track3D {
+  Eigen::Vector3d position_m = Eigen::Vector3d::Constant(NAN);  // in the tracker's world frame
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Constant(NAN);
+  std::string method;  // "triangulation", "svr", ...
+};
+
+struct AgentState {
+  std::string agent_id;
+  double east_m = 0, north_m = 0, up_m = 0;  // UTM or local ENU
+  double yaw_rad = 0;                        // ENU yaw: counter-clockwise from east
+  double speed_mps = 0;
+};
+
+struct Setpoint {
+  double east_m = 0, north_m = 0, up_m = 0;
+  double yaw_rad = 0;
+  double speed_mps = 0;
+};
+
+}  // namespace skyfix::msg
+
+namespace skyfix {
+
+template <>
+struct MessageTraits<msg::PoseEstimate> {
+  static constexpr const char* kName = "PoseEstimate";
+  static constexpr const char* kDoc = "position and heading with covariance, status and source";
+  static void csv_header(std::vector<std::string>& c) {
+    c.insert(c.end(), {"image", "status", "lat", "lon", "alt_m", "east_m", "north_m", "utm_zone", "heading_deg",
+                       "inliers", "std_east_m", "std_north_m", "source", "reason"});
+  }
+  static void csv_row(const msg::PoseEstimate& m, std::vector<std::string>& c);
+};
+
+template <>
+struct MessageTraits<msg::Detection2D> {
+  static constexpr const char* kName = "Detection2D";
+  static constexpr const char* kDoc = "an object detected in one camera's image";
+  static void csv_header(std::vector<std::string>& c) {
+    c.insert(c.end(), {"camera_id", "x_px", "y_px", "width_px", "height_px", "score"});
+  }
+  static void csv_row(const msg::Detection2D& m, std::vector<std::string>& c) {
+    c.push_back(m.camera_id);
+    push_cells(c, {m.x_px, m.y_px, m.width_px, m.height_px, m.score});
+  }
+};
+
+template <>
+struct MessageTraits<msg::Track3D> {
+  static constexpr const char* kName = "Track3D";
+  static constexpr const char* kDoc = "a 3D position of a tracked object with covariance";
+  static msg::Track3D interpolate(const msg::Track3D& a, const msg::Track3D& b, double t) {
+    msg::Track3D o = t < 0.5 ? a : b;
+    o.position_m = a.position_m + t * (b.position_m - a.position_m);
+    return o;
+  }
+  static void csv_header(std::vector<std::string>& c) { c.insert(c.end(), {"x_m", "y_m", "z_m", "method"}); }
+  static void csv_row(const msg::Track3D& m, std::vector<std::string>& c) {
+    push_cells(c, {m.position_m.x(), m.position_m.y(), m.position_m.z()});
+    c.push_back(m.method);
+  }
+};
+
+template <>
+struct MessageTraits<msg::AgentState> {
+  static constexpr const char* kName = "AgentState";
+  static constexpr const char* kDoc = "a swarm member's position, yaw and speed";
+  static msg::AgentState interpolate(const msg::AgentState& a, const msg::AgentState& b, double t) {
+    msg::AgentState o = t < 0.5 ? a : b;
+    o.east_m = a.east_m + t * (b.east_m - a.east_m);
+    o.north_m = a.north_m + t * (b.north_m - a.north_m);
+    o.up_m = a.up_m + t * (b.up_m - a.up_m);
+    o.speed_mps = a.speed_mps + t * (b.speed_mps - a.speed_mps);
+    return o;
+  }
+  static void csv_header(std::vector<std::string>& c) {
+    c.insert(c.end(), {"agent_id", "east_m", "north_m", "up_m", "yaw_rad", "speed_mps"});
+  }
+  static void csv_row(const msg::AgentState& m, std::vector<std::string>& c) {
+    c.push_back(m.agent_id);
+    push_cells(c, {m.east_m, m.north_m, m.up_m, m.yaw_rad, m.speed_mps});
+  }
+};
+
+template <>
+struct MessageTraits<msg::Setpoint> {
+  static constexpr const char* kName = "Setpoint";
+  static constexpr const char* kDoc = "a position, yaw and speed command for a vehicle";
+  static void csv_header(std::vector<std::string>& c) {
+    c.insert(c.end(), {"east_m", "north_m", "up_m", "yaw_rad", "speed_mps"});
+  }
+  static void csv_row(const msg::Setpoint& m, std::vector<std::string>& c) {
+    push_cells(c, {m.east_m, m.north_m, m.up_m, m.yaw_rad, m.speed_mps});
+  }
+};
+
+}  // namespace skyfix

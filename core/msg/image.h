@@ -1,0 +1,40 @@
+// Image: one camera frame. The pixels are a cv::Mat shared by reference; a packet copy
+// never copies pixels. The packet timestamp is the middle of the exposure.
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include <string>
+#include <vector>
+
+#include "skyfix/core/msg/csv_cells.h"
+#include "skyfix/core/msg/message.h"
+
+namespace skyfix::msg {
+
+struct Image {
+  cv::Mat pixels;                 // 8-bit gray or BGR, as decoded
+  std::string camera_id;          // which camera of the rig took it
+  double exposure_s = 0;          // exposure duration (0 when unknown)
+  std::string source;             // file name or stream the frame came from (for outputs and logs)
+};
+
+}  // namespace skyfix::msg
+
+namespace skyfix {
+
+template <>
+struct MessageTraits<msg::Image> {
+  static constexpr const char* kName = "Image";
+  static constexpr const char* kDoc = "a camera frame (cv::Mat, shared), with camera id and exposure";
+  static void csv_header(std::vector<std::string>& c) {
+    c.insert(c.end(), {"camera_id", "source", "width", "height", "channels", "exposure_s"});
+  }
+  static void csv_row(const msg::Image& m, std::vector<std::string>& c) {
+    c.push_back(m.camera_id);
+    c.push_back(m.source);
+    push_cells(c, {double(m.pixels.cols), double(m.pixels.rows), double(m.pixels.channels()), m.exposure_s});
+  }
+};
+
+}  // namespace skyfix

@@ -1,0 +1,95 @@
+// Message types: the names and optional operations of everything that flows between nodes.
+//
+// A message is a plain C++ struct. Declaring it makes it a typed port payload:
+//
+//   struct Scalar { double value = 0; };
+//   template <> struct skyfix::MessageTraits<Scalar> {
+//     static constexpr const char* kName = "Scalar";
+//     static constexpr const char* kDoc = "one real number";
+//     // optional: makes `interpolate` inputs possible (alpha in [0, 1] from a to b)
+//     static Scalar interpolate(const Scalar& a, const Scalar& b, double alpha);
+//     // optional: makes csv_sink (and other tabular sinks) able to write it
+//     static void csv_header(std::vector<std::string>& columns);
+//     static void csv_row(const Scalar& m, std::vector<std::string>& cells);
+//   };
+//
+// Types are identified by name through one registry in skyfix_core, so a type seen from the
+// executable and from any plugin library is the same MessageType object, however the
+// libraries were loaded (RTLD_LOCAL included).
+#pragma once
+
+#include <memory>
+#include <string>
+#include <string_view>
+#include <type_traits>
+#include <vector>
+
+#include "skyfix/core/base/time.h"
+
+namespace skyfix {
+
+struct MessageType {
+  std::string name;
+  std::string doc;
+  // Interpolates between two payloads of this type; null when the type is not continuous.
+  std::shared_ptr<const void> (*interpolate)(const void* a, const void* b, double alpha) = nullptr;
+  // Column names and cells for tabular output; null when the type has no tabular form.
+  void (*csv_header)(std::vector<std::string>& columns) = nullptr;
+  void (*csv_row)(const void* message, std::vector<std::string>& cells) = nullptr;
+};
+
+// Returns the registered type with proto's name, registering proto first if it is new.
+const MessageType* intern_message_type(const MessageType& proto);
+const MessageType* find_message_type(std::string_view name);
+std::vector<const MessageType*> registered_message_types();
+
+template <class T>
+struct MessageTraits;  // specialise for each message type (see above)
+
+namespace detail {
+template <class T, class = void>
+struct HasInterpolate : std::false_type {};
+template <class T>
+struct HasInterpolate<T, std::void_t<decltype(MessageTraits<T>::interpolate(std::declval<const T&>(),
+                                                                             std::declval<const T&>(), 0.0))>>
+    : std::true_type {};
+template <class T, class = void>
+struct HasCsv : std::false_type {};
+template <class T>
+struct HasCsv<T, std::void_t<decltype(MessageTraits<T>::csv_row(std::declval<const T&>(),
+                                                                std::declval<std::vector<std::string>&>()))>>
+    : std::true_type {};
+
+template <class T>
+MessageType make_message_type() {
+  MessageType m;
+  m.name = MessageTraits<T>::kName;
+  m.doc = MessageTraits<T>::kDoc;
+  if constexpr (HasInterpolate<T>::value) {
+    m.interpolate = [](const void* a, const void* b, double alpha) -> std::shared_ptr<const void> {
+      return std::make_shared<const T>(
+          MessageTraits<T>::interpolate(*static_cast<const T*>(a), *static_cast<const T*>(b), alpha));
+    };
+  }
+  if constexpr (HasCsv<T>::value) {
+    m.csv_header = &MessageTraits<T>::csv_header;
+    m.csv_row = [](const void* msg, std::vector<std::string>& cells) {
+      MessageTraits<T>::csv_row(*static_cast<const T*>(msg), cells);
+    };
+  }
+  return m;
+}
+}  // namespace detail
+
+// The registered MessageType of T (registered on first use).
+template <class T>
+const MessageType* message_type() {
+  static const MessageType* type = intern_message_type(detail::make_message_type<T>());
+  return type;
+}
+
+// A stable, deterministic text form of a double for tabular output: the shortest form that
+// reads back to the same value; empty for NaN (a missing value).
+std::string format_number(double v);
+
+}  // namespace skyfix

@@ -1,0 +1,131 @@
+// csv_log: a timestamped CSV log as typed sensor streams.
+//
+// Each output port is fed from the columns listed in the parameter of the same name; a row
+// emits on a port only when all of that port's cells are filled, so one file can hold
+// several rates (blank cells where a sensor had no sample).
+#include <cmath>
+
+#include "skyfix/core/msg/basic.h"
+#include "skyfix/core/msg/sensors.h"
+#include "skyfix/plugins/io/io_nodes.h"
+#include "skyfix/sensors/io/csv.h"
+
+namespace skyfix::io {
+namespace {
+
+class CsvLog final : public Node {
+ public:
+  struct Options {
+    std::filesystem::path path;
+    std::string time_column = "timestamp_ns";
+    std::string time_unit = "ns";
+    std::vector<std::string> imu, baro, gnss, attitude, scalar, vector;
+
+    static void declare(Schema<Options>& s) {
+      s.param("path", &Options::path).required().doc("the CSV file (header row, comma-separated)");
+      s.param("time_column", &Options::time_column).doc("column holding the sample time");
+      s.param("time_unit", &Options::time_unit).choices({"ns", "us", "ms", "s"}).doc("unit of time_column");
+      s.param("imu", &Options::imu).doc("6 columns for output imu: gx gy gz (rad/s) ax ay az (m/s^2), body FRD");
+      s.param("baro", &Options::baro).doc("1 or 2 columns for output baro: altitude_m [pressure_pa]");
+      s.param("gnss", &Options::gnss).doc("3 to 5 columns for output gnss: lat lon alt_m [h_std_m v_std_m]");
+      s.param("attitude", &Options::attitude).doc("4 columns for output attitude: qw qx qy qz (q_world_body)");
+      s.param("scalar", &Options::scalar).doc("1 column for output scalar");
+      s.param("vector", &Options::vector).doc("any number of columns for output vector");
+    }
+    void validate(std::vector<std::string>& problems) const {
+      auto need = [&](const char* port, const std::vector<std::string>& cols, std::size_t lo, std::size_t hi) {
+        if (!cols.empty() && (cols.size() < lo || cols.size() > hi))
+          problems.push_back(std::string(port) + " takes " + std::to_string(lo) +
+                             (lo == hi ? "" : " to " + std::to_string(hi)) + " columns, got " +
+                             std::to_string(cols.size()));
+      };
+      need("imu", imu, 6, 6);
+      need("baro", baro, 1, 2);
+      need("gnss", gnss, 3, 5);
+      need("attitude", attitude, 4, 4);
+      need("scalar", scalar, 1, 1);
+      if (imu.empty() && baro.empty() && gnss.empty() && attitude.empty() && scalar.empty() && vector.empty())
+        problems.push_back("no output has columns: set at least one of imu, baro, gnss, attitude, scalar, vector");
+    }
+  };
+  static constexpr const char* kType = "csv_log";
+  static void declare(ContractBuilder& c) {
+    c.doc("reads a timestamped CSV log as typed streams (IMU, baro, GNSS, attitude, scalars)")
+        .output<msg::ImuSample>("imu", "from the `imu` columns")
+        .output<msg::BaroSample>("baro", "from the `baro` columns")
+        .output<msg::GnssFix>("gnss", "from the `gnss` columns")
+        .output<msg::Attitude>("attitude", "from the `attitude` columns")
+        .output<msg::Scalar>("scalar", "from the `scalar` column")
+        .output<msg::Vector>("vector", "from the `vector` columns");
+  }
+
+  CsvLog(const Options& o, const NodeContext&) : o_(o) {}
+
+  void open() override {
+    table_ = CsvTable::read(o_.path);
+    time_col_ = table_.require_column(o_.time_column);
+    for (const auto* cols : {&o_.imu, &o_.baro, &o_.gnss, &o_.attitude, &o_.scalar, &o_.vector}) {
+      std::vector<int> idx;
+      for (const auto& c : *cols) idx.push_back(table_.require_column(c));
+      columns_.push_back(idx);
+    }
+    scale_ = o_.time_unit == "ns" ? 1.0 : o_.time_unit == "us" ? 1e3 : o_.time_unit == "ms" ? 1e6 : 1e9;
+  }
+
+  bool produce(Outputs& out) override {
+    if (row_ >= table_.rows()) return false;
+    const Timestamp t = time_of(row_);
+    // Consecutive rows with one timestamp make one batch.
+    while (row_ < table_.rows() && time_of(row_) == t) emit_row(row_++, t, out);
+    return row_ < table_.rows();
+  }
+
+ private:
+  Timestamp time_of(std::size_t r) const {
+    auto v = table_.number(r, time_col_);
+    if (!v)
+      throw Error(table_.name() + ":" + std::to_string(table_.line(r)) + ": empty time column '" + o_.time_column + "'");
+    return static_cast<Timestamp>(std::llround(*v * scale_));
+  }
+  bool cells(std::size_t r, const std::vector<int>& cols, std::vector<double>& v) const {
+    v.clear();
+    if (cols.empty()) return false;
+    for (int c : cols) {
+      auto x = table_.number(r, c);
+      if (!x) return false;
+      v.push_back(*x);
+    }
+    return true;
+  }
+  void emit_row(std::size_t r, Timestamp t, Outputs& out) {
+    std::vector<double> v;
+    if (cells(r, columns_[0], v)) out.emit("imu", t, msg::ImuSample{{v[0], v[1], v[2]}, {v[3], v[4], v[5]}});
+    if (cells(r, columns_[1], v)) out.emit("baro", t, msg::BaroSample{v[0], v.size() > 1 ? v[1] : 0.0});
+    if (cells(r, columns_[2], v)) {
+      msg::GnssFix f;
+      f.lat_deg = v[0];
+      f.lon_deg = v[1];
+      f.alt_m = v[2];
+      if (v.size() > 3) f.h_std_m = v[3];
+      if (v.size() > 4) f.v_std_m = v[4];
+      out.emit("gnss", t, f);
+    }
+    if (cells(r, columns_[3], v))
+      out.emit("attitude", t, msg::Attitude{Eigen::Quaterniond(v[0], v[1], v[2], v[3]).normalized()});
+    if (cells(r, columns_[4], v)) out.emit("scalar", t, msg::Scalar{v[0]});
+    if (cells(r, columns_[5], v)) out.emit("vector", t, msg::Vector{v});
+  }
+
+  Options o_;
+  CsvTable table_;
+  int time_col_ = 0;
+  double scale_ = 1;
+  std::vector<std::vector<int>> columns_;
+  std::size_t row_ = 0;
+};
+
+}  // namespace
+
+NodeType csv_log_type() { return make_node_type<CsvLog>(); }
+
+}  // namespace skyfix::io

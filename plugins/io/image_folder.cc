@@ -1,0 +1,142 @@
+// image_folder: the images of a directory as a camera stream.
+#include <opencv2/imgcodecs.hpp>
+
+#include <algorithm>
+#include <map>
+
+#include "skyfix/core/base/log.h"
+#include "skyfix/core/msg/image.h"
+#include "skyfix/plugins/io/io_nodes.h"
+#include "skyfix/sensors/io/csv.h"
+#include "skyfix/sensors/io/image_folder.h"
+
+namespace skyfix::io {
+namespace {
+
+class ImageFolder final : public Node {
+ public:
+  struct Options {
+    std::filesystem::path path;
+    std::vector<std::string> extensions = {".jpg", ".jpeg", ".png", ".tif", ".tiff", ".bmp"};
+    std::string timestamps = "rate";
+    double rate_hz = 10;
+    double start_s = 0;
+    std::filesystem::path timestamps_csv;
+    std::string csv_image_column = "image";
+    std::string csv_time_column = "timestamp_ns";
+    std::string camera_id = "camera";
+    bool grayscale = false;
+    int max_frames = 0;
+    double exposure_s = 0;
+
+    static void declare(Schema<Options>& s) {
+      s.param("path", &Options::path).required().doc("directory holding the images");
+      s.param("extensions", &Options::extensions).doc("file extensions to read (case-insensitive)");
+      s.param("timestamps", &Options::timestamps)
+          .choices({"rate", "csv", "exif"})
+          .doc("where frame times come from: a fixed rate from start_s, a CSV (image,timestamp_ns), or EXIF "
+               "DateTimeOriginal+SubSecTimeOriginal read as UTC");
+      s.param("rate_hz", &Options::rate_hz).range(1e-3, 1e4).unit("Hz").doc("frame rate when timestamps = \"rate\"");
+      s.param("start_s", &Options::start_s).min(0).unit("s").doc("time of the first frame when timestamps = \"rate\"");
+      s.param("timestamps_csv", &Options::timestamps_csv)
+          .doc("CSV with one row per image when timestamps = \"csv\" (relative to the config file)");
+      s.param("csv_image_column", &Options::csv_image_column).doc("column of timestamps_csv holding file names");
+      s.param("csv_time_column", &Options::csv_time_column)
+          .doc("column of timestamps_csv holding times in nanoseconds");
+      s.param("camera_id", &Options::camera_id).doc("camera id stamped on every frame (matches the rig file)");
+      s.param("grayscale", &Options::grayscale).doc("decode as 8-bit gray instead of BGR");
+      s.param("max_frames", &Options::max_frames).min(0).doc("stop after this many frames (0: all)");
+      s.param("exposure_s", &Options::exposure_s).min(0).unit("s").doc("exposure time stamped on frames (0: unknown)");
+    }
+    void validate(std::vector<std::string>& problems) const {
+      if (timestamps == "csv" && timestamps_csv.empty())
+        problems.push_back("timestamps = \"csv\" needs timestamps_csv = \"file.csv\"");
+    }
+  };
+  static constexpr const char* kType = "image_folder";
+  static void declare(ContractBuilder& c) {
+    c.doc("reads the images of a folder, in natural file-name order, as a camera stream")
+        .output<msg::Image>("image", "one frame per file, timestamped by `timestamps`");
+  }
+
+  ImageFolder(const Options& o, const NodeContext& ctx) : o_(o), name_(ctx.name) {}
+
+  void open() override {
+    auto files = list_images(o_.path, o_.extensions);
+    if (files.empty())
+      throw Error("no images in '" + o_.path.string() + "' with extensions " + join_ext() +
+                  "; set `extensions` or check `path`");
+    if (o_.timestamps == "csv") {
+      const CsvTable t = CsvTable::read(o_.timestamps_csv);
+      const int ci = t.require_column(o_.csv_image_column), ct = t.require_column(o_.csv_time_column);
+      std::map<std::string, Timestamp> times;
+      for (std::size_t r = 0; r < t.rows(); ++r) {
+        auto v = t.number(r, ct);
+        if (v) times[std::filesystem::path(t.cell(r, ci)).filename().string()] = static_cast<Timestamp>(*v);
+      }
+      for (const auto& f : files) {
+        auto it = times.find(f.filename().string());
+        if (it == times.end()) {
+          SKYFIX_LOG_WARN("{}: {} has no row in {}; skipped", name_, f.filename().string(), o_.timestamps_csv.string());
+          continue;
+        }
+        frames_.push_back({f, it->second});
+      }
+    } else if (o_.timestamps == "exif") {
+      for (const auto& f : files) {
+        auto t = exif_capture_time(f);
+        if (!t) {
+          SKYFIX_LOG_WARN("{}: {} has no EXIF DateTimeOriginal; skipped", name_, f.filename().string());
+          continue;
+        }
+        frames_.push_back({f, *t});
+      }
+    } else {
+      const Timestamp t0 = seconds_to_ns(o_.start_s);
+      for (std::size_t k = 0; k < files.size(); ++k)
+        frames_.push_back({files[k], t0 + static_cast<Timestamp>(double(k) * 1e9 / o_.rate_hz + 0.5)});
+    }
+    std::stable_sort(frames_.begin(), frames_.end(), [](const Frame& a, const Frame& b) { return a.t < b.t; });
+    if (o_.max_frames > 0 && frames_.size() > static_cast<std::size_t>(o_.max_frames)) frames_.resize(o_.max_frames);
+  }
+
+  bool produce(Outputs& out) override {
+    while (next_ < frames_.size()) {
+      const Frame& f = frames_[next_++];
+      if (next_ > 1 && f.t <= frames_[next_ - 2].t) {
+        SKYFIX_LOG_WARN("{}: {} has the same timestamp as the frame before; skipped", name_, f.file.filename().string());
+        continue;
+      }
+      msg::Image img;
+      img.pixels = cv::imread(f.file.string(), o_.grayscale ? cv::IMREAD_GRAYSCALE : cv::IMREAD_COLOR);
+      if (img.pixels.empty()) throw Error("cannot decode image '" + f.file.string() + "'");
+      img.camera_id = o_.camera_id;
+      img.exposure_s = o_.exposure_s;
+      img.source = f.file.filename().string();
+      out.emit("image", f.t, std::move(img));
+      return next_ < frames_.size();
+    }
+    return false;
+  }
+
+ private:
+  struct Frame {
+    std::filesystem::path file;
+    Timestamp t;
+  };
+  std::string join_ext() const {
+    std::string s;
+    for (const auto& e : o_.extensions) s += (s.empty() ? "" : " ") + e;
+    return s;
+  }
+  Options o_;
+  std::string name_;
+  std::vector<Frame> frames_;
+  std::size_t next_ = 0;
+};
+
+}  // namespace
+
+NodeType image_folder_type() { return make_node_type<ImageFolder>(); }
+
+}  // namespace skyfix::io

@@ -1,0 +1,129 @@
+#include "skyfix/sensors/io/csv.h"
+
+#include <cstdlib>
+#include <sstream>
+
+#include "skyfix/core/base/diagnostics.h"
+#include "skyfix/core/base/strings.h"
+
+namespace skyfix {
+
+std::vector<std::string> split_csv_line(const std::string& line) {
+  std::vector<std::string> out;
+  std::string cur;
+  bool quoted = false;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
+        cur += '"';
+        ++i;
+      } else if (c == '"') {
+        quoted = false;
+      } else {
+        cur += c;
+      }
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',') {
+      out.push_back(trim(cur));
+      cur.clear();
+    } else if (c != '\r') {
+      cur += c;
+    }
+  }
+  out.push_back(trim(cur));
+  return out;
+}
+
+CsvTable CsvTable::read(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  if (!in) throw Error("cannot open CSV file '" + file.string() + "'");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return parse(ss.str(), file.string());
+}
+
+CsvTable CsvTable::parse(const std::string& text, const std::string& name) {
+  CsvTable t;
+  t.name_ = name;
+  std::istringstream in(text);
+  std::string line;
+  int n = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    const std::string s = trim(line);
+    if (s.empty() || s[0] == '#') continue;
+    auto fields = split_csv_line(line);
+    if (t.header_.empty()) {
+      t.header_ = std::move(fields);
+      continue;
+    }
+    if (fields.size() != t.header_.size())
+      throw Error(name + ":" + std::to_string(n) + ": " + std::to_string(fields.size()) + " fields, but the header has " +
+                  std::to_string(t.header_.size()));
+    t.rows_.push_back(std::move(fields));
+    t.lines_.push_back(n);
+  }
+  if (t.header_.empty()) throw Error(name + ": empty CSV file (a header row is required)");
+  return t;
+}
+
+int CsvTable::column(std::string_view name) const {
+  for (std::size_t i = 0; i < header_.size(); ++i)
+    if (header_[i] == name) return static_cast<int>(i);
+  return -1;
+}
+
+int CsvTable::require_column(std::string_view name) const {
+  const int c = column(name);
+  if (c < 0)
+    throw Error(name_ + ":1: no column '" + std::string(name) + "'" + did_you_mean(name, header_) +
+                " (columns: " + join(header_, ", ") + ")");
+  return c;
+}
+
+const std::string& CsvTable::cell(std::size_t row, int col) const { return rows_.at(row).at(col); }
+
+std::optional<double> CsvTable::number(std::size_t row, int col) const {
+  const std::string& s = cell(row, col);
+  if (s.empty()) return std::nullopt;
+  char* end = nullptr;
+  const double v = std::strtod(s.c_str(), &end);
+  if (end == s.c_str() || *end != '\0')
+    throw Error(name_ + ":" + std::to_string(lines_[row]) + ": column '" + header_[col] + "': '" + s +
+                "' is not a number");
+  return v;
+}
+
+void CsvWriter::open(const std::filesystem::path& file) {
+  path_ = file;
+  std::error_code ec;
+  if (file.has_parent_path()) std::filesystem::create_directories(file.parent_path(), ec);
+  out_.open(file, std::ios::trunc);
+  if (!out_) throw Error("cannot write '" + file.string() + "': check that the directory exists and is writable");
+}
+
+void CsvWriter::write(const std::vector<std::string>& cells) {
+  for (std::size_t i = 0; i < cells.size(); ++i) {
+    if (i) out_ << ',';
+    const std::string& c = cells[i];
+    if (c.find_first_of(",\"\n") != std::string::npos) {
+      out_ << '"';
+      for (char ch : c) out_ << (ch == '"' ? "\"\"" : std::string(1, ch));
+      out_ << '"';
+    } else {
+      out_ << c;
+    }
+  }
+  out_ << '\n';
+  if (!out_) throw Error("write to '" + path_.string() + "' failed (disk full?)");
+}
+
+void CsvWriter::close() {
+  if (!out_.is_open()) return;
+  out_.close();
+  if (out_.fail()) throw Error("closing '" + path_.string() + "' failed (disk full?)");
+}
+
+}  // namespace skyfix

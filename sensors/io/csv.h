@@ -1,0 +1,59 @@
+// CSV tables: reading logs with a header row, writing sinks' output.
+//
+//   CsvTable t = CsvTable::read("flight.csv");        // throws Error "flight.csv:12: ..."
+//   const int lat = t.require_column("lat");
+//   for (std::size_t r = 0; r < t.rows(); ++r) std::optional<double> v = t.number(r, lat);
+//
+// Fields are separated by commas; double quotes protect commas and quotes ("" inside quotes).
+// Blank lines and lines starting with '#' are skipped. An empty cell is a missing value.
+#pragma once
+
+#include <filesystem>
+#include <fstream>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace skyfix {
+
+class CsvTable {
+ public:
+  static CsvTable read(const std::filesystem::path& file);
+  static CsvTable parse(const std::string& text, const std::string& name);
+
+  const std::vector<std::string>& header() const { return header_; }
+  std::size_t rows() const { return rows_.size(); }
+  int column(std::string_view name) const;          // -1 when absent
+  int require_column(std::string_view name) const;  // throws Error naming the file and the columns
+  const std::string& cell(std::size_t row, int col) const;
+  // The cell as a number; nullopt when empty; throws Error "file:line: column 'x': 'abc' is not a number".
+  std::optional<double> number(std::size_t row, int col) const;
+  int line(std::size_t row) const { return lines_[row]; }
+  const std::string& name() const { return name_; }
+
+ private:
+  std::string name_;
+  std::vector<std::string> header_;
+  std::vector<std::vector<std::string>> rows_;
+  std::vector<int> lines_;
+};
+
+// Splits one CSV line into fields (quotes handled).
+std::vector<std::string> split_csv_line(const std::string& line);
+
+class CsvWriter {
+ public:
+  CsvWriter() = default;
+  // Creates parent directories; throws Error when the file cannot be written.
+  void open(const std::filesystem::path& file);
+  void write(const std::vector<std::string>& cells);
+  void flush() { out_.flush(); }
+  bool is_open() const { return out_.is_open(); }
+  void close();
+
+ private:
+  std::filesystem::path path_;
+  std::ofstream out_;
+};
+
+}  // namespace skyfix

@@ -1,0 +1,107 @@
+#include "skyfix/sensors/io/image_folder.h"
+
+#include <exiv2/exiv2.hpp>
+
+#include <algorithm>
+#include <cctype>
+#include <cstdio>
+
+#include "skyfix/core/base/diagnostics.h"
+
+namespace fs = std::filesystem;
+
+namespace skyfix {
+
+bool natural_less(const std::string& a, const std::string& b) {
+  std::size_t i = 0, j = 0;
+  while (i < a.size() && j < b.size()) {
+    if (std::isdigit(static_cast<unsigned char>(a[i])) && std::isdigit(static_cast<unsigned char>(b[j]))) {
+      std::size_t i2 = i, j2 = j;
+      while (i2 < a.size() && std::isdigit(static_cast<unsigned char>(a[i2]))) ++i2;
+      while (j2 < b.size() && std::isdigit(static_cast<unsigned char>(b[j2]))) ++j2;
+      std::string da = a.substr(i, i2 - i), db = b.substr(j, j2 - j);
+      da.erase(0, std::min(da.find_first_not_of('0'), da.size() - 1));
+      db.erase(0, std::min(db.find_first_not_of('0'), db.size() - 1));
+      if (da.size() != db.size()) return da.size() < db.size();
+      if (da != db) return da < db;
+      i = i2;
+      j = j2;
+    } else {
+      if (a[i] != b[j]) return a[i] < b[j];
+      ++i;
+      ++j;
+    }
+  }
+  return a.size() - i < b.size() - j;
+}
+
+std::vector<fs::path> list_images(const fs::path& dir, const std::vector<std::string>& extensions) {
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) throw Error("image folder '" + dir.string() + "' is not a directory");
+  std::vector<fs::path> out;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    if (!e.is_regular_file()) continue;
+    std::string ext = e.path().extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+    for (const auto& want : extensions) {
+      std::string w = want;
+      std::transform(w.begin(), w.end(), w.begin(), [](unsigned char c) { return std::tolower(c); });
+      if (ext == w) {
+        out.push_back(e.path());
+        break;
+      }
+    }
+  }
+  std::sort(out.begin(), out.end(),
+            [](const fs::path& x, const fs::path& y) { return natural_less(x.filename().string(), y.filename().string()); });
+  return out;
+}
+
+namespace {
+// Days since 1970-01-01 of a proleptic Gregorian date (H. Hinnant's algorithm).
+std::int64_t days_from_civil(std::int64_t y, unsigned m, unsigned d) {
+  y -= m <= 2;
+  const std::int64_t era = (y >= 0 ? y : y - 399) / 400;
+  const unsigned yoe = static_cast<unsigned>(y - era * 400);
+  const unsigned doy = (153 * (m + (m > 2 ? -3 : 9)) + 2) / 5 + d - 1;
+  const unsigned doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
+  return era * 146097 + static_cast<std::int64_t>(doe) - 719468;
+}
+}  // namespace
+
+std::optional<Timestamp> parse_exif_datetime(const std::string& datetime, const std::string& subsec) {
+  int Y, M, D, h, m, s;
+  if (std::sscanf(datetime.c_str(), "%d:%d:%d %d:%d:%d", &Y, &M, &D, &h, &m, &s) != 6) return std::nullopt;
+  if (M < 1 || M > 12 || D < 1 || D > 31 || h > 23 || m > 59 || s > 60) return std::nullopt;
+  std::int64_t ns = (days_from_civil(Y, M, D) * 86400 + h * 3600 + m * 60 + s) * 1000000000LL;
+  std::string digits;
+  for (char c : subsec)
+    if (std::isdigit(static_cast<unsigned char>(c))) digits += c;
+  if (!digits.empty()) {
+    digits = digits.substr(0, 9);
+    std::int64_t frac = std::stoll(digits);
+    for (std::size_t k = digits.size(); k < 9; ++k) frac *= 10;
+    ns += frac;
+  }
+  return ns;
+}
+
+std::optional<Timestamp> exif_capture_time(const fs::path& file) {
+  try {
+    auto image = Exiv2::ImageFactory::open(file.string());
+    if (!image.get()) return std::nullopt;
+    image->readMetadata();
+    const Exiv2::ExifData& exif = image->exifData();
+    auto dt = exif.findKey(Exiv2::ExifKey("Exif.Photo.DateTimeOriginal"));
+    if (dt == exif.end()) dt = exif.findKey(Exiv2::ExifKey("Exif.Image.DateTime"));
+    if (dt == exif.end()) return std::nullopt;
+    std::string sub;
+    auto ss = exif.findKey(Exiv2::ExifKey("Exif.Photo.SubSecTimeOriginal"));
+    if (ss != exif.end()) sub = ss->toString();
+    return parse_exif_datetime(dt->toString(), sub);
+  } catch (const Exiv2::AnyError& e) {
+    throw Error("cannot read EXIF of '" + file.string() + "': " + e.what());
+  }
+}
+
+}  // namespace skyfix

@@ -1,0 +1,225 @@
+// The skyfix command line as users call it: exit codes, error format, docs, Ctrl-C.
+#include <gtest/gtest.h>
+
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <cstdio>
+#include <thread>
+
+#include "skyfix/sensors/io/csv.h"
+#include "skyfix/test/kit/temp_dir.h"
+
+namespace skyfix {
+namespace {
+
+using testing::TempDir;
+
+struct Result {
+  int code = -1;
+  std::string output;
+};
+
+Result sh(const std::string& cmd) {
+  Result r;
+  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
+  std::array<char, 4096> buf;
+  while (std::size_t n = std::fread(buf.data(), 1, buf.size(), p)) r.output.append(buf.data(), n);
+  const int status = pclose(p);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+const std::string kSkyfix = std::string(SKYFIX_BIN_DIR) + "/skyfix";
+
+int count_lines_with(const std::string& text, const std::string& needle) {
+  int n = 0;
+  for (std::size_t p = 0; (p = text.find(needle, p)) != std::string::npos; p += needle.size()) ++n;
+  return n;
+}
+
+}  // namespace
+
+TEST(Cli, ValidateReportsEightKindsOfErrorsWithLocationsAndExits2) {
+  TempDir dir("cli_validate");
+  dir.write("bad.toml", R"([[node]]
+name = "imu"
+type = "signal_sourc"
+
+[[node]]
+name = "cam"
+type = "signal_source"
+rate_hzz = 10
+
+[[node]]
+name = "cam2"
+type = "signal_source"
+duration_s = "long"
+
+[[node]]
+name = "cam3"
+type = "signal_source"
+rate_hz = -5
+
+[[node]]
+name = "typed"
+type = "image_sink"
+inputs = { image = "cam3.out" }
+
+[[node]]
+name = "pick"
+type = "resample"
+inputs = { signal = "cam3.out" }
+
+[[node]]
+name = "a"
+type = "passthrough"
+inputs = { in = "b.out" }
+
+[[node]]
+name = "b"
+type = "passthrough"
+inputs = { in = "a.out" }
+
+[[node]]
+name = "cam"
+type = "null_sink"
+inputs = { in = "cam2.out" }
+)");
+  const Result r = sh(kSkyfix + " validate " + (dir / "bad.toml").string());
+  EXPECT_EQ(r.code, 2) << r.output;
+  const std::string f = (dir / "bad.toml").string();
+  EXPECT_EQ(count_lines_with(r.output, ": error: "), 8) << r.output;
+  EXPECT_NE(r.output.find(f + ":3:8: error: node 'imu': unknown node type 'signal_sourc'; did you mean 'signal_source'?"),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find(f + ":8:12: error: unknown parameter 'rate_hzz'"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("did you mean 'rate_hz'?"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(f + ":13:14: error: parameter 'duration_s' of node 'cam2' (signal_source): expects double"),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find(f + ":18:11: error: parameter 'rate_hz' of node 'cam3' (signal_source): value -5 is out of range"),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find(f + ":23:20: error: port type mismatch: input 'image' of node 'typed' (image_sink) expects "
+                              "Image, but output 'out' of node 'cam3' (signal_source) produces Scalar"),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find(f + ":26:8: error: required input 'trigger' of node 'pick' (resample) is not connected"),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("error: cycle: "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(f + ":41:8: error: duplicate node name 'cam' (first declared at " + f + ":6:8)"),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("8 errors"), std::string::npos) << r.output;
+}
+
+TEST(Cli, TomlSyntaxErrorHasLineAndColumn) {
+  TempDir dir("cli_syntax");
+  dir.write("s.toml", "[[node]]\nname = \"x\"\ntype = \"a\" \"b\"\n");
+  const Result r = sh(kSkyfix + " validate " + (dir / "s.toml").string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find((dir / "s.toml").string() + ":3:"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("error: TOML syntax"), std::string::npos) << r.output;
+}
+
+TEST(Cli, ValidRunWritesOutputAndValidateSaysOk) {
+  TempDir dir("cli_run");
+  dir.write("p.toml", R"([[node]]
+name = "src"
+type = "signal_source"
+rate_hz = 10
+duration_s = 1
+[[node]]
+name = "out"
+type = "csv_sink"
+path = "out.csv"
+inputs = { in = "src" }
+)");
+  EXPECT_EQ(sh(kSkyfix + " validate " + (dir / "p.toml").string()).code, 0);
+  const Result r = sh(kSkyfix + " run " + (dir / "p.toml").string() + " --stats --set src.duration_s=2");
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("p50_us"), std::string::npos) << r.output;
+  EXPECT_EQ(CsvTable::read(dir / "out.csv").rows(), 20u) << "--set overrode the duration";
+  const Result g = sh(kSkyfix + " graph " + (dir / "p.toml").string());
+  EXPECT_NE(g.output.find("\"src\" -> \"out\""), std::string::npos) << g.output;
+}
+
+TEST(Cli, UsageErrorsExit2) {
+  EXPECT_EQ(sh(kSkyfix + " run").code, 2);
+  EXPECT_EQ(sh(kSkyfix + " frobnicate").code, 2);
+  EXPECT_EQ(sh(kSkyfix + " describe no_such_type").code, 2);
+  EXPECT_EQ(sh(kSkyfix + " --help").code, 0);
+}
+
+TEST(Cli, DescribeShowsPortsAndParameters) {
+  const Result r = sh(kSkyfix + " describe image_folder");
+  EXPECT_EQ(r.code, 0);
+  EXPECT_NE(r.output.find("Outputs:"), std::string::npos);
+  EXPECT_NE(r.output.find("rate_hz"), std::string::npos);
+  EXPECT_NE(r.output.find("default 10.0 Hz, [0.001, 10000]"), std::string::npos) << r.output;
+}
+
+TEST(Cli, PluginsDocIsGeneratedFromTheContracts) {
+  const Result r = sh("env -u SKYFIX_PLUGIN_PATH " + kSkyfix + " describe --all --markdown");
+  ASSERT_EQ(r.code, 0);
+  EXPECT_EQ(testing::read_file(std::string(SKYFIX_SOURCE_DIR) + "/docs/plugins.md"), r.output)
+      << "docs/plugins.md is stale: run `make docs`";
+}
+
+TEST(Cli, CtrlCStopsCleanlyWithExit130) {
+  TempDir dir("cli_sigint");
+  dir.write("long.toml", R"([executor]
+type = "realtime"
+[[node]]
+name = "src"
+type = "signal_source"
+rate_hz = 200
+duration_s = 3600
+[[node]]
+name = "out"
+type = "csv_sink"
+path = "out.csv"
+inputs = { in = "src" }
+)");
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    std::freopen("/dev/null", "w", stderr);
+    execl(kSkyfix.c_str(), "skyfix", "run", (dir / "long.toml").c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(700));
+  kill(pid, SIGINT);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 130);
+  const CsvTable t = CsvTable::read(dir / "out.csv");
+  EXPECT_GT(t.rows(), 10u) << "rows written before the stop are kept";
+}
+
+TEST(Cli, DeployBinaryRunsWithStaticPluginsOnly) {
+  TempDir dir("cli_deploy");
+  dir.write("p.toml", R"([[node]]
+name = "src"
+type = "signal_source"
+duration_s = 0.5
+[[node]]
+name = "out"
+type = "csv_sink"
+path = "out.csv"
+inputs = { in = "src" }
+)");
+  const std::string deploy = std::string(SKYFIX_BIN_DIR) + "/skyfix-deploy";
+  const Result p = sh(deploy + " plugins");
+  EXPECT_NE(p.output.find("csv_sink"), std::string::npos);
+  EXPECT_EQ(p.output.find("probe"), std::string::npos) << "nothing is loaded from SKYFIX_PLUGIN_PATH";
+  EXPECT_EQ(sh(deploy + " run " + (dir / "p.toml").string()).code, 0);
+  EXPECT_EQ(CsvTable::read(dir / "out.csv").rows(), 50u);
+}
+
+}  // namespace skyfix

@@ -1,0 +1,375 @@
+// The engine end to end: input policies across rates, determinism, both executors, drops,
+// clean stops and failures. Graphs are real configs over the io and testkit plugins.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <thread>
+
+#include "skyfix/core/config/config.h"
+#include "skyfix/core/graph/executor.h"
+#include "skyfix/sensors/io/csv.h"
+#include "skyfix/test/kit/node_runner.h"
+#include "skyfix/test/kit/temp_dir.h"
+
+namespace skyfix {
+namespace {
+
+using testing::TempDir;
+
+RunStats run_text(const std::string& toml, const TempDir& dir, const RunOptions& opt = {}) {
+  testing::ensure_plugins_loaded();
+  Diagnostics d;
+  auto spec = parse_config(toml, (dir / "graph.toml").string(), dir.path(), d);
+  auto graph = Graph::build(spec, NodeRegistry::global(), d);
+  if (!graph) throw ConfigError(d);
+  return run_graph(*graph, opt);
+}
+
+const NodeRunStats& node(const RunStats& s, const std::string& name) {
+  for (const auto& n : s.nodes)
+    if (n.name == name) return n;
+  throw std::runtime_error("no node " + name);
+}
+
+// 200 Hz IMU-like ramp (value = t), 10 Hz camera-like trigger that is not aligned with the IMU,
+// and a 1 Hz GNSS-like ramp (value = 100 t) that stops after two samples.
+const char* kMultiRate = R"(
+[[node]]
+name = "imu"
+type = "signal_source"
+rate_hz = 200
+duration_s = 3
+waveform = "ramp"
+
+[[node]]
+name = "camera"
+type = "signal_source"
+rate_hz = 10
+start_s = 0.0123
+duration_s = 2.95
+waveform = "constant"
+offset = 7
+
+[[node]]
+name = "gnss"
+type = "signal_source"
+rate_hz = 1
+duration_s = 1.5
+waveform = "ramp"
+amplitude = 100
+
+[[node]]
+name = "probe"
+type = "probe"
+inputs = { trigger = "camera.out", interp = "imu.out", latest = "gnss.out" }
+
+[[node]]
+name = "out"
+type = "csv_sink"
+path = "probe.csv"
+inputs = { in = "probe.out" }
+)";
+
+void expect_multi_rate_values(const std::filesystem::path& csv) {
+  const CsvTable t = CsvTable::read(csv);
+  ASSERT_EQ(t.rows(), 30u) << "one row per camera frame";
+  for (std::size_t k = 0; k < t.rows(); ++k) {
+    const Timestamp ts = 12300000 + Timestamp(k) * 100000000;
+    const double t_s = ns_to_seconds(ts);
+    SCOPED_TRACE("frame " + std::to_string(k));
+    EXPECT_EQ(t.cell(k, 0), std::to_string(ts));
+    EXPECT_EQ(*t.number(k, 2), 7.0) << "trigger value";
+    EXPECT_NEAR(*t.number(k, 3), t_s, 1e-12) << "IMU interpolated at the exposure time";
+    EXPECT_EQ(*t.number(k, 4), t_s < 1.0 ? 0.0 : 100.0) << "latest GNSS at or before the frame";
+  }
+}
+
+}  // namespace
+
+TEST(Engine, MultiRateInterpolateAndLatestGiveExactValuesAtEachCameraTimestamp) {
+  TempDir dir("multirate");
+  const RunStats s = run_text(kMultiRate, dir);
+  expect_multi_rate_values(dir / "probe.csv");
+  EXPECT_EQ(node(s, "gnss").packets_out, 2u) << "the GNSS source stopped early";
+  EXPECT_EQ(node(s, "probe").calls, 30u);
+  EXPECT_EQ(s.total_drops(), 0u);
+}
+
+TEST(Engine, RealtimeLosslessGivesTheSameOutputAsReplay) {
+  TempDir a("replay"), b("realtime");
+  run_text(kMultiRate, a);
+  run_text(std::string("[executor]\ntype = \"realtime\"\nspeed = 0\ndrop_policy = \"block\"\nthreads = 2\n") +
+               kMultiRate,
+           b);
+  expect_multi_rate_values(b / "probe.csv");
+  EXPECT_EQ(testing::read_file(a / "probe.csv"), testing::read_file(b / "probe.csv"));
+}
+
+TEST(Engine, ReplayIsDeterministicByteForByte) {
+  TempDir dir("determinism");
+  // A multi-rate CSV log with blank cells, read back, resampled and written out on two sinks.
+  std::string log = "timestamp_ns,v,lat,lon,alt\n";
+  for (int i = 0; i < 500; ++i) {
+    log += std::to_string(i * 7000000LL) + "," + std::to_string(std::sin(i * 0.1)) + ",";
+    log += i % 10 == 0 ? std::to_string(47.0 + i * 1e-6) + "," + std::to_string(8.5 - i * 1e-6) + ",400\n" : ",,\n";
+  }
+  dir.write("log.csv", log);
+  const std::string cfg = R"(
+[[node]]
+name = "log"
+type = "csv_log"
+path = "log.csv"
+scalar = ["v"]
+gnss = ["lat", "lon", "alt"]
+
+[[node]]
+name = "cam"
+type = "signal_source"
+rate_hz = 30
+duration_s = 3.4
+
+[[node]]
+name = "at_cam"
+type = "resample"
+inputs = { trigger = "cam.out", signal = "log.gnss" }
+
+[[node]]
+name = "probe"
+type = "probe"
+inputs = { trigger = "cam.out", interp = "log.scalar", latest = "log.scalar" }
+
+[[node]]
+name = "gnss_out"
+type = "csv_sink"
+path = "OUT_gnss.csv"
+inputs = { in = "at_cam.out" }
+
+[[node]]
+name = "probe_out"
+type = "csv_sink"
+path = "OUT_probe.csv"
+inputs = { in = "probe" }
+)";
+  auto with = [&](const std::string& tag) {
+    std::string c = cfg;
+    for (std::size_t p; (p = c.find("OUT_")) != std::string::npos;) c.replace(p, 4, tag + "_");
+    return c;
+  };
+  run_text(with("first"), dir);
+  run_text(with("second"), dir);
+  const std::string g1 = testing::read_file(dir / "first_gnss.csv"), g2 = testing::read_file(dir / "second_gnss.csv");
+  const std::string p1 = testing::read_file(dir / "first_probe.csv"), p2 = testing::read_file(dir / "second_probe.csv");
+  EXPECT_GT(g1.size(), 1000u);
+  EXPECT_GT(p1.size(), 1000u);
+  EXPECT_EQ(g1, g2);
+  EXPECT_EQ(p1, p2);
+}
+
+TEST(Engine, SilentNodeDoesNotHangItsConsumers) {
+  for (const char* executor : {"replay", "realtime"}) {
+    SCOPED_TRACE(executor);
+    TempDir dir("silent");
+    const RunStats s = run_text(std::string("[executor]\ntype = \"") + executor + "\"\nspeed = 20\n" + R"(
+[[node]]
+name = "imu"
+type = "signal_source"
+rate_hz = 200
+duration_s = 2
+[[node]]
+name = "camera"
+type = "signal_source"
+rate_hz = 10
+duration_s = 2
+[[node]]
+name = "silent"
+type = "drop_all"
+inputs = { in = "imu" }
+[[node]]
+name = "probe"
+type = "probe"
+inputs = { trigger = "camera", interp = "silent", latest = "silent" }
+[[node]]
+name = "out"
+type = "csv_sink"
+path = "p.csv"
+inputs = { in = "probe" }
+)",
+                                dir);
+    const CsvTable t = CsvTable::read(dir / "p.csv");
+    EXPECT_EQ(t.rows(), 20u);
+    EXPECT_EQ(node(s, "silent").packets_out, 0u);
+    for (std::size_t r = 0; r < t.rows(); ++r) EXPECT_FALSE(t.number(r, 3).has_value());
+  }
+}
+
+TEST(Engine, SyncJoinsCommonTimestampsAndCountsTheRest) {
+  TempDir dir("sync");
+  const RunStats s = run_text(R"(
+[[node]]
+name = "fast"
+type = "signal_source"
+rate_hz = 10
+duration_s = 2
+[[node]]
+name = "slow"
+type = "signal_source"
+rate_hz = 5
+duration_s = 2
+[[node]]
+name = "join"
+type = "sync_pair"
+inputs = { a = "fast", b = "slow" }
+[[node]]
+name = "sink"
+type = "null_sink"
+inputs = { in = "join" }
+)",
+                              dir);
+  EXPECT_EQ(node(s, "join").calls, 10u);
+  EXPECT_EQ(node(s, "join").drops.at("sync set incomplete on 'a'"), 10u);
+}
+
+TEST(Engine, RealtimeDropOldestCountsEveryDroppedPacket) {
+  TempDir dir("drops");
+  const RunStats s = run_text(R"(
+[executor]
+type = "realtime"
+speed = 1
+queue_size = 4
+drop_policy = "drop_oldest"
+[[node]]
+name = "src"
+type = "signal_source"
+rate_hz = 1000
+duration_s = 0.2
+[[node]]
+name = "slow"
+type = "slow"
+delay_ms = 5
+inputs = { in = "src" }
+[[node]]
+name = "sink"
+type = "null_sink"
+inputs = { in = "slow" }
+)",
+                              dir);
+  const auto& slow = node(s, "slow");
+  const std::uint64_t dropped = slow.drops.count("queue full on 'in'") ? slow.drops.at("queue full on 'in'") : 0;
+  EXPECT_EQ(slow.packets_in, 200u);
+  EXPECT_GT(dropped, 0u) << "a 5 ms node cannot keep up with 1 kHz";
+  EXPECT_EQ(slow.calls + dropped, 200u) << "every packet is either processed or counted as dropped";
+  EXPECT_EQ(node(s, "sink").packets_in, slow.calls);
+}
+
+TEST(Engine, RealtimeBlockPolicyLosesNothing) {
+  TempDir dir("block");
+  const RunStats s = run_text(R"(
+[executor]
+type = "realtime"
+speed = 0
+queue_size = 2
+drop_policy = "block"
+[[node]]
+name = "src"
+type = "signal_source"
+rate_hz = 1000
+duration_s = 0.1
+[[node]]
+name = "slow"
+type = "slow"
+delay_ms = 0.5
+inputs = { in = "src" }
+[[node]]
+name = "sink"
+type = "null_sink"
+inputs = { in = "slow" }
+)",
+                              dir);
+  EXPECT_EQ(node(s, "slow").calls, 100u);
+  EXPECT_EQ(node(s, "sink").packets_in, 100u);
+  EXPECT_EQ(s.total_drops(), 0u);
+}
+
+TEST(Engine, StopRequestEndsTheRunCleanlyThroughClose) {
+  for (const char* executor : {"replay", "realtime"}) {
+    SCOPED_TRACE(executor);
+    TempDir dir("stop");
+    std::atomic<bool> stop{false};
+    RunOptions opt;
+    opt.stop = &stop;
+    std::thread stopper([&] {
+      std::this_thread::sleep_for(std::chrono::milliseconds(300));
+      stop = true;
+    });
+    const RunStats s = run_text(std::string("[executor]\ntype = \"") + executor + "\"\n" + R"(
+[[node]]
+name = "src"
+type = "signal_source"
+rate_hz = 100
+duration_s = 100000
+[[node]]
+name = "slow"
+type = "slow"
+delay_ms = 0.2
+inputs = { in = "src" }
+[[node]]
+name = "out"
+type = "csv_sink"
+path = "out.csv"
+inputs = { in = "slow" }
+)",
+                                dir, opt);
+    stopper.join();
+    EXPECT_TRUE(s.stopped);
+    const CsvTable t = CsvTable::read(dir / "out.csv");  // complete rows only, or this throws
+    EXPECT_GT(t.rows(), 0u);
+    EXPECT_EQ(t.rows(), node(s, "out").packets_in) << "everything that reached the sink was written";
+  }
+}
+
+TEST(Engine, NodeFailureStopsTheRunAndNamesTheNode) {
+  for (const char* executor : {"replay", "realtime"}) {
+    SCOPED_TRACE(executor);
+    TempDir dir("fail");
+    try {
+      run_text(std::string("[executor]\ntype = \"") + executor + "\"\nspeed = 0\n" + R"(
+[[node]]
+name = "src"
+type = "signal_source"
+rate_hz = 100
+duration_s = 10
+[[node]]
+name = "flaky"
+type = "slow"
+delay_ms = 0
+fail_after = 3
+inputs = { in = "src" }
+)",
+               dir);
+      FAIL() << "expected an error";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("node 'flaky' (slow) failed in process: failing on purpose at packet 3"),
+                std::string::npos)
+          << e.what();
+    }
+  }
+}
+
+TEST(Engine, TraceHasOneCompleteEventPerNodeCallAndClose) {
+  TempDir dir("trace");
+  RunOptions opt;
+  opt.trace_path = (dir / "trace.json").string();
+  opt.measure_latency = true;
+  const RunStats s = run_text(kMultiRate, dir, opt);
+  const std::string trace = testing::read_file(dir / "trace.json");
+  std::size_t events = 0;
+  for (std::size_t p = 0; (p = trace.find("\"ph\":\"X\"", p)) != std::string::npos; ++p) ++events;
+  std::uint64_t calls = 0;
+  for (const auto& n : s.nodes) calls += n.calls;
+  EXPECT_EQ(events, calls + s.nodes.size()) << "every produce/process call, plus one close() per node";
+  EXPECT_EQ(trace.rfind("{\"traceEvents\":[", 0), 0u);
+  EXPECT_GT(node(s, "probe").p50_us, 0.0);
+}
+
+}  // namespace skyfix
