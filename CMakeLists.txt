@@ -81,7 +81,7 @@ endif()
 include(CMakePackageConfigHelpers)
 install(EXPORT skyfixTargets NAMESPACE skyfix:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/skyfix)
 configure_package_config_file(cmake/skyfixConfig.cmake.in ${CMAKE_BINARY_DIR}/skyfixConfig.cmake
-  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/skyfix)
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/skyfix PATH_VARS SKYFIX_INSTALL_PLUGIN_DIR)
 write_basic_package_version_file(${CMAKE_BINARY_DIR}/skyfixConfigVersion.cmake COMPATIBILITY SameMinorVersion)
 install(FILES ${CMAKE_BINARY_DIR}/skyfixConfig.cmake ${CMAKE_BINARY_DIR}/skyfixConfigVersion.cmake
   cmake/SkyfixPlugin.cmake DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/skyfix)

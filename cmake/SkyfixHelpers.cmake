@@ -17,7 +17,7 @@ function(skyfix_add_module NAME)
   install(TARGETS skyfix_${NAME} EXPORT skyfixTargets
     LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
   install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/skyfix/${NAME}
-    FILES_MATCHING PATTERN "*.h" PATTERN "*_test.h" EXCLUDE)
+    FILES_MATCHING PATTERN "*.h" PATTERN "*_test.h" EXCLUDE PATTERN "runtime.h" EXCLUDE)
 endfunction()
 
 # skyfix_plugin(NAME SOURCES ... [LIBS ...]): an in-tree plugin, built into build/lib/skyfix/plugins.

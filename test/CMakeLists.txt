@@ -21,3 +21,9 @@ add_custom_target(skyfix_test_plugins DEPENDS skyfix_plugin_io skyfix_plugin_tes
 foreach(t engine_test plugin_loader_test io_plugins_test cli_test)
   add_dependencies(${t} skyfix_test_plugins)
 endforeach()
+
+# find_package(skyfix) after install, an out-of-tree plugin, loaded via SKYFIX_PLUGIN_PATH.
+add_test(NAME ExternalPlugin.BuildsAgainstInstalledPackageAndRuns
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/external_plugin/run.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(ExternalPlugin.BuildsAgainstInstalledPackageAndRuns PROPERTIES LABELS install
+  ENVIRONMENT "SKYFIX_PLUGIN_PATH=" TIMEOUT 300)

@@ -5,6 +5,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <thread>
@@ -183,6 +184,7 @@ duration_s = 3600
 name = "out"
 type = "csv_sink"
 path = "out.csv"
+flush_every = 1
 inputs = { in = "src" }
 )");
   const pid_t pid = fork();
@@ -192,14 +194,21 @@ inputs = { in = "src" }
     execl(kSkyfix.c_str(), "skyfix", "run", (dir / "long.toml").c_str(), static_cast<char*>(nullptr));
     _exit(127);
   }
-  std::this_thread::sleep_for(std::chrono::milliseconds(700));
+  // Interrupt once the run is under way (rows on disk), however slow this build starts.
+  std::size_t rows_before = 0;
+  for (int i = 0; i < 3000 && rows_before < 20; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    const std::string text = testing::read_file(dir / "out.csv");
+    rows_before = static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n'));
+  }
   kill(pid, SIGINT);
   int status = 0;
   waitpid(pid, &status, 0);
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 130);
   const CsvTable t = CsvTable::read(dir / "out.csv");
-  EXPECT_GT(t.rows(), 10u) << "rows written before the stop are kept";
+  ASSERT_GE(rows_before, 20u);
+  EXPECT_GE(t.rows() + 1, rows_before) << "rows written before the stop are kept, and the file ends cleanly";
 }
 
 TEST(Cli, DeployBinaryRunsWithStaticPluginsOnly) {

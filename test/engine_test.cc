@@ -298,8 +298,12 @@ TEST(Engine, StopRequestEndsTheRunCleanlyThroughClose) {
     std::atomic<bool> stop{false};
     RunOptions opt;
     opt.stop = &stop;
+    // Stop once rows are on disk (flush_every = 1), however slow this build is.
     std::thread stopper([&] {
-      std::this_thread::sleep_for(std::chrono::milliseconds(300));
+      for (int i = 0; i < 3000 && !stop; ++i) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+        if (testing::read_file(dir / "out.csv").size() > 100) break;
+      }
       stop = true;
     });
     const RunStats s = run_text(std::string("[executor]\ntype = \"") + executor + "\"\n" + R"(
@@ -317,6 +321,7 @@ inputs = { in = "src" }
 name = "out"
 type = "csv_sink"
 path = "out.csv"
+flush_every = 1
 inputs = { in = "slow" }
 )",
                                 dir, opt);

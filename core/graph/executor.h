@@ -35,7 +35,10 @@ struct NodeRunStats {
   std::string name, type;
   std::uint64_t calls = 0;                 // produce() or process() calls (close() not counted)
   std::uint64_t packets_in = 0, packets_out = 0;
-  std::map<std::string, std::uint64_t> drops;  // reason -> count
+  std::map<std::string, std::uint64_t> drops;  // reason -> count of packets lost
+  // Trigger times at which an interpolate input had no sample on one side (before the
+  // signal started, or after it ended): not a loss, the slot was just empty.
+  std::map<std::string, std::uint64_t> unmatched;
   double p50_us = 0, p90_us = 0, p99_us = 0, max_us = 0, total_ms = 0;  // with measure_latency
 };
 

@@ -59,13 +59,7 @@ RunStats run_realtime(Runtime& rt, const ExecutorOptions& opt) {
     in.push(port, p);
     mark(c);
   };
-  auto publish_bound = [&](RtNode& n, Timestamp b) {
-    if (b <= n.out_bound) return;
-    n.out_bound = b;
-    for (const auto& outs : n.consumers)
-      for (const auto& [c, port] : outs)
-        if (nodes[c].inputs.raise_bound(port, b)) mark(c);
-  };
+  auto publish_bound = [&](RtNode& n, Timestamp b) { rt.publish_bound(n, b, mark); };
   auto mark_closed = [&](RtNode& n) {
     n.closed = true;
     publish_bound(n, kTimestampDone);

@@ -26,13 +26,7 @@ RunStats run_replay(Runtime& rt) {
     nodes[c].inputs.push(port, p);
     mark(c);
   };
-  auto publish_bound = [&](RtNode& n, Timestamp b) {
-    if (b <= n.out_bound) return;
-    n.out_bound = b;
-    for (const auto& outs : n.consumers)
-      for (const auto& [c, port] : outs)
-        if (nodes[c].inputs.raise_bound(port, b)) mark(c);
-  };
+  auto publish_bound = [&](RtNode& n, Timestamp b) { rt.publish_bound(n, b, mark); };
   auto close_node = [&](RtNode& n) {
     try {
       rt.timed(n, 0, [&] { n.node->close(*n.out); }, false);

@@ -141,7 +141,7 @@ RunStats Runtime::finish(double wall_s, bool stopped) {
       if (c.dropped_queue_full) ns.drops["queue full on '" + inputs[i].name + "'"] += c.dropped_queue_full;
       if (c.dropped_sync_incomplete)
         ns.drops["sync set incomplete on '" + inputs[i].name + "'"] += c.dropped_sync_incomplete;
-      if (c.interpolate_missing) ns.drops["no sample to interpolate '" + inputs[i].name + "'"] += c.interpolate_missing;
+      if (c.interpolate_missing) ns.unmatched["'" + inputs[i].name + "'"] += c.interpolate_missing;
     }
     n.latency.fill(ns);
     s.nodes.push_back(std::move(ns));
@@ -195,6 +195,13 @@ std::string RunStats::table() const {
       if (!header) out += "dropped packets:\n";
       header = true;
       out += fmt::format("  {:<20} {:>9}  {}\n", n.name, count, reason);
+    }
+  header = false;
+  for (const auto& n : nodes)
+    for (const auto& [port, count] : n.unmatched) {
+      if (!header) out += "trigger times with nothing to interpolate (before or after the signal):\n";
+      header = true;
+      out += fmt::format("  {:<20} {:>9}  input {}\n", n.name, count, port);
     }
   out += fmt::format("wall time {:.3f} s{}\n", wall_s, stopped ? " (stopped early)" : "");
   return out;

@@ -67,6 +67,11 @@ class Runtime {
   template <class Push>
   void route(RtNode& n, Timestamp t, Push&& push);
 
+  // Raises n's output bound to b and tells its consumers; mark(c) for each consumer whose
+  // input bound moved.
+  template <class Mark>
+  void publish_bound(RtNode& n, Timestamp b, Mark&& mark);
+
   // Calls produce() until it emits or ends; fills n.lookahead and n.next_ts.
   void refill(RtNode& n);
 
@@ -120,6 +125,15 @@ void Runtime::route(RtNode& n, Timestamp t, Push&& push) {
     }
   }
   pending.clear();
+}
+
+template <class Mark>
+void Runtime::publish_bound(RtNode& n, Timestamp b, Mark&& mark) {
+  if (b <= n.out_bound) return;
+  n.out_bound = b;
+  for (const auto& outs : n.consumers)
+    for (const auto& [c, port] : outs)
+      if (nodes_[c].inputs.raise_bound(port, b)) mark(c);
 }
 
 template <class F>

@@ -45,6 +45,15 @@ class Collector final : public Node {
   std::shared_ptr<std::vector<Packet>> sink_;
 };
 
+// A node of an internal type, named after it.
+NodeSpec internal_node(const std::string& type) {
+  NodeSpec n;
+  n.name = type;
+  n.type = type;
+  n.where = {"<NodeRunner>"};
+  return n;
+}
+
 }  // namespace
 
 NodeRunner::NodeRunner(std::string node_toml, std::string base_dir)
@@ -87,12 +96,8 @@ const RunStats& NodeRunner::run(const RunOptions& options) {
       return std::make_unique<FeedSource>(packets);
     };
     registry_->add(t, "<NodeRunner>");
-    NodeSpec n;
-    n.name = t.contract.type;
-    n.type = t.contract.type;
-    n.where = {"<NodeRunner>"};
-    spec.nodes.push_back(n);
-    spec.nodes[0].inputs.push_back({port, n.name, "out", {"<NodeRunner>"}});
+    spec.nodes.push_back(internal_node(t.contract.type));
+    spec.nodes[0].inputs.push_back({port, t.contract.type, "out", {"<NodeRunner>"}});
   }
   outputs_.clear();
   for (const auto& out : tc.outputs) {
@@ -105,10 +110,7 @@ const RunStats& NodeRunner::run(const RunOptions& options) {
       return std::make_unique<Collector>(sink);
     };
     registry_->add(t, "<NodeRunner>");
-    NodeSpec n;
-    n.name = t.contract.type;
-    n.type = t.contract.type;
-    n.where = {"<NodeRunner>"};
+    NodeSpec n = internal_node(t.contract.type);
     n.inputs.push_back({"in", "under_test", out.name, {"<NodeRunner>"}});
     spec.nodes.push_back(n);
   }

@@ -1,0 +1,54 @@
+# skyfix — the two commands: `make demo` and `make test`. Every target installs what is
+# missing (scripts/install-deps.sh), configures, builds and runs.
+#
+#   make demo                  run the default pipeline on built-in synthetic data
+#   make test                  build everything and run every test (what CI runs)
+#   make test-asan             the unit, engine and plugin tests under ASan+UBSan (build-asan/)
+#   make bench                 micro benchmarks; figures go to docs/results.md by hand
+#   make install PREFIX=/opt/skyfix
+#   make docs                  regenerate docs/plugins.md from the plugins' contracts
+BUILD ?= build
+ASAN_BUILD ?= build-asan
+PREFIX ?= /usr/local
+JOBS ?= $(shell nproc)
+BUILD_TYPE ?= RelWithDebInfo
+CMAKE_FLAGS ?=
+
+.PHONY: all deps configure build test test-asan demo bench install docs clean
+
+all: build
+
+deps:
+	@scripts/install-deps.sh
+
+configure: deps
+	@if [ ! -f $(BUILD)/build.ninja ]; then \
+	  cmake -S . -B $(BUILD) -G Ninja -DCMAKE_BUILD_TYPE=$(BUILD_TYPE) -DCMAKE_INSTALL_PREFIX=$(PREFIX) $(CMAKE_FLAGS); fi
+
+build: configure
+	cmake --build $(BUILD) -j $(JOBS)
+
+test: build
+	cd $(BUILD) && ctest --output-on-failure -j $(JOBS) --timeout 600
+
+test-asan: deps
+	@if [ ! -f $(ASAN_BUILD)/build.ninja ]; then \
+	  cmake -S . -B $(ASAN_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Debug -DSKYFIX_SANITIZE=ON -DSKYFIX_BUILD_BENCH=OFF; fi
+	cmake --build $(ASAN_BUILD) -j $(JOBS)
+	cd $(ASAN_BUILD) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+	  ctest --output-on-failure -j $(JOBS) -L 'unit|engine|plugins|cli' --timeout 900
+
+demo: build
+	$(BUILD)/bin/skyfix run configs/demo.toml --stats
+
+bench: build
+	$(BUILD)/bin/engine_bench --benchmark_counters_tabular=true
+
+install: build
+	cmake --install $(BUILD) --prefix $(PREFIX)
+
+docs: build
+	env -u SKYFIX_PLUGIN_PATH $(BUILD)/bin/skyfix describe --all --markdown > docs/plugins.md
+
+clean:
+	rm -rf $(BUILD) $(ASAN_BUILD)
