@@ -70,10 +70,15 @@ class Session {
   bool loaded_ = false;
 };
 
-int cmd_run(Session& s, const std::string& config, const std::vector<std::string>& sets, bool stats,
+int cmd_run(Session& s, const std::vector<std::string>& configs, const std::vector<std::string>& sets, bool stats,
             const std::string& trace) {
-  auto graph = s.load_graph(config, sets);
-  if (!graph) return kInvalid;
+  std::vector<std::unique_ptr<Graph>> graphs;
+  bool valid = true;
+  for (const auto& c : configs) {
+    graphs.push_back(s.load_graph(c, sets));
+    valid &= graphs.back() != nullptr;
+  }
+  if (!valid) return kInvalid;
   std::signal(SIGINT, on_sigint);
   std::signal(SIGTERM, on_sigint);
   RunOptions opt;
@@ -81,12 +86,19 @@ int cmd_run(Session& s, const std::string& config, const std::vector<std::string
   opt.trace_path = trace;
   opt.stop = &g_stop;
   try {
-    const RunStats result = run_graph(*graph, opt);
-    if (stats) std::cout << result.table();
+    std::vector<const Graph*> all;
+    for (const auto& g : graphs) all.push_back(g.get());
+    const std::vector<RunStats> results = run_graphs(all, opt);
+    bool stopped = false;
+    std::uint64_t drops = 0;
+    for (std::size_t i = 0; i < results.size(); ++i) {
+      if (stats) std::cout << (results.size() > 1 ? "== " + configs[i] + "\n" : "") << results[i].table();
+      stopped |= results[i].stopped;
+      drops += results[i].total_drops();
+    }
     if (!trace.empty()) SKYFIX_LOG_INFO("trace written to {} (open in chrome://tracing or ui.perfetto.dev)", trace);
-    if (result.total_drops() > 0 && !stats)
-      SKYFIX_LOG_WARN("{} packets were dropped; run with --stats for the reasons", result.total_drops());
-    return result.stopped ? kInterrupted : kOk;
+    if (drops > 0 && !stats) SKYFIX_LOG_WARN("{} packets were dropped; run with --stats for the reasons", drops);
+    return stopped ? kInterrupted : kOk;
   } catch (const std::exception& e) {
     std::cerr << "skyfix: error: " << e.what() << "\n";
     return kRunFailed;
@@ -180,11 +192,13 @@ int run_cli(int argc, char** argv, const Setup& setup) {
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off")->capture_default_str();
 
   std::string config, trace, type, out;
-  std::vector<std::string> sets;
+  std::vector<std::string> sets, configs;
   bool stats = false, all = false, markdown = false, messages = false;
 
   auto* run = app.add_subcommand("run", "run a pipeline to the end of its data (Ctrl-C stops it cleanly)");
-  run->add_option("config", config, "pipeline TOML file")->required();
+  run->add_option("config", configs,
+                  "pipeline TOML file; several run together, one thread each, joined by link nodes (udp_sink/udp_source)")
+      ->required();
   run->add_option("--set", sets, "override a parameter: node.param=value (repeatable)");
   run->add_flag("--stats", stats, "print per-node counts, drops and latency percentiles at the end");
   run->add_option("--trace", trace, "write a Chrome trace (JSON) of every node call to this file");
@@ -220,7 +234,7 @@ int run_cli(int argc, char** argv, const Setup& setup) {
   }
 
   Session session(setup);
-  if (*run) return cmd_run(session, config, sets, stats, trace);
+  if (*run) return cmd_run(session, configs, sets, stats, trace);
   if (*validate) return cmd_validate(session, config, sets);
   if (*plugins) return cmd_plugins(session);
   if (*describe) return cmd_describe(session, type, all, markdown, messages);

@@ -9,6 +9,7 @@
 #include "skyfix/core/config/config.h"
 #include "skyfix/core/graph/executor.h"
 #include "skyfix/sensors/io/csv.h"
+#include "skyfix/sensors/io/udp.h"
 #include "skyfix/test/kit/node_runner.h"
 #include "skyfix/test/kit/temp_dir.h"
 
@@ -375,6 +376,85 @@ TEST(Engine, TraceHasOneCompleteEventPerNodeCallAndClose) {
   EXPECT_EQ(events, calls + s.nodes.size()) << "every produce/process call, plus one close() per node";
   EXPECT_EQ(trace.rfind("{\"traceEvents\":[", 0), 0u);
   EXPECT_GT(node(s, "probe").p50_us, 0.0);
+}
+
+TEST(Engine, TwoGraphsJoinedByAUdpLinkOnLoopback) {
+  testing::ensure_plugins_loaded();
+  TempDir dir("link");
+  // A free port: bind to port 0, read it, release it.
+  int port = 0;
+  {
+    UdpSocket probe;
+    probe.bind("127.0.0.1", 0);
+    port = probe.port();
+  }
+  const std::string p = std::to_string(port);
+  Diagnostics d;
+  auto receiver_spec = parse_config(R"(
+[[node]]
+name = "link"
+type = "udp_source"
+port = )" + p + R"(
+message = "Scalar"
+idle_timeout_s = 20
+[[node]]
+name = "doubled"
+type = "probe"
+inputs = { trigger = "link.out" }
+[[node]]
+name = "out"
+type = "csv_sink"
+path = "received.csv"
+inputs = { in = "doubled" }
+)",
+                                    "receiver.toml", dir.path(), d);
+  auto sender_spec = parse_config(R"(
+[executor]
+type = "realtime"
+speed = 20
+[[node]]
+name = "src"
+type = "signal_source"
+rate_hz = 50
+duration_s = 2
+waveform = "ramp"
+[[node]]
+name = "link"
+type = "udp_sink"
+port = )" + p + R"(
+inputs = { in = "src" }
+)",
+                                  "sender.toml", dir.path(), d);
+  auto receiver = Graph::build(receiver_spec, NodeRegistry::global(), d);
+  auto sender = Graph::build(sender_spec, NodeRegistry::global(), d);
+  ASSERT_TRUE(receiver && sender) << d.str();
+  const auto results = run_graphs({receiver.get(), sender.get()});
+  const CsvTable t = CsvTable::read(dir / "received.csv");
+  ASSERT_EQ(t.rows(), 100u) << "every packet crossed the link; the sender's end-of-stream ended the receiver";
+  for (std::size_t r = 0; r < t.rows(); ++r) {
+    EXPECT_EQ(t.cell(r, 0), std::to_string(Timestamp(r) * 20000000)) << "sender's timestamps kept";
+    EXPECT_NEAR(*t.number(r, 2), ns_to_seconds(Timestamp(r) * 20000000), 1e-12) << "payload intact";
+  }
+}
+
+TEST(Engine, LinkOutputIsTypedByItsMessageParameter) {
+  testing::ensure_plugins_loaded();
+  Diagnostics d;
+  auto spec = parse_config(R"(
+[[node]]
+name = "link"
+type = "udp_source"
+message = "GnssFix"
+[[node]]
+name = "p"
+type = "probe"
+inputs = { trigger = "link.out" }
+)",
+                           "g.toml", ".", d);
+  EXPECT_EQ(Graph::build(spec, NodeRegistry::global(), d), nullptr);
+  EXPECT_NE(d.str().find("expects Scalar, but output 'out' of node 'link' (udp_source) produces GnssFix"),
+            std::string::npos)
+      << d.str();
 }
 
 }  // namespace skyfix

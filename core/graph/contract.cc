@@ -15,6 +15,7 @@ const char* to_string(InputPolicy p) {
 std::string PortSpec::type_str() const {
   if (type) return type->name;
   if (!same_as.empty()) return "same as input '" + same_as + "'";
+  if (!type_param.empty()) return "named by '" + type_param + "'";
   return "any";
 }
 

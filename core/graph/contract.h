@@ -29,6 +29,7 @@ struct PortSpec {
   std::string name;
   const MessageType* type = nullptr;  // nullptr: any message type
   std::string same_as;                // outputs only: carries the type connected to this input
+  std::string type_param;             // outputs only: carries the message type named by this string parameter
   InputPolicy policy = InputPolicy::kAny;
   bool optional = false;              // inputs only: may be left unconnected
   std::string doc;
@@ -68,17 +69,22 @@ class ContractBuilder {
   }
   template <class T>
   ContractBuilder& output(std::string name, std::string doc) {
-    c_.outputs.push_back({std::move(name), message_type<T>(), "", InputPolicy::kAny, false, std::move(doc)});
+    c_.outputs.push_back({std::move(name), message_type<T>(), "", "", InputPolicy::kAny, false, std::move(doc)});
     return *this;
   }
   ContractBuilder& output_same_as(std::string name, std::string input, std::string doc) {
-    c_.outputs.push_back({std::move(name), nullptr, std::move(input), InputPolicy::kAny, false, std::move(doc)});
+    c_.outputs.push_back({std::move(name), nullptr, std::move(input), "", InputPolicy::kAny, false, std::move(doc)});
+    return *this;
+  }
+  // An output whose message type is named by a string parameter (e.g. a link's `message`).
+  ContractBuilder& output_typed_by(std::string name, std::string param, std::string doc) {
+    c_.outputs.push_back({std::move(name), nullptr, "", std::move(param), InputPolicy::kAny, false, std::move(doc)});
     return *this;
   }
 
  private:
   ContractBuilder& add_input(std::string name, const MessageType* t, InputPolicy p, std::string doc, bool opt) {
-    c_.inputs.push_back({std::move(name), t, "", p, opt, std::move(doc)});
+    c_.inputs.push_back({std::move(name), t, "", "", p, opt, std::move(doc)});
     return *this;
   }
   NodeContract& c_;

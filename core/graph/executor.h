@@ -54,4 +54,10 @@ struct RunStats {
 // Throws skyfix::Error naming the node when a node fails.
 RunStats run_graph(const Graph& graph, const RunOptions& options = {});
 
+// Several graphs in one process, joined by link nodes (udp_sink -> udp_source): every graph
+// is configured and opened before any starts, then each runs on its own thread with its own
+// executor. When one fails, the others are stopped (cleanly) and the first error is thrown.
+// With a trace path, graph i > 0 writes "<stem>.<i><ext>".
+std::vector<RunStats> run_graphs(const std::vector<const Graph*>& graphs, const RunOptions& options = {});
+
 }  // namespace skyfix

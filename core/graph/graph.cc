@@ -71,6 +71,16 @@ struct Builder {
       for (std::size_t o = 0; o < c.outputs.size(); ++o) {
         if (c.outputs[o].type) {
           n.output_types[o] = c.outputs[o].type;
+        } else if (!c.outputs[o].type_param.empty()) {
+          const auto it = n.spec.params.find(c.outputs[o].type_param);
+          if (it != n.spec.params.end()) {
+            if (const auto* name = std::get_if<std::string>(&it->second.value)) n.output_types[o] = find_message_type(*name);
+          } else {
+            for (const auto& p : c.params)
+              if (p.name == c.outputs[o].type_param && p.default_value)
+                if (const auto* name = std::get_if<std::string>(&*p.default_value))
+                  n.output_types[o] = find_message_type(*name);
+          }
         } else if (!c.outputs[o].same_as.empty()) {
           const int in = c.input_index(c.outputs[o].same_as);
           if (in >= 0 && n.input_from[in].node >= 0) {

@@ -12,7 +12,7 @@ NodeContract contract(std::initializer_list<InputPolicy> policies) {
   NodeContract c;
   c.type = "t";
   int i = 0;
-  for (auto p : policies) c.inputs.push_back({"p" + std::to_string(i++), message_type<msg::Scalar>(), "", p, true, "x"});
+  for (auto p : policies) c.inputs.push_back({"p" + std::to_string(i++), message_type<msg::Scalar>(), "", "", p, true, "x"});
   return c;
 }
 Packet s(Timestamp t, double v) { return Packet::make(t, msg::Scalar{v}); }

@@ -17,6 +17,7 @@
 #include <exception>
 #include <thread>
 
+#include "skyfix/core/base/log.h"
 #include "skyfix/core/graph/runtime.h"
 
 namespace skyfix::detail {
@@ -55,7 +56,12 @@ RunStats run_realtime(Runtime& rt, const ExecutorOptions& opt) {
   auto push = [&](int c, int port, const Packet& p) {
     auto& in = nodes[c].inputs;
     if (!block)
-      while (in.queued(port) >= capacity) in.drop_oldest(port);
+      while (in.queued(port) >= capacity) {
+        in.drop_oldest(port);
+        if (in.counters(port).dropped_queue_full == 1)
+          SKYFIX_LOG_WARN("node '{}': input '{}' is full ({} packets): dropping the oldest (counted in --stats)",
+                          nodes[c].info->spec.name, nodes[c].info->contract().inputs[port].name, capacity);
+      }
     in.push(port, p);
     mark(c);
   };

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <fstream>
+#include <thread>
 
 #include "skyfix/core/base/log.h"
 
@@ -77,6 +78,14 @@ void Runtime::rethrow(const RtNode& n, const char* phase, const std::exception& 
               " [declared at " + n.info->spec.where.str() + "]");
 }
 
+void Runtime::drop(RtNode& n, const std::string& reason, std::uint64_t count, const std::string& detail) {
+  auto& c = n.drops[reason];
+  if (c == 0)
+    SKYFIX_LOG_WARN("node '{}': dropped a packet: {}{} (further drops of this kind are counted in --stats)",
+                    n.info->spec.name, reason, detail.empty() ? "" : " (" + detail + ")");
+  c += count;
+}
+
 void Runtime::open_all() {
   for (auto& n : nodes_) {
     try {
@@ -109,9 +118,8 @@ void Runtime::refill(RtNode& n) {
         throw Error("source '" + n.info->spec.name + "' (" + n.info->spec.type +
                     ") emitted packets of different timestamps in one produce() call; emit one timestamp per call");
       if (t < n.last_batch_ts) {
-        n.drops["source timestamp went backwards"] += pending.size();
-        SKYFIX_LOG_WARN("source '{}': timestamp {} ns is earlier than {} ns; dropped", n.info->spec.name, t,
-                        n.last_batch_ts);
+        drop(n, "source timestamp went backwards", pending.size(),
+             std::to_string(t) + " ns after " + std::to_string(n.last_batch_ts) + " ns");
         pending.clear();
       } else {
         n.lookahead.swap(pending);
@@ -207,11 +215,56 @@ std::string RunStats::table() const {
   return out;
 }
 
+namespace {
+RunStats execute(detail::Runtime& rt, const Graph& graph) {
+  if (graph.executor().type == "realtime") return detail::run_realtime(rt, graph.executor());
+  return detail::run_replay(rt);
+}
+}  // namespace
+
 RunStats run_graph(const Graph& graph, const RunOptions& options) {
   detail::Runtime rt(graph, options);
   rt.open_all();
-  if (graph.executor().type == "realtime") return detail::run_realtime(rt, graph.executor());
-  return detail::run_replay(rt);
+  return execute(rt, graph);
+}
+
+std::vector<RunStats> run_graphs(const std::vector<const Graph*>& graphs, const RunOptions& options) {
+  if (graphs.size() == 1) return {run_graph(*graphs[0], options)};
+  // One stop flag for the group: set by the caller's flag (polled) or by a failing graph.
+  std::atomic<bool> group_stop{false};
+  std::vector<std::unique_ptr<detail::Runtime>> runtimes;
+  for (std::size_t i = 0; i < graphs.size(); ++i) {
+    RunOptions o = options;
+    o.stop = &group_stop;
+    if (i > 0 && !o.trace_path.empty()) {
+      const std::filesystem::path p(o.trace_path);
+      o.trace_path = (p.parent_path() / (p.stem().string() + "." + std::to_string(i) + p.extension().string())).string();
+    }
+    runtimes.push_back(std::make_unique<detail::Runtime>(*graphs[i], o));
+  }
+  for (auto& rt : runtimes) rt->open_all();
+  std::vector<RunStats> results(graphs.size());
+  std::vector<std::exception_ptr> errors(graphs.size());
+  std::atomic<std::size_t> running{graphs.size()};
+  std::vector<std::thread> threads;
+  for (std::size_t i = 0; i < graphs.size(); ++i)
+    threads.emplace_back([&, i] {
+      try {
+        results[i] = execute(*runtimes[i], *graphs[i]);
+      } catch (...) {
+        errors[i] = std::current_exception();
+        group_stop = true;
+      }
+      --running;
+    });
+  while (running > 0) {
+    if (options.stop && options.stop->load()) group_stop = true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  for (auto& t : threads) t.join();
+  for (auto& e : errors)
+    if (e) std::rethrow_exception(e);
+  return results;
 }
 
 }  // namespace skyfix

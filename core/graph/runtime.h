@@ -67,6 +67,10 @@ class Runtime {
   template <class Push>
   void route(RtNode& n, Timestamp t, Push&& push);
 
+  // Counts a dropped packet; the first drop of each reason per node is logged as a warning.
+  // `detail` is logged with the first one only.
+  void drop(RtNode& n, const std::string& reason, std::uint64_t count = 1, const std::string& detail = "");
+
   // Raises n's output bound to b and tells its consumers; mark(c) for each consumer whose
   // input bound moved.
   template <class Mark>
@@ -98,15 +102,15 @@ void Runtime::route(RtNode& n, Timestamp t, Push&& push) {
   const auto& outputs = n.info->contract().outputs;
   for (auto& [port, p] : pending) {
     if (port >= outputs.size() || p.empty()) {
-      ++n.drops["empty packet or bad port"];
+      drop(n, "empty packet or bad port");
       continue;
     }
     if (t != kTimestampMin && p.timestamp() < t) {
-      ++n.drops["emitted before the input's timestamp on '" + outputs[port].name + "'"];
+      drop(n, "emitted before the input's timestamp on '" + outputs[port].name + "'");
       continue;
     }
     if (p.timestamp() <= n.last_out[port]) {
-      ++n.drops["non-increasing timestamp on '" + outputs[port].name + "'"];
+      drop(n, "non-increasing timestamp on '" + outputs[port].name + "'");
       continue;
     }
     const MessageType* want = n.info->output_types[port];

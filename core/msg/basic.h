@@ -31,6 +31,8 @@ struct MessageTraits<msg::Scalar> {
   }
   static void csv_header(std::vector<std::string>& c) { c.push_back("value"); }
   static void csv_row(const msg::Scalar& m, std::vector<std::string>& c) { push_cells(c, {m.value}); }
+  static void serialize(const msg::Scalar& m, WireWriter& w) { w.put(m.value); }
+  static msg::Scalar deserialize(WireReader& r) { return {r.get<double>()}; }
 };
 
 template <>
@@ -48,6 +50,16 @@ struct MessageTraits<msg::Vector> {
   static void csv_header(std::vector<std::string>&) {}
   static void csv_row(const msg::Vector& m, std::vector<std::string>& c) {
     for (double v : m.values) c.push_back(format_number(v));
+  }
+  static void serialize(const msg::Vector& m, WireWriter& w) {
+    w.put<std::uint32_t>(static_cast<std::uint32_t>(m.values.size()));
+    w.put_doubles(m.values.data(), m.values.size());
+  }
+  static msg::Vector deserialize(WireReader& r) {
+    msg::Vector m;
+    m.values.resize(r.get<std::uint32_t>());
+    r.get_doubles(m.values.data(), m.values.size());
+    return m;
   }
 };
 

@@ -25,4 +25,34 @@ void MessageTraits<msg::PoseEstimate>::csv_row(const msg::PoseEstimate& m, std::
   c.push_back(m.reason);
 }
 
+void MessageTraits<msg::PoseEstimate>::serialize(const msg::PoseEstimate& m, WireWriter& w) {
+  w.put<std::int32_t>(static_cast<std::int32_t>(m.status));
+  w.put_string(m.reason);
+  w.put_string(m.source);
+  w.put_string(m.image);
+  const double v[] = {m.lat_deg, m.lon_deg, m.alt_m, m.east_m, m.north_m, m.heading_deg, m.heading_var_deg2};
+  w.put_doubles(v, 7);
+  w.put<std::int32_t>(m.utm_zone);
+  w.put<std::uint8_t>(m.north_hemisphere ? 1 : 0);
+  w.put<std::int32_t>(m.inliers);
+  w.put_doubles(m.covariance_enu.data(), 9);
+}
+
+msg::PoseEstimate MessageTraits<msg::PoseEstimate>::deserialize(WireReader& r) {
+  msg::PoseEstimate m;
+  m.status = static_cast<msg::FixStatus>(r.get<std::int32_t>());
+  m.reason = r.get_string();
+  m.source = r.get_string();
+  m.image = r.get_string();
+  double v[7];
+  r.get_doubles(v, 7);
+  m.lat_deg = v[0], m.lon_deg = v[1], m.alt_m = v[2], m.east_m = v[3], m.north_m = v[4], m.heading_deg = v[5],
+  m.heading_var_deg2 = v[6];
+  m.utm_zone = r.get<std::int32_t>();
+  m.north_hemisphere = r.get<std::uint8_t>() != 0;
+  m.inliers = r.get<std::int32_t>();
+  r.get_doubles(m.covariance_enu.data(), 9);
+  return m;
+}
+
 }  // namespace skyfix

@@ -69,6 +69,8 @@ struct MessageTraits<msg::PoseEstimate> {
                        "inliers", "std_east_m", "std_north_m", "source", "reason"});
   }
   static void csv_row(const msg::PoseEstimate& m, std::vector<std::string>& c);
+  static void serialize(const msg::PoseEstimate& m, WireWriter& w);
+  static msg::PoseEstimate deserialize(WireReader& r);
 };
 
 template <>
@@ -98,6 +100,18 @@ struct MessageTraits<msg::Track3D> {
     push_cells(c, {m.position_m.x(), m.position_m.y(), m.position_m.z()});
     c.push_back(m.method);
   }
+  static void serialize(const msg::Track3D& m, WireWriter& w) {
+    w.put_doubles(m.position_m.data(), 3);
+    w.put_doubles(m.covariance.data(), 9);
+    w.put_string(m.method);
+  }
+  static msg::Track3D deserialize(WireReader& r) {
+    msg::Track3D m;
+    r.get_doubles(m.position_m.data(), 3);
+    r.get_doubles(m.covariance.data(), 9);
+    m.method = r.get_string();
+    return m;
+  }
 };
 
 template <>
@@ -119,6 +133,19 @@ struct MessageTraits<msg::AgentState> {
     c.push_back(m.agent_id);
     push_cells(c, {m.east_m, m.north_m, m.up_m, m.yaw_rad, m.speed_mps});
   }
+  static void serialize(const msg::AgentState& m, WireWriter& w) {
+    w.put_string(m.agent_id);
+    const double v[] = {m.east_m, m.north_m, m.up_m, m.yaw_rad, m.speed_mps};
+    w.put_doubles(v, 5);
+  }
+  static msg::AgentState deserialize(WireReader& r) {
+    msg::AgentState m;
+    m.agent_id = r.get_string();
+    double v[5];
+    r.get_doubles(v, 5);
+    m.east_m = v[0], m.north_m = v[1], m.up_m = v[2], m.yaw_rad = v[3], m.speed_mps = v[4];
+    return m;
+  }
 };
 
 template <>
@@ -130,6 +157,17 @@ struct MessageTraits<msg::Setpoint> {
   }
   static void csv_row(const msg::Setpoint& m, std::vector<std::string>& c) {
     push_cells(c, {m.east_m, m.north_m, m.up_m, m.yaw_rad, m.speed_mps});
+  }
+  static void serialize(const msg::Setpoint& m, WireWriter& w) {
+    const double v[] = {m.east_m, m.north_m, m.up_m, m.yaw_rad, m.speed_mps};
+    w.put_doubles(v, 5);
+  }
+  static msg::Setpoint deserialize(WireReader& r) {
+    msg::Setpoint m;
+    double v[5];
+    r.get_doubles(v, 5);
+    m.east_m = v[0], m.north_m = v[1], m.up_m = v[2], m.yaw_rad = v[3], m.speed_mps = v[4];
+    return m;
   }
 };
 

@@ -11,6 +11,9 @@
 //     // optional: makes csv_sink (and other tabular sinks) able to write it
 //     static void csv_header(std::vector<std::string>& columns);
 //     static void csv_row(const Scalar& m, std::vector<std::string>& cells);
+//     // optional: makes links between graphs (udp_sink/udp_source) able to carry it (wire.h)
+//     static void serialize(const Scalar& m, WireWriter& w);
+//     static Scalar deserialize(WireReader& r);
 //   };
 //
 // Types are identified by name through one registry in skyfix_core, so a type seen from the
@@ -25,6 +28,7 @@
 #include <vector>
 
 #include "skyfix/core/base/time.h"
+#include "skyfix/core/msg/wire.h"
 
 namespace skyfix {
 
@@ -36,6 +40,9 @@ struct MessageType {
   // Column names and cells for tabular output; null when the type has no tabular form.
   void (*csv_header)(std::vector<std::string>& columns) = nullptr;
   void (*csv_row)(const void* message, std::vector<std::string>& cells) = nullptr;
+  // Binary form for links between graphs (see wire.h); null when the type has none.
+  void (*serialize)(const void* message, std::string& out) = nullptr;
+  std::shared_ptr<const void> (*deserialize)(const char* data, std::size_t size) = nullptr;
 };
 
 // Returns the registered type with proto's name, registering proto first if it is new.
@@ -60,6 +67,12 @@ struct HasCsv<T, std::void_t<decltype(MessageTraits<T>::csv_row(std::declval<con
                                                                 std::declval<std::vector<std::string>&>()))>>
     : std::true_type {};
 
+template <class T, class = void>
+struct HasWire : std::false_type {};
+template <class T>
+struct HasWire<T, std::void_t<decltype(MessageTraits<T>::deserialize(std::declval<WireReader&>()))>>
+    : std::true_type {};
+
 template <class T>
 MessageType make_message_type() {
   MessageType m;
@@ -75,6 +88,16 @@ MessageType make_message_type() {
     m.csv_header = &MessageTraits<T>::csv_header;
     m.csv_row = [](const void* msg, std::vector<std::string>& cells) {
       MessageTraits<T>::csv_row(*static_cast<const T*>(msg), cells);
+    };
+  }
+  if constexpr (HasWire<T>::value) {
+    m.serialize = [](const void* msg, std::string& out) {
+      WireWriter w(out);
+      MessageTraits<T>::serialize(*static_cast<const T*>(msg), w);
+    };
+    m.deserialize = [](const char* data, std::size_t size) -> std::shared_ptr<const void> {
+      WireReader r(data, size);
+      return std::make_shared<const T>(MessageTraits<T>::deserialize(r));
     };
   }
   return m;

@@ -54,6 +54,16 @@ struct MessageTraits<msg::ImuSample> {
     push_cells(c, {m.gyro_radps.x(), m.gyro_radps.y(), m.gyro_radps.z(), m.accel_mps2.x(), m.accel_mps2.y(),
                    m.accel_mps2.z()});
   }
+  static void serialize(const msg::ImuSample& m, WireWriter& w) {
+    w.put_doubles(m.gyro_radps.data(), 3);
+    w.put_doubles(m.accel_mps2.data(), 3);
+  }
+  static msg::ImuSample deserialize(WireReader& r) {
+    msg::ImuSample m;
+    r.get_doubles(m.gyro_radps.data(), 3);
+    r.get_doubles(m.accel_mps2.data(), 3);
+    return m;
+  }
 };
 
 template <>
@@ -66,6 +76,16 @@ struct MessageTraits<msg::BaroSample> {
   static void csv_header(std::vector<std::string>& c) { c.insert(c.end(), {"altitude_m", "pressure_pa"}); }
   static void csv_row(const msg::BaroSample& m, std::vector<std::string>& c) {
     push_cells(c, {m.altitude_m, m.pressure_pa});
+  }
+  static void serialize(const msg::BaroSample& m, WireWriter& w) {
+    w.put(m.altitude_m);
+    w.put(m.pressure_pa);
+  }
+  static msg::BaroSample deserialize(WireReader& r) {
+    msg::BaroSample m;
+    m.altitude_m = r.get<double>();
+    m.pressure_pa = r.get<double>();
+    return m;
   }
 };
 
@@ -87,6 +107,21 @@ struct MessageTraits<msg::GnssFix> {
   static void csv_row(const msg::GnssFix& m, std::vector<std::string>& c) {
     push_cells(c, {m.lat_deg, m.lon_deg, m.alt_m, m.h_std_m, m.v_std_m, double(m.fix_type), double(m.num_sats)});
   }
+  static void serialize(const msg::GnssFix& m, WireWriter& w) {
+    const double v[] = {m.lat_deg, m.lon_deg, m.alt_m, m.h_std_m, m.v_std_m};
+    w.put_doubles(v, 5);
+    w.put<std::int32_t>(m.fix_type);
+    w.put<std::int32_t>(m.num_sats);
+  }
+  static msg::GnssFix deserialize(WireReader& r) {
+    msg::GnssFix m;
+    double v[5];
+    r.get_doubles(v, 5);
+    m.lat_deg = v[0], m.lon_deg = v[1], m.alt_m = v[2], m.h_std_m = v[3], m.v_std_m = v[4];
+    m.fix_type = r.get<std::int32_t>();
+    m.num_sats = r.get<std::int32_t>();
+    return m;
+  }
 };
 
 template <>
@@ -100,6 +135,12 @@ struct MessageTraits<msg::Attitude> {
   static void csv_row(const msg::Attitude& m, std::vector<std::string>& c) {
     const auto& q = m.q_world_body;
     push_cells(c, {q.w(), q.x(), q.y(), q.z()});
+  }
+  static void serialize(const msg::Attitude& m, WireWriter& w) { w.put_doubles(m.q_world_body.coeffs().data(), 4); }
+  static msg::Attitude deserialize(WireReader& r) {
+    msg::Attitude m;
+    r.get_doubles(m.q_world_body.coeffs().data(), 4);
+    return m;
   }
 };
 

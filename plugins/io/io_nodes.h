@@ -13,5 +13,7 @@ NodeType null_sink_type();
 NodeType passthrough_type();
 NodeType tee_type();
 NodeType resample_type();
+NodeType udp_sink_type();
+NodeType udp_source_type();
 
 }  // namespace skyfix::io

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cctype>
 #include <set>
 
@@ -24,6 +25,12 @@ void ExpectWellFormedContract(const NodeRegistry::Entry& entry) {
   for (const auto& p : c.outputs)
     if (!p.same_as.empty()) {
       EXPECT_GE(c.input_index(p.same_as), 0) << "output '" << p.name << "' same as unknown input";
+    }
+  for (const auto& p : c.outputs)
+    if (!p.type_param.empty()) {
+      const auto it = std::find_if(c.params.begin(), c.params.end(), [&](const ParamSpec& s) { return s.name == p.type_param; });
+      EXPECT_TRUE(it != c.params.end() && it->type == ParamType::kString)
+          << "output '" << p.name << "' is typed by '" << p.type_param << "', which is not a string parameter";
     }
   std::set<std::string> params;
   for (const auto& p : c.params) {

@@ -91,7 +91,7 @@ const RunStats& NodeRunner::run(const RunOptions& options) {
     t.contract.type = "_feed_" + std::to_string(k++);
     const int in = tc.input_index(port);
     const MessageType* type = !packets.empty() ? packets.front().type() : (in >= 0 ? tc.inputs[in].type : nullptr);
-    t.contract.outputs.push_back({"out", type, "", InputPolicy::kAny, false, "canned packets"});
+    t.contract.outputs.push_back({"out", type, "", "", InputPolicy::kAny, false, "canned packets"});
     t.create = [packets = packets](const ParamMap&, const NodeContext&) -> std::unique_ptr<Node> {
       return std::make_unique<FeedSource>(packets);
     };
@@ -105,7 +105,7 @@ const RunStats& NodeRunner::run(const RunOptions& options) {
     outputs_[out.name] = sink;
     NodeType t;
     t.contract.type = "_collect_" + out.name;
-    t.contract.inputs.push_back({"in", nullptr, "", InputPolicy::kAny, false, "collected"});
+    t.contract.inputs.push_back({"in", nullptr, "", "", InputPolicy::kAny, false, "collected"});
     t.create = [sink](const ParamMap&, const NodeContext&) -> std::unique_ptr<Node> {
       return std::make_unique<Collector>(sink);
     };
