@@ -1,0 +1,106 @@
+#include "skyfix/sensors/io/photo_metadata.h"
+
+#include <exiv2/exiv2.hpp>
+
+#include <mutex>
+
+#include "skyfix/core/base/diagnostics.h"
+#include "skyfix/sensors/io/image_folder.h"
+
+namespace skyfix {
+namespace {
+
+void register_vendor_namespaces() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    Exiv2::XmpParser::initialize();
+    Exiv2::XmpProperties::registerNs("http://www.dji.com/drone-dji/1.0/", "drone-dji");
+    Exiv2::XmpProperties::registerNs("http://ns.sensefly.com/sensefly/1.0/", "sensefly");
+  });
+}
+
+std::optional<double> exif_number(const Exiv2::ExifData& d, const char* key) {
+  auto it = d.findKey(Exiv2::ExifKey(key));
+  if (it == d.end() || it->count() == 0) return std::nullopt;
+  return static_cast<double>(it->toFloat(0));
+}
+
+// EXIF GPS degrees/minutes/seconds rationals with an N/S or E/W reference.
+std::optional<double> gps_degrees(const Exiv2::ExifData& d, const char* key, const char* ref_key, char negative) {
+  auto it = d.findKey(Exiv2::ExifKey(key));
+  if (it == d.end() || it->count() < 3) return std::nullopt;
+  const double v = it->toFloat(0) + it->toFloat(1) / 60.0 + it->toFloat(2) / 3600.0;
+  auto ref = d.findKey(Exiv2::ExifKey(ref_key));
+  return (ref != d.end() && !ref->toString().empty() && ref->toString()[0] == negative) ? -v : v;
+}
+
+std::optional<double> xmp_number(const Exiv2::XmpData& x, const char* key) {
+  auto it = x.findKey(Exiv2::XmpKey(key));
+  if (it == x.end()) return std::nullopt;
+  try {
+    return std::stod(it->toString());
+  } catch (...) {
+    return std::nullopt;
+  }
+}
+
+std::string exif_string(const Exiv2::ExifData& d, const char* key) {
+  auto it = d.findKey(Exiv2::ExifKey(key));
+  return it == d.end() ? std::string() : it->toString();
+}
+
+}  // namespace
+
+PhotoMetadata read_photo_metadata(const std::filesystem::path& file) {
+  register_vendor_namespaces();
+  PhotoMetadata m;
+  try {
+    auto image = Exiv2::ImageFactory::open(file.string());
+    image->readMetadata();
+    const Exiv2::ExifData& e = image->exifData();
+    const Exiv2::XmpData& x = image->xmpData();
+
+    std::string dt = exif_string(e, "Exif.Photo.DateTimeOriginal");
+    if (dt.empty()) dt = exif_string(e, "Exif.Image.DateTime");
+    if (!dt.empty()) m.capture_time = parse_exif_datetime(dt, exif_string(e, "Exif.Photo.SubSecTimeOriginal"));
+
+    m.lat_deg = gps_degrees(e, "Exif.GPSInfo.GPSLatitude", "Exif.GPSInfo.GPSLatitudeRef", 'S');
+    m.lon_deg = gps_degrees(e, "Exif.GPSInfo.GPSLongitude", "Exif.GPSInfo.GPSLongitudeRef", 'W');
+    if (auto alt = exif_number(e, "Exif.GPSInfo.GPSAltitude")) {
+      auto ref = exif_number(e, "Exif.GPSInfo.GPSAltitudeRef");
+      m.alt_m = (ref && *ref == 1) ? -*alt : *alt;
+    }
+    m.exposure_s = exif_number(e, "Exif.Photo.ExposureTime");
+    m.make = exif_string(e, "Exif.Image.Make");
+    m.model = exif_string(e, "Exif.Image.Model");
+    m.optics.focal_mm = exif_number(e, "Exif.Photo.FocalLength");
+    m.optics.focal_35mm = exif_number(e, "Exif.Photo.FocalLengthIn35mmFilm");
+    m.optics.focal_plane_x_res = exif_number(e, "Exif.Photo.FocalPlaneXResolution");
+    if (auto u = exif_number(e, "Exif.Photo.FocalPlaneResolutionUnit")) m.optics.focal_plane_unit = static_cast<int>(*u);
+    if (auto w = exif_number(e, "Exif.Photo.PixelXDimension")) m.optics.native_width = static_cast<int>(*w);
+    if (auto h = exif_number(e, "Exif.Photo.PixelYDimension")) m.optics.native_height = static_cast<int>(*h);
+
+    // DJI
+    m.relative_alt_m = xmp_number(x, "Xmp.drone-dji.RelativeAltitude");
+    m.gimbal_yaw_deg = xmp_number(x, "Xmp.drone-dji.GimbalYawDegree");
+    m.gimbal_pitch_deg = xmp_number(x, "Xmp.drone-dji.GimbalPitchDegree");
+    m.gimbal_roll_deg = xmp_number(x, "Xmp.drone-dji.GimbalRollDegree");
+    m.flight_yaw_deg = xmp_number(x, "Xmp.drone-dji.FlightYawDegree");
+    m.flight_pitch_deg = xmp_number(x, "Xmp.drone-dji.FlightPitchDegree");
+    m.flight_roll_deg = xmp_number(x, "Xmp.drone-dji.FlightRollDegree");
+    // senseFly: the camera is fixed to the airframe, so flight angles are the camera's.
+    if (auto h = xmp_number(x, "Xmp.sensefly.Height")) m.relative_alt_m = h;
+    if (auto v = xmp_number(x, "Xmp.sensefly.Heading")) m.flight_yaw_deg = v;
+    if (auto v = xmp_number(x, "Xmp.sensefly.PitchAngle")) m.flight_pitch_deg = v;
+    if (auto v = xmp_number(x, "Xmp.sensefly.RollAngle")) m.flight_roll_deg = v;
+    if (auto v = xmp_number(x, "Xmp.sensefly.GroundSpeed")) m.ground_speed_mps = v;
+    if (!m.lat_deg) m.lat_deg = xmp_number(x, "Xmp.sensefly.Latitude");
+    if (!m.lon_deg) m.lon_deg = xmp_number(x, "Xmp.sensefly.Longitude");
+    if (!m.alt_m) m.alt_m = xmp_number(x, "Xmp.sensefly.AltitudeWGS84");
+  } catch (const Exiv2::AnyError& err) {
+    throw Error("cannot read metadata of '" + file.string() + "': " + err.what());
+  }
+  return m;
+}
+
+}  // namespace skyfix

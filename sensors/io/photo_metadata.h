@@ -1,0 +1,38 @@
+// Photo metadata: what a drone photo's EXIF and XMP say about where and how it was taken.
+//
+//   PhotoMetadata m = read_photo_metadata("DJI_0020.JPG");
+//   if (m.lat_deg) ... *m.lat_deg, *m.gimbal_pitch_deg ...
+//
+// Read through exiv2. Vendor XMP understood:
+//   DJI (drone-dji):   RelativeAltitude, AbsoluteAltitude, Gimbal{Yaw,Pitch,Roll}Degree,
+//                      Flight{Yaw,Pitch,Roll}Degree
+//   senseFly:          Height, AltitudeWGS84, AltitudeAMSL, Heading, PitchAngle, RollAngle,
+//                      Latitude, Longitude, GroundSpeed
+// Angles are degrees as the vendor writes them; yaw/heading is a compass heading.
+#pragma once
+
+#include <filesystem>
+#include <optional>
+#include <string>
+
+#include "skyfix/core/base/time.h"
+#include "skyfix/sensors/camera/camera_model.h"
+
+namespace skyfix {
+
+struct PhotoMetadata {
+  std::optional<Timestamp> capture_time;  // DateTimeOriginal + SubSec, camera clock read as UTC
+  std::optional<double> lat_deg, lon_deg, alt_m;  // EXIF GPS (alt above the reference in GPSAltitudeRef)
+  std::optional<double> relative_alt_m;           // above take-off (DJI RelativeAltitude, senseFly Height)
+  std::optional<double> gimbal_yaw_deg, gimbal_pitch_deg, gimbal_roll_deg;
+  std::optional<double> flight_yaw_deg, flight_pitch_deg, flight_roll_deg;
+  std::optional<double> ground_speed_mps;
+  std::optional<double> exposure_s;
+  std::string make, model;
+  ExifOptics optics;
+};
+
+// Throws Error when the file cannot be read; missing tags are left empty.
+PhotoMetadata read_photo_metadata(const std::filesystem::path& file);
+
+}  // namespace skyfix
