@@ -10,7 +10,7 @@ skyfix_add_module(core
     graph/contract.cc graph/describe.cc graph/node.cc graph/registry.cc graph/graph.cc graph/input_state.cc
     graph/runtime.cc graph/replay_executor.cc graph/realtime_executor.cc
     plugin/plugin_loader.cc
-    geo/geodesy.cc
+    geo/geodesy.cc geo/frames.cc
   PUBLIC_LIBS Eigen3::Eigen opencv_core spdlog::spdlog fmt::fmt Threads::Threads
   PRIVATE_LIBS tomlplusplus::tomlplusplus ${CMAKE_DL_LIBS} ${GEOGRAPHICLIB_LIBRARY})
 target_include_directories(skyfix_core PUBLIC $<BUILD_INTERFACE:${CMAKE_BINARY_DIR}/generated>)
@@ -21,7 +21,7 @@ set_source_files_properties(plugin/plugin_loader.cc PROPERTIES COMPILE_DEFINITIO
 if(SKYFIX_BUILD_TESTS)
   skyfix_add_test(core_test
     SOURCES base/strings_test.cc params/params_test.cc config/config_test.cc graph/input_state_test.cc
-            graph/graph_test.cc geo/geodesy_test.cc
+            graph/graph_test.cc geo/geodesy_test.cc geo/frames_test.cc
     LIBS skyfix::core
     LABELS unit)
 endif()

@@ -9,7 +9,9 @@
 #include "skyfix/core/msg/sensors.h"
 #include "skyfix/sensors/io/csv.h"
 #include "skyfix/sensors/io/image_folder.h"
+#include "skyfix/core/geo/frames.h"
 #include "skyfix/test/kit/contracts.h"
+#include "skyfix/test/kit/data.h"
 #include "skyfix/test/kit/node_runner.h"
 #include "skyfix/test/kit/temp_dir.h"
 
@@ -193,6 +195,49 @@ TEST(IoPlugins, NaturalSortAndExifDateParsing) {
   EXPECT_TRUE(natural_less("a", "b"));
   EXPECT_EQ(parse_exif_datetime("1970:01:01 00:00:01").value(), 1000000000LL);
   EXPECT_FALSE(parse_exif_datetime("not a date").has_value());
+}
+
+TEST(IoPlugins, ImageFolderEmitsPhotoMetadataOfRealDjiPhotos) {
+  SKYFIX_REQUIRE_DATA(data, "brighton-beach");
+  NodeRunner r("type = \"image_folder\"\npath = \"" + (data / "images").string() + "\"\ntimestamps = \"exif\"");
+  r.run();
+  ASSERT_EQ(r.outputs("image").size(), 18u);
+  ASSERT_EQ(r.outputs("gnss").size(), 18u);
+  ASSERT_EQ(r.outputs("height").size(), 18u);
+  ASSERT_EQ(r.outputs("attitude").size(), 18u);
+  const CsvTable t = CsvTable::read(data / "exif_xmp.csv");
+  // DJI_0018.JPG is the first frame in time; find its row.
+  std::size_t row = 0;
+  while (t.cell(row, t.require_column("FileName")) != "DJI_0018.JPG") ++row;
+  EXPECT_EQ(r.outputs("image")[0].get<msg::Image>().source, "DJI_0018.JPG");
+  EXPECT_NEAR(r.outputs("gnss")[0].get<msg::GnssFix>().lat_deg, *t.number(row, t.require_column("GPSLatitude")), 1e-9);
+  EXPECT_NEAR(r.outputs("height")[0].get<msg::BaroSample>().altitude_m, *t.number(row, t.require_column("RelativeAltitude")),
+              1e-9);
+  // Gimbal pitch -89.9: the camera (gimbal x axis) looks straight down.
+  const auto& q = r.outputs("attitude")[0].get<msg::Attitude>().q_world_body;
+  EXPECT_LT((q * Eigen::Vector3d::UnitX()).z(), -0.999);
+  EXPECT_NEAR(geo::ypr_deg_from_attitude(q).x(), *t.number(row, t.require_column("GimbalYawDegree")), 0.5);
+  EXPECT_EQ(r.outputs("gnss")[0].timestamp(), r.outputs("image")[0].timestamp());
+}
+
+TEST(IoPlugins, ULogSourceEmitsEveryTopicInTimeOrder) {
+  SKYFIX_REQUIRE_DATA(data, "px4-ulog");
+  NodeRunner r("type = \"ulog\"\npath = \"" + (data / "sample_log_small.ulg").string() + "\"");
+  r.run();
+  // Counts from the data set README.
+  EXPECT_EQ(r.outputs("imu").size(), 1298u);
+  EXPECT_EQ(r.outputs("attitude").size(), 1298u);
+  EXPECT_EQ(r.outputs("gnss").size(), 32u);
+  EXPECT_EQ(r.outputs("baro").size(), 120u);
+  EXPECT_NEAR(r.outputs("gnss").back().get<msg::GnssFix>().lat_deg, 63.41705, 5e-6);
+  // At rest: the accelerometer feels gravity straight up the body's -z (FRD), ~1 g.
+  const auto& imu = r.outputs("imu")[0].get<msg::ImuSample>();
+  EXPECT_NEAR(imu.accel_mps2.norm(), 9.81, 0.3);
+  EXPECT_LT(imu.accel_mps2.z(), -9.0);
+  // Near level: body z points down in ENU.
+  const auto& q = r.outputs("attitude")[0].get<msg::Attitude>().q_world_body;
+  EXPECT_LT((q * Eigen::Vector3d::UnitZ()).z(), -0.98);
+  EXPECT_EQ(r.node_stats().drops.size(), 0u) << "timestamps strictly increase on every output";
 }
 
 }  // namespace skyfix

@@ -5,10 +5,13 @@
 #include <map>
 
 #include "skyfix/core/base/log.h"
+#include "skyfix/core/geo/frames.h"
 #include "skyfix/core/msg/image.h"
+#include "skyfix/core/msg/sensors.h"
 #include "skyfix/plugins/io/io_nodes.h"
 #include "skyfix/sensors/io/csv.h"
 #include "skyfix/sensors/io/image_folder.h"
+#include "skyfix/sensors/io/photo_metadata.h"
 
 namespace skyfix::io {
 namespace {
@@ -28,6 +31,8 @@ class ImageFolder final : public Node {
     bool grayscale = false;
     int max_frames = 0;
     double exposure_s = 0;
+    bool metadata = true;
+    std::string attitude_from = "gimbal";
 
     static void declare(Schema<Options>& s) {
       s.param("path", &Options::path).required().doc("directory holding the images");
@@ -46,7 +51,17 @@ class ImageFolder final : public Node {
       s.param("camera_id", &Options::camera_id).doc("camera id stamped on every frame (matches the rig file)");
       s.param("grayscale", &Options::grayscale).doc("decode as 8-bit gray instead of BGR");
       s.param("max_frames", &Options::max_frames).min(0).doc("stop after this many frames (0: all)");
-      s.param("exposure_s", &Options::exposure_s).min(0).unit("s").doc("exposure time stamped on frames (0: unknown)");
+      s.param("exposure_s", &Options::exposure_s)
+          .min(0)
+          .unit("s")
+          .doc("exposure time stamped on frames (0: EXIF ExposureTime when present, else unknown)");
+      s.param("metadata", &Options::metadata)
+          .doc("read each photo's EXIF/XMP for the gnss, attitude and height outputs");
+      s.param("attitude_from", &Options::attitude_from)
+          .choices({"gimbal", "flight"})
+          .doc("attitude output from the gimbal angles (DJI: the gimbal head's frame, the camera looking along "
+               "its x axis) or the airframe angles (senseFly: a fixed camera, looking along the airframe's z axis); "
+               "falls back to the other when absent");
     }
     void validate(std::vector<std::string>& problems) const {
       if (timestamps == "csv" && timestamps_csv.empty())
@@ -56,7 +71,10 @@ class ImageFolder final : public Node {
   static constexpr const char* kType = "image_folder";
   static void declare(ContractBuilder& c) {
     c.doc("reads the images of a folder, in natural file-name order, as a camera stream")
-        .output<msg::Image>("image", "one frame per file, timestamped by `timestamps`");
+        .output<msg::Image>("image", "one frame per file, timestamped by `timestamps`")
+        .output<msg::GnssFix>("gnss", "the photo's EXIF GPS position, at the frame's timestamp")
+        .output<msg::Attitude>("attitude", "gimbal or airframe attitude from XMP (see attitude_from), as q_world_body")
+        .output<msg::BaroSample>("height", "height above take-off from XMP (DJI RelativeAltitude, senseFly Height)");
   }
 
   ImageFolder(const Options& o, const NodeContext& ctx) : o_(o), name_(ctx.name) {}
@@ -113,6 +131,7 @@ class ImageFolder final : public Node {
       img.camera_id = o_.camera_id;
       img.exposure_s = o_.exposure_s;
       img.source = f.file.filename().string();
+      if (o_.metadata) emit_metadata(f, img, out);
       out.emit("image", f.t, std::move(img));
       return next_ < frames_.size();
     }
@@ -124,6 +143,31 @@ class ImageFolder final : public Node {
     std::filesystem::path file;
     Timestamp t;
   };
+  void emit_metadata(const Frame& f, msg::Image& img, Outputs& out) const {
+    PhotoMetadata m;
+    try {
+      m = read_photo_metadata(f.file);
+    } catch (const Error&) {
+      return;  // formats without EXIF (PNG, BMP): no metadata, not an error
+    }
+    if (img.exposure_s == 0 && m.exposure_s) img.exposure_s = *m.exposure_s;
+    if (m.lat_deg && m.lon_deg) {
+      msg::GnssFix g;
+      g.lat_deg = *m.lat_deg;
+      g.lon_deg = *m.lon_deg;
+      g.alt_m = m.alt_m.value_or(0);
+      out.emit("gnss", f.t, g);
+    }
+    const bool gimbal = m.gimbal_yaw_deg && m.gimbal_pitch_deg;
+    const bool flight = m.flight_yaw_deg && m.flight_pitch_deg;
+    if (gimbal && (o_.attitude_from == "gimbal" || !flight))
+      out.emit("attitude", f.t,
+               msg::Attitude{geo::attitude_from_ypr_deg(*m.gimbal_yaw_deg, *m.gimbal_pitch_deg, m.gimbal_roll_deg.value_or(0))});
+    else if (flight)
+      out.emit("attitude", f.t,
+               msg::Attitude{geo::attitude_from_ypr_deg(*m.flight_yaw_deg, *m.flight_pitch_deg, m.flight_roll_deg.value_or(0))});
+    if (m.relative_alt_m) out.emit("height", f.t, msg::BaroSample{*m.relative_alt_m, 0});
+  }
   std::string join_ext() const {
     std::string s;
     for (const auto& e : o_.extensions) s += (s.empty() ? "" : " ") + e;

@@ -15,5 +15,6 @@ NodeType tee_type();
 NodeType resample_type();
 NodeType udp_sink_type();
 NodeType udp_source_type();
+NodeType ulog_source_type();
 
 }  // namespace skyfix::io
