@@ -1,7 +1,7 @@
 # skyfix — the two commands: `make demo` and `make test`. Every target installs what is
 # missing (scripts/install-deps.sh), configures, builds and runs.
 #
-#   make demo                  run the default pipeline on built-in synthetic data
+#   make demo                  simulate the default world and flight, run a pipeline over them
 #   make test                  build everything and run every test (what CI runs)
 #   make test-asan             the unit, engine and plugin tests under ASan+UBSan (build-asan/)
 #   make bench                 micro benchmarks; figures go to docs/results.md by hand
@@ -39,6 +39,7 @@ test-asan: deps
 	  ctest --output-on-failure -j $(JOBS) -L 'unit|engine|plugins|cli' --timeout 900
 
 demo: build
+	$(BUILD)/bin/skyfix simulate configs/sim/default.toml
 	$(BUILD)/bin/skyfix run configs/demo.toml --stats
 
 bench: build

@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 
 #include <atomic>
+#include <chrono>
 #include <csignal>
 #include <cstdio>
 #include <fstream>
@@ -16,6 +17,7 @@
 #include "skyfix/core/graph/executor.h"
 #include "skyfix/core/graph/graph.h"
 #include "skyfix/core/plugin/plugin_loader.h"
+#include "skyfix/sensors/sim/simulator.h"
 
 namespace skyfix::cli {
 namespace {
@@ -147,6 +149,12 @@ int cmd_describe(Session& s, const std::string& type, bool all, bool markdown, b
     std::cerr << "skyfix describe: name a node type (or `executor`), or pass --all; `skyfix plugins` lists them\n";
     return kInvalid;
   }
+  if (type == "simulate") {
+    for (const auto& [section, specs] : sim::simulation_schema())
+      std::cout << (markdown ? "#### `[" + section + "]`\n\n" + params_markdown(specs) + "\n"
+                             : "[" + section + "]\n" + params_text(specs) + "\n");
+    return kOk;
+  }
   if (type == "executor") {
     std::cout << (markdown ? params_markdown(Schema<ExecutorOptions>::get().specs())
                            : "executor ([executor] table)\n\nParameters:\n" +
@@ -160,6 +168,50 @@ int cmd_describe(Session& s, const std::string& type, bool all, bool markdown, b
   }
   std::cout << (markdown ? describe_markdown(e->type.contract, e->library) : describe_text(e->type.contract, e->library));
   return kOk;
+}
+
+// Progress on stderr: a rewritten line on a terminal, a line per 10% otherwise.
+class Progress {
+ public:
+  Progress(std::string what, bool quiet) : what_(std::move(what)), quiet_(quiet), tty_(isatty(STDERR_FILENO)) {}
+  void operator()(int done, int total) {
+    if (quiet_ || total <= 0) return;
+    const int pct = static_cast<int>(100.0 * done / total);
+    if (tty_) {
+      std::cerr << fmt::format("\r{}: {:3d}% ({}/{})", what_, pct, done, total) << (done == total ? "\n" : "")
+                << std::flush;
+    } else if (pct / 10 != last_ / 10 || done == total) {
+      std::cerr << fmt::format("{}: {}% ({}/{})\n", what_, pct, done, total);
+    }
+    last_ = pct;
+  }
+
+ private:
+  std::string what_;
+  bool quiet_, tty_;
+  int last_ = -1;
+};
+
+int cmd_simulate(const std::string& config, const std::vector<std::string>& sets, bool quiet) {
+  Diagnostics d;
+  sim::SimulationOptions o = sim::load_simulation(config, sets, d);
+  print(d);
+  if (d.has_errors()) return kInvalid;
+  try {
+    Progress progress("simulate: frames", quiet);
+    const auto t0 = std::chrono::steady_clock::now();
+    const sim::SimulationSummary s = sim::simulate(o, std::ref(progress));
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (!quiet)
+      std::cerr << fmt::format("simulate: wrote {} ({} frames, {} IMU samples, {} GNSS fixes, {:.0f} s of flight, "
+                               "{:.0f} m) in {:.1f} s\n",
+                               s.dataset.string(), s.frames, s.imu_samples, s.gnss_fixes, s.duration_s, s.distance_m,
+                               wall);
+    return kOk;
+  } catch (const std::exception& e) {
+    std::cerr << "skyfix simulate: error: " << e.what() << "\n";
+    return kRunFailed;
+  }
 }
 
 int cmd_graph(Session& s, const std::string& config, const std::vector<std::string>& sets, const std::string& out) {
@@ -210,7 +262,7 @@ int run_cli(int argc, char** argv, const Setup& setup) {
   auto* plugins = app.add_subcommand("plugins", "list node types: name, library, one-line doc");
 
   auto* describe = app.add_subcommand("describe", "show a node type's ports and parameters (as gst-inspect)");
-  describe->add_option("type", type, "node type, or `executor`");
+  describe->add_option("type", type, "node type, or `executor`, or `simulate`");
   describe->add_flag("--all", all, "every node type");
   describe->add_flag("--markdown", markdown, "Markdown (docs/plugins.md is `describe --all --markdown`)");
   describe->add_flag("--messages", messages, "list message types instead");
@@ -220,7 +272,13 @@ int run_cli(int argc, char** argv, const Setup& setup) {
   graph->add_option("--set", sets, "override a parameter: node.param=value (repeatable)");
   graph->add_option("-o,--output", out, "write to this file instead of stdout");
 
-  for (auto* sub : {run, validate, plugins, describe, graph}) sub->fallthrough();
+  bool quiet = false;
+  auto* simulate = app.add_subcommand("simulate", "simulate a flight over a world and write a dataset folder");
+  simulate->add_option("config", config, "simulation TOML file (see `skyfix describe simulate`)")->required();
+  simulate->add_option("--set", sets, "override a setting: section.key=value (repeatable)");
+  simulate->add_flag("-q,--quiet", quiet, "no progress or summary");
+
+  for (auto* sub : {run, validate, plugins, describe, graph, simulate}) sub->fallthrough();
 
   try {
     app.parse(argc, argv);
@@ -239,6 +297,7 @@ int run_cli(int argc, char** argv, const Setup& setup) {
   if (*plugins) return cmd_plugins(session);
   if (*describe) return cmd_describe(session, type, all, markdown, messages);
   if (*graph) return cmd_graph(session, config, sets, out);
+  if (*simulate) return cmd_simulate(config, sets, quiet);
   return kInvalid;
 }
 

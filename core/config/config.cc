@@ -2,6 +2,7 @@
 
 #include <toml++/toml.h>
 
+#include <algorithm>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -258,6 +259,56 @@ GraphSpec parse_config(std::string_view text, const std::string& name, const fs:
   spec.file = name;
   Loader(spec, diagnostics).parse_text(text, name, base_dir, 0);
   return spec;
+}
+
+std::map<std::string, ParamMap> load_sections(const fs::path& file, const std::vector<std::string>& allowed,
+                                              const std::vector<std::string>& overrides, Diagnostics& d,
+                                              std::map<std::string, SourceLocation>* section_where) {
+  std::map<std::string, ParamMap> out;
+  const std::string name = file.string();
+  toml::table root;
+  try {
+    root = toml::parse_file(name);
+  } catch (const toml::parse_error& e) {
+    d.error(loc(e.source(), name), std::string("TOML syntax: ") + std::string(e.description()));
+    return out;
+  }
+  for (auto&& [key, value] : root) {
+    const std::string k(key.str());
+    const SourceLocation where = loc(key.source(), name);
+    if (std::find(allowed.begin(), allowed.end(), k) == allowed.end()) {
+      d.error(where, "unknown section '" + k + "'" + did_you_mean(k, allowed) + " (sections: " + join(allowed, ", ") + ")");
+      continue;
+    }
+    const auto* t = value.as_table();
+    if (!t) {
+      d.error(where, "'" + k + "' must be a table: [" + k + "]");
+      continue;
+    }
+    if (section_where) (*section_where)[k] = loc(t->source(), name);
+    auto& params = out[k];
+    for (auto&& [pk, pv] : *t) {
+      const SourceLocation w = loc(pv.source(), name);
+      if (auto v = to_param_value(pv, w, k + "." + std::string(pk.str()), d))
+        params[std::string(pk.str())] = ConfiguredParam{*v, w, file.parent_path()};
+    }
+  }
+  for (const auto& o : overrides) {
+    const SourceLocation where{"<command line: --set " + o + ">"};
+    const auto eq = o.find('='), dot = o.find('.');
+    if (eq == std::string::npos || dot == std::string::npos || dot > eq) {
+      d.error(where, "--set expects section.key=value");
+      continue;
+    }
+    const std::string section = o.substr(0, dot);
+    if (std::find(allowed.begin(), allowed.end(), section) == allowed.end()) {
+      d.error(where, "--set: unknown section '" + section + "'" + did_you_mean(section, allowed));
+      continue;
+    }
+    out[section][trim(o.substr(dot + 1, eq - dot - 1))] =
+        ConfiguredParam{parse_value_text(trim(o.substr(eq + 1))), where, fs::current_path()};
+  }
+  return out;
 }
 
 ParamValue parse_value_text(const std::string& text) {

@@ -25,6 +25,7 @@
 #pragma once
 
 #include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -41,6 +42,14 @@ GraphSpec parse_config(std::string_view text, const std::string& name, const std
                        Diagnostics& diagnostics);
 // Applies "node.param=value" overrides ("executor.param=value" for the executor).
 void apply_overrides(GraphSpec& spec, const std::vector<std::string>& overrides, Diagnostics& diagnostics);
+
+// A TOML file of tables ("sections") of plain values, for tools configured by several options
+// structs (e.g. `skyfix simulate`): section name -> parameters with their locations. Keys
+// outside `allowed` sections are errors with did-you-mean. Applies "section.key=value"
+// overrides. Includes are not supported here.
+std::map<std::string, ParamMap> load_sections(const std::filesystem::path& file, const std::vector<std::string>& allowed,
+                                              const std::vector<std::string>& overrides, Diagnostics& diagnostics,
+                                              std::map<std::string, SourceLocation>* section_where = nullptr);
 
 // Parses one TOML value given as text ("3", "0.5", "[1,2]", "true"); unparseable text is a string.
 ParamValue parse_value_text(const std::string& text);

@@ -19,12 +19,26 @@ class CsvLog final : public Node {
     std::filesystem::path path;
     std::string time_column = "timestamp_ns";
     std::string time_unit = "ns";
+    double frame_rate_hz = 30;
+    std::string delimiter = "comma";
+    std::vector<std::string> columns;
     std::vector<std::string> imu, baro, gnss, attitude, scalar, vector;
 
     static void declare(Schema<Options>& s) {
       s.param("path", &Options::path).required().doc("the CSV file (header row, comma-separated)");
       s.param("time_column", &Options::time_column).doc("column holding the sample time");
-      s.param("time_unit", &Options::time_unit).choices({"ns", "us", "ms", "s"}).doc("unit of time_column");
+      s.param("time_unit", &Options::time_unit)
+          .choices({"ns", "us", "ms", "s", "frames"})
+          .doc("unit of time_column; frames: a frame index, timed by frame_rate_hz");
+      s.param("frame_rate_hz", &Options::frame_rate_hz)
+          .range(1e-3, 1e6)
+          .unit("Hz")
+          .doc("frames per second when time_unit = \"frames\"");
+      s.param("delimiter", &Options::delimiter)
+          .choices({"comma", "whitespace"})
+          .doc("field separator: comma (CSV, with quotes) or any run of spaces/tabs");
+      s.param("columns", &Options::columns)
+          .doc("column names to use instead of the file's header line (which is then skipped)");
       s.param("imu", &Options::imu).doc("6 columns for output imu: gx gy gz (rad/s) ax ay az (m/s^2), body FRD");
       s.param("baro", &Options::baro).doc("1 or 2 columns for output baro: altitude_m [pressure_pa]");
       s.param("gnss", &Options::gnss).doc("3 to 5 columns for output gnss: lat lon alt_m [h_std_m v_std_m]");
@@ -62,14 +76,18 @@ class CsvLog final : public Node {
   CsvLog(const Options& o, const NodeContext&) : o_(o) {}
 
   void open() override {
-    table_ = CsvTable::read(o_.path);
+    table_ = CsvTable::read(o_.path, o_.delimiter == "whitespace" ? ' ' : ',', o_.columns);
     time_col_ = table_.require_column(o_.time_column);
     for (const auto* cols : {&o_.imu, &o_.baro, &o_.gnss, &o_.attitude, &o_.scalar, &o_.vector}) {
       std::vector<int> idx;
       for (const auto& c : *cols) idx.push_back(table_.require_column(c));
       columns_.push_back(idx);
     }
-    scale_ = o_.time_unit == "ns" ? 1.0 : o_.time_unit == "us" ? 1e3 : o_.time_unit == "ms" ? 1e6 : 1e9;
+    scale_ = o_.time_unit == "ns"       ? 1.0
+             : o_.time_unit == "us"     ? 1e3
+             : o_.time_unit == "ms"     ? 1e6
+             : o_.time_unit == "frames" ? 1e9 / o_.frame_rate_hz
+                                        : 1e9;
   }
 
   bool produce(Outputs& out) override {

@@ -16,5 +16,6 @@ NodeType resample_type();
 NodeType udp_sink_type();
 NodeType udp_source_type();
 NodeType ulog_source_type();
+NodeType dataset_source_type();
 
 }  // namespace skyfix::io

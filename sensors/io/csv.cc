@@ -36,25 +36,42 @@ std::vector<std::string> split_csv_line(const std::string& line) {
   return out;
 }
 
-CsvTable CsvTable::read(const std::filesystem::path& file) {
+CsvTable CsvTable::read(const std::filesystem::path& file, char delimiter, const std::vector<std::string>& columns) {
   std::ifstream in(file);
   if (!in) throw Error("cannot open CSV file '" + file.string() + "'");
   std::stringstream ss;
   ss << in.rdbuf();
-  return parse(ss.str(), file.string());
+  return parse(ss.str(), file.string(), delimiter, columns);
 }
 
-CsvTable CsvTable::parse(const std::string& text, const std::string& name) {
+namespace {
+std::vector<std::string> split_whitespace(const std::string& line) {
+  std::vector<std::string> out;
+  std::istringstream ss(line);
+  std::string f;
+  while (ss >> f) out.push_back(f);
+  return out;
+}
+}  // namespace
+
+CsvTable CsvTable::parse(const std::string& text, const std::string& name, char delimiter,
+                         const std::vector<std::string>& columns) {
   CsvTable t;
   t.name_ = name;
   std::istringstream in(text);
   std::string line;
   int n = 0;
+  bool skip_header = !columns.empty();
+  if (skip_header) t.header_ = columns;
   while (std::getline(in, line)) {
     ++n;
     const std::string s = trim(line);
     if (s.empty() || s[0] == '#') continue;
-    auto fields = split_csv_line(line);
+    if (skip_header) {
+      skip_header = false;
+      continue;
+    }
+    auto fields = delimiter == ' ' ? split_whitespace(line) : split_csv_line(line);
     if (t.header_.empty()) {
       t.header_ = std::move(fields);
       continue;

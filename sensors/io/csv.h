@@ -18,8 +18,12 @@ namespace skyfix {
 
 class CsvTable {
  public:
-  static CsvTable read(const std::filesystem::path& file);
-  static CsvTable parse(const std::string& text, const std::string& name);
+  // delimiter ',' or ' ' (any run of spaces and tabs). `columns`, when given, name the
+  // fields and the file's first line is skipped (for files whose header is not usable).
+  static CsvTable read(const std::filesystem::path& file, char delimiter = ',',
+                       const std::vector<std::string>& columns = {});
+  static CsvTable parse(const std::string& text, const std::string& name, char delimiter = ',',
+                        const std::vector<std::string>& columns = {});
 
   const std::vector<std::string>& header() const { return header_; }
   std::size_t rows() const { return rows_.size(); }

@@ -1,0 +1,138 @@
+// dataset: a dataset folder written by `skyfix simulate`, as camera, IMU, barometer, GNSS
+// and ground-truth streams, all from one node.
+#include <opencv2/imgcodecs.hpp>
+
+#include <algorithm>
+#include <tuple>
+
+#include "skyfix/core/geo/geodesy.h"
+#include "skyfix/core/msg/estimates.h"
+#include "skyfix/core/msg/image.h"
+#include "skyfix/core/msg/sensors.h"
+#include "skyfix/plugins/io/io_nodes.h"
+#include "skyfix/sensors/io/csv.h"
+#include "skyfix/sensors/io/dataset.h"
+
+namespace skyfix::io {
+namespace {
+
+class DatasetSource final : public Node {
+ public:
+  struct Options {
+    std::filesystem::path path;
+    bool grayscale = false;
+    int max_frames = 0;
+    static void declare(Schema<Options>& s) {
+      s.param("path", &Options::path).required().doc("the dataset folder (holding manifest.toml)");
+      s.param("grayscale", &Options::grayscale).doc("decode frames as 8-bit gray");
+      s.param("max_frames", &Options::max_frames).min(0).doc("stop after this many frames (0: all)");
+    }
+  };
+  static constexpr const char* kType = "dataset";
+  static void declare(ContractBuilder& c) {
+    c.doc("reads a dataset folder made by `skyfix simulate`: frames, IMU, baro, GNSS and ground truth")
+        .output<msg::Image>("image", "camera frames (camera id from the manifest)")
+        .output<msg::ImuSample>("imu", "gyro and accelerometer, body FRD")
+        .output<msg::BaroSample>("baro", "barometric height above the ground plane")
+        .output<msg::GnssFix>("gnss", "GNSS fixes (none during outages; offset during spoofing)")
+        .output<msg::PoseEstimate>("truth", "true position (UTM and WGS84) and heading, at IMU and frame times")
+        .output<msg::Attitude>("truth_attitude", "true body attitude, q_world_body");
+    c.description("Streams stop with the last frame when max_frames is set.");
+  }
+  DatasetSource(const Options& o, const NodeContext&) : o_(o) {}
+
+  void open() override {
+    m_ = read_dataset_manifest(o_.path);
+    frames_ = CsvTable::read(m_.frames);
+    sensors_ = CsvTable::read(m_.sensors);
+    truth_ = CsvTable::read(m_.truth);
+    const geo::UtmCoord c = geo::to_utm({m_.origin_lat, m_.origin_lon}, m_.utm_zone);
+    center_e_ = c.easting_m;
+    center_n_ = c.northing_m;
+    north_ = c.north;
+    std::size_t nframes = frames_.rows();
+    if (o_.max_frames > 0) nframes = std::min<std::size_t>(nframes, o_.max_frames);
+    end_ = nframes ? time(frames_, nframes - 1) : 0;
+    for (std::size_t r = 0; r < nframes; ++r) events_.push_back({time(frames_, r), 0, r});
+    for (std::size_t r = 0; r < sensors_.rows(); ++r)
+      if (time(sensors_, r) <= end_ || o_.max_frames == 0) events_.push_back({time(sensors_, r), 1, r});
+    for (std::size_t r = 0; r < truth_.rows(); ++r)
+      if (time(truth_, r) <= end_ || o_.max_frames == 0) events_.push_back({time(truth_, r), 2, r});
+    std::stable_sort(events_.begin(), events_.end(),
+                     [](const Event& a, const Event& b) { return std::tie(a.t, a.kind) < std::tie(b.t, b.kind); });
+  }
+
+  bool produce(Outputs& out) override {
+    if (next_ >= events_.size()) return false;
+    const Timestamp t = events_[next_].t;
+    while (next_ < events_.size() && events_[next_].t == t) emit(events_[next_++], out);
+    return next_ < events_.size();
+  }
+
+ private:
+  struct Event {
+    Timestamp t;
+    int kind;  // 0 frame, 1 sensors row, 2 truth row
+    std::size_t row;
+  };
+  static Timestamp time(const CsvTable& t, std::size_t r) {
+    return static_cast<Timestamp>(*t.number(r, t.require_column("timestamp_ns")));
+  }
+  void emit(const Event& e, Outputs& out) {
+    if (e.kind == 0) {
+      msg::Image img;
+      const auto file = m_.frames.parent_path() / "frames" / frames_.cell(e.row, frames_.require_column("image"));
+      img.pixels = cv::imread(file.string(), o_.grayscale ? cv::IMREAD_GRAYSCALE : cv::IMREAD_COLOR);
+      if (img.pixels.empty()) throw Error("cannot read frame '" + file.string() + "'");
+      img.camera_id = m_.camera;
+      img.source = file.filename().string();
+      out.emit("image", e.t, std::move(img));
+    } else if (e.kind == 1) {
+      auto v = [&](const char* c) { return sensors_.number(e.row, sensors_.require_column(c)); };
+      if (auto gx = v("gx"))
+        out.emit("imu", e.t, msg::ImuSample{{*gx, *v("gy"), *v("gz")}, {*v("ax"), *v("ay"), *v("az")}});
+      if (auto b = v("baro_alt_m")) out.emit("baro", e.t, msg::BaroSample{*b, 0});
+      if (auto lat = v("lat")) {
+        msg::GnssFix f;
+        f.lat_deg = *lat;
+        f.lon_deg = *v("lon");
+        f.alt_m = *v("alt_m");
+        f.h_std_m = v("h_std_m").value_or(0);
+        f.v_std_m = v("v_std_m").value_or(0);
+        out.emit("gnss", e.t, f);
+      }
+    } else {
+      auto v = [&](const char* c) { return *truth_.number(e.row, truth_.require_column(c)); };
+      msg::PoseEstimate p;
+      p.status = msg::FixStatus::kOk;
+      p.source = "truth";
+      p.lat_deg = v("lat");
+      p.lon_deg = v("lon");
+      p.alt_m = v("alt_m");
+      p.east_m = center_e_ + v("east_m");
+      p.north_m = center_n_ + v("north_m");
+      p.utm_zone = m_.utm_zone;
+      p.north_hemisphere = north_;
+      p.heading_deg = v("heading_deg");
+      p.covariance_enu.setZero();
+      p.heading_var_deg2 = 0;
+      out.emit("truth", e.t, p);
+      out.emit("truth_attitude", e.t, msg::Attitude{Eigen::Quaterniond(v("qw"), v("qx"), v("qy"), v("qz"))});
+    }
+  }
+
+  Options o_;
+  DatasetManifest m_;
+  CsvTable frames_, sensors_, truth_;
+  std::vector<Event> events_;
+  std::size_t next_ = 0;
+  Timestamp end_ = 0;
+  double center_e_ = 0, center_n_ = 0;
+  bool north_ = true;
+};
+
+}  // namespace
+
+NodeType dataset_source_type() { return make_node_type<DatasetSource>(); }
+
+}  // namespace skyfix::io

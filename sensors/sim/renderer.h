@@ -1,0 +1,58 @@
+// Renders what a downward camera sees of a map raster: exact geometry, then optional
+// photometric change, motion blur and noise.
+//
+// The ground is the map's plane (z = 0 in the local ENU frame whose origin is the map
+// centre). An undistorted pinhole camera renders by one homography (warpPerspective); any
+// other model (distortion, fisheye) by per-pixel rays intersected with the ground (remap).
+#pragma once
+
+#include <Eigen/Geometry>
+#include <opencv2/core.hpp>
+
+#include <memory>
+
+#include "skyfix/sensors/camera/camera_model.h"
+#include "skyfix/sensors/map/geo_raster.h"
+#include "skyfix/sensors/sim/rng.h"
+
+namespace skyfix::sim {
+
+struct CameraPose {
+  Eigen::Quaterniond q_world_camera = Eigen::Quaterniond::Identity();  // ENU <- camera (x right, y down, z optical)
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();                   // ENU metres, origin at the map centre
+};
+
+struct Photometry {
+  double gain = 1, offset = 0;     // out = gain * in + offset
+  double noise_sigma = 0;          // Gaussian noise, grey levels
+  Eigen::Vector2d blur_px{0, 0};   // motion during the exposure, in image pixels (0: none)
+};
+
+class Renderer {
+ public:
+  Renderer(std::shared_ptr<const GeoRaster> map, std::shared_ptr<const CameraModel> camera);
+
+  // The geometric image (no photometry). Pixels that see no map are 0.
+  cv::Mat render(const CameraPose& pose) const;
+  // With photometry; noise is drawn from `rng` (deterministic per seed).
+  cv::Mat render(const CameraPose& pose, const Photometry& photometry, Rng& rng) const;
+
+  // Where a ground point (ENU, z = 0) appears in the image; nullopt when behind or outside.
+  std::optional<Eigen::Vector2d> project(const CameraPose& pose, const Eigen::Vector3d& world) const;
+  // ENU of a map pixel and back (z = 0).
+  Eigen::Vector3d map_pixel_to_world(const Eigen::Vector2d& px) const;
+  Eigen::Vector2d world_to_map_pixel(const Eigen::Vector3d& w) const;
+
+ private:
+  std::shared_ptr<const GeoRaster> map_;
+  std::shared_ptr<const CameraModel> camera_;
+  bool homography_ok_;
+  cv::Mat rays_;  // CV_64FC3: unit ray per pixel (for remap rendering)
+  Eigen::Vector2d center_crs_;
+};
+
+// The mount of a downward camera: image up = vehicle forward, image right = vehicle right,
+// optical axis = vehicle down. Returns q_body_camera.
+Eigen::Quaterniond downward_camera_mount();
+
+}  // namespace skyfix::sim

@@ -1,0 +1,286 @@
+#include "skyfix/sensors/sim/simulator.h"
+
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+
+#include <cmath>
+
+#include "skyfix/core/geo/geodesy.h"
+#include "skyfix/sensors/io/csv.h"
+#include "skyfix/sensors/io/dataset.h"
+#include "skyfix/sensors/sim/renderer.h"
+#include "skyfix/test/kit/temp_dir.h"
+
+namespace skyfix::sim {
+namespace {
+
+SimulationOptions small(const testing::TempDir& dir) {
+  SimulationOptions o;
+  o.world.size_px = 1024;
+  o.world.gsd_m = 1.0;
+  o.world.center_lon_deg = 9.0;
+  o.flight.plan = "zpath";
+  o.flight.length_m = 300;
+  o.flight.width_m = 200;
+  o.flight.start_east_m = -150;
+  o.flight.start_north_m = -100;
+  o.flight.altitude_m = 80;
+  o.flight.max_duration_s = 60;
+  o.camera.rate_hz = 1;
+  o.output.path = dir.path() / "ds";
+  return o;
+}
+
+struct Row {
+  double t;
+  Eigen::Vector3d v;
+};
+std::vector<std::vector<double>> read_numbers(const std::filesystem::path& f, const std::vector<std::string>& cols) {
+  const CsvTable t = CsvTable::read(f);
+  std::vector<int> idx;
+  for (const auto& c : cols) idx.push_back(t.require_column(c));
+  std::vector<std::vector<double>> out;
+  for (std::size_t r = 0; r < t.rows(); ++r) {
+    std::vector<double> row;
+    bool ok = true;
+    for (int i : idx) {
+      auto v = t.number(r, i);
+      ok &= v.has_value();
+      row.push_back(v.value_or(0));
+    }
+    if (ok) out.push_back(row);
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST(Simulator, WorldIsDeterministicPerSeed) {
+  WorldOptions o;
+  o.size_px = 512;
+  const GeoRaster a = generate_world(o), b = generate_world(o);
+  EXPECT_EQ(cv::norm(a.image(), b.image(), cv::NORM_INF), 0.0);
+  o.seed = 2;
+  EXPECT_GT(cv::norm(a.image(), generate_world(o).image(), cv::NORM_L1), 1e6);
+  EXPECT_EQ(a.utm_zone(), 32);
+  EXPECT_NEAR(a.gsd_m(), 0.5, 1e-6);
+}
+
+// A bright dot at a known world point is rendered, found by its intensity centroid, and
+// compared with the camera model's projection of that point.
+TEST(Simulator, KnownWorldPointLandsAtItsPredictedPixel) {
+  cv::Mat img(2000, 2000, CV_8UC1, cv::Scalar(0));
+  const cv::Point2d dot(1234.0, 876.0);
+  for (int y = -12; y <= 12; ++y)
+    for (int x = -12; x <= 12; ++x)
+      img.at<std::uint8_t>(int(dot.y) + y, int(dot.x) + x) =
+          static_cast<std::uint8_t>(250 * std::exp(-(x * x + y * y) / (2 * 2.5 * 2.5)));
+  auto map = std::make_shared<GeoRaster>(img, cv::Mat(), GeoRaster::GeoTransform{500000, 0.25, 0, 5200000, 0, -0.25},
+                                         crs_wkt_from_epsg(32632));
+  const std::vector<std::shared_ptr<const CameraModel>> cams = {
+      PinholeCamera::make(640, 480, 500, 510, 322, 236),
+      PinholeCamera::make(640, 480, 500, 510, 322, 236, {-0.2, 0.05, 0.001, -0.001, 0}),
+      FisheyeCamera::make(640, 480, 260, 260, 320, 240, {0.05, -0.01, 0.002, -0.0005})};
+  for (const auto& cam : cams) {
+    SCOPED_TRACE(cam->model() + (cam->distortion()[0] ? " distorted" : ""));
+    Renderer r(map, cam);
+    const Eigen::Vector3d world = r.map_pixel_to_world({dot.x, dot.y});
+    CameraPose pose;
+    // Above and beside the point, yawed, rolled and pitched: the dot is off-centre.
+    pose.position = world + Eigen::Vector3d(-9, 6, 60);
+    pose.q_world_camera = Eigen::AngleAxisd(0.6, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(0.12, Eigen::Vector3d::UnitY()) *
+                          Eigen::AngleAxisd(M_PI - 0.17, Eigen::Vector3d::UnitX());
+    const auto predicted = r.project(pose, world);
+    ASSERT_TRUE(predicted.has_value());
+    const cv::Mat out = r.render(pose);
+    double max_v;
+    cv::Point max_p;
+    cv::minMaxLoc(out, nullptr, &max_v, nullptr, &max_p);
+    ASSERT_GT(max_v, 100);
+    double sw = 0, sx = 0, sy = 0;
+    for (int y = std::max(0, max_p.y - 20); y < std::min(out.rows, max_p.y + 21); ++y)
+      for (int x = std::max(0, max_p.x - 20); x < std::min(out.cols, max_p.x + 21); ++x) {
+        const double w = out.at<std::uint8_t>(y, x);
+        sw += w, sx += w * x, sy += w * y;
+      }
+    const Eigen::Vector2d found(sx / sw, sy / sw);
+    EXPECT_LT((found - *predicted).norm(), 0.5) << "found " << found.transpose() << " predicted " << predicted->transpose();
+  }
+}
+
+// Strapdown integration (RK4; midpoint samples by 4-point cubic interpolation) of the IMU the
+// simulator wrote, from the true initial state, against the truth it wrote.
+TEST(Simulator, NoiseFreeImuIntegratesToTheTrajectoryWithinACentimetreOver60s) {
+  testing::TempDir dir("sim_imu");
+  SimulationOptions o = small(dir);
+  o.noise_free = true;
+  simulate(o);
+  const auto imu = read_numbers(dir / "ds" / "sensors.csv", {"timestamp_ns", "gx", "gy", "gz", "ax", "ay", "az"});
+  const auto truth = read_numbers(dir / "ds" / "truth.csv", {"timestamp_ns", "east_m", "north_m", "up_m", "qw", "qx", "qy",
+                                                             "qz", "ve", "vn", "vu"});
+  ASSERT_EQ(imu.size(), 12001u) << "60 s at 200 Hz";
+  std::map<double, const std::vector<double>*> truth_at;
+  for (const auto& t : truth) truth_at[t[0]] = &t;
+  const auto& t0 = *truth_at.at(0);
+  Eigen::Quaterniond q(t0[4], t0[5], t0[6], t0[7]);
+  Eigen::Vector3d p(t0[1], t0[2], t0[3]), v(t0[8], t0[9], t0[10]);
+  const Eigen::Vector3d g(0, 0, -kGravity);
+  auto sample = [&](std::size_t k, double frac) {  // gyro and accel at sample k + frac
+    Eigen::Matrix<double, 6, 1> s;
+    if (frac == 0) {
+      for (int i = 0; i < 6; ++i) s[i] = imu[k][1 + i];
+      return s;
+    }
+    const std::size_t a = k == 0 ? 0 : k - 1, d = std::min(k + 2, imu.size() - 1);
+    for (int i = 0; i < 6; ++i)
+      s[i] = (-imu[a][1 + i] + 9 * imu[k][1 + i] + 9 * imu[k + 1][1 + i] - imu[d][1 + i]) / 16;
+    return s;
+  };
+  struct D {
+    Eigen::Vector4d dq;
+    Eigen::Vector3d dv, dp;
+  };
+  auto deriv = [&](const Eigen::Vector4d& qc, const Eigen::Vector3d& vc, const Eigen::Matrix<double, 6, 1>& s) {
+    const Eigen::Quaterniond qq(qc[0], qc[1], qc[2], qc[3]);
+    const Eigen::Quaterniond w(0, s[0], s[1], s[2]);
+    const Eigen::Quaterniond qd = qq * w;
+    D r;
+    r.dq = 0.5 * Eigen::Vector4d(qd.w(), qd.x(), qd.y(), qd.z());
+    r.dv = qq.normalized() * Eigen::Vector3d(s[3], s[4], s[5]) + g;
+    r.dp = vc;
+    return r;
+  };
+  double worst = 0;
+  for (std::size_t k = 0; k + 1 < imu.size(); ++k) {
+    const double dt = (imu[k + 1][0] - imu[k][0]) * 1e-9;
+    const Eigen::Vector4d q0(q.w(), q.x(), q.y(), q.z());
+    const auto s0 = sample(k, 0), sm = sample(k, 0.5), s1 = sample(k + 1, 0);
+    const D k1 = deriv(q0, v, s0);
+    const D k2 = deriv(q0 + 0.5 * dt * k1.dq, v + 0.5 * dt * k1.dv, sm);
+    const D k3 = deriv(q0 + 0.5 * dt * k2.dq, v + 0.5 * dt * k2.dv, sm);
+    const D k4 = deriv(q0 + dt * k3.dq, v + dt * k3.dv, s1);
+    const Eigen::Vector4d qn = q0 + dt / 6 * (k1.dq + 2 * k2.dq + 2 * k3.dq + k4.dq);
+    p += dt / 6 * (k1.dp + 2 * k2.dp + 2 * k3.dp + k4.dp);
+    v += dt / 6 * (k1.dv + 2 * k2.dv + 2 * k3.dv + k4.dv);
+    q = Eigen::Quaterniond(qn[0], qn[1], qn[2], qn[3]).normalized();
+    const auto& tr = *truth_at.at(imu[k + 1][0]);
+    worst = std::max(worst, (p - Eigen::Vector3d(tr[1], tr[2], tr[3])).norm());
+  }
+  double travelled = 0;
+  for (std::size_t k = 1; k < imu.size(); ++k) {
+    const auto& a = *truth_at.at(imu[k - 1][0]);
+    const auto& b = *truth_at.at(imu[k][0]);
+    travelled += Eigen::Vector3d(b[1] - a[1], b[2] - a[2], b[3] - a[3]).norm();
+  }
+  EXPECT_GT(travelled, 400) << "the vehicle really flew (with turns)";
+  EXPECT_LT(worst, 0.01) << "max position error over 60 s";
+  RecordProperty("max_position_error_m", std::to_string(worst));
+  RecordProperty("distance_m", std::to_string(travelled));
+  std::printf("noise-free IMU integration: max position error %.6f m over %.0f m and 60 s\n", worst, travelled);
+}
+
+TEST(Simulator, GnssOutagesAndSpoofingWindows) {
+  testing::TempDir dir("sim_gnss");
+  SimulationOptions o = small(dir);
+  o.gnss.h_sigma_m = 0;
+  o.gnss.v_sigma_m = 0;
+  o.gnss.outages = {10, 20};
+  o.gnss.spoofs = {30, 40, 200, -50};
+  simulate(o);
+  const auto fixes = read_numbers(dir / "ds" / "sensors.csv", {"timestamp_ns", "lat", "lon"});
+  const auto truth = read_numbers(dir / "ds" / "truth.csv", {"timestamp_ns", "lat", "lon", "east_m", "north_m"});
+  const auto m = read_dataset_manifest(dir / "ds");
+  const geo::UtmCoord c = geo::to_utm({m.origin_lat, m.origin_lon}, m.utm_zone);
+  std::map<double, const std::vector<double>*> truth_at;
+  for (const auto& t : truth) truth_at[t[0]] = &t;
+  int spoofed = 0, normal = 0;
+  for (const auto& f : fixes) {
+    const double ts = f[0] * 1e-9;
+    EXPECT_FALSE(ts >= 10 && ts < 20) << "a fix during the outage at " << ts;
+    const geo::UtmCoord u = geo::to_utm({f[1], f[2]}, m.utm_zone);
+    const auto& tr = *truth_at.at(f[0]);
+    const Eigen::Vector2d off(u.easting_m - c.easting_m - tr[3], u.northing_m - c.northing_m - tr[4]);
+    if (ts >= 30 && ts < 40) {
+      EXPECT_LT((off - Eigen::Vector2d(200, -50)).norm(), 1e-3);
+      ++spoofed;
+    } else {
+      EXPECT_LT(off.norm(), 1e-3);
+      ++normal;
+    }
+  }
+  EXPECT_EQ(spoofed, 50);
+  EXPECT_EQ(normal, 301 - 50 - 50);
+}
+
+TEST(Simulator, FollowerHoldsItsDistanceBehindTheLeader) {
+  testing::TempDir dir("sim_follow");
+  SimulationOptions o = small(dir);
+  o.follower.enabled = true;
+  o.follower.distance_m = 25;
+  o.flight.max_duration_s = 30;
+  simulate(o);
+  const auto lead = read_numbers(dir / "ds" / "truth.csv", {"timestamp_ns", "east_m", "north_m", "up_m", "heading_deg"});
+  const auto foll =
+      read_numbers(dir / "ds" / "follower" / "truth.csv", {"timestamp_ns", "east_m", "north_m", "up_m", "heading_deg"});
+  ASSERT_EQ(lead.size(), foll.size());
+  for (std::size_t i = 0; i < lead.size(); i += 97) {
+    const double psi = lead[i][4] * M_PI / 180;
+    EXPECT_NEAR(foll[i][1], lead[i][1] - 25 * std::sin(psi), 1e-6);
+    EXPECT_NEAR(foll[i][2], lead[i][2] - 25 * std::cos(psi), 1e-6);
+    EXPECT_NEAR(foll[i][3], lead[i][3], 1e-9);
+  }
+  EXPECT_TRUE(std::filesystem::exists(dir / "ds" / "follower" / "manifest.toml"));
+}
+
+TEST(Simulator, FlightPlansDoWhatTheySay) {
+  FlightPlanOptions hover;
+  hover.plan = "hover";
+  hover.hover_s = 30;
+  const auto h = make_flight(hover);
+  EXPECT_GE(h->duration(), 30);
+  EXPECT_LT((h->state(15).p - Eigen::Vector3d(0, 0, 100)).norm(), 1e-9);
+  EXPECT_LT(h->state(15).v.norm(), 1e-12);
+  // Hovering, the accelerometer reads 1 g up the body (-z in FRD) and the gyro nothing.
+  EXPECT_NEAR(h->state(15).specific_force_body.z(), -kGravity, 1e-9);
+  EXPECT_LT(h->state(15).omega_body.norm(), 1e-9);
+
+  FlightPlanOptions lm;
+  lm.length_m = 500;
+  lm.width_m = 200;
+  lm.spacing_m = 100;
+  lm.heading_deg = 90;  // lines run east
+  const auto l = make_flight(lm);
+  double east_max = -1e9, north_min = 1e9;
+  for (double t = 0; t < l->duration(); t += 1) {
+    const auto s = l->state(t);
+    east_max = std::max(east_max, s.p.x());
+    north_min = std::min(north_min, s.p.y());
+    EXPECT_NEAR(s.p.z(), 100, 1e-6);
+    EXPECT_LE(std::hypot(s.v.x(), s.v.y()), 10 + 1e-6);
+  }
+  EXPECT_GT(east_max, 480);       // three lines of 500 m eastward...
+  EXPECT_LT(north_min, -190);     // ...stepping 100 m to the right (south) each time
+  // Cruising straight: heading along the line.
+  EXPECT_NEAR(geo::enu_yaw_rad_to_heading_deg(l->state(30).yaw_enu), 90, 1e-6);
+
+  FlightPlanOptions bad;
+  bad.plan = "waypoints";
+  bad.waypoints = {1, 2};
+  std::vector<std::string> problems;
+  bad.validate(problems);
+  EXPECT_EQ(problems.size(), 1u);
+}
+
+TEST(Simulator, ConfigErrorsAreLocated) {
+  testing::TempDir dir("sim_cfg");
+  dir.write("s.toml", "[flight]\nplan = \"lawnmowr\"\nspeed_mps = -1\n[camra]\nwidth = 3\n");
+  Diagnostics d;
+  load_simulation(dir / "s.toml", {}, d);
+  EXPECT_EQ(d.error_count(), 3) << d.str();
+  EXPECT_NE(d.str().find("s.toml:2:8: error: parameter 'plan' of [flight]: value \"lawnmowr\" is not one of"),
+            std::string::npos)
+      << d.str();
+  EXPECT_NE(d.str().find("did you mean 'camera'?"), std::string::npos) << d.str();
+}
+
+}  // namespace skyfix::sim
