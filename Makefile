@@ -6,7 +6,7 @@
 #   make test-asan             the unit, engine and plugin tests under ASan+UBSan (build-asan/)
 #   make bench                 micro benchmarks; figures go to docs/results.md by hand
 #   make install PREFIX=/opt/skyfix
-#   make docs                  regenerate docs/plugins.md from the plugins' contracts
+#   make docs                  regenerate docs/plugins.md and docs/simulate.md from the code
 BUILD ?= build
 ASAN_BUILD ?= build-asan
 PREFIX ?= /usr/local
@@ -50,6 +50,8 @@ install: build
 
 docs: build
 	env -u SKYFIX_PLUGIN_PATH $(BUILD)/bin/skyfix describe --all --markdown > docs/plugins.md
+	sed -i '/^<!-- generated: skyfix describe simulate --markdown -->$$/q' docs/simulate.md
+	$(BUILD)/bin/skyfix describe simulate --markdown >> docs/simulate.md
 
 clean:
 	rm -rf $(BUILD) $(ASAN_BUILD)

@@ -211,6 +211,42 @@ inputs = { in = "src" }
   EXPECT_GE(t.rows() + 1, rows_before) << "rows written before the stop are kept, and the file ends cleanly";
 }
 
+TEST(Cli, SimulateWritesADatasetAndReportsConfigErrors) {
+  TempDir dir("cli_sim");
+  dir.write("sim.toml", R"([world]
+size_px = 512
+gsd_m = 1.0
+[flight]
+plan = "hover"
+hover_s = 3
+[camera]
+rate_hz = 2
+[output]
+path = "ds"
+)");
+  const Result ok = sh(kSkyfix + " simulate " + (dir / "sim.toml").string());
+  EXPECT_EQ(ok.code, 0) << ok.output;
+  EXPECT_NE(ok.output.find("simulate: frames: 100%"), std::string::npos) << ok.output;
+  EXPECT_TRUE(std::filesystem::exists(dir / "ds" / "manifest.toml"));
+  const Result quiet = sh(kSkyfix + " simulate -q " + (dir / "sim.toml").string() + " --set camera.rate_hz=1");
+  EXPECT_EQ(quiet.code, 0);
+  EXPECT_EQ(quiet.output, "") << "--quiet prints nothing";
+  dir.write("bad.toml", "[flight]\nplan = \"circle\"\n");
+  const Result bad = sh(kSkyfix + " simulate " + (dir / "bad.toml").string());
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.output.find("bad.toml:2:8: error: parameter 'plan' of [flight]"), std::string::npos) << bad.output;
+}
+
+TEST(Cli, SimulateDocIsGeneratedFromTheSchema) {
+  const Result r = sh(kSkyfix + " describe simulate --markdown");
+  ASSERT_EQ(r.code, 0);
+  const std::string doc = testing::read_file(std::string(SKYFIX_SOURCE_DIR) + "/docs/simulate.md");
+  const std::string marker = "<!-- generated: skyfix describe simulate --markdown -->\n";
+  const auto at = doc.find(marker);
+  ASSERT_NE(at, std::string::npos) << "docs/simulate.md lost its generated section marker";
+  EXPECT_EQ(doc.substr(at + marker.size()), r.output) << "docs/simulate.md is stale: run `make docs`";
+}
+
 TEST(Cli, DeployBinaryRunsWithStaticPluginsOnly) {
   TempDir dir("cli_deploy");
   dir.write("p.toml", R"([[node]]
