@@ -3,6 +3,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include <algorithm>
+#include <map>
 #include <tuple>
 
 #include "skyfix/core/geo/geodesy.h"
@@ -46,6 +47,16 @@ class DatasetSource final : public Node {
     frames_ = CsvTable::read(m_.frames);
     sensors_ = CsvTable::read(m_.sensors);
     truth_ = CsvTable::read(m_.truth);
+    if (frames_.header() != std::vector<std::string>{"image", "timestamp_ns"})
+      throw Error(frames_.name() + ": expected the columns image,timestamp_ns");
+    for (const CsvTable* t : {&sensors_, &truth_})
+      if (t->header().empty() || t->header()[0] != "timestamp_ns")
+        throw Error(t->name() + ": not a skyfix dataset table (timestamp_ns must be the first column)");
+    for (const char* c : {"gx", "gy", "gz", "ax", "ay", "az", "baro_alt_m", "lat", "lon", "alt_m", "h_std_m", "v_std_m"})
+      scol_[c] = sensors_.require_column(c);
+    for (const char* c : {"lat", "lon", "alt_m", "east_m", "north_m", "heading_deg", "qw", "qx", "qy", "qz"})
+      tcol_[c] = truth_.require_column(c);
+    frame_col_ = frames_.require_column("image");
     const geo::UtmCoord c = geo::to_utm({m_.origin_lat, m_.origin_lon}, m_.utm_zone);
     center_e_ = c.easting_m;
     center_n_ = c.northing_m;
@@ -76,19 +87,20 @@ class DatasetSource final : public Node {
     std::size_t row;
   };
   static Timestamp time(const CsvTable& t, std::size_t r) {
-    return static_cast<Timestamp>(*t.number(r, t.require_column("timestamp_ns")));
+    // frames.csv: image,timestamp_ns; sensors.csv and truth.csv: timestamp_ns first.
+    return static_cast<Timestamp>(*t.number(r, t.header()[0] == "timestamp_ns" ? 0 : 1));
   }
   void emit(const Event& e, Outputs& out) {
     if (e.kind == 0) {
       msg::Image img;
-      const auto file = m_.frames.parent_path() / "frames" / frames_.cell(e.row, frames_.require_column("image"));
+      const auto file = m_.frames.parent_path() / "frames" / frames_.cell(e.row, frame_col_);
       img.pixels = cv::imread(file.string(), o_.grayscale ? cv::IMREAD_GRAYSCALE : cv::IMREAD_COLOR);
       if (img.pixels.empty()) throw Error("cannot read frame '" + file.string() + "'");
       img.camera_id = m_.camera;
       img.source = file.filename().string();
       out.emit("image", e.t, std::move(img));
     } else if (e.kind == 1) {
-      auto v = [&](const char* c) { return sensors_.number(e.row, sensors_.require_column(c)); };
+      auto v = [&](const char* c) { return sensors_.number(e.row, scol_.at(c)); };
       if (auto gx = v("gx"))
         out.emit("imu", e.t, msg::ImuSample{{*gx, *v("gy"), *v("gz")}, {*v("ax"), *v("ay"), *v("az")}});
       if (auto b = v("baro_alt_m")) out.emit("baro", e.t, msg::BaroSample{*b, 0});
@@ -102,7 +114,7 @@ class DatasetSource final : public Node {
         out.emit("gnss", e.t, f);
       }
     } else {
-      auto v = [&](const char* c) { return *truth_.number(e.row, truth_.require_column(c)); };
+      auto v = [&](const char* c) { return *truth_.number(e.row, tcol_.at(c)); };
       msg::PoseEstimate p;
       p.status = msg::FixStatus::kOk;
       p.source = "truth";
@@ -124,6 +136,8 @@ class DatasetSource final : public Node {
   Options o_;
   DatasetManifest m_;
   CsvTable frames_, sensors_, truth_;
+  std::map<std::string, int> scol_, tcol_;
+  int frame_col_ = 0;
   std::vector<Event> events_;
   std::size_t next_ = 0;
   Timestamp end_ = 0;

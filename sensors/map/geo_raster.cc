@@ -48,19 +48,20 @@ std::string crs_wkt_from_epsg(int epsg) {
 struct GeoRaster::Transforms {
   OGRSpatialReference crs, wgs84;
   std::unique_ptr<OGRCoordinateTransformation> to_ll, from_ll;
-  bool geographic = false;
+  bool geographic = false, is_wgs84 = false;
+  mutable std::mutex mutex;  // OGR transformations are not reentrant: one caller at a time
 };
 
 GeoRaster::GeoRaster(cv::Mat image, cv::Mat mask, GeoTransform gt, std::string crs_wkt)
     : image_(std::move(image)), mask_(std::move(mask)), gt_(gt), wkt_(std::move(crs_wkt)) {
   if (mask_.empty()) mask_ = cv::Mat(image_.size(), CV_8U, cv::Scalar(255));
+  if (!wkt_.empty()) tf_ = make_transforms(wkt_);
 }
 
-const GeoRaster::Transforms& GeoRaster::transforms() const {
-  if (tf_) return *tf_;
+std::shared_ptr<const GeoRaster::Transforms> GeoRaster::make_transforms(const std::string& wkt) {
   init_gdal();
   auto t = std::make_shared<Transforms>();
-  if (t->crs.importFromWkt(wkt_.c_str()) != OGRERR_NONE) throw Error("raster has an unreadable CRS");
+  if (t->crs.importFromWkt(wkt.c_str()) != OGRERR_NONE) throw Error("raster has an unreadable CRS");
   t->crs.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
   t->wgs84.SetWellKnownGeogCS("WGS84");
   t->wgs84.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
@@ -68,7 +69,12 @@ const GeoRaster::Transforms& GeoRaster::transforms() const {
   t->from_ll.reset(OGRCreateCoordinateTransformation(&t->wgs84, &t->crs));
   if (!t->to_ll || !t->from_ll) throw Error("no transformation from the raster's CRS to WGS84");
   t->geographic = t->crs.IsGeographic();
-  const_cast<GeoRaster*>(this)->tf_ = t;
+  t->is_wgs84 = t->geographic && t->crs.IsSame(&t->wgs84);
+  return t;
+}
+
+const GeoRaster::Transforms& GeoRaster::transforms() const {
+  if (!tf_) throw Error("raster has no CRS");
   return *tf_;
 }
 
@@ -162,8 +168,9 @@ Eigen::Vector2d GeoRaster::crs_to_pixel(const Eigen::Vector2d& xy) const {
 geo::LatLon GeoRaster::pixel_to_latlon(const Eigen::Vector2d& px) const {
   Eigen::Vector2d xy = pixel_to_crs(px);
   const auto& t = transforms();
-  if (!t.geographic || t.crs.IsSame(&t.wgs84) == 0) {
+  if (!t.is_wgs84) {
     double x = xy.x(), y = xy.y();
+    std::lock_guard<std::mutex> lock(t.mutex);
     if (!t.to_ll->Transform(1, &x, &y)) throw Error("cannot transform a raster coordinate to WGS84");
     xy = {x, y};
   }
@@ -173,8 +180,10 @@ geo::LatLon GeoRaster::pixel_to_latlon(const Eigen::Vector2d& px) const {
 Eigen::Vector2d GeoRaster::latlon_to_pixel(const geo::LatLon& p) const {
   double x = p.lon_deg, y = p.lat_deg;
   const auto& t = transforms();
-  if (!t.geographic || t.crs.IsSame(&t.wgs84) == 0)
+  if (!t.is_wgs84) {
+    std::lock_guard<std::mutex> lock(t.mutex);
     if (!t.from_ll->Transform(1, &x, &y)) throw Error("cannot transform a WGS84 coordinate to the raster's CRS");
+  }
   return crs_to_pixel({x, y});
 }
 
@@ -200,7 +209,8 @@ GeoRaster GeoRaster::crop(const cv::Rect& r) const {
   GeoTransform g = gt_;
   g[0] = gt_[0] + c.x * gt_[1] + c.y * gt_[2];
   g[3] = gt_[3] + c.x * gt_[4] + c.y * gt_[5];
-  GeoRaster out(image_(c).clone(), mask_(c).clone(), g, wkt_);
+  GeoRaster out(image_(c).clone(), mask_(c).clone(), g, "");
+  out.wkt_ = wkt_;  // same CRS: share the transforms instead of building them again
   out.tf_ = tf_;
   return out;
 }

@@ -74,11 +74,12 @@ class GeoRaster {
  private:
   struct Transforms;
   const Transforms& transforms() const;
+  static std::shared_ptr<const Transforms> make_transforms(const std::string& wkt);
 
   cv::Mat image_, mask_;
   GeoTransform gt_{0, 1, 0, 0, 0, -1};
   std::string wkt_;
-  std::shared_ptr<Transforms> tf_;
+  std::shared_ptr<const Transforms> tf_;  // made once, at construction; shared by crops; calls serialised
 };
 
 // "EPSG:32614" -> WKT; throws Error on an unknown code.

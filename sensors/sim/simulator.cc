@@ -87,7 +87,9 @@ void FollowerSimOptions::declare(Schema<FollowerSimOptions>& s) {
 }
 
 void OutputSimOptions::declare(Schema<OutputSimOptions>& s) {
-  s.param("path", &OutputSimOptions::path).doc("dataset folder (relative to the config file); replaced if it exists");
+  s.param("path", &OutputSimOptions::path)
+      .doc("dataset folder (relative to the config file); replaced if it holds a previous dataset, refused if it holds "
+           "anything else");
   s.param("seed", &OutputSimOptions::seed).min(0).doc("seed of the sensor errors (the world has its own)");
 }
 
@@ -364,8 +366,14 @@ SimulationSummary simulate(const SimulationOptions& o, const std::function<void(
     *map = generate_world(o.world);
   }
   const fs::path root = o.output.path;
+  // Replace only what is ours: an empty folder or a previous dataset; never other data.
   std::error_code ec;
-  fs::remove_all(root, ec);
+  if (fs::exists(root)) {
+    if (!fs::is_directory(root) || (!fs::is_empty(root) && !fs::exists(root / "manifest.toml")))
+      throw Error("output path '" + root.string() +
+                  "' exists and is not a skyfix dataset; choose another [output] path (nothing was written)");
+    fs::remove_all(root, ec);
+  }
   fs::create_directories(root);
   const fs::path world = root / "world.tif";
   map->save_geotiff(world);

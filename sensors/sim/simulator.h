@@ -117,7 +117,9 @@ struct SimulationSummary {
   double duration_s = 0, distance_m = 0;
 };
 
-// Writes the dataset. `progress(done, total)` is called as frames are rendered.
+// Writes the dataset. An existing output folder is replaced only when it is empty or holds a
+// previous dataset (a manifest.toml); anything else is an Error and nothing is written.
+// `progress(done, total)` is called as frames are rendered.
 SimulationSummary simulate(const SimulationOptions& options,
                            const std::function<void(int, int)>& progress = nullptr);
 

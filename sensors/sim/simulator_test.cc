@@ -271,6 +271,21 @@ TEST(Simulator, FlightPlansDoWhatTheySay) {
   EXPECT_EQ(problems.size(), 1u);
 }
 
+TEST(Simulator, RefusesToReplaceAFolderThatIsNotADataset) {
+  testing::TempDir dir("sim_guard");
+  SimulationOptions o = small(dir);
+  o.output.path = dir.path() / "precious";
+  std::filesystem::create_directories(o.output.path);
+  dir.write("precious/thesis.txt", "years of work");
+  EXPECT_THROW(simulate(o), Error);
+  EXPECT_TRUE(std::filesystem::exists(dir / "precious" / "thesis.txt")) << "nothing was deleted";
+  o.output.path = dir.path() / "ds";
+  o.flight.max_duration_s = 2;
+  simulate(o);
+  simulate(o);  // a previous dataset is replaced
+  EXPECT_TRUE(std::filesystem::exists(dir / "ds" / "manifest.toml"));
+}
+
 TEST(Simulator, ConfigErrorsAreLocated) {
   testing::TempDir dir("sim_cfg");
   dir.write("s.toml", "[flight]\nplan = \"lawnmowr\"\nspeed_mps = -1\n[camra]\nwidth = 3\n");
