@@ -2,6 +2,7 @@
 
 #include <exiv2/exiv2.hpp>
 
+#include <cstdlib>
 #include <mutex>
 
 #include "skyfix/core/base/diagnostics.h"
@@ -16,6 +17,8 @@ void register_vendor_namespaces() {
     Exiv2::XmpParser::initialize();
     Exiv2::XmpProperties::registerNs("http://www.dji.com/drone-dji/1.0/", "drone-dji");
     Exiv2::XmpProperties::registerNs("http://ns.sensefly.com/sensefly/1.0/", "sensefly");
+    // exiv2 keeps registered namespaces until they are unregistered: release them at exit.
+    std::atexit([] { Exiv2::XmpProperties::unregisterNs(); });
   });
 }
 

@@ -1,0 +1,58 @@
+// Feature extraction: SIFT (optionally RootSIFT), ORB and AKAZE behind one interface, with
+// an even spatial spread and masks for black borders (rotated or cropped queries).
+//
+//   FeatureOptions o;                 // SIFT, 2000 features
+//   FeatureExtractor sift(o);
+//   msg::Features f = sift.extract(gray_or_bgr);
+//
+// Spread: detect `oversample` x n_features candidates, then keep the strongest in each cell
+// of a grid_cols x grid_rows grid (equal quota per cell, the rest by response), so texture-rich
+// corners of the frame cannot take every feature.
+#pragma once
+
+#include <opencv2/core.hpp>
+#include <opencv2/features2d.hpp>
+
+#include <memory>
+#include <string>
+
+#include "skyfix/core/msg/vision.h"
+#include "skyfix/core/params/params.h"
+
+namespace skyfix {
+
+struct FeatureOptions {
+  std::string kind = "sift";
+  int n_features = 2000;
+  bool rootsift = false;
+  double sift_contrast_threshold = 0.04;
+  double sift_edge_threshold = 10;
+  int orb_fast_threshold = 20;
+  double akaze_threshold = 0.001;
+  int grid_cols = 4, grid_rows = 3;
+  double oversample = 2.0;
+  bool mask_black_borders = true;
+  int black_level = 8;
+  static void declare(Schema<FeatureOptions>& s);
+};
+
+class FeatureExtractor {
+ public:
+  explicit FeatureExtractor(const FeatureOptions& options);
+  // Keypoints and descriptors of `image` (8-bit gray or BGR). `mask` (CV_8U, non-zero =
+  // usable) is combined with the black-border mask when that is enabled.
+  msg::Features extract(const cv::Mat& image, const cv::Mat& mask = cv::Mat()) const;
+  const FeatureOptions& options() const { return o_; }
+
+ private:
+  FeatureOptions o_;
+  cv::Ptr<cv::Feature2D> detector_;
+};
+
+// The cells of an even spread: keeps at most `n` keypoints, `n / cells` per cell first.
+std::vector<int> spread_evenly(const std::vector<cv::KeyPoint>& kps, cv::Size image, int cols, int rows, int n);
+
+// RootSIFT (Arandjelovic & Zisserman, CVPR 2012): L1-normalise each row, then square root.
+void to_rootsift(cv::Mat& descriptors);
+
+}  // namespace skyfix

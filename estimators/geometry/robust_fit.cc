@@ -1,0 +1,96 @@
+#include "skyfix/estimators/geometry/robust_fit.h"
+
+#include <opencv2/calib3d.hpp>
+
+#include <cmath>
+
+#include "skyfix/core/base/diagnostics.h"
+
+namespace skyfix {
+
+void RobustFitOptions::declare(Schema<RobustFitOptions>& s) {
+  s.param("method", &RobustFitOptions::method)
+      .choices({"ransac", "rho", "lmeds", "usac_default", "usac_magsac", "usac_accurate"})
+      .doc("robust estimator: OpenCV RANSAC, RHO (PROSAC-based), LMEDS, or USAC (default, MAGSAC++, accurate)");
+  s.param("model", &RobustFitOptions::model)
+      .choices({"homography", "affine", "similarity"})
+      .doc("homography (8 dof), affine (6) or similarity (4: rotation, scale, translation)");
+  s.param("threshold_px", &RobustFitOptions::threshold_px).range(0.1, 100).unit("px").doc("inlier reprojection threshold");
+  s.param("confidence", &RobustFitOptions::confidence).range(0.5, 0.999999).doc("probability of a correct model");
+  s.param("max_iterations", &RobustFitOptions::max_iterations).range(10, 1000000).doc("iteration cap");
+  s.param("min_inliers", &RobustFitOptions::min_inliers).range(3, 100000).doc("fewer inliers than this: no model");
+}
+
+namespace {
+int method_flag(const std::string& m) {
+  if (m == "ransac") return cv::RANSAC;
+  if (m == "rho") return cv::RHO;
+  if (m == "lmeds") return cv::LMEDS;
+  if (m == "usac_default") return cv::USAC_DEFAULT;
+  if (m == "usac_magsac") return cv::USAC_MAGSAC;
+  if (m == "usac_accurate") return cv::USAC_ACCURATE;
+  throw Error("unknown robust method '" + m + "'");
+}
+}  // namespace
+
+double transfer_error(const cv::Matx33d& H, const cv::Point2f& a, const cv::Point2f& b) {
+  const cv::Vec3d p = H * cv::Vec3d(a.x, a.y, 1);
+  return std::hypot(p[0] / p[2] - b.x, p[1] / p[2] - b.y);
+}
+
+FitResult robust_fit(const std::vector<cv::Point2f>& from, const std::vector<cv::Point2f>& to, const RobustFitOptions& o) {
+  FitResult r;
+  r.inliers.assign(from.size(), 0);
+  const std::size_t need = o.model == "homography" ? 4 : o.model == "affine" ? 3 : 2;
+  if (from.size() != to.size()) throw Error("robust_fit: point lists differ in length");
+  if (from.size() < std::max<std::size_t>(need, static_cast<std::size_t>(o.min_inliers))) return r;
+  const int flag = method_flag(o.method);
+  const bool usac = o.method.rfind("usac", 0) == 0;
+  cv::Mat mask, m;
+  r.method_used = o.method;
+  try {
+    if (o.model == "homography") {
+      m = cv::findHomography(from, to, flag, o.threshold_px, mask, o.max_iterations, o.confidence);
+    } else {
+      cv::Mat a;
+      if (o.model == "affine" && usac) {
+        cv::UsacParams p;
+        p.threshold = o.threshold_px;
+        p.confidence = o.confidence;
+        p.maxIterations = o.max_iterations;
+        if (o.method == "usac_magsac") {
+          p.score = cv::SCORE_METHOD_MAGSAC;
+          p.loMethod = cv::LOCAL_OPTIM_SIGMA;
+        } else if (o.method == "usac_accurate") {
+          p.loMethod = cv::LOCAL_OPTIM_GC;
+        }
+        a = cv::estimateAffine2D(from, to, mask, p);
+      } else {
+        const int f2 = (flag == cv::LMEDS) ? cv::LMEDS : cv::RANSAC;
+        if (f2 == cv::RANSAC && o.method != "ransac") r.method_used = "ransac";
+        a = o.model == "affine"
+                ? cv::estimateAffine2D(from, to, mask, f2, o.threshold_px, o.max_iterations, o.confidence)
+                : cv::estimateAffinePartial2D(from, to, mask, f2, o.threshold_px, o.max_iterations, o.confidence);
+      }
+      if (!a.empty()) {
+        m = cv::Mat::eye(3, 3, CV_64F);
+        a.convertTo(a, CV_64F);
+        a.copyTo(m.rowRange(0, 2));
+      }
+    }
+  } catch (const cv::Exception&) {
+    return r;  // degenerate input (collinear points, ...): no model
+  }
+  if (m.empty() || mask.empty()) return r;
+  m.convertTo(m, CV_64F);
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) r.H(i, j) = m.at<double>(i, j);
+  for (std::size_t i = 0; i < from.size(); ++i) {
+    r.inliers[i] = mask.at<unsigned char>(static_cast<int>(i)) ? 1 : 0;
+    r.n_inliers += r.inliers[i];
+  }
+  r.ok = r.n_inliers >= o.min_inliers;
+  return r;
+}
+
+}  // namespace skyfix

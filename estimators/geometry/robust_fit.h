@@ -1,0 +1,43 @@
+// Robust model fitting between matched points: OpenCV's RANSAC, RHO, LMEDS and USAC variants
+// (default, MAGSAC++, accurate), for similarity, affine or homography models.
+//
+//   RobustFitOptions o;        // homography, USAC MAGSAC++, 3 px
+//   FitResult r = robust_fit(from_px, to_px, o);
+//   if (r.ok) ... r.H (3x3, maps `from` to `to`), r.inliers (mask), r.n_inliers
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include <vector>
+
+#include "skyfix/core/params/params.h"
+
+namespace skyfix {
+
+struct RobustFitOptions {
+  std::string method = "usac_magsac";
+  std::string model = "homography";
+  double threshold_px = 3.0;
+  double confidence = 0.999;
+  int max_iterations = 5000;
+  int min_inliers = 8;
+  static void declare(Schema<RobustFitOptions>& s);
+};
+
+struct FitResult {
+  bool ok = false;
+  std::string method_used;  // the estimator that ran (see robust_fit for substitutions)
+  cv::Matx33d H = cv::Matx33d::eye();
+  std::vector<unsigned char> inliers;  // one per input pair
+  int n_inliers = 0;
+};
+
+// OpenCV 4.6 offers every method for homographies; for affine fits the USAC variants run
+// through cv::UsacParams; similarity fits have only RANSAC and LMEDS, so a USAC or RHO request
+// runs RANSAC there (FitResult::method_used says so).
+FitResult robust_fit(const std::vector<cv::Point2f>& from, const std::vector<cv::Point2f>& to, const RobustFitOptions& o);
+
+// Reprojection error of `to` against H * `from`, pixels.
+double transfer_error(const cv::Matx33d& H, const cv::Point2f& from, const cv::Point2f& to);
+
+}  // namespace skyfix
