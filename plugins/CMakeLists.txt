@@ -1,1 +1,4 @@
 add_subdirectory(io)
+add_subdirectory(features)
+add_subdirectory(matching)
+add_subdirectory(outlier_filters)

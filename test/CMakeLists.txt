@@ -2,7 +2,7 @@ add_subdirectory(plugins)
 
 # The test kit: NodeRunner and the contract suites, for this project's tests and plugin authors.
 add_library(skyfix_testkit STATIC kit/node_runner.cc kit/contracts.cc)
-target_link_libraries(skyfix_testkit PUBLIC skyfix::core GTest::gtest)
+target_link_libraries(skyfix_testkit PUBLIC skyfix::core skyfix::sensors GTest::gtest)
 
 set(test_defs SKYFIX_TEST_PLUGIN_DIR="${SKYFIX_TEST_PLUGIN_DIR}" SKYFIX_PLUGIN_DIR="${SKYFIX_PLUGIN_OUTPUT_DIR}"
   SKYFIX_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}" SKYFIX_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
@@ -13,13 +13,14 @@ skyfix_add_test(io_plugins_test SOURCES io_plugins_test.cc LIBS skyfix_testkit s
   LABELS plugins)
 skyfix_add_test(cli_test SOURCES cli_test.cc LIBS skyfix::sensors LABELS cli)
 skyfix_add_test(configs_test SOURCES configs_test.cc LIBS skyfix_testkit skyfix::sensors LABELS plugins)
-foreach(t engine_test plugin_loader_test io_plugins_test cli_test configs_test)
+skyfix_add_test(vision_plugins_test SOURCES vision_plugins_test.cc LIBS skyfix_testkit LABELS plugins)
+foreach(t engine_test plugin_loader_test io_plugins_test cli_test configs_test vision_plugins_test)
   target_compile_definitions(${t} PRIVATE ${test_defs})
 endforeach()
 # The tests load these at run time; make sure they are built first.
-add_custom_target(skyfix_test_plugins DEPENDS skyfix_plugin_io skyfix_plugin_testkit skyfix_plugin_duplicate
+add_custom_target(skyfix_test_plugins DEPENDS skyfix_plugin_io skyfix_plugin_features skyfix_plugin_matching skyfix_plugin_outlier_filters skyfix_plugin_testkit skyfix_plugin_duplicate
   skyfix_test_bad_abi skyfix_test_missing_symbol skyfix skyfix-deploy)
-foreach(t engine_test plugin_loader_test io_plugins_test cli_test configs_test)
+foreach(t engine_test plugin_loader_test io_plugins_test cli_test configs_test vision_plugins_test)
   add_dependencies(${t} skyfix_test_plugins)
 endforeach()
 

@@ -6,7 +6,14 @@
 #include <cctype>
 #include <set>
 
+#include <opencv2/imgproc.hpp>
+
+#include <random>
+
 #include "skyfix/core/msg/basic.h"
+#include "skyfix/core/msg/image.h"
+#include "skyfix/core/msg/vision.h"
+#include "skyfix/sensors/sim/world.h"
 #include "skyfix/test/kit/node_runner.h"
 
 namespace skyfix::testing {
@@ -93,6 +100,103 @@ void ExpectPassthroughContract(const std::string& node_toml) {
   for (std::size_t i = 0; i < out.size(); ++i) {
     EXPECT_EQ(out[i].timestamp(), fed[i].timestamp());
     EXPECT_EQ(out[i].data(), fed[i].data()) << "payload was copied";
+  }
+}
+
+namespace {
+cv::Mat textured_frame(double angle_deg) {
+  static const cv::Mat base = [] {
+    sim::WorldOptions w;
+    w.size_px = 640;
+    w.gsd_m = 0.25;
+    return sim::generate_world(w).image()(cv::Rect(0, 80, 640, 480)).clone();
+  }();
+  cv::Mat out;
+  cv::warpAffine(base, out, cv::getRotationMatrix2D({320, 240}, angle_deg, 1.0), base.size());
+  return out;
+}
+}  // namespace
+
+void ExpectFeatureExtractorContract(const std::string& node_toml) {
+  SCOPED_TRACE(node_toml);
+  auto run = [&] {
+    auto r = std::make_unique<NodeRunner>(node_toml);
+    for (int i = 0; i < 3; ++i) {
+      msg::Image img;
+      img.pixels = textured_frame(i * 20.0);  // 20 and 40 degrees: black corners
+      img.camera_id = "test";
+      r->feed("image", Timestamp(i) * 100000000 + 5, img);
+    }
+    r->run();
+    return r;
+  };
+  const auto a = run(), b = run();
+  const auto& fa = a->outputs("features");
+  const auto& fb = b->outputs("features");
+  ASSERT_EQ(fa.size(), 3u) << "one Features per frame";
+  for (std::size_t i = 0; i < fa.size(); ++i) {
+    EXPECT_EQ(fa[i].timestamp(), Timestamp(i) * 100000000 + 5);
+    const auto& f = fa[i].get<msg::Features>();
+    EXPECT_FALSE(f.extractor.empty());
+    EXPECT_GT(f.keypoints.size(), 50u);
+    EXPECT_EQ(f.descriptors.rows, static_cast<int>(f.keypoints.size()));
+    EXPECT_EQ(f.image_size, cv::Size(640, 480));
+    EXPECT_FALSE(f.image.pixels.empty()) << "the frame travels with its features";
+    cv::Mat gray;
+    cv::cvtColor(f.image.pixels, gray, cv::COLOR_BGR2GRAY);
+    for (const auto& k : f.keypoints) {
+      ASSERT_TRUE(k.pt.x >= 0 && k.pt.y >= 0 && k.pt.x < 640 && k.pt.y < 480) << k.pt;
+      EXPECT_GT(gray.at<std::uint8_t>(int(k.pt.y), int(k.pt.x)), 8) << "a feature on the black border at " << k.pt;
+    }
+    const auto& g = fb[i].get<msg::Features>();
+    ASSERT_EQ(g.keypoints.size(), f.keypoints.size()) << "deterministic";
+    EXPECT_EQ(cv::norm(f.descriptors, g.descriptors, cv::NORM_INF), 0.0) << "deterministic";
+  }
+}
+
+void ExpectOutlierFilterContract(const std::string& node_toml, double outlier_rate) {
+  SCOPED_TRACE(node_toml + " (outliers " + std::to_string(outlier_rate) + ")");
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> ux(0, 640), uy(0, 480), u01(0, 1);
+  std::normal_distribution<float> noise(0, 0.5f);
+  const cv::Matx33d H(1.1 * std::cos(0.4), -1.1 * std::sin(0.4), 120, 1.1 * std::sin(0.4), 1.1 * std::cos(0.4), -40,
+                      0, 0, 1);
+  msg::Matches m;
+  m.query.extractor = m.train.extractor = "test";
+  std::vector<unsigned char> truth;
+  for (int i = 0; i < 600; ++i) {
+    const cv::Point2f q(ux(rng), uy(rng));
+    const bool inlier = u01(rng) >= outlier_rate;
+    cv::Point2f t(ux(rng) * 1.2f, uy(rng) * 1.2f);
+    if (inlier) {
+      const cv::Vec3d p = H * cv::Vec3d(q.x, q.y, 1);
+      t = {static_cast<float>(p[0] / p[2]) + noise(rng), static_cast<float>(p[1] / p[2]) + noise(rng)};
+    }
+    m.query.keypoints.emplace_back(q, 5.f);
+    m.train.keypoints.emplace_back(t, 5.f);
+    m.matches.emplace_back(i, i, 0.f);
+    truth.push_back(inlier ? 1 : 0);
+  }
+  NodeRunner r(node_toml);
+  r.feed("matches", 42, m);
+  r.run();
+  ASSERT_EQ(r.outputs("matches").size(), 1u);
+  ASSERT_EQ(r.outputs("homography").size(), 1u);
+  const auto& out = r.outputs("matches")[0].get<msg::Matches>();
+  ASSERT_EQ(out.inlier_mask.size(), m.matches.size());
+  int kept = 0, kept_in = 0, in = 0;
+  for (std::size_t i = 0; i < truth.size(); ++i) {
+    in += truth[i];
+    kept += out.inlier_mask[i];
+    kept_in += out.inlier_mask[i] && truth[i];
+  }
+  ASSERT_GT(kept, 0);
+  EXPECT_GT(double(kept_in) / kept, double(in) / truth.size()) << "the inlier ratio rises";
+  const auto& h = r.outputs("homography")[0].get<msg::Homography>();
+  ASSERT_TRUE(h.valid);
+  for (const cv::Point2f x : {cv::Point2f(50, 50), cv::Point2f(600, 430)}) {
+    const cv::Vec3d e = H * cv::Vec3d(x.x, x.y, 1), g = h.H * cv::Vec3d(x.x, x.y, 1);
+    EXPECT_LT(std::hypot(e[0] / e[2] - g[0] / g[2], e[1] / e[2] - g[1] / g[2]), 2.0);
   }
 }
 

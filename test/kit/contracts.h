@@ -19,4 +19,13 @@ void ExpectSourceContract(const std::string& node_toml, std::size_t min_packets,
 // Pass-through nodes (in -> out): every packet comes out once, unchanged, payload shared.
 void ExpectPassthroughContract(const std::string& node_toml);
 
+// Feature extractors (image -> features): one Features per frame at its timestamp, keypoints
+// inside the frame and off black borders, one descriptor row per keypoint, deterministic.
+void ExpectFeatureExtractorContract(const std::string& node_toml);
+
+// Outlier filters (matches -> matches + homography): one mask entry per match, only input
+// matches kept, a higher inlier ratio than the input at `outlier_rate`, and a model within
+// 2 px of the true one (a similarity, which every model family can represent).
+void ExpectOutlierFilterContract(const std::string& node_toml, double outlier_rate = 0.7);
+
 }  // namespace skyfix::testing

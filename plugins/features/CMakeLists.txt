@@ -1,0 +1,1 @@
+skyfix_plugin(features SOURCES features.cc LIBS skyfix::estimators)

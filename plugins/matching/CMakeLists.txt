@@ -1,0 +1,1 @@
+skyfix_plugin(matching SOURCES matching.cc LIBS skyfix::estimators)

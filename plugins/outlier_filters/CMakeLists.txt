@@ -1,0 +1,1 @@
+skyfix_plugin(outlier_filters SOURCES filters.cc LIBS skyfix::estimators)
