@@ -1,12 +1,21 @@
 # skyfix::estimators — the algorithms as plain libraries, no plugin glue.
 skyfix_add_module(estimators
   SOURCES features/extractor.cc matching/matcher.cc geometry/robust_fit.cc fgm/fgm.cc
-  PUBLIC_LIBS skyfix::core skyfix::sensors opencv_features2d opencv_calib3d opencv_flann)
+    localization/map_database.cc localization/map_store.cc localization/tile_matcher.cc localization/draw.cc
+    localization/naive_baseline.cc localization/evaluation.cc
+  PUBLIC_LIBS skyfix::core skyfix::sensors opencv_features2d opencv_calib3d opencv_flann
+  PRIVATE_LIBS SQLite::SQLite3)
 
 if(SKYFIX_BUILD_TESTS)
   skyfix_add_test(estimators_test
-    SOURCES fgm/fgm_test.cc features/extractor_test.cc
+    SOURCES fgm/fgm_test.cc features/extractor_test.cc localization/localization_test.cc
     LIBS skyfix::estimators
     LABELS unit)
   target_compile_definitions(estimators_test PRIVATE SKYFIX_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  # Accuracy against ground truth on the synthetic world and the shared real data.
+  skyfix_add_test(localization_accuracy_test
+    SOURCES localization/accuracy_test.cc
+    LIBS skyfix::estimators
+    LABELS accuracy)
+  target_compile_definitions(localization_accuracy_test PRIVATE SKYFIX_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 endif()

@@ -1,7 +1,7 @@
 # skyfix::sensors — what sensor data means physically and how it is read.
 skyfix_add_module(sensors
   SOURCES io/csv.cc io/image_folder.cc io/udp.cc io/photo_metadata.cc io/ulog.cc io/dataset.cc camera/camera_model.cc map/geo_raster.cc
-    sim/world.cc sim/trajectory.cc sim/renderer.cc sim/simulator.cc
+    sim/world.cc sim/trajectory.cc sim/renderer.cc sim/simulator.cc sim/query_frames.cc
   PUBLIC_LIBS skyfix::core opencv_imgproc opencv_imgcodecs
   PRIVATE_LIBS exiv2lib tomlplusplus::tomlplusplus GDAL::GDAL)
 

@@ -33,6 +33,19 @@ LatLon from_utm(const UtmCoord& u) {
   return p;
 }
 
+double grid_convergence_deg(const LatLon& p, int zone) {
+  int z = 0;
+  bool north = true;
+  double x, y, gamma = 0, k = 1;
+  const int setzone = zone >= 1 && zone <= 60 ? zone : GeographicLib::UTMUPS::STANDARD;
+  try {
+    GeographicLib::UTMUPS::Forward(p.lat_deg, p.lon_deg, z, north, x, y, gamma, k, setzone);
+  } catch (const GeographicLib::GeographicErr& e) {
+    throw Error(std::string("cannot express point in UTM: ") + e.what());
+  }
+  return gamma;
+}
+
 int utm_zone(const LatLon& p) { return GeographicLib::UTMUPS::StandardZone(p.lat_deg, p.lon_deg); }
 
 int utm_epsg(int zone, bool north) { return (north ? 32600 : 32700) + zone; }

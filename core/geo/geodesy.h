@@ -35,6 +35,9 @@ struct UtmCoord {
 UtmCoord to_utm(const LatLon& p, int force_zone = -1);
 // Throws skyfix::Error for coordinates outside the zone's valid range.
 LatLon from_utm(const UtmCoord& u);
+// Meridian convergence at `p` in `zone` (default: its standard zone): the bearing of grid
+// north, degrees clockwise from true north. A grid bearing plus this is a true bearing.
+double grid_convergence_deg(const LatLon& p, int zone = -1);
 // The standard zone of a point.
 int utm_zone(const LatLon& p);
 // "EPSG:326ZZ" (north) or "EPSG:327ZZ" (south).

@@ -83,4 +83,15 @@ TEST(Geodesy, HeadingConvention) {
   EXPECT_NEAR(wrap_pi(3 * M_PI), M_PI, 1e-12);
 }
 
+// Convergence checked numerically: true north, stepped in latitude and projected, has the
+// grid bearing -gamma.
+TEST(Geodesy, GridConvergenceIsTheGridBearingOfTrueNorth) {
+  for (const LatLon p : {LatLon{47.0, 9.0}, LatLon{47.0, 11.5}, LatLon{47.02, -99.17}, LatLon{-33.9, 18.4}}) {
+    const UtmCoord a = to_utm(p), b = to_utm({p.lat_deg + 1e-5, p.lon_deg}, a.zone);
+    const double grid_bearing_of_true_north = std::atan2(b.easting_m - a.easting_m, b.northing_m - a.northing_m) * 180 / M_PI;
+    EXPECT_NEAR(grid_convergence_deg(p), -grid_bearing_of_true_north, 1e-4) << p.lat_deg << "," << p.lon_deg;
+  }
+  EXPECT_NEAR(grid_convergence_deg({47.0, 9.0}), 0.0, 1e-9);  // zone 32's central meridian
+}
+
 }  // namespace skyfix::geo

@@ -41,6 +41,8 @@ FeatureExtractor::FeatureExtractor(const FeatureOptions& o) : o_(o) {
   }
 }
 
+std::string extractor_name(const FeatureOptions& o) { return o.kind + (o.kind == "sift" && o.rootsift ? "-root" : ""); }
+
 std::vector<int> spread_evenly(const std::vector<cv::KeyPoint>& kps, cv::Size image, int cols, int rows, int n) {
   std::vector<int> order(kps.size());
   std::iota(order.begin(), order.end(), 0);
@@ -87,7 +89,7 @@ msg::Features FeatureExtractor::extract(const cv::Mat& image, const cv::Mat& use
     cv::Mat valid = gray > o_.black_level;
     // Keep descriptors off the border's edge: their patches would see the black.
     cv::erode(valid, valid, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(17, 17)));
-    if (cv::countNonZero(valid) < valid.total())  // only when there is a border
+    if (cv::countNonZero(valid) < static_cast<int>(valid.total()))  // only when there is a border
       mask = mask.empty() ? valid : (mask & valid);
   }
   std::vector<cv::KeyPoint> kps;
@@ -95,12 +97,17 @@ msg::Features FeatureExtractor::extract(const cv::Mat& image, const cv::Mat& use
   detector_->detectAndCompute(gray, mask, kps, desc);
   const std::vector<int> keep = spread_evenly(kps, gray.size(), o_.grid_cols, o_.grid_rows, o_.n_features);
   msg::Features f;
-  f.extractor = o_.kind + (o_.kind == "sift" && o_.rootsift ? "-root" : "");
+  f.extractor = extractor_name(o_);
   f.image_size = gray.size();
   f.keypoints.reserve(keep.size());
   f.descriptors.create(static_cast<int>(keep.size()), desc.cols, desc.type());
+  // OpenCV's SIFT detects on an image upsampled 2x with pixel centres at (x + 0.5) / 2 - 0.5
+  // but reports u / 2: every keypoint is 0.25 px down and right of its true place, which
+  // rotation between two images turns into up to 0.7 px of error. Corrected here.
+  const float shift = o_.kind == "sift" ? -0.25f : 0.0f;
   for (std::size_t i = 0; i < keep.size(); ++i) {
     f.keypoints.push_back(kps[keep[i]]);
+    f.keypoints.back().pt += cv::Point2f(shift, shift);
     desc.row(keep[i]).copyTo(f.descriptors.row(static_cast<int>(i)));
   }
   if (o_.kind == "sift" && o_.rootsift) to_rootsift(f.descriptors);

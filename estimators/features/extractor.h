@@ -49,6 +49,10 @@ class FeatureExtractor {
   cv::Ptr<cv::Feature2D> detector_;
 };
 
+// The Features::extractor tag of these options: the kind, "-root" for RootSIFT. Descriptors
+// match only descriptors with the same tag.
+std::string extractor_name(const FeatureOptions& o);
+
 // The cells of an even spread: keeps at most `n` keypoints, `n / cells` per cell first.
 std::vector<int> spread_evenly(const std::vector<cv::KeyPoint>& kps, cv::Size image, int cols, int rows, int n);
 

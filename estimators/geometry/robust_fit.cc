@@ -1,5 +1,6 @@
 #include "skyfix/estimators/geometry/robust_fit.h"
 
+#include <Eigen/Dense>
 #include <opencv2/calib3d.hpp>
 
 #include <cmath>
@@ -32,6 +33,19 @@ int method_flag(const std::string& m) {
   throw Error("unknown robust method '" + m + "'");
 }
 }  // namespace
+
+FitResult robust_fit_subset(const std::vector<cv::Point2f>& a, const std::vector<cv::Point2f>& b,
+                            const std::vector<unsigned char>& use, const RobustFitOptions& o) {
+  std::vector<std::size_t> idx;
+  std::vector<cv::Point2f> fa, fb;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    if (use.empty() || use[i]) idx.push_back(i), fa.push_back(a[i]), fb.push_back(b[i]);
+  FitResult r = robust_fit(fa, fb, o);
+  std::vector<unsigned char> mask(a.size(), 0);
+  for (std::size_t k = 0; k < idx.size() && k < r.inliers.size(); ++k) mask[idx[k]] = r.inliers[k];
+  r.inliers = std::move(mask);
+  return r;
+}
 
 double transfer_error(const cv::Matx33d& H, const cv::Point2f& a, const cv::Point2f& b) {
   const cv::Vec3d p = H * cv::Vec3d(a.x, a.y, 1);
@@ -91,6 +105,62 @@ FitResult robust_fit(const std::vector<cv::Point2f>& from, const std::vector<cv:
   }
   r.ok = r.n_inliers >= o.min_inliers;
   return r;
+}
+
+namespace {
+
+// Translation and scale taking points to zero mean and RMS distance sqrt(2).
+cv::Matx33d normaliser(const std::vector<cv::Point2f>& p, const std::vector<unsigned char>& use) {
+  double mx = 0, my = 0, n = 0;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (use[i]) mx += p[i].x, my += p[i].y, ++n;
+  mx /= n, my /= n;
+  double r = 0;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (use[i]) r += (p[i].x - mx) * (p[i].x - mx) + (p[i].y - my) * (p[i].y - my);
+  const double s = std::sqrt(2.0) / std::max(1e-12, std::sqrt(r / n));
+  return {s, 0, -s * mx, 0, s, -s * my, 0, 0, 1};
+}
+
+// d(H x)/d(h0..h7) with h8 = 1, at x; also returns the mapped point.
+Eigen::Matrix<double, 2, 8> point_jacobian(const cv::Matx33d& H, double x, double y, Eigen::Vector2d& mapped) {
+  const double w = H(2, 0) * x + H(2, 1) * y + H(2, 2);
+  const double u = (H(0, 0) * x + H(0, 1) * y + H(0, 2)) / w, v = (H(1, 0) * x + H(1, 1) * y + H(1, 2)) / w;
+  mapped = {u, v};
+  Eigen::Matrix<double, 2, 8> J;
+  J << x / w, y / w, 1 / w, 0, 0, 0, -u * x / w, -u * y / w,  //
+      0, 0, 0, x / w, y / w, 1 / w, -v * x / w, -v * y / w;
+  return J;
+}
+
+}  // namespace
+
+Eigen::Matrix2d mapped_point_covariance(const cv::Matx33d& H, const std::vector<cv::Point2f>& from,
+                                        const std::vector<cv::Point2f>& to, const std::vector<unsigned char>& inliers,
+                                        const cv::Point2d& point) {
+  int n = 0;
+  for (auto v : inliers) n += v ? 1 : 0;
+  if (n < 5) return Eigen::Matrix2d::Constant(NAN);
+  const cv::Matx33d Tf = normaliser(from, inliers), Tt = normaliser(to, inliers);
+  cv::Matx33d Hn = Tt * H * Tf.inv();
+  Hn *= 1.0 / Hn(2, 2);
+  Eigen::Matrix<double, 8, 8> JtJ = Eigen::Matrix<double, 8, 8>::Zero();
+  double sse = 0;
+  for (std::size_t i = 0; i < from.size(); ++i) {
+    if (!inliers[i]) continue;
+    const cv::Vec3d f = Tf * cv::Vec3d(from[i].x, from[i].y, 1), t = Tt * cv::Vec3d(to[i].x, to[i].y, 1);
+    Eigen::Vector2d m;
+    const auto J = point_jacobian(Hn, f[0] / f[2], f[1] / f[2], m);
+    JtJ += J.transpose() * J;
+    sse += (m - Eigen::Vector2d(t[0] / t[2], t[1] / t[2])).squaredNorm();
+  }
+  const double sigma2 = sse / (2.0 * n - 8);
+  const cv::Vec3d p = Tf * cv::Vec3d(point.x, point.y, 1);
+  Eigen::Vector2d m;
+  const auto Jp = point_jacobian(Hn, p[0] / p[2], p[1] / p[2], m);
+  const Eigen::Matrix2d cov_n = sigma2 * Jp * JtJ.ldlt().solve(Jp.transpose());
+  const double s = Tt(0, 0);  // normalised = s * pixels
+  return cov_n / (s * s);
 }
 
 }  // namespace skyfix

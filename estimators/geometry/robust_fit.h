@@ -6,6 +6,7 @@
 //   if (r.ok) ... r.H (3x3, maps `from` to `to`), r.inliers (mask), r.n_inliers
 #pragma once
 
+#include <Eigen/Core>
 #include <opencv2/core.hpp>
 
 #include <vector>
@@ -37,7 +38,20 @@ struct FitResult {
 // runs RANSAC there (FitResult::method_used says so).
 FitResult robust_fit(const std::vector<cv::Point2f>& from, const std::vector<cv::Point2f>& to, const RobustFitOptions& o);
 
+// Fits `o` to the pairs with use[i] set (all when `use` is empty). The result's inlier mask
+// covers all pairs (pairs not used are outliers).
+FitResult robust_fit_subset(const std::vector<cv::Point2f>& from, const std::vector<cv::Point2f>& to,
+                            const std::vector<unsigned char>& use, const RobustFitOptions& o);
+
 // Reprojection error of `to` against H * `from`, pixels.
 double transfer_error(const cv::Matx33d& H, const cv::Point2f& from, const cv::Point2f& to);
+
+// First-order covariance (pixels^2 of the `to` image) of H applied to `point`, from the
+// homography's least-squares fit to the inlier pairs: the residual variance times
+// (J^T J)^-1 over the 8 parameters, carried to the mapped point. Computed in normalised
+// coordinates (Hartley), so it is well conditioned at any image size. NaN with < 5 inliers.
+Eigen::Matrix2d mapped_point_covariance(const cv::Matx33d& H, const std::vector<cv::Point2f>& from,
+                                        const std::vector<cv::Point2f>& to, const std::vector<unsigned char>& inliers,
+                                        const cv::Point2d& point);
 
 }  // namespace skyfix

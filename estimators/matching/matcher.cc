@@ -1,5 +1,8 @@
 #include "skyfix/estimators/matching/matcher.h"
 
+#include <cmath>
+#include <unordered_map>
+
 #include <opencv2/features2d.hpp>
 #include <opencv2/flann.hpp>
 
@@ -56,6 +59,57 @@ std::vector<cv::DMatch> match_features(const msg::Features& q, const msg::Featur
   std::vector<cv::DMatch> out;
   for (const auto& m : fwd)
     if (best_back[m.trainIdx] == m.queryIdx) out.push_back(m);
+  return out;
+}
+
+std::vector<cv::DMatch> guided_matches(const msg::Features& q, const msg::Features& t, const cv::Matx33d& H,
+                                       double radius_px, double ratio) {
+  if (q.extractor != t.extractor)
+    throw Error("cannot match " + q.extractor + " features against " + t.extractor + " features");
+  std::vector<cv::DMatch> out;
+  if (q.keypoints.empty() || t.keypoints.empty()) return out;
+  const int norm = t.descriptors.type() == CV_8U ? cv::NORM_HAMMING : cv::NORM_L2;
+  // Bucket the train keypoints on a grid of radius-sized cells.
+  const double cell = std::max(1.0, radius_px);
+  std::unordered_map<long long, std::vector<int>> grid;
+  auto key = [](long long gx, long long gy) { return (gx << 32) ^ (gy & 0xffffffffLL); };
+  for (int i = 0; i < static_cast<int>(t.keypoints.size()); ++i)
+    grid[key(static_cast<long long>(std::floor(t.keypoints[i].pt.x / cell)),
+             static_cast<long long>(std::floor(t.keypoints[i].pt.y / cell)))]
+        .push_back(i);
+  std::vector<cv::DMatch> best_for_train(t.keypoints.size(), cv::DMatch(-1, -1, 1e30f));
+  const double r2 = radius_px * radius_px, outer2 = 9 * r2;
+  std::vector<std::pair<int, float>> near;  // (train index, distance) within the outer radius
+  for (int i = 0; i < static_cast<int>(q.keypoints.size()); ++i) {
+    const cv::Point2f& p = q.keypoints[i].pt;
+    const cv::Vec3d v = H * cv::Vec3d(p.x, p.y, 1);
+    if (v[2] <= 0) continue;
+    const double x = v[0] / v[2], y = v[1] / v[2];
+    const long long gx = static_cast<long long>(std::floor(x / cell)), gy = static_cast<long long>(std::floor(y / cell));
+    float d1 = 1e30f;
+    int b1 = -1;
+    near.clear();
+    for (long long dx = -3; dx <= 3; ++dx)
+      for (long long dy = -3; dy <= 3; ++dy) {
+        auto it = grid.find(key(gx + dx, gy + dy));
+        if (it == grid.end()) continue;
+        for (int j : it->second) {
+          const double ex = t.keypoints[j].pt.x - x, ey = t.keypoints[j].pt.y - y, e2 = ex * ex + ey * ey;
+          if (e2 > outer2) continue;
+          const float d = static_cast<float>(cv::norm(q.descriptors.row(i), t.descriptors.row(j), norm));
+          near.emplace_back(j, d);
+          if (e2 <= r2 && d < d1) d1 = d, b1 = j;
+        }
+      }
+    if (b1 < 0) continue;
+    float d2 = 1e30f;  // the best rival in the wider neighbourhood
+    for (const auto& [j, d] : near)
+      if (j != b1) d2 = std::min(d2, d);
+    if (!(d1 < ratio * d2)) continue;
+    if (d1 < best_for_train[b1].distance) best_for_train[b1] = cv::DMatch(i, b1, d1);
+  }
+  for (const auto& m : best_for_train)
+    if (m.queryIdx >= 0) out.push_back(m);
   return out;
 }
 

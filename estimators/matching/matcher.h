@@ -27,4 +27,14 @@ struct MatcherOptions {
 // Throws Error when the two sets come from different extractors.
 std::vector<cv::DMatch> match_features(const msg::Features& query, const msg::Features& train, const MatcherOptions& o);
 
+// Guided matching: for each query keypoint, the nearest descriptor among the train keypoints
+// within `radius_px` of where the model H (query -> train pixels) puts it is kept when it
+// beats, by `ratio`, every other train keypoint within 3 x radius_px (a local ratio test, so
+// a lone candidate near a wrong prediction does not win by default). Each train keypoint is
+// used once (best distance).
+// With a good model this finds the correspondences a global ratio test rejects because of
+// look-alikes elsewhere in the image.
+std::vector<cv::DMatch> guided_matches(const msg::Features& query, const msg::Features& train, const cv::Matx33d& H,
+                                       double radius_px, double ratio);
+
 }  // namespace skyfix

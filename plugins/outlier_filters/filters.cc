@@ -22,22 +22,6 @@ void declare_ports(ContractBuilder& c, const char* doc) {
       .output<msg::Homography>("homography", "query -> train model fitted to the inliers (valid = false when none)");
 }
 
-// Fits `o` to the pairs with use[i] set (all when `use` is empty); returns the fit and its
-// inlier mask over all pairs (unused pairs are outliers).
-std::pair<FitResult, std::vector<unsigned char>> fit_subset(const std::vector<cv::Point2f>& a,
-                                                            const std::vector<cv::Point2f>& b,
-                                                            const std::vector<unsigned char>& use,
-                                                            const RobustFitOptions& o) {
-  std::vector<std::size_t> idx;
-  std::vector<cv::Point2f> fa, fb;
-  for (std::size_t i = 0; i < a.size(); ++i)
-    if (use.empty() || use[i]) idx.push_back(i), fa.push_back(a[i]), fb.push_back(b[i]);
-  FitResult r = robust_fit(fa, fb, o);
-  std::vector<unsigned char> mask(a.size(), 0);
-  for (std::size_t k = 0; k < idx.size(); ++k) mask[idx[k]] = r.inliers[k];
-  return {std::move(r), std::move(mask)};
-}
-
 msg::Homography to_msg(const FitResult& r, std::size_t n) {
   msg::Homography h;
   h.H = r.H;
@@ -60,8 +44,8 @@ class Ransac final : public Node {
     std::vector<cv::Point2f> a, b;
     points(m, a, b);
     // Only matches an earlier filter kept take part.
-    auto [r, mask] = fit_subset(a, b, m.inlier_mask, o_);
-    m.inlier_mask = std::move(mask);
+    FitResult r = robust_fit_subset(a, b, m.inlier_mask, o_);
+    m.inlier_mask = r.inliers;
     out.emit(1, Packet::make(in.timestamp(), to_msg(r, a.size())));
     out.emit(0, Packet::make(in.timestamp(), std::move(m)));
   }
@@ -107,9 +91,8 @@ class Fgm final : public Node {
       RobustFitOptions f;
       f.method = o_.fit;
       f.threshold_px = o_.threshold_px;
-      auto [fit, mask] = fit_subset(a, b, keep, f);
-      r = std::move(fit);
-      if (r.ok) keep = std::move(mask);  // the fit may reject a few more; without one FGM's decision stands
+      r = robust_fit_subset(a, b, keep, f);
+      if (r.ok) keep = r.inliers;  // the fit may reject a few more; without one FGM's decision stands
     } else {
       for (auto k : keep) r.n_inliers += k;
     }

@@ -1,0 +1,290 @@
+// Map database, tile store and tile matcher: georeference, storage, resume, R*Tree, the fit
+// covariance, altitude and heading from a rendered frame, tracking and recovery.
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <opencv2/calib3d.hpp>
+
+#include <random>
+
+#include "skyfix/estimators/localization/map_store.h"
+#include "skyfix/estimators/localization/tile_matcher.h"
+#include "skyfix/sensors/camera/camera_model.h"
+#include "skyfix/sensors/sim/query_frames.h"
+#include "skyfix/sensors/sim/renderer.h"
+#include "skyfix/sensors/sim/world.h"
+#include "skyfix/test/kit/data.h"
+#include "skyfix/test/kit/temp_dir.h"
+
+namespace skyfix {
+namespace {
+
+const GeoRaster& small_world() {  // 512 m x 512 m at 0.5 m
+  static const GeoRaster w = [] {
+    sim::WorldOptions o;
+    o.size_px = 1024;
+    o.fields = 12, o.roads = 2, o.villages = 2, o.lakes = 1, o.trees = 600;
+    return sim::generate_world(o);
+  }();
+  return w;
+}
+
+MapBuildOptions small_build(int tile = 256, int features = 400) {
+  MapBuildOptions b;
+  b.tile_px = tile;
+  b.overlap = 0.5;
+  b.features.n_features = features;
+  return b;
+}
+
+TEST(MapDatabase, TileGeoreferenceIsExactForUtmRasters) {
+  const MapDatabase db = build_map({{"world", small_world()}}, small_build());
+  ASSERT_EQ(db.tiles.size(), 49u);  // (1024 - 256) / 128 + 1 = 7 per side
+  EXPECT_LT(db.max_affine_error_m, 1e-3);
+  for (const auto& t : db.tiles) {
+    for (const Eigen::Vector2d p : {Eigen::Vector2d(0, 0), Eigen::Vector2d(100.5, 37.25), Eigen::Vector2d(255, 255)}) {
+      const geo::UtmCoord u = small_world().pixel_to_utm(p + Eigen::Vector2d(t.rect.x, t.rect.y), db.utm_zone);
+      EXPECT_NEAR((t.utm_of(p) - Eigen::Vector2d(u.easting_m, u.northing_m)).norm(), 0.0, 1e-3);
+    }
+    EXPECT_NEAR(t.gsd_m, 0.5, 1e-6);
+    EXPECT_GT(t.features.keypoints.size(), 50u);
+  }
+  // tiles_near: nearest centre first, and only tiles that reach the circle.
+  const Eigen::Vector2d c = db.tiles[24].center_utm();
+  const auto near = db.tiles_near(c, 0);
+  ASSERT_FALSE(near.empty());
+  EXPECT_EQ(near[0], 24);
+  for (int id : near) EXPECT_LE(db.tiles[id].bounds.exteriorDistance(c), 1e-9);
+}
+
+TEST(MapDatabase, CornerFormRastersAreGeoreferencedWithinCentimetres) {
+  SKYFIX_REQUIRE_DATA(dir, "aero-vloc");
+  const auto rasters = load_map_rasters(dir / "map" / "map_metadata.txt");
+  ASSERT_EQ(rasters.size(), 2u);  // the header line is skipped
+  const MapDatabase db = build_map(rasters, small_build(512, 100));
+  EXPECT_LT(db.max_affine_error_m, 0.05);
+  // The data set's ground truth point falls in 0.png near pixel (421, 583).
+  const Eigen::Vector2d px = rasters[0].raster.latlon_to_pixel({55.542349, 38.246245});
+  EXPECT_NEAR(px.x(), 421, 1.5);
+  EXPECT_NEAR(px.y(), 583, 1.5);
+}
+
+TEST(MapStore, RoundTripsEveryTileAndAnswersSpatialQueries) {
+  testing::TempDir tmp("mapstore");
+  const auto b = small_build();
+  const MapDatabase mem = build_map({{"world.tif", small_world()}}, b);
+  const auto rep = build_map_store({{"world.tif", small_world()}}, b, tmp / "m.db");
+  EXPECT_EQ(rep.tiles, 49);
+  EXPECT_EQ(rep.reused, 0);
+  ASSERT_TRUE(is_map_database(tmp / "m.db"));
+  const MapDatabase db = load_map_store(tmp / "m.db");
+  ASSERT_EQ(db.tiles.size(), mem.tiles.size());
+  EXPECT_EQ(db.extractor, "sift");
+  EXPECT_EQ(db.utm_zone, mem.utm_zone);
+  for (std::size_t i = 0; i < db.tiles.size(); ++i) {
+    const auto &a = db.tiles[i], &m = mem.tiles[i];
+    EXPECT_EQ(a.rect, m.rect);
+    EXPECT_LT((a.px_to_utm - m.px_to_utm).cwiseAbs().maxCoeff(), 1e-9);
+    ASSERT_EQ(a.features.keypoints.size(), m.features.keypoints.size());
+    EXPECT_EQ(cv::norm(a.features.descriptors, m.features.descriptors, cv::NORM_INF), 0.0);
+    EXPECT_EQ(a.features.keypoints.back().pt, m.features.keypoints.back().pt);
+    EXPECT_EQ(a.image.size(), m.rect.size());
+  }
+  // The R*Tree finds exactly the tiles whose extent meets a box.
+  const Eigen::Vector2d c = mem.tiles[10].center_utm();
+  const auto ids = query_map_store(tmp / "m.db", c.x() - 5, c.y() - 5, c.x() + 5, c.y() + 5);
+  std::vector<int> expect;
+  for (const auto& t : mem.tiles)
+    if (t.bounds.max().x() >= c.x() - 5 && t.bounds.min().x() <= c.x() + 5 && t.bounds.max().y() >= c.y() - 5 &&
+        t.bounds.min().y() <= c.y() + 5)
+      expect.push_back(t.id);
+  EXPECT_EQ(ids, expect);
+  EXPECT_NE(describe_map_store(tmp / "m.db").find("tiles: 49"), std::string::npos);
+}
+
+TEST(MapStore, AnInterruptedBuildResumesWhereItStopped) {
+  testing::TempDir tmp("mapresume");
+  const auto b = small_build();
+  struct Stop {};
+  try {
+    build_map_store({{"world.tif", small_world()}}, b, tmp / "m.db", false, [](int done, int) {
+      if (done >= 20) throw Stop{};  // as if the machine went down
+    });
+    FAIL() << "the build was not interrupted";
+  } catch (const Stop&) {
+  }
+  try {
+    load_map_store(tmp / "m.db");
+    FAIL() << "an unfinished database loaded";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("unfinished build"), std::string::npos) << e.what();
+  }
+  const auto rep = build_map_store({{"world.tif", small_world()}}, b, tmp / "m.db");
+  EXPECT_GE(rep.reused, 20);
+  EXPECT_LT(rep.reused, 49);
+  const MapDatabase resumed = load_map_store(tmp / "m.db");
+  const MapDatabase fresh = build_map({{"world.tif", small_world()}}, b);
+  ASSERT_EQ(resumed.tiles.size(), fresh.tiles.size());
+  for (std::size_t i = 0; i < fresh.tiles.size(); ++i)
+    EXPECT_EQ(cv::norm(resumed.tiles[i].features.descriptors, fresh.tiles[i].features.descriptors, cv::NORM_INF), 0.0);
+
+  // Other settings: refused with the difference named, unless forced.
+  auto other = b;
+  other.features.n_features = 300;
+  try {
+    build_map_store({{"world.tif", small_world()}}, other, tmp / "m.db");
+    FAIL() << "a build with other settings reused the file";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("n_features (file: 400, now: 300)"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(build_map_store({{"world.tif", small_world()}}, other, tmp / "m.db", true).reused, 0);
+}
+
+TEST(MapStore, RefusesFilesThatAreNotTileDatabases) {
+  testing::TempDir tmp("mapbad");
+  tmp.write("x.db", "not sqlite at all");
+  EXPECT_THROW(load_map_store(tmp / "x.db"), Error);
+  EXPECT_THROW(build_map_store({{"w", small_world()}}, small_build(), tmp / "x.db"), Error);
+  EXPECT_THROW(load_map_store(tmp / "missing.db"), Error);
+}
+
+// The predicted covariance of a mapped point matches the spread of least-squares fits over
+// noisy correspondences (Monte Carlo).
+TEST(MappedPointCovariance, MatchesMonteCarlo) {
+  const cv::Matx33d H(0.9, -0.3, 40, 0.25, 1.1, -20, 1e-4, -2e-4, 1);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(0, 400);
+  std::normal_distribution<double> n(0, 1.0);
+  std::vector<cv::Point2f> from;
+  for (int i = 0; i < 60; ++i) from.emplace_back(float(u(rng)), float(u(rng)));
+  const cv::Point2d at(200, 150);
+  std::vector<Eigen::Vector2d> mapped;
+  Eigen::Matrix2d predicted = Eigen::Matrix2d::Zero();
+  const int trials = 400;
+  for (int k = 0; k < trials; ++k) {
+    std::vector<cv::Point2f> to;
+    for (const auto& p : from) {
+      const cv::Vec3d v = H * cv::Vec3d(p.x, p.y, 1);
+      to.emplace_back(float(v[0] / v[2] + n(rng)), float(v[1] / v[2] + n(rng)));
+    }
+    const cv::Matx33d Hf(cv::findHomography(from, to, 0));
+    const cv::Vec3d v = Hf * cv::Vec3d(at.x, at.y, 1);
+    mapped.emplace_back(v[0] / v[2], v[1] / v[2]);
+    predicted += mapped_point_covariance(Hf, from, to, std::vector<unsigned char>(from.size(), 1), at) / trials;
+  }
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  for (const auto& m : mapped) mean += m / trials;
+  Eigen::Matrix2d empirical = Eigen::Matrix2d::Zero();
+  for (const auto& m : mapped) empirical += (m - mean) * (m - mean).transpose() / (trials - 1);
+  EXPECT_NEAR(predicted(0, 0), empirical(0, 0), 0.2 * empirical(0, 0));
+  EXPECT_NEAR(predicted(1, 1), empirical(1, 1), 0.2 * empirical(1, 1));
+}
+
+struct Rendered {
+  msg::Features features;
+  Eigen::Vector3d position;
+  double heading_deg;
+};
+
+// A frame of the small world from a downward pinhole camera at `pos` (ENU about the map
+// centre) with compass heading `heading_deg`.
+Rendered render(const Eigen::Vector3d& pos, double heading_deg, int features = 1500) {
+  static auto map = std::make_shared<const GeoRaster>(small_world());
+  static auto cam = PinholeCamera::make(640, 480, 500, 500, 319.5, 239.5, {});
+  const sim::Renderer r(map, cam);
+  sim::CameraPose pose;
+  pose.position = pos;
+  const Eigen::Quaterniond q_world_body(Eigen::AngleAxisd(geo::heading_deg_to_enu_yaw_rad(heading_deg), Eigen::Vector3d::UnitZ()) *
+                                        Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()));  // FRD body, level
+  pose.q_world_camera = q_world_body * sim::downward_camera_mount();
+  FeatureOptions fo;
+  fo.n_features = features;
+  return {FeatureExtractor(fo).extract(r.render(pose)), pos, heading_deg};
+}
+
+TEST(TileMatcher, AltitudeFromScaleHeadingAndPositionOfARenderedFrame) {
+  auto db = std::make_shared<const MapDatabase>(build_map({{"world", small_world()}}, small_build(512, 2000)));
+  TileMatcherOptions o;
+  o.mode = "global";
+  o.focal_px = 500;
+  o.ground_alt_m = 400;  // the simulator's default ground height
+  TileMatcher m(db, o);
+  // ENU about the map centre -> UTM: the map centre is pixel (511.5, 511.5).
+  const geo::UtmCoord c = small_world().pixel_to_utm({511.5, 511.5}, db->utm_zone);
+  for (const auto& [pos, heading] : {std::pair{Eigen::Vector3d(20, -30, 100), 35.0},
+                                     std::pair{Eigen::Vector3d(-60, 40, 140), 250.0}}) {
+    const Rendered f = render(pos, heading);
+    const LocalizeResult r = m.localize(f.features, 0);
+    ASSERT_EQ(r.pose.status, msg::FixStatus::kOk) << r.pose.reason;
+    EXPECT_NEAR(r.pose.east_m, c.easting_m + pos.x(), 0.5);
+    EXPECT_NEAR(r.pose.north_m, c.northing_m + pos.y(), 0.5);
+    EXPECT_NEAR(r.pose.alt_m - 400, pos.z(), 0.02 * pos.z());  // altitude above ground from scale
+    EXPECT_NEAR(std::remainder(r.pose.heading_deg - heading, 360.0), 0.0, 1.0);
+    EXPECT_GT(r.pose.inliers, 50);
+    // A fit of many good inliers: a small covariance, positive definite.
+    const Eigen::Matrix2d cov = r.pose.covariance_enu.topLeftCorner<2, 2>();
+    EXPECT_GT(cov.determinant(), 0);
+    EXPECT_LT(std::sqrt(cov.trace()), 0.5);
+  }
+}
+
+TEST(TileMatcher, TracksNearThePriorAndRecoversWithGlobalSearch) {
+  auto db = std::make_shared<const MapDatabase>(build_map({{"world", small_world()}}, small_build(256, 600)));
+  const geo::UtmCoord c = small_world().pixel_to_utm({511.5, 511.5}, db->utm_zone);
+  const Rendered a = render({0, 0, 60}, 10), b = render({5, 3, 60}, 12);
+  TileMatcherOptions o;
+  o.mode = "recovery";
+  o.track_max_tiles = 3;
+  TileMatcher m(db, o);
+  const LocalizeResult first = m.localize(a.features, 0.0);
+  ASSERT_EQ(first.pose.status, msg::FixStatus::kOk) << first.pose.reason;
+  EXPECT_EQ(first.search, "global");  // no prior yet
+  const LocalizeResult second = m.localize(b.features, 0.1);
+  ASSERT_EQ(second.pose.status, msg::FixStatus::kOk) << second.pose.reason;
+  EXPECT_EQ(second.search, "tracking");  // its own last fix is the prior
+  EXPECT_LE(second.candidates.size(), 3u);
+  EXPECT_NEAR(second.pose.east_m, c.easting_m + 5, 0.5);
+
+  // A prior 200 m off: tracking finds nothing there, recovery searches globally.
+  const PositionPrior wrong{c.easting_m + 200, c.northing_m - 200, 5};
+  const LocalizeResult rec = m.localize(b.features, 0.2, wrong);
+  ASSERT_EQ(rec.pose.status, msg::FixStatus::kOk) << rec.pose.reason;
+  EXPECT_EQ(rec.search, "global");
+  EXPECT_NEAR(rec.pose.north_m, c.northing_m + 3, 0.5);
+
+  // Tracking mode does not fall back.
+  o.mode = "tracking";
+  TileMatcher t(db, o);
+  EXPECT_NE(t.localize(b.features, 0, wrong).pose.status, msg::FixStatus::kOk);
+  EXPECT_EQ(t.localize(b.features, 0).pose.reason, "tracking mode without a prior");
+}
+
+TEST(TileMatcher, GatesRejectWithTheirReason) {
+  auto db = std::make_shared<const MapDatabase>(build_map({{"world", small_world()}}, small_build(256, 600)));
+  const Rendered a = render({0, 0, 60}, 10);
+  TileMatcherOptions o;
+  o.mode = "global";
+  o.min_inliers = 100000;
+  const LocalizeResult r = TileMatcher(db, o).localize(a.features, 0);
+  EXPECT_EQ(r.pose.status, msg::FixStatus::kRejected);
+  EXPECT_NE(r.pose.reason.find("min_inliers"), std::string::npos) << r.pose.reason;
+  o.min_inliers = 20;
+  o.max_scale = 0.3;  // the frame is 0.24 map px per frame px at 60 m: allowed
+  o.min_scale = 0.29;
+  const LocalizeResult s = TileMatcher(db, o).localize(a.features, 0);
+  EXPECT_EQ(s.pose.status, msg::FixStatus::kRejected);
+  EXPECT_NE(s.pose.reason.find("scale"), std::string::npos) << s.pose.reason;
+  // Features of another kind are refused with what to do.
+  FeatureOptions orb;
+  orb.kind = "orb";
+  const msg::Features of = FeatureExtractor(orb).extract(small_world().image()(cv::Rect(0, 0, 300, 300)));
+  try {
+    TileMatcher(db, TileMatcherOptions{}).localize(of, 0);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("--features"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace skyfix

@@ -1,0 +1,159 @@
+#include "skyfix/estimators/localization/map_database.h"
+
+#include <Eigen/Dense>
+
+#include <algorithm>
+#include <atomic>
+#include <fstream>
+#include <mutex>
+#include <thread>
+#include <sstream>
+
+#include "skyfix/core/base/diagnostics.h"
+
+namespace skyfix {
+
+std::vector<int> MapDatabase::tiles_near(const Eigen::Vector2d& utm, double radius_m) const {
+  std::vector<std::pair<double, int>> hits;
+  for (const auto& t : tiles) {
+    const double d = t.bounds.exteriorDistance(utm);
+    if (d <= radius_m) hits.emplace_back((t.center_utm() - utm).norm(), t.id);
+  }
+  std::sort(hits.begin(), hits.end());
+  std::vector<int> out;
+  for (const auto& h : hits) out.push_back(h.second);
+  return out;
+}
+
+std::size_t MapDatabase::feature_count() const {
+  std::size_t n = 0;
+  for (const auto& t : tiles) n += t.features.keypoints.size();
+  return n;
+}
+
+bool is_map_database(const std::filesystem::path& path) {
+  std::ifstream f(path, std::ios::binary);
+  char head[16] = {};
+  f.read(head, 16);
+  return f.gcount() == 16 && std::string(head, 15) == "SQLite format 3";
+}
+
+std::vector<NamedRaster> load_map_rasters(const std::filesystem::path& path) {
+  if (!std::filesystem::exists(path)) throw Error(path.string() + ": no such map file");
+  std::vector<NamedRaster> out;
+  if (path.filename() == "map_metadata.txt" || path.extension() == ".txt") {
+    std::ifstream in(path);
+    std::string line;
+    int lineno = 0;
+    while (std::getline(in, line)) {
+      ++lineno;
+      std::istringstream ls(line);
+      std::string name;
+      double first = 0;
+      if (!(ls >> name) || name[0] == '#' || !(ls >> first)) continue;  // blank, comment or header line
+      try {
+        out.push_back({name, GeoRaster::load_with_corners_file(path, name)});
+      } catch (const Error& e) {
+        throw Error(path.string() + ":" + std::to_string(lineno) + ": " + e.what());
+      }
+    }
+    if (out.empty())
+      throw Error(path.string() + ": lists no images (expected lines 'file top_left_lat top_left_lon "
+                                  "bottom_right_lat bottom_right_lon')");
+    return out;
+  }
+  out.push_back({path.filename().string(), GeoRaster::load(path)});
+  return out;
+}
+
+std::vector<std::pair<int, Tile>> map_tile_layout(const std::vector<NamedRaster>& rasters, const MapBuildOptions& o) {
+  std::vector<std::pair<int, Tile>> out;
+  for (std::size_t s = 0; s < rasters.size(); ++s)
+    for (const Tile& t : make_tile_grid(rasters[s].raster.width(), rasters[s].raster.height(), o.tile_px, o.overlap))
+      out.emplace_back(static_cast<int>(s), t);
+  return out;
+}
+
+MapTile make_map_tile(const NamedRaster& r, int source, const Tile& t, int zone, const FeatureExtractor& ex,
+                      bool keep_image, double* affine_error_m) {
+  MapTile m;
+  m.source = source;
+  m.rect = t.rect;
+  // Least-squares affine to the exact transform on a 5x5 grid of the tile.
+  Eigen::Matrix<double, 25, 3> A;
+  Eigen::Matrix<double, 25, 2> B;
+  for (int i = 0; i < 5; ++i)
+    for (int j = 0; j < 5; ++j) {
+      const Eigen::Vector2d p(-0.5 + t.rect.width * j / 4.0, -0.5 + t.rect.height * i / 4.0);
+      const geo::UtmCoord u = r.raster.pixel_to_utm(t.to_raster(p), zone);
+      A.row(i * 5 + j) << p.x(), p.y(), 1;
+      B.row(i * 5 + j) << u.easting_m, u.northing_m;
+    }
+  const Eigen::Matrix<double, 3, 2> X = A.colPivHouseholderQr().solve(B);
+  m.px_to_utm = X.transpose();
+  if (affine_error_m) *affine_error_m = ((A * X) - B).rowwise().norm().maxCoeff();
+  m.gsd_m = std::sqrt(std::abs(m.px_to_utm.leftCols<2>().determinant()));
+  for (int k = 0; k < 25; ++k) m.bounds.extend(B.row(k).transpose());
+  const cv::Mat pixels = r.raster.image()(t.rect);
+  const cv::Mat mask = r.raster.mask().empty() ? cv::Mat() : r.raster.mask()(t.rect);
+  m.features = ex.extract(pixels, mask);
+  if (keep_image) m.image = pixels.clone();
+  return m;
+}
+
+void parallel_tiles(int n, int threads, const std::function<void(int)>& fn) {
+  const int t = std::max(1, std::min(n, threads > 0 ? threads : static_cast<int>(std::thread::hardware_concurrency())));
+  std::atomic<int> next{0};
+  std::exception_ptr error;
+  std::mutex error_mutex;
+  auto work = [&] {
+    for (int i; (i = next++) < n;) {
+      try {
+        fn(i);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(error_mutex);
+        if (!error) error = std::current_exception();
+        next = n;
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int k = 1; k < t; ++k) pool.emplace_back(work);
+  work();
+  for (auto& th : pool) th.join();
+  if (error) std::rethrow_exception(error);
+}
+
+MapDatabase build_map(const std::vector<NamedRaster>& rasters, const MapBuildOptions& o,
+                      const std::function<void(int, int)>& progress) {
+  if (rasters.empty()) throw Error("build_map: no rasters");
+  MapDatabase db;
+  db.build = o;
+  const geo::LatLon c0 = rasters[0].raster.pixel_to_latlon(
+      {(rasters[0].raster.width() - 1) / 2.0, (rasters[0].raster.height() - 1) / 2.0});
+  db.utm_zone = geo::utm_zone(c0);
+  db.north = c0.lat_deg >= 0;
+  for (const auto& r : rasters) db.sources.push_back({r.name, r.raster.width(), r.raster.height()});
+  const auto layout = map_tile_layout(rasters, o);
+  db.tiles.resize(layout.size());
+  std::vector<double> err(layout.size(), 0);
+  std::atomic<int> done{0};
+  std::mutex progress_mutex;
+  // One extractor per tile: detectors keep scratch state, and making one is cheap.
+  parallel_tiles(static_cast<int>(layout.size()), o.threads, [&](int i) {
+    const FeatureExtractor ex(o.features);
+    const auto& [s, t] = layout[i];
+    db.tiles[i] = make_map_tile(rasters[s], s, t, db.utm_zone, ex, o.keep_images, &err[i]);
+    db.tiles[i].id = i;
+    const int d = ++done;
+    if (progress) {
+      std::lock_guard<std::mutex> lock(progress_mutex);
+      progress(d, static_cast<int>(layout.size()));
+    }
+  });
+  db.max_affine_error_m = err.empty() ? 0 : *std::max_element(err.begin(), err.end());
+  db.extractor = extractor_name(o.features);
+  return db;
+}
+
+}  // namespace skyfix

@@ -1,0 +1,100 @@
+// The map a drone localizes against: georeferenced tiles with their features, built from
+// one or more rasters in memory, or loaded from a tile database file (map_store.h).
+//
+//   MapBuildOptions o;                      // 512 px tiles, 50% overlap, SIFT
+//   auto rasters = load_map_rasters("m_4709963_se_14_1_20180716.tif");
+//   MapDatabase db = build_map(rasters, o);
+//   db.tiles[3].utm_of({10, 20});           // UTM of a tile pixel
+//
+// Every tile carries an affine tile pixel -> UTM (E, N) transform in the database's one UTM
+// zone (the zone of the first raster's centre). It is fitted to the exact transform on a 5x5
+// grid of the tile: exact for UTM rasters in that zone, and within `max_affine_error_m` (a few
+// millimetres for a 500 m tile) for others; the build records the worst residual. With it the
+// matcher needs no GDAL and a database file is self-contained.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <opencv2/core.hpp>
+
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "skyfix/core/msg/vision.h"
+#include "skyfix/estimators/features/extractor.h"
+#include "skyfix/sensors/map/geo_raster.h"
+
+namespace skyfix {
+
+struct MapBuildOptions {
+  int tile_px = 512;
+  double overlap = 0.5;
+  FeatureOptions features;
+  bool keep_images = true;  // tile pixels kept (and stored) for drawing match pictures
+  int threads = 0;          // 0: all cores
+};
+
+struct MapTile {
+  int id = 0;
+  int source = 0;   // index into MapDatabase::sources
+  cv::Rect rect;    // in the source raster's pixels
+  Eigen::Matrix<double, 2, 3> px_to_utm = Eigen::Matrix<double, 2, 3>::Zero();
+  double gsd_m = 0;  // metres per tile pixel
+  Eigen::AlignedBox2d bounds;  // UTM extent (E, N)
+  msg::Features features;      // keypoints in tile pixels
+  cv::Mat image;               // tile pixels; empty when not kept
+
+  Eigen::Vector2d utm_of(const Eigen::Vector2d& tile_px) const { return px_to_utm.leftCols<2>() * tile_px + px_to_utm.col(2); }
+  Eigen::Vector2d center_utm() const { return bounds.center(); }
+};
+
+struct MapSource {
+  std::string name;  // file name (for messages and match pictures)
+  int width = 0, height = 0;
+};
+
+struct MapDatabase {
+  int utm_zone = 0;
+  bool north = true;
+  std::string extractor;  // Features::extractor of every tile ("sift", "sift-root", "orb", "akaze")
+  MapBuildOptions build;
+  double max_affine_error_m = 0;
+  std::vector<MapSource> sources;
+  std::vector<MapTile> tiles;
+
+  // Tiles whose extent comes within `radius_m` of `utm` (E, N), nearest centre first.
+  std::vector<int> tiles_near(const Eigen::Vector2d& utm, double radius_m) const;
+  std::size_t feature_count() const;
+};
+
+struct NamedRaster {
+  std::string name;
+  GeoRaster raster;
+};
+
+// A GeoTIFF (any raster GDAL reads with a georeference), or an aero-vloc map_metadata.txt
+// (every image it lists, georeferenced by its corners). Throws Error naming the file.
+std::vector<NamedRaster> load_map_rasters(const std::filesystem::path& path);
+
+// True when `path` names a tile database (an SQLite file) rather than a raster.
+bool is_map_database(const std::filesystem::path& path);
+
+// Runs fn(i) for i in [0, n) on `threads` worker threads (0: hardware concurrency); fn(i)
+// The first exception thrown stops the loop and is rethrown.
+void parallel_tiles(int n, int threads, const std::function<void(int)>& fn);
+
+// One tile of a raster: its georeference and (unless `with_features` is false) its features.
+MapTile make_map_tile(const NamedRaster& r, int source, const Tile& t, int zone, const FeatureExtractor& ex,
+                      bool keep_image, double* affine_error_m = nullptr);
+
+// Builds every tile in memory; `progress(done, total)` as tiles finish.
+MapDatabase build_map(const std::vector<NamedRaster>& rasters, const MapBuildOptions& o,
+                      const std::function<void(int, int)>& progress = nullptr);
+
+// The tile layout of a build, without features: (source, Tile) per tile id, in id order.
+std::vector<std::pair<int, Tile>> map_tile_layout(const std::vector<NamedRaster>& rasters, const MapBuildOptions& o);
+
+}  // namespace skyfix

@@ -1,0 +1,360 @@
+#include "skyfix/estimators/localization/tile_matcher.h"
+
+#include <Eigen/Dense>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <sstream>
+
+#include "skyfix/core/base/diagnostics.h"
+#include "skyfix/core/geo/geodesy.h"
+
+namespace skyfix {
+
+MatcherOptions TileMatcherOptions::matcher_options() const {
+  MatcherOptions m;
+  m.method = matcher;
+  m.ratio = ratio;
+  m.mutual = mutual;
+  return m;
+}
+
+RobustFitOptions TileMatcherOptions::fit_options() const {
+  RobustFitOptions f;
+  f.method = fit_method;
+  f.model = fit_model;
+  f.threshold_px = threshold_px;
+  f.min_inliers = 4;  // the gate decides, with a reason
+  return f;
+}
+
+FgmOptions TileMatcherOptions::fgm_options() const {
+  FgmOptions f;
+  f.group_size = fgm_group_size;
+  f.rings = fgm_rings;
+  f.sectors = fgm_sectors;
+  f.references = fgm_references;
+  f.min_agreeing = fgm_min_agreeing;
+  f.passes = fgm_passes;
+  return f;
+}
+
+Eigen::Vector2d apply_homography(const cv::Matx33d& H, const Eigen::Vector2d& p, Eigen::Matrix2d* J) {
+  const double x = p.x(), y = p.y();
+  const double w = H(2, 0) * x + H(2, 1) * y + H(2, 2);
+  const double u = (H(0, 0) * x + H(0, 1) * y + H(0, 2)) / w, v = (H(1, 0) * x + H(1, 1) * y + H(1, 2)) / w;
+  if (J) {
+    *J << (H(0, 0) - u * H(2, 0)) / w, (H(0, 1) - u * H(2, 1)) / w,  //
+        (H(1, 0) - v * H(2, 0)) / w, (H(1, 1) - v * H(2, 1)) / w;
+  }
+  return {u, v};
+}
+
+TileMatcher::TileMatcher(std::shared_ptr<const MapDatabase> db, const TileMatcherOptions& o)
+    : db_(std::move(db)), o_(o) {
+  if (!db_ || db_->tiles.empty()) throw Error("tile_matcher: the map has no tiles");
+  if (o_.min_scale >= o_.max_scale) throw Error("tile_matcher: min_scale must be below max_scale");
+  if (static_cast<int>(db_->tiles.size()) <= o_.exhaustive_tiles) return;
+  std::vector<cv::Mat> rows;
+  for (const auto& t : db_->tiles) {
+    if (t.features.descriptors.empty()) continue;
+    rows.push_back(t.features.descriptors);
+    row_tile_.insert(row_tile_.end(), t.features.descriptors.rows, t.id);
+  }
+  if (rows.empty()) return;
+  cv::vconcat(rows, all_descriptors_);
+  if (all_descriptors_.type() == CV_8U)
+    index_ = std::make_unique<cv::flann::Index>(all_descriptors_, cv::flann::LshIndexParams(12, 20, 2),
+                                                cvflann::FLANN_DIST_HAMMING);
+  else
+    index_ = std::make_unique<cv::flann::Index>(all_descriptors_, cv::flann::KDTreeIndexParams(4));
+}
+
+TileMatcher::~TileMatcher() = default;
+
+void TileMatcher::check_features(const msg::Features& q) const {
+  if (!q.extractor.empty() && q.extractor != db_->extractor)
+    throw Error("tile_matcher: the frames have " + q.extractor + " features but the map holds " + db_->extractor +
+                " features; build the map with the same extractor (skyfix db build --features ...)");
+}
+
+std::vector<std::pair<int, double>> TileMatcher::rank_tiles(const msg::Features& q) const {
+  check_features(q);
+  std::vector<std::pair<int, double>> ranked;
+  if (!index_ || q.descriptors.empty()) {
+    for (const auto& t : db_->tiles) ranked.emplace_back(t.id, 0.0);
+    return ranked;
+  }
+  const int k = std::min<int>(o_.vote_neighbours, all_descriptors_.rows);
+  cv::Mat idx, dist;
+  cv::Mat qd = q.descriptors;
+  if (qd.type() != all_descriptors_.type()) qd.convertTo(qd, all_descriptors_.type());
+  index_->knnSearch(qd, idx, dist, k, cv::flann::SearchParams(32));
+  std::vector<double> votes(db_->tiles.size(), 0);
+  double total = 0;
+  for (int r = 0; r < idx.rows; ++r) {
+    int seen[64];
+    int ns = 0;
+    for (int c = 0; c < k; ++c) {
+      const int row = idx.at<int>(r, c);
+      if (row < 0 || row >= static_cast<int>(row_tile_.size())) continue;
+      const int tile = row_tile_[row];
+      if (std::find(seen, seen + ns, tile) != seen + ns) continue;  // one vote per tile per descriptor
+      seen[ns++] = tile;
+      votes[tile] += 1;
+      total += 1;
+    }
+  }
+  const double n_all = static_cast<double>(all_descriptors_.rows);
+  for (const auto& t : db_->tiles) {
+    const double expected = total * t.features.keypoints.size() / n_all;
+    ranked.emplace_back(t.id, votes[t.id] - expected);
+  }
+  std::stable_sort(ranked.begin(), ranked.end(), [](const auto& a, const auto& b) { return a.second > b.second; });
+  return ranked;
+}
+
+CandidateResult TileMatcher::verify_tile(const msg::Features& q, int tile, std::vector<cv::DMatch>& matches) const {
+  CandidateResult c;
+  c.tile = tile;
+  const MapTile& t = db_->tiles[tile];
+  matches.clear();
+  if (q.keypoints.empty() || t.features.keypoints.empty()) return c;
+  matches = match_features(q, t.features, o_.matcher_options());
+  // One match per map feature (the closest): a loose ratio test lets many frame features
+  // pick the same look-alike, and such a cluster can out-vote the truth with a collapsed model.
+  {
+    std::vector<int> best(t.features.keypoints.size(), -1);
+    for (int i = 0; i < static_cast<int>(matches.size()); ++i) {
+      int& b = best[matches[i].trainIdx];
+      if (b < 0 || matches[i].distance < matches[b].distance) b = i;
+    }
+    std::vector<cv::DMatch> unique;
+    for (int b : best)
+      if (b >= 0) unique.push_back(matches[b]);
+    std::sort(unique.begin(), unique.end(), [](const cv::DMatch& x, const cv::DMatch& y) { return x.queryIdx < y.queryIdx; });
+    matches = std::move(unique);
+  }
+  c.matches = static_cast<int>(matches.size());
+  if (c.matches < 8) return c;
+  std::vector<cv::Point2f> a, b;
+  a.reserve(matches.size()), b.reserve(matches.size());
+  for (const auto& m : matches) a.push_back(q.keypoints[m.queryIdx].pt), b.push_back(t.features.keypoints[m.trainIdx].pt);
+  if (o_.filter == "ransac") {
+    c.fit = robust_fit(a, b, o_.fit_options());
+  } else {
+    const std::vector<unsigned char> keep = fgm_filter(a, b, o_.fgm_options());
+    RobustFitOptions f = o_.fit_options();
+    if (o_.filter == "fgm") f.method = "lmeds";  // FGM instead of RANSAC (docs/fgm.md)
+    c.fit = robust_fit_subset(a, b, keep, f);
+    if (o_.filter == "fgm" && c.fit.ok) {
+      // LMedS has no threshold: count as inliers the FGM survivors the model explains.
+      c.fit.n_inliers = 0;
+      for (std::size_t i = 0; i < a.size(); ++i) {
+        c.fit.inliers[i] = keep[i] && transfer_error(c.fit.H, a[i], b[i]) <= o_.threshold_px;
+        c.fit.n_inliers += c.fit.inliers[i];
+      }
+    }
+  }
+  // Guided matching: with the model found, look again near where it puts each feature.
+  for (int round = 0; c.fit.ok && round < o_.guided_rounds; ++round) {
+    std::vector<cv::DMatch> g = guided_matches(q, t.features, c.fit.H, o_.guided_radius_px, o_.guided_ratio);
+    if (g.size() < 8) break;
+    std::vector<cv::Point2f> ga, gb;
+    for (const auto& m : g) ga.push_back(q.keypoints[m.queryIdx].pt), gb.push_back(t.features.keypoints[m.trainIdx].pt);
+    FitResult f = robust_fit(ga, gb, o_.fit_options());
+    if (!f.ok || f.n_inliers <= c.fit.n_inliers) break;
+    c.fit = std::move(f);
+    matches = std::move(g);
+    c.matches = static_cast<int>(matches.size());
+  }
+  // A homography through the final matches, when the search model was simpler (tilt).
+  if (c.fit.ok && o_.refine_homography && o_.fit_model != "homography" && c.fit.n_inliers >= 12) {
+    std::vector<cv::Point2f> ga, gb;
+    for (const auto& m : matches) ga.push_back(q.keypoints[m.queryIdx].pt), gb.push_back(t.features.keypoints[m.trainIdx].pt);
+    RobustFitOptions h = o_.fit_options();
+    h.model = "homography";
+    h.method = o_.refine_method;
+    FitResult f = robust_fit_subset(ga, gb, c.fit.inliers, h);
+    if (f.ok && f.n_inliers >= c.fit.n_inliers * 0.9) c.fit = std::move(f);
+  }
+  if (c.fit.ok) {
+    const Eigen::Vector2d centre((q.image_size.width - 1) / 2.0, (q.image_size.height - 1) / 2.0);
+    c.center_utm = t.utm_of(apply_homography(c.fit.H, centre));
+  }
+  return c;
+}
+
+namespace {
+
+// The first gate a fit fails, or "" when it passes.
+std::string gate(const TileMatcherOptions& o, const cv::Matx33d& H, cv::Size frame, const Eigen::Vector2d& centre,
+                 int inliers) {
+  std::ostringstream why;
+  if (inliers < o.min_inliers) {
+    why << inliers << " inliers < min_inliers " << o.min_inliers;
+    return why.str();
+  }
+  Eigen::Matrix2d J;
+  apply_homography(H, centre, &J);
+  if (J.determinant() <= 0) return "mirror-image homography (det <= 0)";
+  const Eigen::Vector2d sv = J.jacobiSvd().singularValues();
+  if (sv(1) <= 0 || sv(0) / sv(1) > o.max_anisotropy) {
+    why << "anisotropy " << sv(0) / std::max(sv(1), 1e-12) << " > max_anisotropy " << o.max_anisotropy;
+    return why.str();
+  }
+  const double scale = std::sqrt(J.determinant());
+  if (scale < o.min_scale || scale > o.max_scale) {
+    why << "scale " << scale << " outside [" << o.min_scale << ", " << o.max_scale << "]";
+    return why.str();
+  }
+  const double wc = H(2, 0) * centre.x() + H(2, 1) * centre.y() + H(2, 2);
+  double worst = 0;
+  for (double x : {-0.5, frame.width - 0.5})
+    for (double y : {-0.5, frame.height - 0.5}) {
+      const double w = (H(2, 0) * x + H(2, 1) * y + H(2, 2)) / wc;
+      if (w <= 0) return "frame corner behind the map plane";
+      worst = std::max(worst, std::abs(w - 1));
+    }
+  if (worst > o.max_perspective) {
+    why << "perspective " << worst << " > max_perspective " << o.max_perspective;
+    return why.str();
+  }
+  return "";
+}
+
+}  // namespace
+
+LocalizeResult TileMatcher::verify(const msg::Features& q, const std::vector<std::pair<int, double>>& tiles,
+                                   const std::optional<Eigen::Vector2d>& nadir_px, const char* search) const {
+  check_features(q);
+  LocalizeResult r;
+  r.search = search;
+  r.pose.source = "tile_matcher";
+  if (tiles.empty()) {
+    r.search = "none";
+    r.pose.status = msg::FixStatus::kLost;
+    r.pose.reason = "no map tile to search";
+    return r;
+  }
+  int best = -1;
+  std::vector<cv::DMatch> best_matches, m;
+  for (const auto& [tile, vote] : tiles) {
+    CandidateResult c = verify_tile(q, tile, m);
+    c.vote = vote;
+    r.candidates.push_back(std::move(c));
+    const int k = static_cast<int>(r.candidates.size()) - 1;
+    if (r.candidates[k].fit.ok && (best < 0 || r.candidates[k].fit.n_inliers > r.candidates[best].fit.n_inliers)) {
+      best = k;
+      best_matches = m;
+    }
+  }
+  if (best < 0) {
+    r.pose.status = msg::FixStatus::kLost;
+    int most = 0;
+    for (const auto& c : r.candidates) most = std::max(most, c.matches);
+    r.pose.reason = "no model on " + std::to_string(r.candidates.size()) + " tiles (most matches " +
+                    std::to_string(most) + ")";
+    return r;
+  }
+  const CandidateResult& c = r.candidates[best];
+  const MapTile& t = db_->tiles[c.tile];
+  r.tile = c.tile;
+  r.H = c.fit.H;
+  r.matches = std::move(best_matches);
+  r.inlier_mask = c.fit.inliers;
+  r.pose.inliers = c.fit.n_inliers;
+
+  const Eigen::Vector2d centre((q.image_size.width - 1) / 2.0, (q.image_size.height - 1) / 2.0);
+  const Eigen::Vector2d at = nadir_px.value_or(centre);
+  Eigen::Matrix2d JH;
+  const Eigen::Vector2d tile_px = apply_homography(c.fit.H, at, &JH);
+  const Eigen::Matrix2d A = t.px_to_utm.leftCols<2>();
+  const Eigen::Vector2d en = t.utm_of(tile_px);
+  const Eigen::Matrix2d J = A * JH;  // metres per frame pixel
+  r.pose.east_m = en.x(), r.pose.north_m = en.y();
+  r.pose.utm_zone = db_->utm_zone;
+  r.pose.north_hemisphere = db_->north;
+  const geo::LatLon ll = geo::from_utm({en.x(), en.y(), db_->utm_zone, db_->north});
+  r.pose.lat_deg = ll.lat_deg, r.pose.lon_deg = ll.lon_deg;
+  const Eigen::Vector2d up = J * Eigen::Vector2d(0, -1);
+  const double grid_bearing = std::atan2(up.x(), up.y()) * 180 / M_PI;
+  r.pose.heading_deg = geo::wrap_360(grid_bearing + geo::grid_convergence_deg(ll, db_->utm_zone));
+  const double m_per_px = std::sqrt(std::abs(J.determinant()));
+  if (o_.focal_px > 0) r.pose.alt_m = o_.ground_alt_m + o_.focal_px * m_per_px;
+  // Covariance of the fit at the reported point, tile pixels -> metres.
+  std::vector<cv::Point2f> a, b;
+  for (const auto& d : r.matches) a.push_back(q.keypoints[d.queryIdx].pt), b.push_back(t.features.keypoints[d.trainIdx].pt);
+  const Eigen::Matrix2d cov_px = mapped_point_covariance(c.fit.H, a, b, c.fit.inliers, cv::Point2d(at.x(), at.y()));
+  r.pose.covariance_enu = Eigen::Matrix3d::Constant(NAN);
+  r.pose.covariance_enu.topLeftCorner<2, 2>() = A * cov_px * A.transpose();
+
+  // Gates.
+  std::string why = gate(o_, c.fit.H, q.image_size, centre, c.fit.n_inliers);
+  if (why.empty() && o_.ambiguity_ratio < 1) {
+    for (const auto& other : r.candidates)
+      if (other.fit.ok && &other != &c && (other.center_utm - c.center_utm).norm() > o_.ambiguity_distance_m &&
+          other.fit.n_inliers >= o_.ambiguity_ratio * c.fit.n_inliers &&
+          gate(o_, other.fit.H, q.image_size, centre, other.fit.n_inliers).empty()) {
+        std::ostringstream s;
+        s << "ambiguous: tile " << other.tile << " has " << other.fit.n_inliers << " inliers "
+          << static_cast<int>((other.center_utm - c.center_utm).norm()) << " m away";
+        why = s.str();
+        break;
+      }
+  }
+  r.pose.status = why.empty() ? msg::FixStatus::kOk : msg::FixStatus::kRejected;
+  r.pose.reason = why;
+  return r;
+}
+
+LocalizeResult TileMatcher::localize_global(const msg::Features& q, const std::optional<Eigen::Vector2d>& nadir_px) {
+  auto ranked = rank_tiles(q);
+  if (index_ && static_cast<int>(ranked.size()) > o_.candidates) ranked.resize(o_.candidates);
+  return verify(q, ranked, nadir_px, "global");
+}
+
+LocalizeResult TileMatcher::localize(const msg::Features& q, double t_s, const std::optional<PositionPrior>& prior,
+                                     const std::optional<Eigen::Vector2d>& nadir_px) {
+  std::optional<PositionPrior> p = prior;
+  if (!p && last_fix_) {
+    p = last_fix_;
+    p->sigma_m += o_.max_speed_mps * std::max(0.0, t_s - last_fix_t_);
+  }
+  LocalizeResult r;
+  const bool may_track = o_.mode != "global" && p.has_value();
+  if (may_track) {
+    const auto near = db_->tiles_near({p->east_m, p->north_m}, o_.track_radius_m + 3 * p->sigma_m);
+    std::vector<std::pair<int, double>> tiles;
+    for (int id : near) {
+      if (static_cast<int>(tiles.size()) >= o_.track_max_tiles) break;
+      tiles.emplace_back(id, 0.0);
+    }
+    r = verify(q, tiles, nadir_px, "tracking");
+    if (r.search == "none") r.pose.reason = "no map tile within the tracking radius of the prior";
+  }
+  const bool tracked_ok = may_track && r.pose.status == msg::FixStatus::kOk;
+  if (!tracked_ok) {
+    if (o_.mode == "global" || (o_.mode == "recovery")) {
+      r = localize_global(q, nadir_px);
+    } else if (!may_track) {
+      r = LocalizeResult{};
+      r.search = "none";
+      r.pose.source = "tile_matcher";
+      r.pose.status = msg::FixStatus::kLost;
+      r.pose.reason = "tracking mode without a prior";
+    }
+  }
+  if (r.pose.status == msg::FixStatus::kOk) {
+    const double sigma = std::sqrt(std::max(0.0, r.pose.covariance_enu.topLeftCorner<2, 2>().trace()));
+    last_fix_ = PositionPrior{r.pose.east_m, r.pose.north_m, std::isfinite(sigma) ? sigma : 10.0};
+    last_fix_t_ = t_s;
+    failures_ = 0;
+  } else if (++failures_ >= o_.lost_after) {
+    last_fix_.reset();
+  }
+  return r;
+}
+
+}  // namespace skyfix

@@ -1,0 +1,217 @@
+// Map localization: where is this frame on the map? Global search (the kidnapped case),
+// tracking near a prior, and recovery (tracking that falls back to global search).
+//
+//   TileMatcher m(db, TileMatcherOptions{});          // mode "recovery"
+//   LocalizeResult r = m.localize(features, t_s);     // features of one camera frame
+//   if (r.pose.status == msg::FixStatus::kOk) ... r.pose.lat_deg, r.pose.heading_deg
+//
+// Global search ranks tiles by a retrieval vote (every query descriptor's nearest map
+// descriptors, in one FLANN index over all tiles, vote for their tiles; each tile's score is
+// its votes minus the votes it would get by chance for its share of the map's descriptors),
+// then verifies the best `candidates` tiles: descriptor matching (ratio test), the outlier
+// filter (RANSAC, FGM, or FGM then RANSAC) and a homography. Maps of at most
+// `exhaustive_tiles` tiles are verified in full, without the vote.
+//
+// A fix must pass every gate, or it is `rejected` with the reason:
+//   inliers >= min_inliers; det > 0 (no mirror image); anisotropy (ratio of the singular
+//   values of the homography's Jacobian at the frame centre) <= max_anisotropy; scale (map
+//   pixels per frame pixel) in [min_scale, max_scale]; perspective (how far the projective
+//   divisor strays from 1 over the frame's corners) <= max_perspective; and no other place on
+//   the map with ambiguity_ratio x as many inliers (repetitive texture).
+// Frames with no tile to verify, or no model, are `lost`.
+//
+// The pose is that of the frame centre (or of `nadir_px` when the caller knows where the
+// nadir is in the frame): UTM and lat/lon; heading = the compass bearing of the frame's up
+// direction (true north: the grid bearing plus the meridian convergence); altitude above
+// ground = focal_px x metres per frame pixel (when focal_px is set); covariance = the
+// homography fit's covariance at that point (mapped_point_covariance), in metres.
+#pragma once
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+#include <opencv2/flann.hpp>
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "skyfix/core/msg/estimates.h"
+#include "skyfix/core/msg/vision.h"
+#include "skyfix/estimators/fgm/fgm.h"
+#include "skyfix/estimators/geometry/robust_fit.h"
+#include "skyfix/estimators/localization/map_database.h"
+#include "skyfix/estimators/matching/matcher.h"
+
+namespace skyfix {
+
+struct TileMatcherOptions {
+  std::string mode = "recovery";
+  // matching
+  std::string matcher = "bf";
+  double ratio = 0.95;
+  bool mutual = false;
+  // outlier rejection and model
+  std::string filter = "ransac";
+  std::string fit_method = "ransac";
+  std::string fit_model = "similarity";
+  bool refine_homography = true;
+  std::string refine_method = "usac_magsac";
+  double threshold_px = 4.0;
+  int guided_rounds = 2;
+  double guided_radius_px = 12;
+  double guided_ratio = 0.9;
+  int fgm_group_size = 24, fgm_rings = 3, fgm_sectors = 8, fgm_references = 4, fgm_min_agreeing = 6, fgm_passes = 3;
+  // search
+  int candidates = 6;
+  int exhaustive_tiles = 12;
+  int vote_neighbours = 4;
+  double track_radius_m = 100;
+  double max_speed_mps = 30;
+  int track_max_tiles = 4;
+  int lost_after = 3;
+  // gates
+  int min_inliers = 20;
+  double max_anisotropy = 1.6;
+  double min_scale = 0.1, max_scale = 10.0;
+  double max_perspective = 0.3;
+  double ambiguity_ratio = 0.8;
+  double ambiguity_distance_m = 50;
+  // pose
+  double focal_px = 0;
+  double ground_alt_m = 0;
+
+  template <class O>
+  static void declare_fields(Schema<O>& s);
+  static void declare(Schema<TileMatcherOptions>& s) { declare_fields(s); }
+  MatcherOptions matcher_options() const;
+  RobustFitOptions fit_options() const;
+  FgmOptions fgm_options() const;
+};
+
+// A prior position for tracking: UTM (the database's zone) and its 1-sigma radius.
+struct PositionPrior {
+  double east_m = 0, north_m = 0;
+  double sigma_m = 0;
+};
+
+struct CandidateResult {
+  int tile = -1;
+  double vote = 0;
+  int matches = 0;
+  FitResult fit;
+  Eigen::Vector2d center_utm = Eigen::Vector2d::Constant(NAN);
+};
+
+struct LocalizeResult {
+  msg::PoseEstimate pose;
+  std::string search;  // "global", "tracking" or "none"
+  int tile = -1;       // the tile the pose came from (-1: none)
+  std::vector<cv::DMatch> matches;          // query -> that tile
+  std::vector<unsigned char> inlier_mask;   // per match
+  cv::Matx33d H = cv::Matx33d::eye();       // query px -> tile px
+  std::vector<CandidateResult> candidates;  // every tile verified, in search order
+};
+
+class TileMatcher {
+ public:
+  TileMatcher(std::shared_ptr<const MapDatabase> db, const TileMatcherOptions& o);
+  ~TileMatcher();
+
+  // Localizes one frame. `prior` (from another estimator) is used for tracking; without one,
+  // tracking uses this matcher's own last fix, its radius grown by max_speed_mps since then.
+  // `nadir_px` moves the reported point from the frame centre to the nadir.
+  LocalizeResult localize(const msg::Features& query, double t_s, const std::optional<PositionPrior>& prior = {},
+                          const std::optional<Eigen::Vector2d>& nadir_px = {});
+
+  // Global search only, no state (the kidnapped case, for benchmarks).
+  LocalizeResult localize_global(const msg::Features& query, const std::optional<Eigen::Vector2d>& nadir_px = {});
+
+  const MapDatabase& database() const { return *db_; }
+  // Tiles ranked by the retrieval vote (all tiles when the map is small), best first.
+  std::vector<std::pair<int, double>> rank_tiles(const msg::Features& query) const;
+
+ private:
+  LocalizeResult verify(const msg::Features& query, const std::vector<std::pair<int, double>>& tiles,
+                        const std::optional<Eigen::Vector2d>& nadir_px, const char* search) const;
+  void check_features(const msg::Features& q) const;  // throws Error on a feature kind the map lacks
+  CandidateResult verify_tile(const msg::Features& query, int tile, std::vector<cv::DMatch>& matches) const;
+
+  std::shared_ptr<const MapDatabase> db_;
+  TileMatcherOptions o_;
+  // Retrieval index over every tile's descriptors (built when the map has more than
+  // exhaustive_tiles tiles).
+  cv::Mat all_descriptors_;
+  std::vector<int> row_tile_;
+  std::unique_ptr<cv::flann::Index> index_;
+  // Tracking state: the last ok fix.
+  std::optional<PositionPrior> last_fix_;
+  double last_fix_t_ = 0;
+  int failures_ = 0;
+};
+
+// Where a homography puts a point, and its Jacobian there (2x2).
+Eigen::Vector2d apply_homography(const cv::Matx33d& H, const Eigen::Vector2d& p, Eigen::Matrix2d* jacobian = nullptr);
+
+template <class O>
+void TileMatcherOptions::declare_fields(Schema<O>& s) {
+  using T = TileMatcherOptions;
+  s.template param<std::string>("mode", &T::mode)
+      .choices({"global", "tracking", "recovery"})
+      .doc("global: search the whole map every frame; tracking: only near the prior; recovery: tracking, "
+           "falling back to global search when it fails");
+  s.template param<std::string>("matcher", &T::matcher).choices({"bf", "flann"}).doc("descriptor matcher");
+  s.template param<double>("ratio", &T::ratio).range(0.1, 1).doc("Lowe's ratio test (1: off)");
+  s.template param<bool>("mutual", &T::mutual).doc("keep only mutual best matches");
+  s.template param<std::string>("filter", &T::filter)
+      .choices({"ransac", "fgm", "fgm+ransac"})
+      .doc("outlier rejection: a robust fit (fit_method), FGM with a least-median fit, or FGM then the robust fit");
+  s.template param<std::string>("fit_method", &T::fit_method)
+      .choices({"ransac", "rho", "lmeds", "usac_default", "usac_magsac", "usac_accurate"})
+      .doc("robust homography estimator");
+  s.template param<std::string>("fit_model", &T::fit_model)
+      .choices({"homography", "affine", "similarity"})
+      .doc("model searched for frame -> tile: similarity (2-point samples, robust to heavy outliers), affine, homography");
+  s.template param<bool>("refine_homography", &T::refine_homography)
+      .doc("after the search, fit a homography to the inliers (tilted frames)");
+  s.template param<std::string>("refine_method", &T::refine_method)
+      .choices({"ransac", "rho", "lmeds", "usac_default", "usac_magsac", "usac_accurate"})
+      .doc("estimator of that homography");
+  s.template param<double>("threshold_px", &T::threshold_px).range(0.1, 50).unit("px").doc("inlier threshold (map tile pixels)");
+  s.template param<int>("guided_rounds", &T::guided_rounds)
+      .range(0, 10)
+      .doc("rounds of guided matching after the first model (0: off): features are matched again near where the model puts them");
+  s.template param<double>("guided_radius_px", &T::guided_radius_px).range(0.5, 200).unit("px").doc("guided matching search radius");
+  s.template param<double>("guided_ratio", &T::guided_ratio).range(0.1, 1).doc("guided matching ratio test among the candidates in the radius");
+  s.template param<int>("fgm_group_size", &T::fgm_group_size).range(3, 256).doc("FGM K (docs/fgm.md)");
+  s.template param<int>("fgm_rings", &T::fgm_rings).range(1, 16).doc("FGM M");
+  s.template param<int>("fgm_sectors", &T::fgm_sectors).range(1, 64).doc("FGM L");
+  s.template param<int>("fgm_references", &T::fgm_references).range(1, 64).doc("FGM R");
+  s.template param<int>("fgm_min_agreeing", &T::fgm_min_agreeing).range(1, 256).doc("FGM agreeing members to keep a match");
+  s.template param<int>("fgm_passes", &T::fgm_passes).range(1, 10).doc("FGM passes");
+  s.template param<int>("candidates", &T::candidates).range(1, 10000).doc("tiles verified per global search");
+  s.template param<int>("exhaustive_tiles", &T::exhaustive_tiles)
+      .range(0, 100000)
+      .doc("maps with at most this many tiles are verified in full (no retrieval vote)");
+  s.template param<int>("vote_neighbours", &T::vote_neighbours).range(1, 64).doc("map descriptors each query descriptor votes with");
+  s.template param<double>("track_radius_m", &T::track_radius_m)
+      .range(0, 1e6)
+      .unit("m")
+      .doc("tracking searches tiles within this of the prior, plus 3 sigma of the prior");
+  s.template param<double>("max_speed_mps", &T::max_speed_mps).range(0, 1000).unit("m/s").doc("grows the own-fix prior's radius with time");
+  s.template param<int>("track_max_tiles", &T::track_max_tiles).range(1, 1000).doc("tiles verified per tracking search");
+  s.template param<int>("lost_after", &T::lost_after).range(1, 1000).doc("failed frames before the own-fix prior is dropped");
+  s.template param<int>("min_inliers", &T::min_inliers).range(4, 100000).doc("gate: fewest inliers for a fix");
+  s.template param<double>("max_anisotropy", &T::max_anisotropy).range(1, 100).doc("gate: largest singular-value ratio of the local map");
+  s.template param<double>("min_scale", &T::min_scale).range(0.001, 1000).doc("gate: fewest map pixels per frame pixel");
+  s.template param<double>("max_scale", &T::max_scale).range(0.001, 1000).doc("gate: most map pixels per frame pixel");
+  s.template param<double>("max_perspective", &T::max_perspective).range(0, 10).doc("gate: largest |w - 1| over the frame corners");
+  s.template param<double>("ambiguity_ratio", &T::ambiguity_ratio)
+      .range(0, 1)
+      .doc("gate: reject when another place has this share of the best inliers (1: off)");
+  s.template param<double>("ambiguity_distance_m", &T::ambiguity_distance_m).range(0, 1e6).unit("m").doc("what counts as another place");
+  s.template param<double>("focal_px", &T::focal_px).range(0, 1e6).unit("px").doc("camera focal length for altitude from scale (0: no altitude)");
+  s.template param<double>("ground_alt_m", &T::ground_alt_m).range(-1000, 10000).unit("m").doc("ground height added to the altitude above ground");
+}
+
+}  // namespace skyfix
