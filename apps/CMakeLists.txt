@@ -1,6 +1,6 @@
 # The command line: a library shared by the dynamic binary and fixed deployment binaries.
-add_library(skyfix_cli STATIC cli.cc)
-target_link_libraries(skyfix_cli PUBLIC skyfix::core PRIVATE skyfix::sensors CLI11::CLI11)
+add_library(skyfix_cli STATIC cli.cc cli_map.cc)
+target_link_libraries(skyfix_cli PUBLIC skyfix::core CLI11::CLI11 PRIVATE skyfix::sensors skyfix::estimators)
 
 add_executable(skyfix main.cc)
 target_link_libraries(skyfix PRIVATE skyfix_cli)

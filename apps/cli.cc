@@ -7,6 +7,7 @@
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <unistd.h>
@@ -18,6 +19,8 @@
 #include "skyfix/core/graph/graph.h"
 #include "skyfix/core/plugin/plugin_loader.h"
 #include "skyfix/sensors/sim/simulator.h"
+#include "skyfix/apps/cli_map.h"
+#include "skyfix/apps/progress.h"
 
 namespace skyfix::cli {
 namespace {
@@ -170,28 +173,6 @@ int cmd_describe(Session& s, const std::string& type, bool all, bool markdown, b
   return kOk;
 }
 
-// Progress on stderr: a rewritten line on a terminal, a line per 10% otherwise.
-class Progress {
- public:
-  Progress(std::string what, bool quiet) : what_(std::move(what)), quiet_(quiet), tty_(isatty(STDERR_FILENO)) {}
-  void operator()(int done, int total) {
-    if (quiet_ || total <= 0) return;
-    const int pct = static_cast<int>(100.0 * done / total);
-    if (tty_) {
-      std::cerr << fmt::format("\r{}: {:3d}% ({}/{})", what_, pct, done, total) << (done == total ? "\n" : "")
-                << std::flush;
-    } else if (pct / 10 != last_ / 10 || done == total) {
-      std::cerr << fmt::format("{}: {}% ({}/{})\n", what_, pct, done, total);
-    }
-    last_ = pct;
-  }
-
- private:
-  std::string what_;
-  bool quiet_, tty_;
-  int last_ = -1;
-};
-
 int cmd_simulate(const std::string& config, const std::vector<std::string>& sets, bool quiet) {
   Diagnostics d;
   sim::SimulationOptions o = sim::load_simulation(config, sets, d);
@@ -212,6 +193,53 @@ int cmd_simulate(const std::string& config, const std::vector<std::string>& sets
     std::cerr << "skyfix simulate: error: " << e.what() << "\n";
     return kRunFailed;
   }
+}
+
+struct LocateArgs {
+  std::string map, images, out, config, draw;
+  std::vector<std::string> sets;
+  bool stats = false;
+};
+
+// configs/vgps.toml: beside the working directory, in the source tree of this build, or installed.
+std::string default_locate_config(const char* argv0) {
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::canonical("/proc/self/exe", ec);
+  std::vector<std::filesystem::path> tries{"configs/vgps.toml"};
+  if (!ec) {
+    tries.push_back(exe.parent_path() / "../../configs/vgps.toml");        // build/bin -> source tree
+    tries.push_back(exe.parent_path() / "../share/skyfix/configs/vgps.toml");  // installed
+  }
+  (void)argv0;
+  for (const auto& t : tries)
+    if (std::filesystem::exists(t)) return std::filesystem::weakly_canonical(t).string();
+  return "";
+}
+
+int cmd_locate(Session& s, const LocateArgs& a, const char* argv0) {
+  const std::string config = a.config.empty() ? default_locate_config(argv0) : a.config;
+  if (config.empty()) {
+    std::cerr << "skyfix locate: cannot find configs/vgps.toml; pass --config\n";
+    return kInvalid;
+  }
+  std::vector<std::string> sets{"camera.path=" + a.images, "map.path=" + a.map, "fixes.path=" + a.out};
+  if (!a.draw.empty()) sets.push_back("map.draw_dir=" + a.draw);
+  sets.insert(sets.end(), a.sets.begin(), a.sets.end());
+  const int rc = cmd_run(s, {config}, sets, a.stats, "");
+  if (rc != kOk) return rc;
+  // Summary from the fixes file: the status column.
+  std::ifstream in(a.out);
+  std::string line;
+  int ok = 0, rejected = 0, lost = 0;
+  std::getline(in, line);
+  while (std::getline(in, line)) {
+    if (line.find(",ok,") != std::string::npos) ++ok;
+    else if (line.find(",rejected,") != std::string::npos) ++rejected;
+    else if (line.find(",lost,") != std::string::npos) ++lost;
+  }
+  std::cerr << fmt::format("locate: wrote {} ({} frames: {} ok, {} rejected, {} lost)\n", a.out, ok + rejected + lost,
+                           ok, rejected, lost);
+  return kOk;
 }
 
 int cmd_graph(Session& s, const std::string& config, const std::vector<std::string>& sets, const std::string& out) {
@@ -278,7 +306,19 @@ int run_cli(int argc, char** argv, const Setup& setup) {
   simulate->add_option("--set", sets, "override a setting: section.key=value (repeatable)");
   simulate->add_flag("-q,--quiet", quiet, "no progress or summary");
 
-  for (auto* sub : {run, validate, plugins, describe, graph, simulate}) sub->fallthrough();
+  LocateArgs loc;
+  auto* locate = app.add_subcommand("locate", "localize a folder of images on a map (runs configs/vgps.toml)");
+  locate->add_option("--map", loc.map, "tile database (skyfix db build) or map raster")->required();
+  locate->add_option("--images", loc.images, "folder of frames")->required();
+  locate->add_option("--out", loc.out, "fixes CSV to write")->required();
+  locate->add_option("--config", loc.config, "pipeline to run (default: configs/vgps.toml); needs nodes camera, map, fixes");
+  locate->add_option("--draw", loc.draw, "write a match picture per frame into this folder");
+  locate->add_option("--set", loc.sets, "override a parameter: node.param=value (repeatable)");
+  locate->add_flag("--stats", loc.stats, "per-node statistics at the end");
+
+  auto run_map_command = add_map_commands(app);
+
+  for (auto* sub : {run, validate, plugins, describe, graph, simulate, locate}) sub->fallthrough();
 
   try {
     app.parse(argc, argv);
@@ -298,6 +338,8 @@ int run_cli(int argc, char** argv, const Setup& setup) {
   if (*describe) return cmd_describe(session, type, all, markdown, messages);
   if (*graph) return cmd_graph(session, config, sets, out);
   if (*simulate) return cmd_simulate(config, sets, quiet);
+  if (*locate) return cmd_locate(session, loc, argv[0]);
+  if (const int rc = run_map_command(); rc >= 0) return rc;
   return kInvalid;
 }
 

@@ -18,7 +18,7 @@ foreach(t engine_test plugin_loader_test io_plugins_test cli_test configs_test v
   target_compile_definitions(${t} PRIVATE ${test_defs})
 endforeach()
 # The tests load these at run time; make sure they are built first.
-add_custom_target(skyfix_test_plugins DEPENDS skyfix_plugin_io skyfix_plugin_features skyfix_plugin_matching skyfix_plugin_outlier_filters skyfix_plugin_testkit skyfix_plugin_duplicate
+add_custom_target(skyfix_test_plugins DEPENDS skyfix_plugin_io skyfix_plugin_features skyfix_plugin_matching skyfix_plugin_outlier_filters skyfix_plugin_map_localization skyfix_plugin_testkit skyfix_plugin_duplicate
   skyfix_test_bad_abi skyfix_test_missing_symbol skyfix skyfix-deploy)
 foreach(t engine_test plugin_loader_test io_plugins_test cli_test configs_test vision_plugins_test)
   add_dependencies(${t} skyfix_test_plugins)

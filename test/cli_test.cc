@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <thread>
 
@@ -265,6 +266,57 @@ inputs = { in = "src" }
   EXPECT_EQ(p.output.find("probe"), std::string::npos) << "nothing is loaded from SKYFIX_PLUGIN_PATH";
   EXPECT_EQ(sh(deploy + " run " + (dir / "p.toml").string()).code, 0);
   EXPECT_EQ(CsvTable::read(dir / "out.csv").rows(), 50u);
+}
+
+}  // namespace skyfix
+
+namespace skyfix {
+
+// The visual GPS user path: a world, test frames with truth, a tile database, `locate`.
+TEST(Cli, DbBuildAndLocateFindEveryFrameOfASmallWorld) {
+  TempDir dir("cli_vgps");
+  dir.write("sim.toml", "[world]\nsize_px = 1024\n[flight]\nplan = \"hover\"\nhover_s = 1\n[camera]\nrate_hz = 1\n"
+                        "[output]\npath = \"ds\"\n");
+  ASSERT_EQ(sh(kSkyfix + " simulate -q " + (dir / "sim.toml").string()).code, 0);
+  const std::string world = (dir / "ds" / "world.tif").string(), db = (dir / "m.db").string();
+  const Result q = sh(kSkyfix + " queries --map " + world + " --out " + (dir / "q").string() +
+                      " --count 8 --size 320 --scale-min 0.9 --scale-max 1.1");
+  ASSERT_EQ(q.code, 0) << q.output;
+  const Result b = sh(kSkyfix + " db build --map " + world + " --tile 256 --n-features 800 --out " + db);
+  ASSERT_EQ(b.code, 0) << b.output;
+  EXPECT_NE(b.output.find("db build: tiles: 100% (49/49)"), std::string::npos) << b.output;
+  // The same command again finds every tile done.
+  const Result again = sh(kSkyfix + " db build --map " + world + " --tile 256 --n-features 800 --out " + db);
+  EXPECT_NE(again.output.find("49 resumed"), std::string::npos) << again.output;
+  const Result other = sh(kSkyfix + " db build --map " + world + " --tile 512 --out " + db);
+  EXPECT_EQ(other.code, 1);
+  EXPECT_NE(other.output.find("tile_px (file: 256, now: 512)"), std::string::npos) << other.output;
+  const Result info = sh(kSkyfix + " db info " + db);
+  EXPECT_NE(info.output.find("tiles: 49"), std::string::npos) << info.output;
+
+  const Result loc = sh(kSkyfix + " locate --map " + db + " --images " + (dir / "q").string() + " --out " +
+                        (dir / "fixes.csv").string() + " --draw " + (dir / "pics").string());
+  ASSERT_EQ(loc.code, 0) << loc.output;
+  EXPECT_NE(loc.output.find("locate: wrote"), std::string::npos) << loc.output;
+  const CsvTable fixes = CsvTable::read(dir / "fixes.csv");
+  const CsvTable truth = CsvTable::read(dir / "q" / "truth.csv");
+  for (const char* col : {"image", "timestamp_ns", "status", "lat", "lon", "alt_m", "heading_deg", "inliers"})
+    EXPECT_GE(fixes.column(col), 0) << col;
+  ASSERT_EQ(fixes.rows(), 8u);
+  for (std::size_t r = 0; r < fixes.rows(); ++r) {
+    EXPECT_EQ(fixes.cell(r, fixes.column("status")), "ok") << fixes.cell(r, fixes.column("reason"));
+    EXPECT_EQ(fixes.cell(r, fixes.column("image")), truth.cell(r, truth.column("image")));
+    const double de = std::stod(fixes.cell(r, fixes.column("east_m"))) - std::stod(truth.cell(r, truth.column("easting_m")));
+    const double dn = std::stod(fixes.cell(r, fixes.column("north_m"))) - std::stod(truth.cell(r, truth.column("northing_m")));
+    EXPECT_LT(std::hypot(de, dn), 1.0);
+    const double dh = std::stod(fixes.cell(r, fixes.column("heading_deg"))) - std::stod(truth.cell(r, truth.column("heading_deg")));
+    EXPECT_LT(std::abs(std::remainder(dh, 360.0)), 1.0);
+  }
+  EXPECT_TRUE(std::filesystem::exists(dir / "pics" / "0000_match.jpg"));
+  const Result missing = sh(kSkyfix + " locate --map " + (dir / "none.db").string() + " --images " +
+                            (dir / "q").string() + " --out " + (dir / "f2.csv").string());
+  EXPECT_NE(missing.code, 0);
+  EXPECT_NE(missing.output.find("none.db' does not exist"), std::string::npos) << missing.output;
 }
 
 }  // namespace skyfix

@@ -49,3 +49,51 @@ TEST(VisionPlugins, MatcherEmitsNothingBeforeATrainArrivesThenMatches) {
 }
 
 }  // namespace skyfix
+
+#include "skyfix/core/msg/estimates.h"
+#include "skyfix/sensors/sim/query_frames.h"
+#include "skyfix/sensors/sim/world.h"
+#include "skyfix/test/kit/temp_dir.h"
+
+namespace skyfix {
+
+// tile_matcher in isolation: a raster map tiled in memory on the first frame, one fix per
+// frame at its timestamp, named after the frame, and a match picture per frame.
+TEST(VisionPlugins, TileMatcherLocalizesFramesOnARasterMap) {
+  testing::TempDir dir("tile_matcher");
+  sim::WorldOptions wo;
+  wo.size_px = 768;
+  const GeoRaster world = sim::generate_world(wo);
+  world.save_geotiff(dir / "world.tif");
+  sim::QueryOptions qo;
+  qo.count = 4;
+  qo.size_px = 256;
+  const auto queries = sim::make_queries(world, qo);
+  testing::NodeRunner ex("type = \"sift\"\nn_features = 1000");
+  for (std::size_t i = 0; i < queries.size(); ++i) {
+    msg::Image img;
+    img.pixels = queries[i].image;
+    img.source = "q" + std::to_string(i) + ".png";
+    ex.feed("image", Timestamp(i + 1) * 100, img);
+  }
+  ex.run();
+  testing::NodeRunner m("type = \"tile_matcher\"\npath = \"world.tif\"\ntile_px = 384\nmap_features = 1500\n"
+                        "draw_dir = \"pics\"",
+                        dir.path().string());
+  for (const Packet& p : ex.outputs("features")) m.feed("features", p);
+  m.connect_empty("prior").connect_empty("attitude");
+  m.run();
+  const auto& fixes = m.outputs("fix");
+  ASSERT_EQ(fixes.size(), queries.size());
+  for (std::size_t i = 0; i < fixes.size(); ++i) {
+    const auto& f = fixes[i].get<msg::PoseEstimate>();
+    EXPECT_EQ(fixes[i].timestamp(), Timestamp(i + 1) * 100);
+    ASSERT_EQ(f.status, msg::FixStatus::kOk) << f.reason;
+    EXPECT_EQ(f.image, "q" + std::to_string(i) + ".png");
+    EXPECT_NEAR(f.east_m, queries[i].truth_utm.easting_m, 1.0);
+    EXPECT_NEAR(f.north_m, queries[i].truth_utm.northing_m, 1.0);
+    EXPECT_TRUE(std::filesystem::exists(dir / "pics" / ("q" + std::to_string(i) + "_match.jpg")));
+  }
+}
+
+}  // namespace skyfix

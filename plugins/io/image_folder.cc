@@ -1,5 +1,6 @@
 // image_folder: the images of a directory as a camera stream.
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <map>
@@ -30,6 +31,7 @@ class ImageFolder final : public Node {
     std::string camera_id = "camera";
     bool grayscale = false;
     int max_frames = 0;
+    int max_size_px = 0;
     double exposure_s = 0;
     bool metadata = true;
     std::string attitude_from = "gimbal";
@@ -51,6 +53,11 @@ class ImageFolder final : public Node {
       s.param("camera_id", &Options::camera_id).doc("camera id stamped on every frame (matches the rig file)");
       s.param("grayscale", &Options::grayscale).doc("decode as 8-bit gray instead of BGR");
       s.param("max_frames", &Options::max_frames).min(0).doc("stop after this many frames (0: all)");
+      s.param("max_size_px", &Options::max_size_px)
+          .min(0)
+          .unit("px")
+          .doc("downscale frames whose longer side exceeds this (area filter; 0: keep full size). Intrinsics from "
+               "a rig scale with the image: CameraModel::scaled");
       s.param("exposure_s", &Options::exposure_s)
           .min(0)
           .unit("s")
@@ -128,6 +135,11 @@ class ImageFolder final : public Node {
       msg::Image img;
       img.pixels = cv::imread(f.file.string(), o_.grayscale ? cv::IMREAD_GRAYSCALE : cv::IMREAD_COLOR);
       if (img.pixels.empty()) throw Error("cannot decode image '" + f.file.string() + "'");
+      const int longer = std::max(img.pixels.cols, img.pixels.rows);
+      if (o_.max_size_px > 0 && longer > o_.max_size_px) {
+        const double k = double(o_.max_size_px) / longer;
+        cv::resize(img.pixels, img.pixels, cv::Size(), k, k, cv::INTER_AREA);
+      }
       img.camera_id = o_.camera_id;
       img.exposure_s = o_.exposure_s;
       img.source = f.file.filename().string();

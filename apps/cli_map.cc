@@ -1,0 +1,155 @@
+#include "skyfix/apps/cli_map.h"
+
+#include <fmt/format.h>
+
+#include <iostream>
+#include <memory>
+
+#include "skyfix/apps/cli.h"
+#include "skyfix/apps/progress.h"
+#include "skyfix/core/base/diagnostics.h"
+#include "skyfix/core/geo/geodesy.h"
+#include "skyfix/estimators/localization/map_store.h"
+#include "skyfix/sensors/sim/query_frames.h"
+
+namespace skyfix::cli {
+namespace {
+
+struct DbArgs {
+  std::string map, out, features = "sift", file, near;
+  int tile = 512, n_features = 2000, threads = 0;
+  double overlap = 0.5, radius = 100;
+  bool rootsift = false, no_images = false, force = false, quiet = false, json = false;
+};
+
+struct QueryArgs {
+  std::string map, out;
+  sim::QueryOptions o;
+};
+
+int db_build(const DbArgs& a) {
+  try {
+    MapBuildOptions o;
+    o.tile_px = a.tile;
+    o.overlap = a.overlap;
+    o.features.kind = a.features;
+    o.features.rootsift = a.rootsift;
+    o.features.n_features = a.n_features;
+    o.keep_images = !a.no_images;
+    o.threads = a.threads;
+    const auto rasters = load_map_rasters(a.map);
+    Progress progress("db build: tiles", a.quiet || a.json);
+    const MapStoreBuildReport r = build_map_store(rasters, o, a.out, a.force, std::ref(progress));
+    if (a.json)
+      std::cout << fmt::format("{{\"file\": \"{}\", \"tiles\": {}, \"reused\": {}, \"features\": {}}}\n", a.out, r.tiles,
+                               r.reused, r.features);
+    else if (!a.quiet)
+      std::cerr << fmt::format("db build: wrote {} ({} tiles{}, {} features)\n", a.out, r.tiles,
+                               r.reused ? fmt::format(", {} resumed from an earlier run", r.reused) : "", r.features);
+    return kOk;
+  } catch (const std::exception& e) {
+    std::cerr << "skyfix db build: error: " << e.what() << "\n";
+    return kRunFailed;
+  }
+}
+
+int db_info(const DbArgs& a) {
+  try {
+    std::cout << describe_map_store(a.file);
+    return kOk;
+  } catch (const std::exception& e) {
+    std::cerr << "skyfix db info: error: " << e.what() << "\n";
+    return kRunFailed;
+  }
+}
+
+int db_query(const DbArgs& a) {
+  try {
+    const auto comma = a.near.find(',');
+    if (comma == std::string::npos) {
+      std::cerr << "skyfix db query: --near takes LAT,LON (degrees)\n";
+      return kInvalid;
+    }
+    const geo::LatLon p{std::stod(a.near.substr(0, comma)), std::stod(a.near.substr(comma + 1))};
+    const MapDatabase head = load_map_store(a.file, false);
+    const geo::UtmCoord u = geo::to_utm(p, head.utm_zone);
+    for (int id : query_map_store(a.file, u.easting_m - a.radius, u.northing_m - a.radius, u.easting_m + a.radius,
+                                  u.northing_m + a.radius)) {
+      const MapTile& t = head.tiles[id];
+      std::cout << fmt::format("tile {} source {} rect {},{} {}x{} centre E {:.1f} N {:.1f}\n", id,
+                               head.sources[t.source].name, t.rect.x, t.rect.y, t.rect.width, t.rect.height,
+                               t.center_utm().x(), t.center_utm().y());
+    }
+    return kOk;
+  } catch (const std::exception& e) {
+    std::cerr << "skyfix db query: error: " << e.what() << "\n";
+    return kRunFailed;
+  }
+}
+
+int make_query_frames(const QueryArgs& a) {
+  try {
+    const auto rasters = load_map_rasters(a.map);
+    if (rasters.size() != 1) throw Error("queries: give one raster (a GeoTIFF), not a list");
+    const auto q = sim::make_queries(rasters[0].raster, a.o);
+    sim::write_queries(q, a.out);
+    std::cerr << fmt::format("queries: wrote {} frames and truth.csv to {}\n", q.size(), a.out);
+    return kOk;
+  } catch (const std::exception& e) {
+    std::cerr << "skyfix queries: error: " << e.what() << "\n";
+    return kRunFailed;
+  }
+}
+
+}  // namespace
+
+std::function<int()> add_map_commands(CLI::App& app) {
+  auto db_args = std::make_shared<DbArgs>();
+  auto q_args = std::make_shared<QueryArgs>();
+  auto* db = app.add_subcommand("db", "tile databases for map localization (SQLite, R*Tree)");
+  db->require_subcommand(1);
+  auto* build = db->add_subcommand("build", "tile a map and store every tile's georeference and features; resumable");
+  auto& a = *db_args;
+  build->add_option("--map", a.map, "GeoTIFF, or aero-vloc map_metadata.txt")->required();
+  build->add_option("--out", a.out, "database file to write (an interrupted build resumes)")->required();
+  build->add_option("--tile", a.tile, "tile size, px")->capture_default_str()->check(CLI::Range(64, 8192));
+  build->add_option("--overlap", a.overlap, "tile overlap, fraction")->capture_default_str()->check(CLI::Range(0.0, 0.95));
+  build->add_option("--features", a.features, "sift, orb or akaze")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"sift", "orb", "akaze"}));
+  build->add_flag("--rootsift", a.rootsift, "RootSIFT descriptors (sift only)");
+  build->add_option("--n-features", a.n_features, "features per tile")->capture_default_str()->check(CLI::Range(10, 100000));
+  build->add_flag("--no-images", a.no_images, "do not store tile pixels (smaller; match pictures show keypoints only)");
+  build->add_option("--threads", a.threads, "worker threads (0: all cores)")->capture_default_str();
+  build->add_flag("--force", a.force, "replace a database built with other settings");
+  build->add_flag("-q,--quiet", a.quiet, "no progress or summary");
+  build->add_flag("--json", a.json, "print the summary as one JSON object");
+  auto* info = db->add_subcommand("info", "what a tile database holds");
+  info->add_option("file", a.file, "database file")->required();
+  auto* query = db->add_subcommand("query", "tiles near a point, from the R*Tree");
+  query->add_option("file", a.file, "database file")->required();
+  query->add_option("--near", a.near, "LAT,LON in degrees")->required();
+  query->add_option("--radius", a.radius, "metres")->capture_default_str();
+
+  auto* queries = app.add_subcommand("queries", "render test frames from a map raster, with ground truth (truth.csv)");
+  auto& q = *q_args;
+  queries->add_option("--map", q.map, "GeoTIFF to cut frames from")->required();
+  queries->add_option("--out", q.out, "folder for NNNN.png and truth.csv")->required();
+  queries->add_option("--count", q.o.count, "frames")->capture_default_str();
+  queries->add_option("--size", q.o.size_px, "frame size, px")->capture_default_str();
+  queries->add_option("--scale-min", q.o.scale_min, "map px per frame px, lowest")->capture_default_str();
+  queries->add_option("--scale-max", q.o.scale_max, "map px per frame px, highest")->capture_default_str();
+  queries->add_option("--tilt", q.o.tilt_deg, "tilt of the corner jitter, degrees")->capture_default_str();
+  queries->add_option("--seed", q.o.seed, "names the set")->capture_default_str();
+  queries->footer("The protocol of ../shared/data/naip-nd/README.md (sensors/sim/query_frames.h).");
+
+  return [=]() -> int {
+    if (build->parsed()) return db_build(*db_args);
+    if (info->parsed()) return db_info(*db_args);
+    if (query->parsed()) return db_query(*db_args);
+    if (queries->parsed()) return make_query_frames(*q_args);
+    return -1;
+  };
+}
+
+}  // namespace skyfix::cli
