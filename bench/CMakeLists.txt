@@ -8,3 +8,6 @@ target_link_libraries(sim_bench PRIVATE skyfix::sensors benchmark::benchmark)
 # Not a Google Benchmark: a CLI run whose figures go to docs/results.md (see its header).
 add_executable(vgps_eval vgps_eval.cc)
 target_link_libraries(vgps_eval PRIVATE skyfix::estimators CLI11::CLI11)
+
+add_executable(vgps_bench vgps_bench.cc)
+target_link_libraries(vgps_bench PRIVATE skyfix::estimators benchmark::benchmark)

@@ -64,8 +64,10 @@ TileMatcher::TileMatcher(std::shared_ptr<const MapDatabase> db, const TileMatche
   }
   if (rows.empty()) return;
   cv::vconcat(rows, all_descriptors_);
+  // LSH without multi-probe for binary descriptors: ORB's clustered codes make probing
+  // neighbouring buckets slow, and the vote tolerates the lower recall.
   if (all_descriptors_.type() == CV_8U)
-    index_ = std::make_unique<cv::flann::Index>(all_descriptors_, cv::flann::LshIndexParams(12, 20, 2),
+    index_ = std::make_unique<cv::flann::Index>(all_descriptors_, cv::flann::LshIndexParams(12, 20, 0),
                                                 cvflann::FLANN_DIST_HAMMING);
   else
     index_ = std::make_unique<cv::flann::Index>(all_descriptors_, cv::flann::KDTreeIndexParams(4));
@@ -249,6 +251,9 @@ LocalizeResult TileMatcher::verify(const msg::Features& q, const std::vector<std
       best = k;
       best_matches = m;
     }
+    // Tracking searches nearest tile first and stops at a clear fix: the prior already
+    // says where the frame is, so there is no other place to rule out.
+    if (std::string(search) == "tracking" && best == k && r.candidates[k].fit.n_inliers >= o_.track_accept_inliers) break;
   }
   if (best < 0) {
     r.pose.status = msg::FixStatus::kLost;

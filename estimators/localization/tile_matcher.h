@@ -69,6 +69,7 @@ struct TileMatcherOptions {
   double track_radius_m = 100;
   double max_speed_mps = 30;
   int track_max_tiles = 4;
+  int track_accept_inliers = 40;
   int lost_after = 3;
   // gates
   int min_inliers = 20;
@@ -200,6 +201,9 @@ void TileMatcherOptions::declare_fields(Schema<O>& s) {
       .doc("tracking searches tiles within this of the prior, plus 3 sigma of the prior");
   s.template param<double>("max_speed_mps", &T::max_speed_mps).range(0, 1000).unit("m/s").doc("grows the own-fix prior's radius with time");
   s.template param<int>("track_max_tiles", &T::track_max_tiles).range(1, 1000).doc("tiles verified per tracking search");
+  s.template param<int>("track_accept_inliers", &T::track_accept_inliers)
+      .range(4, 100000)
+      .doc("tracking stops verifying further tiles once one gives this many inliers");
   s.template param<int>("lost_after", &T::lost_after).range(1, 1000).doc("failed frames before the own-fix prior is dropped");
   s.template param<int>("min_inliers", &T::min_inliers).range(4, 100000).doc("gate: fewest inliers for a fix");
   s.template param<double>("max_anisotropy", &T::max_anisotropy).range(1, 100).doc("gate: largest singular-value ratio of the local map");

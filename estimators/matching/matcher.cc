@@ -3,6 +3,7 @@
 #include <cmath>
 #include <unordered_map>
 
+#include <opencv2/core/hal/hal.hpp>
 #include <opencv2/features2d.hpp>
 #include <opencv2/flann.hpp>
 
@@ -68,7 +69,13 @@ std::vector<cv::DMatch> guided_matches(const msg::Features& q, const msg::Featur
     throw Error("cannot match " + q.extractor + " features against " + t.extractor + " features");
   std::vector<cv::DMatch> out;
   if (q.keypoints.empty() || t.keypoints.empty()) return out;
-  const int norm = t.descriptors.type() == CV_8U ? cv::NORM_HAMMING : cv::NORM_L2;
+  // Descriptor distance without cv::norm's per-call overhead (this loop makes many).
+  const bool binary = t.descriptors.type() == CV_8U;
+  const int len = t.descriptors.cols;
+  auto distance = [&](int i, int j) -> float {
+    if (binary) return static_cast<float>(cv::hal::normHamming(q.descriptors.ptr<uchar>(i), t.descriptors.ptr<uchar>(j), len));
+    return std::sqrt(cv::hal::normL2Sqr_(q.descriptors.ptr<float>(i), t.descriptors.ptr<float>(j), len));
+  };
   // Bucket the train keypoints on a grid of radius-sized cells.
   const double cell = std::max(1.0, radius_px);
   std::unordered_map<long long, std::vector<int>> grid;
@@ -96,7 +103,7 @@ std::vector<cv::DMatch> guided_matches(const msg::Features& q, const msg::Featur
         for (int j : it->second) {
           const double ex = t.keypoints[j].pt.x - x, ey = t.keypoints[j].pt.y - y, e2 = ex * ex + ey * ey;
           if (e2 > outer2) continue;
-          const float d = static_cast<float>(cv::norm(q.descriptors.row(i), t.descriptors.row(j), norm));
+          const float d = distance(i, j);
           near.emplace_back(j, d);
           if (e2 <= r2 && d < d1) d1 = d, b1 = j;
         }

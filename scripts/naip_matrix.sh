@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# The naip-nd cross-year matrix: every (map year, query year) pair, sift/orb/akaze with
+# ransac and fgm, and the naive approach on the same frames (bench/vgps_eval.cc).
+#
+#   scripts/naip_matrix.sh [COUNT] [OUT.csv]     # defaults: 30 frames per cell, out/bench/naip_matrix.csv
+#   python3 scripts/naip_table.py out/bench/naip_matrix.csv   # the Markdown tables of docs/results.md
+set -euo pipefail
+here=$(cd "$(dirname "$0")/.." && pwd)
+data=${SKYFIX_DATA:-$here/../shared/data}/naip-nd
+count=${1:-30}
+out=${2:-$here/out/bench/naip_matrix.csv}
+[[ -d $data ]] || { echo "naip_matrix: $data not found (set SKYFIX_DATA)" >&2; exit 1; }
+mkdir -p "$(dirname "$out")"
+rm -f "$out"
+years=(20090818 20100629 20120731 20140720 20160816 20180716)
+for m in "${years[@]}"; do
+  for q in "${years[@]}"; do
+    [[ $m == "$q" ]] && continue
+    echo "== map $m queries $q" >&2
+    "$here/build/bin/vgps_eval" --map "$data/m_4709963_se_14_1_$m.tif" --queries-from "$data/m_4709963_se_14_1_$q.tif" \
+      --features sift,orb,akaze --filters ransac,fgm --naive --count "$count" --csv "$out" 2>/dev/null
+  done
+done
+echo "naip_matrix: wrote $out" >&2

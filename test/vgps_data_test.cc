@@ -1,0 +1,53 @@
+// The shipped visual GPS configs on real data, run as users run them.
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+
+#include <array>
+#include <cmath>
+#include <cstdio>
+
+#include "skyfix/core/geo/geodesy.h"
+#include "skyfix/sensors/io/csv.h"
+#include "skyfix/test/kit/data.h"
+#include "skyfix/test/kit/temp_dir.h"
+
+namespace skyfix {
+namespace {
+
+int sh(const std::string& cmd, std::string& output) {
+  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
+  std::array<char, 4096> buf;
+  while (std::size_t n = std::fread(buf.data(), 1, buf.size(), p)) output.append(buf.data(), n);
+  const int status = pclose(p);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+// Query 0 is a real UAV photo of another season over the map; query 1 lies elsewhere. Ground
+// truth: queries/queries.txt (lon lat).
+TEST(VgpsData, AeroVlocQueryZeroWithinFiveMetresAndTheOutsideQueryRejected) {
+  SKYFIX_REQUIRE_DATA(dir, "aero-vloc");
+  testing::TempDir tmp("vgps_aero");
+  std::string out;
+  const int rc = sh(std::string(SKYFIX_BIN_DIR) + "/skyfix run " + SKYFIX_SOURCE_DIR +
+                        "/configs/data/aero-vloc-vgps.toml --set camera.path=" + (dir / "queries").string() +
+                        " --set map.path=" + (dir / "map" / "map_metadata.txt").string() +
+                        " --set fixes.path=" + (tmp / "fixes.csv").string(),
+                    out);
+  ASSERT_EQ(rc, 0) << out;
+  const CsvTable f = CsvTable::read(tmp / "fixes.csv");
+  const CsvTable truth = CsvTable::read(dir / "queries" / "queries.txt", ' ');
+  ASSERT_EQ(f.rows(), 2u);
+  EXPECT_EQ(f.cell(0, f.column("image")), "0.jpg");
+  ASSERT_EQ(f.cell(0, f.column("status")), "ok") << f.cell(0, f.column("reason"));
+  const geo::LatLon t{std::stod(truth.cell(0, truth.column("lat"))), std::stod(truth.cell(0, truth.column("lon")))};
+  const geo::UtmCoord a = geo::to_utm(t), b = geo::to_utm({std::stod(f.cell(0, f.column("lat"))),
+                                                            std::stod(f.cell(0, f.column("lon")))}, a.zone);
+  const double err = std::hypot(a.easting_m - b.easting_m, a.northing_m - b.northing_m);
+  std::printf("aero-vloc query 0: %.2f m from its ground truth, %s inliers\n", err, f.cell(0, f.column("inliers")).c_str());
+  EXPECT_LT(err, 5.0);
+  EXPECT_NE(f.cell(1, f.column("status")), "ok") << "query 1 is outside the map";
+}
+
+}  // namespace
+}  // namespace skyfix
