@@ -188,15 +188,18 @@ struct Rendered {
 
 // A frame of the small world from a downward pinhole camera at `pos` (ENU about the map
 // centre) with compass heading `heading_deg`.
-Rendered render(const Eigen::Vector3d& pos, double heading_deg, int features = 1500) {
+Rendered render(const Eigen::Vector3d& pos, double heading_deg, int features = 1500, double pitch_deg = 0,
+               Eigen::Quaterniond* q_world_camera = nullptr) {
   static auto map = std::make_shared<const GeoRaster>(small_world());
   static auto cam = PinholeCamera::make(640, 480, 500, 500, 319.5, 239.5, {});
   const sim::Renderer r(map, cam);
   sim::CameraPose pose;
   pose.position = pos;
   const Eigen::Quaterniond q_world_body(Eigen::AngleAxisd(geo::heading_deg_to_enu_yaw_rad(heading_deg), Eigen::Vector3d::UnitZ()) *
-                                        Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()));  // FRD body, level
+                                        Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()) *  // FRD body, level
+                                        Eigen::AngleAxisd(pitch_deg * M_PI / 180, Eigen::Vector3d::UnitY()));
   pose.q_world_camera = q_world_body * sim::downward_camera_mount();
+  if (q_world_camera) *q_world_camera = pose.q_world_camera;
   FeatureOptions fo;
   fo.n_features = features;
   return {FeatureExtractor(fo).extract(r.render(pose)), pos, heading_deg};
@@ -226,6 +229,30 @@ TEST(TileMatcher, AltitudeFromScaleHeadingAndPositionOfARenderedFrame) {
     EXPECT_GT(cov.determinant(), 0);
     EXPECT_LT(std::sqrt(cov.trace()), 0.5);
   }
+}
+
+// A pitched camera sees the ground ahead: the frame centre is h tan(pitch) from the point
+// below the camera; with the attitude the reported point is the nadir.
+TEST(TileMatcher, ReportsTheNadirWhenTheAttitudeIsKnown) {
+  auto db = std::make_shared<const MapDatabase>(build_map({{"world", small_world()}}, small_build(512, 2000)));
+  const geo::UtmCoord c = small_world().pixel_to_utm({511.5, 511.5}, db->utm_zone);
+  Eigen::Quaterniond q;
+  const Eigen::Vector3d pos(10, -20, 100);
+  const Rendered f = render(pos, 0, 1500, 10, &q);  // heading north, nose up 10 degrees
+  TileMatcherOptions o;
+  o.mode = "global";
+  o.max_perspective = 0.5;
+  TileMatcher m(db, o);
+  const LocalizeResult centre = m.localize(f.features, 0);
+  ASSERT_EQ(centre.pose.status, msg::FixStatus::kOk) << centre.pose.reason;
+  const auto nadir = nadir_pixel(q, 500, 500, 319.5, 239.5);
+  ASSERT_TRUE(nadir.has_value());
+  const LocalizeResult below = m.localize(f.features, 0, std::nullopt, nadir);
+  ASSERT_EQ(below.pose.status, msg::FixStatus::kOk) << below.pose.reason;
+  EXPECT_NEAR(below.pose.east_m, c.easting_m + pos.x(), 0.5);
+  EXPECT_NEAR(below.pose.north_m, c.northing_m + pos.y(), 0.5);
+  // The frame centre lies 100 tan(10 deg) = 17.6 m ahead (north) of the nadir.
+  EXPECT_NEAR(centre.pose.north_m - below.pose.north_m, 100 * std::tan(10 * M_PI / 180), 0.5);
 }
 
 TEST(TileMatcher, TracksNearThePriorAndRecoversWithGlobalSearch) {

@@ -40,6 +40,13 @@ FgmOptions TileMatcherOptions::fgm_options() const {
   return f;
 }
 
+std::optional<Eigen::Vector2d> nadir_pixel(const Eigen::Quaterniond& q_world_camera, double fx, double fy, double cx,
+                                           double cy) {
+  const Eigen::Vector3d d = q_world_camera.conjugate() * Eigen::Vector3d(0, 0, -1);  // down, in the camera frame
+  if (d.z() <= 1e-6) return std::nullopt;
+  return Eigen::Vector2d(cx + fx * d.x() / d.z(), cy + fy * d.y() / d.z());
+}
+
 Eigen::Vector2d apply_homography(const cv::Matx33d& H, const Eigen::Vector2d& p, Eigen::Matrix2d* J) {
   const double x = p.x(), y = p.y();
   const double w = H(2, 0) * x + H(2, 1) * y + H(2, 2);

@@ -28,6 +28,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <opencv2/core.hpp>
 #include <opencv2/flann.hpp>
 
@@ -150,6 +151,12 @@ class TileMatcher {
   double last_fix_t_ = 0;
   int failures_ = 0;
 };
+
+// Where the nadir (the ground point straight below the camera) is in a frame, for a camera
+// with intrinsics fx, fy, cx, cy and orientation q_world_camera (ENU <- camera: x right,
+// y down, z optical axis). nullopt when the camera looks up or sideways past the horizon.
+std::optional<Eigen::Vector2d> nadir_pixel(const Eigen::Quaterniond& q_world_camera, double fx, double fy, double cx,
+                                           double cy);
 
 // Where a homography puts a point, and its Jacobian there (2x2).
 Eigen::Vector2d apply_homography(const cv::Matx33d& H, const Eigen::Vector2d& p, Eigen::Matrix2d* jacobian = nullptr);

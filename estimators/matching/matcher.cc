@@ -79,7 +79,9 @@ std::vector<cv::DMatch> guided_matches(const msg::Features& q, const msg::Featur
   // Bucket the train keypoints on a grid of radius-sized cells.
   const double cell = std::max(1.0, radius_px);
   std::unordered_map<long long, std::vector<int>> grid;
-  auto key = [](long long gx, long long gy) { return (gx << 32) ^ (gy & 0xffffffffLL); };
+  auto key = [](long long gx, long long gy) {
+    return static_cast<long long>((static_cast<unsigned long long>(gx) << 32) ^ (static_cast<unsigned long long>(gy) & 0xffffffffULL));
+  };
   for (int i = 0; i < static_cast<int>(t.keypoints.size()); ++i)
     grid[key(static_cast<long long>(std::floor(t.keypoints[i].pt.x / cell)),
              static_cast<long long>(std::floor(t.keypoints[i].pt.y / cell)))]

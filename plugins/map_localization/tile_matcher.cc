@@ -109,14 +109,11 @@ class TileMatcherNode final : public Node {
     open(build_map(load_map_rasters(o_.path), b));
   }
 
-  // Where the nadir is in the frame: the world's down direction seen by a downward camera
-  // (sim::downward_camera_mount) with principal point at the frame centre.
+  // The nadir of a downward camera (sim::downward_camera_mount) with its principal point at
+  // the frame centre.
   std::optional<Eigen::Vector2d> nadir_pixel(const msg::Attitude& a, cv::Size size) const {
-    const Eigen::Quaterniond q_wc = a.q_world_body * sim::downward_camera_mount();
-    const Eigen::Vector3d d = q_wc.conjugate() * Eigen::Vector3d(0, 0, -1);
-    if (d.z() <= 1e-6) return std::nullopt;
-    return Eigen::Vector2d((size.width - 1) / 2.0 + o_.focal_px * d.x() / d.z(),
-                           (size.height - 1) / 2.0 + o_.focal_px * d.y() / d.z());
+    return skyfix::nadir_pixel(a.q_world_body * sim::downward_camera_mount(), o_.focal_px, o_.focal_px,
+                               (size.width - 1) / 2.0, (size.height - 1) / 2.0);
   }
 
   void draw(const msg::Features& f, const LocalizeResult& r, Timestamp t) {
