@@ -55,7 +55,7 @@ int main(int argc, char** argv) {
   int count = 50, seed = 1, tile = 512, n_features = 2000, query_features = 1000;
   double overlap = 0.5, scale_min = 0.8, scale_max = 1.25, radius = 25, yaw_max = 360, tilt = 4;
   TileMatcherOptions tm;
-  app.add_option("--map", map_path, "map raster (GeoTIFF)")->required();
+  app.add_option("--map", map_path, "map raster (GeoTIFF), or a comma list of rasters (one map of several years)")->required();
   app.add_option("--queries-from", query_path, "raster the queries are rendered from (default: the map)");
   app.add_option("--features", features, "comma list of sift, rootsift, orb, akaze");
   app.add_option("--filters", filters, "comma list of ransac, fgm, fgm+ransac");
@@ -86,7 +86,10 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
 
   try {
-    const GeoRaster map = GeoRaster::load(map_path);
+    // --map takes one raster or a comma list (a map made of several years).
+    std::vector<NamedRaster> rasters;
+    for (const auto& p : split(map_path)) rasters.push_back({std::filesystem::path(p).filename().string(), GeoRaster::load(p)});
+    const GeoRaster& map = rasters.front().raster;
     const GeoRaster src = query_path.empty() ? map : GeoRaster::load(query_path);
     sim::QueryOptions qo;
     qo.count = count;
@@ -109,7 +112,8 @@ int main(int argc, char** argv) {
         csv << "map,queries,features,filter,frames,localized,rate,false_fixes,rejected,lost,median_m,p90_m,"
                "ms_per_frame,extract_ms\n";
     }
-    const std::string map_name = std::filesystem::path(map_path).filename().string();
+    std::string map_name;
+    for (const auto& r : rasters) map_name += (map_name.empty() ? "" : "+") + r.name;
     const std::string q_name = std::filesystem::path(query_path.empty() ? map_path : query_path).filename().string();
     auto row = [&](const std::string& f, const std::string& filter, const LocalizationScore& s, double ms, double ex_ms) {
       std::printf("%-6s %-11s %s, %.1f ms/frame (+%.1f ms features)\n", f.c_str(), filter.c_str(), to_string(s).c_str(),
@@ -131,7 +135,7 @@ int main(int argc, char** argv) {
       bo.overlap = overlap;
       bo.features = fo;
       bo.keep_images = false;
-      auto db = std::make_shared<const MapDatabase>(build_map({{map_name, map}}, bo));
+      auto db = std::make_shared<const MapDatabase>(build_map(rasters, bo));
       FeatureOptions qf = fo;
       qf.n_features = query_features;
       const FeatureExtractor ex(qf);
@@ -160,7 +164,7 @@ int main(int argc, char** argv) {
         // The protocol's naive tiling: 256 px at 50% overlap.
         MapBuildOptions nb = bo;
         nb.tile_px = 256, nb.overlap = 0.5;
-        const MapDatabase naive_db = build_map({{map_name, map}}, nb);
+        const MapDatabase naive_db = build_map(rasters, nb);
         for (const auto& qf2 : qfeat) fixes.push_back(naive_localize(qf2, naive_db).pose);
         row(f, "naive", score_fixes(fixes, truth, radius), ms_since(t1) / queries.size(), ex_ms);
       }
