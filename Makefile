@@ -3,8 +3,7 @@
 #
 #   make demo                  simulate the default world and flight, run a pipeline over them
 #   make test                  build everything and run every test (what CI runs)
-#   make test-asan             the unit, engine, plugin and CLI tests under ASan+UBSan (build-asan/),
-#                             OpenCV single-threaded (core/base/opencv_threads.cc says why)
+#   make test-asan             the unit, engine, plugin and CLI tests under ASan+UBSan (build-asan/)
 #   make bench                 micro benchmarks; figures go to docs/results.md by hand
 #   make install PREFIX=/opt/skyfix
 #   make docs                  regenerate docs/plugins.md and docs/simulate.md from the code
@@ -36,7 +35,7 @@ test-asan: deps
 	@if [ ! -f $(ASAN_BUILD)/build.ninja ]; then \
 	  cmake -S . -B $(ASAN_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Debug -DSKYFIX_SANITIZE=ON -DSKYFIX_BUILD_BENCH=OFF; fi
 	cmake --build $(ASAN_BUILD) -j $(JOBS)
-	cd $(ASAN_BUILD) && SKYFIX_OPENCV_THREADS=0 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+	cd $(ASAN_BUILD) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
 	  ctest --output-on-failure -j $(JOBS) -L 'unit|engine|plugins|cli' --timeout 900
 
 demo: build

@@ -266,8 +266,7 @@ int run_cli(int argc, char** argv, const Setup& setup) {
                setup.program};
   app.footer(
       "Exit codes: 0 success; 1 the run failed; 2 usage error or invalid config; 130 stopped by Ctrl-C.\n"
-      "Environment: SKYFIX_PLUGIN_PATH (colon-separated plugin directories), SKYFIX_LOG_LEVEL, SKYFIX_OPENCV_THREADS\n"
-      "(OpenCV worker threads; 0: sequential).");
+      "Environment: SKYFIX_PLUGIN_PATH (colon-separated plugin directories), SKYFIX_LOG_LEVEL.");
   app.require_subcommand(1);
   std::string log_level = "info";
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off")->capture_default_str();

@@ -26,10 +26,14 @@ function(skyfix_plugin NAME)
 endfunction()
 
 # skyfix_add_test(NAME SOURCES src... [LIBS ...] [LABELS ...]): one gtest binary, each test its own ctest entry.
+# SANITIZE_ENV: extra environment for this binary's tests in sanitized builds only.
 function(skyfix_add_test NAME)
-  cmake_parse_arguments(T "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS;LABELS;SANITIZE_ENV" ${ARGN})
   add_executable(${NAME} ${T_SOURCES})
   target_link_libraries(${NAME} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main GTest::gmock)
-  gtest_discover_tests(${NAME} DISCOVERY_TIMEOUT 60
-    PROPERTIES LABELS "${T_LABELS}" ENVIRONMENT "SKYFIX_PLUGIN_PATH=${SKYFIX_TEST_PLUGIN_DIR}/good;SKYFIX_LOG_LEVEL=warn")
+  set(env "SKYFIX_PLUGIN_PATH=${SKYFIX_TEST_PLUGIN_DIR}/good" "SKYFIX_LOG_LEVEL=warn")
+  if(SKYFIX_SANITIZE AND T_SANITIZE_ENV)
+    list(APPEND env ${T_SANITIZE_ENV})
+  endif()
+  gtest_discover_tests(${NAME} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${T_LABELS}" ENVIRONMENT "${env}")
 endfunction()

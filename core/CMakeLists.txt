@@ -3,7 +3,7 @@ configure_file(version.h.in ${CMAKE_BINARY_DIR}/generated/skyfix/core/version.h 
 
 skyfix_add_module(core
   SOURCES
-    base/diagnostics.cc base/strings.cc base/log.cc base/opencv_threads.cc
+    base/diagnostics.cc base/strings.cc base/log.cc
     msg/message.cc msg/packet.cc msg/estimates.cc
     params/params.cc
     config/graph_spec.cc config/config.cc

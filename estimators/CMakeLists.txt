@@ -10,7 +10,12 @@ if(SKYFIX_BUILD_TESTS)
   skyfix_add_test(estimators_test
     SOURCES fgm/fgm_test.cc features/extractor_test.cc localization/localization_test.cc
     LIBS skyfix::estimators
-    LABELS unit)
+    LABELS unit
+    # LeakSanitizer's exit scan (GCC 12 libsanitizer, glibc 2.36) crashes in this binary on a
+    # stale dynamic-TLS entry ("Tracer caught signal 11", "DTLS ... at 0x3366-0x400004468"),
+    # in some runs or all, depending on layout; use_tls=0 instead reports GDAL's per-thread
+    # buffers as leaks. Leak checking is off here only; ASan and UBSan still check every access.
+    SANITIZE_ENV "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1")
   target_compile_definitions(estimators_test PRIVATE SKYFIX_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   # Accuracy against ground truth on the synthetic world and the shared real data.
   skyfix_add_test(localization_accuracy_test
