@@ -42,7 +42,7 @@ TEST(MapDatabase, TileGeoreferenceIsExactForUtmRasters) {
   ASSERT_EQ(db.tiles.size(), 49u);  // (1024 - 256) / 128 + 1 = 7 per side
   EXPECT_LT(db.max_affine_error_m, 1e-3);
   for (const auto& t : db.tiles) {
-    for (const Eigen::Vector2d p : {Eigen::Vector2d(0, 0), Eigen::Vector2d(100.5, 37.25), Eigen::Vector2d(255, 255)}) {
+    for (const Eigen::Vector2d& p : {Eigen::Vector2d(0, 0), Eigen::Vector2d(100.5, 37.25), Eigen::Vector2d(255, 255)}) {
       const geo::UtmCoord u = small_world().pixel_to_utm(p + Eigen::Vector2d(t.rect.x, t.rect.y), db.utm_zone);
       EXPECT_NEAR((t.utm_of(p) - Eigen::Vector2d(u.easting_m, u.northing_m)).norm(), 0.0, 1e-3);
     }

@@ -41,8 +41,7 @@ LocalizeResult naive_localize(const msg::Features& q, const MapDatabase& db) {
   }
   if (r.tile < 0) return r;
   const MapTile& t = db.tiles[r.tile];
-  const Eigen::Vector2d centre((q.image_size.width - 1) / 2.0, (q.image_size.height - 1) / 2.0);
-  const Eigen::Vector2d en = t.utm_of(apply_homography(r.H, centre));
+  const Eigen::Vector2d en = t.utm_of(apply_homography(r.H, frame_centre(q.image_size)));
   r.pose.status = msg::FixStatus::kOk;
   r.pose.reason.clear();
   r.pose.inliers = best_inliers;

@@ -131,25 +131,13 @@ CandidateResult TileMatcher::verify_tile(const msg::Features& q, int tile, std::
   matches.clear();
   if (q.keypoints.empty() || t.features.keypoints.empty()) return c;
   matches = match_features(q, t.features, o_.matcher_options());
-  // One match per map feature (the closest): a loose ratio test lets many frame features
-  // pick the same look-alike, and such a cluster can out-vote the truth with a collapsed model.
-  {
-    std::vector<int> best(t.features.keypoints.size(), -1);
-    for (int i = 0; i < static_cast<int>(matches.size()); ++i) {
-      int& b = best[matches[i].trainIdx];
-      if (b < 0 || matches[i].distance < matches[b].distance) b = i;
-    }
-    std::vector<cv::DMatch> unique;
-    for (int b : best)
-      if (b >= 0) unique.push_back(matches[b]);
-    std::sort(unique.begin(), unique.end(), [](const cv::DMatch& x, const cv::DMatch& y) { return x.queryIdx < y.queryIdx; });
-    matches = std::move(unique);
-  }
+  // One match per map feature: such a cluster of look-alikes can out-vote the truth with a
+  // collapsed model.
+  matches = best_match_per_train(matches, t.features.keypoints.size());
+  std::sort(matches.begin(), matches.end(), [](const cv::DMatch& x, const cv::DMatch& y) { return x.queryIdx < y.queryIdx; });
   c.matches = static_cast<int>(matches.size());
   if (c.matches < 8) return c;
-  std::vector<cv::Point2f> a, b;
-  a.reserve(matches.size()), b.reserve(matches.size());
-  for (const auto& m : matches) a.push_back(q.keypoints[m.queryIdx].pt), b.push_back(t.features.keypoints[m.trainIdx].pt);
+  const auto [a, b] = matched_points(q, t.features, matches);
   if (o_.filter == "ransac") {
     c.fit = robust_fit(a, b, o_.fit_options());
   } else {
@@ -170,8 +158,7 @@ CandidateResult TileMatcher::verify_tile(const msg::Features& q, int tile, std::
   for (int round = 0; c.fit.ok && round < o_.guided_rounds; ++round) {
     std::vector<cv::DMatch> g = guided_matches(q, t.features, c.fit.H, o_.guided_radius_px, o_.guided_ratio);
     if (g.size() < 8) break;
-    std::vector<cv::Point2f> ga, gb;
-    for (const auto& m : g) ga.push_back(q.keypoints[m.queryIdx].pt), gb.push_back(t.features.keypoints[m.trainIdx].pt);
+    const auto [ga, gb] = matched_points(q, t.features, g);
     FitResult f = robust_fit(ga, gb, o_.fit_options());
     if (!f.ok || f.n_inliers <= c.fit.n_inliers) break;
     c.fit = std::move(f);
@@ -180,18 +167,14 @@ CandidateResult TileMatcher::verify_tile(const msg::Features& q, int tile, std::
   }
   // A homography through the final matches, when the search model was simpler (tilt).
   if (c.fit.ok && o_.refine_homography && o_.fit_model != "homography" && c.fit.n_inliers >= 12) {
-    std::vector<cv::Point2f> ga, gb;
-    for (const auto& m : matches) ga.push_back(q.keypoints[m.queryIdx].pt), gb.push_back(t.features.keypoints[m.trainIdx].pt);
+    const auto [ga, gb] = matched_points(q, t.features, matches);
     RobustFitOptions h = o_.fit_options();
     h.model = "homography";
     h.method = o_.refine_method;
     FitResult f = robust_fit_subset(ga, gb, c.fit.inliers, h);
     if (f.ok && f.n_inliers >= c.fit.n_inliers * 0.9) c.fit = std::move(f);
   }
-  if (c.fit.ok) {
-    const Eigen::Vector2d centre((q.image_size.width - 1) / 2.0, (q.image_size.height - 1) / 2.0);
-    c.center_utm = t.utm_of(apply_homography(c.fit.H, centre));
-  }
+  if (c.fit.ok) c.center_utm = t.utm_of(apply_homography(c.fit.H, frame_centre(q.image_size)));
   return c;
 }
 
@@ -278,7 +261,7 @@ LocalizeResult TileMatcher::verify(const msg::Features& q, const std::vector<std
   r.inlier_mask = c.fit.inliers;
   r.pose.inliers = c.fit.n_inliers;
 
-  const Eigen::Vector2d centre((q.image_size.width - 1) / 2.0, (q.image_size.height - 1) / 2.0);
+  const Eigen::Vector2d centre = frame_centre(q.image_size);
   const Eigen::Vector2d at = nadir_px.value_or(centre);
   Eigen::Matrix2d JH;
   const Eigen::Vector2d tile_px = apply_homography(c.fit.H, at, &JH);
@@ -296,8 +279,7 @@ LocalizeResult TileMatcher::verify(const msg::Features& q, const std::vector<std
   const double m_per_px = std::sqrt(std::abs(J.determinant()));
   if (o_.focal_px > 0) r.pose.alt_m = o_.ground_alt_m + o_.focal_px * m_per_px;
   // Covariance of the fit at the reported point, tile pixels -> metres.
-  std::vector<cv::Point2f> a, b;
-  for (const auto& d : r.matches) a.push_back(q.keypoints[d.queryIdx].pt), b.push_back(t.features.keypoints[d.trainIdx].pt);
+  const auto [a, b] = matched_points(q, t.features, r.matches);
   const Eigen::Matrix2d cov_px = mapped_point_covariance(c.fit.H, a, b, c.fit.inliers, cv::Point2d(at.x(), at.y()));
   r.pose.covariance_enu = Eigen::Matrix3d::Constant(NAN);
   r.pose.covariance_enu.topLeftCorner<2, 2>() = A * cov_px * A.transpose();

@@ -158,6 +158,9 @@ class TileMatcher {
 std::optional<Eigen::Vector2d> nadir_pixel(const Eigen::Quaterniond& q_world_camera, double fx, double fy, double cx,
                                            double cy);
 
+// The centre of a frame of `size`, in pixel-centre coordinates.
+inline Eigen::Vector2d frame_centre(cv::Size size) { return {(size.width - 1) / 2.0, (size.height - 1) / 2.0}; }
+
 // Where a homography puts a point, and its Jacobian there (2x2).
 Eigen::Vector2d apply_homography(const cv::Matx33d& H, const Eigen::Vector2d& p, Eigen::Matrix2d* jacobian = nullptr);
 

@@ -63,12 +63,32 @@ std::vector<cv::DMatch> match_features(const msg::Features& q, const msg::Featur
   return out;
 }
 
+std::vector<cv::DMatch> best_match_per_train(const std::vector<cv::DMatch>& matches, std::size_t n_train) {
+  std::vector<int> best(n_train, -1);
+  for (int i = 0; i < static_cast<int>(matches.size()); ++i) {
+    int& b = best[matches[i].trainIdx];
+    if (b < 0 || matches[i].distance < matches[b].distance) b = i;
+  }
+  std::vector<cv::DMatch> out;
+  for (int b : best)
+    if (b >= 0) out.push_back(matches[b]);
+  return out;
+}
+
+std::pair<std::vector<cv::Point2f>, std::vector<cv::Point2f>> matched_points(const msg::Features& q,
+                                                                             const msg::Features& t,
+                                                                             const std::vector<cv::DMatch>& matches) {
+  std::pair<std::vector<cv::Point2f>, std::vector<cv::Point2f>> p;
+  p.first.reserve(matches.size()), p.second.reserve(matches.size());
+  for (const auto& m : matches) p.first.push_back(q.keypoints[m.queryIdx].pt), p.second.push_back(t.keypoints[m.trainIdx].pt);
+  return p;
+}
+
 std::vector<cv::DMatch> guided_matches(const msg::Features& q, const msg::Features& t, const cv::Matx33d& H,
                                        double radius_px, double ratio) {
   if (q.extractor != t.extractor)
     throw Error("cannot match " + q.extractor + " features against " + t.extractor + " features");
-  std::vector<cv::DMatch> out;
-  if (q.keypoints.empty() || t.keypoints.empty()) return out;
+  if (q.keypoints.empty() || t.keypoints.empty()) return {};
   // Descriptor distance without cv::norm's per-call overhead (this loop makes many).
   const bool binary = t.descriptors.type() == CV_8U;
   const int len = t.descriptors.cols;
@@ -86,7 +106,7 @@ std::vector<cv::DMatch> guided_matches(const msg::Features& q, const msg::Featur
     grid[key(static_cast<long long>(std::floor(t.keypoints[i].pt.x / cell)),
              static_cast<long long>(std::floor(t.keypoints[i].pt.y / cell)))]
         .push_back(i);
-  std::vector<cv::DMatch> best_for_train(t.keypoints.size(), cv::DMatch(-1, -1, 1e30f));
+  std::vector<cv::DMatch> candidates;  // one per query feature, in query order
   const double r2 = radius_px * radius_px, outer2 = 9 * r2;
   std::vector<std::pair<int, float>> near;  // (train index, distance) within the outer radius
   for (int i = 0; i < static_cast<int>(q.keypoints.size()); ++i) {
@@ -115,11 +135,9 @@ std::vector<cv::DMatch> guided_matches(const msg::Features& q, const msg::Featur
     for (const auto& [j, d] : near)
       if (j != b1) d2 = std::min(d2, d);
     if (!(d1 < ratio * d2)) continue;
-    if (d1 < best_for_train[b1].distance) best_for_train[b1] = cv::DMatch(i, b1, d1);
+    candidates.emplace_back(i, b1, d1);
   }
-  for (const auto& m : best_for_train)
-    if (m.queryIdx >= 0) out.push_back(m);
-  return out;
+  return best_match_per_train(candidates, t.keypoints.size());
 }
 
 }  // namespace skyfix

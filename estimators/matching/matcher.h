@@ -27,6 +27,15 @@ struct MatcherOptions {
 // Throws Error when the two sets come from different extractors.
 std::vector<cv::DMatch> match_features(const msg::Features& query, const msg::Features& train, const MatcherOptions& o);
 
+// The closest match of each train feature (ties: the first), in train-index order. A loose
+// ratio test lets many query features pick the same look-alike; this keeps one.
+std::vector<cv::DMatch> best_match_per_train(const std::vector<cv::DMatch>& matches, std::size_t n_train);
+
+// The pixel positions of matched pairs: from = query keypoints, to = train keypoints.
+std::pair<std::vector<cv::Point2f>, std::vector<cv::Point2f>> matched_points(const msg::Features& query,
+                                                                             const msg::Features& train,
+                                                                             const std::vector<cv::DMatch>& matches);
+
 // Guided matching: for each query keypoint, the nearest descriptor among the train keypoints
 // within `radius_px` of where the model H (query -> train pixels) puts it is kept when it
 // beats, by `ratio`, every other train keypoint within 3 x radius_px (a local ratio test, so

@@ -112,8 +112,8 @@ class TileMatcherNode final : public Node {
   // The nadir of a downward camera (sim::downward_camera_mount) with its principal point at
   // the frame centre.
   std::optional<Eigen::Vector2d> nadir_pixel(const msg::Attitude& a, cv::Size size) const {
-    return skyfix::nadir_pixel(a.q_world_body * sim::downward_camera_mount(), o_.focal_px, o_.focal_px,
-                               (size.width - 1) / 2.0, (size.height - 1) / 2.0);
+    const Eigen::Vector2d c = frame_centre(size);
+    return skyfix::nadir_pixel(a.q_world_body * sim::downward_camera_mount(), o_.focal_px, o_.focal_px, c.x(), c.y());
   }
 
   void draw(const msg::Features& f, const LocalizeResult& r, Timestamp t) {

@@ -4,16 +4,10 @@
 #include "skyfix/core/plugin/plugin_abi.h"
 #include "skyfix/estimators/fgm/fgm.h"
 #include "skyfix/estimators/geometry/robust_fit.h"
+#include "skyfix/estimators/matching/matcher.h"
 
 namespace skyfix::outlier_filters {
 namespace {
-
-void points(const msg::Matches& m, std::vector<cv::Point2f>& a, std::vector<cv::Point2f>& b) {
-  for (const auto& d : m.matches) {
-    a.push_back(m.query.keypoints[d.queryIdx].pt);
-    b.push_back(m.train.keypoints[d.trainIdx].pt);
-  }
-}
 
 void declare_ports(ContractBuilder& c, const char* doc) {
   c.doc(doc)
@@ -41,8 +35,7 @@ class Ransac final : public Node {
   Ransac(const Options& o, const NodeContext&) : o_(o) {}
   void process(const InputSet& in, Outputs& out) override {
     msg::Matches m = in.get<msg::Matches>(0);
-    std::vector<cv::Point2f> a, b;
-    points(m, a, b);
+    const auto [a, b] = matched_points(m.query, m.train, m.matches);
     // Only matches an earlier filter kept take part.
     FitResult r = robust_fit_subset(a, b, m.inlier_mask, o_);
     m.inlier_mask = r.inliers;
@@ -81,8 +74,7 @@ class Fgm final : public Node {
   Fgm(const Options& o, const NodeContext&) : o_(o) {}
   void process(const InputSet& in, Outputs& out) override {
     msg::Matches m = in.get<msg::Matches>(0);
-    std::vector<cv::Point2f> a, b;
-    points(m, a, b);
+    const auto [a, b] = matched_points(m.query, m.train, m.matches);
     std::vector<unsigned char> keep = fgm_filter(a, b, o_);
     if (!m.inlier_mask.empty())
       for (std::size_t i = 0; i < keep.size(); ++i) keep[i] &= m.inlier_mask[i];
