@@ -8,6 +8,7 @@
 #include <mutex>
 #include <thread>
 #include <sstream>
+#include <tuple>
 
 #include "skyfix/core/base/diagnostics.h"
 
@@ -23,6 +24,19 @@ std::vector<int> MapDatabase::tiles_near(const Eigen::Vector2d& utm, double radi
   std::vector<int> out;
   for (const auto& h : hits) out.push_back(h.second);
   return out;
+}
+
+void MapTile::update_bounds() {
+  bounds.setEmpty();
+  for (double x : {-0.5, rect.width - 0.5})
+    for (double y : {-0.5, rect.height - 0.5}) bounds.extend(utm_of({x, y}));
+}
+
+std::pair<int, bool> map_utm_zone(const std::vector<NamedRaster>& rasters) {
+  if (rasters.empty()) throw Error("map: no rasters");
+  const GeoRaster& r = rasters[0].raster;
+  const geo::LatLon c = r.pixel_to_latlon({(r.width() - 1) / 2.0, (r.height() - 1) / 2.0});
+  return {geo::utm_zone(c), c.lat_deg >= 0};
 }
 
 std::size_t MapDatabase::feature_count() const {
@@ -93,7 +107,7 @@ MapTile make_map_tile(const NamedRaster& r, int source, const Tile& t, int zone,
   m.px_to_utm = X.transpose();
   if (affine_error_m) *affine_error_m = ((A * X) - B).rowwise().norm().maxCoeff();
   m.gsd_m = std::sqrt(std::abs(m.px_to_utm.leftCols<2>().determinant()));
-  for (int k = 0; k < 25; ++k) m.bounds.extend(B.row(k).transpose());
+  m.update_bounds();
   const cv::Mat pixels = r.raster.image()(t.rect);
   const cv::Mat mask = r.raster.mask().empty() ? cv::Mat() : r.raster.mask()(t.rect);
   m.features = ex.extract(pixels, mask);
@@ -129,10 +143,7 @@ MapDatabase build_map(const std::vector<NamedRaster>& rasters, const MapBuildOpt
   if (rasters.empty()) throw Error("build_map: no rasters");
   MapDatabase db;
   db.build = o;
-  const geo::LatLon c0 = rasters[0].raster.pixel_to_latlon(
-      {(rasters[0].raster.width() - 1) / 2.0, (rasters[0].raster.height() - 1) / 2.0});
-  db.utm_zone = geo::utm_zone(c0);
-  db.north = c0.lat_deg >= 0;
+  std::tie(db.utm_zone, db.north) = map_utm_zone(rasters);
   for (const auto& r : rasters) db.sources.push_back({r.name, r.raster.width(), r.raster.height()});
   const auto layout = map_tile_layout(rasters, o);
   db.tiles.resize(layout.size());

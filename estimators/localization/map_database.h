@@ -49,6 +49,8 @@ struct MapTile {
 
   Eigen::Vector2d utm_of(const Eigen::Vector2d& tile_px) const { return px_to_utm.leftCols<2>() * tile_px + px_to_utm.col(2); }
   Eigen::Vector2d center_utm() const { return bounds.center(); }
+  // Sets `bounds` from px_to_utm at the tile's outer corners (after a build or a load).
+  void update_bounds();
 };
 
 struct MapSource {
@@ -78,6 +80,9 @@ struct NamedRaster {
 // A GeoTIFF (any raster GDAL reads with a georeference), or an aero-vloc map_metadata.txt
 // (every image it lists, georeferenced by its corners). Throws Error naming the file.
 std::vector<NamedRaster> load_map_rasters(const std::filesystem::path& path);
+
+// The map's one UTM zone and hemisphere: those of the first raster's centre.
+std::pair<int, bool> map_utm_zone(const std::vector<NamedRaster>& rasters);
 
 // True when `path` names a tile database (an SQLite file) rather than a raster.
 bool is_map_database(const std::filesystem::path& path);

@@ -210,14 +210,14 @@ MapStoreBuildReport build_map_store(const std::vector<NamedRaster>& rasters, con
   db.exec("PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL;");
   create_schema(db);
 
-  const geo::LatLon c0 = rasters[0].raster.pixel_to_latlon(
-      {(rasters[0].raster.width() - 1) / 2.0, (rasters[0].raster.height() - 1) / 2.0});
-  const int zone = geo::utm_zone(c0);
+  const std::pair<int, bool> zone_north = map_utm_zone(rasters);
+  const int zone = zone_north.first;  // a plain variable: the tile workers capture it
+  const bool north = zone_north.second;
   db.exec("BEGIN");
   for (const auto& [k, v] : want) put_meta(db, k, v);
   put_meta(db, "format", std::to_string(kFormat));
   put_meta(db, "utm_zone", std::to_string(zone));
-  put_meta(db, "north", c0.lat_deg >= 0 ? "1" : "0");
+  put_meta(db, "north", north ? "1" : "0");
   put_meta(db, "extractor", extractor_name(o.features));
   put_meta(db, "complete", "0");
   for (std::size_t i = 0; i < rasters.size(); ++i) {
@@ -319,8 +319,7 @@ MapDatabase load_map_store(const std::filesystem::path& file, bool with_images) 
     for (int r = 0; r < 2; ++r)
       for (int c = 0; c < 3; ++c) t.px_to_utm(r, c) = aff[r * 3 + c];
     t.gsd_m = s.f64(7);
-    for (double x : {-0.5, t.rect.width - 0.5})
-      for (double y : {-0.5, t.rect.height - 0.5}) t.bounds.extend(t.utm_of({x, y}));
+    t.update_bounds();
     t.features.extractor = s.text(8);
     auto [kp, kn] = s.blob(9);
     t.features.keypoints.resize(kn / 28);
