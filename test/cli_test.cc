@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "skyfix/sensors/io/csv.h"
+#include "skyfix/test/kit/shell.h"
 #include "skyfix/test/kit/temp_dir.h"
 
 namespace skyfix {
@@ -19,20 +20,8 @@ namespace {
 
 using testing::TempDir;
 
-struct Result {
-  int code = -1;
-  std::string output;
-};
-
-Result sh(const std::string& cmd) {
-  Result r;
-  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
-  std::array<char, 4096> buf;
-  while (std::size_t n = std::fread(buf.data(), 1, buf.size(), p)) r.output.append(buf.data(), n);
-  const int status = pclose(p);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using Result = testing::ShellResult;
+Result sh(const std::string& cmd) { return testing::run_shell(cmd); }
 
 const std::string kSkyfix = std::string(SKYFIX_BIN_DIR) + "/skyfix";
 

@@ -1,8 +1,6 @@
 // The shipped visual GPS configs on real data, run as users run them.
 #include <gtest/gtest.h>
 
-#include <sys/wait.h>
-
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -10,17 +8,16 @@
 #include "skyfix/core/geo/geodesy.h"
 #include "skyfix/sensors/io/csv.h"
 #include "skyfix/test/kit/data.h"
+#include "skyfix/test/kit/shell.h"
 #include "skyfix/test/kit/temp_dir.h"
 
 namespace skyfix {
 namespace {
 
 int sh(const std::string& cmd, std::string& output) {
-  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
-  std::array<char, 4096> buf;
-  while (std::size_t n = std::fread(buf.data(), 1, buf.size(), p)) output.append(buf.data(), n);
-  const int status = pclose(p);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  const testing::ShellResult r = testing::run_shell(cmd);
+  output += r.output;
+  return r.code;
 }
 
 // Query 0 is a real UAV photo of another season over the map; query 1 lies elsewhere. Ground
