@@ -19,6 +19,7 @@
 #include "skyfix/core/graph/graph.h"
 #include "skyfix/core/plugin/plugin_loader.h"
 #include "skyfix/sensors/sim/simulator.h"
+#include "skyfix/apps/cli_eval.h"
 #include "skyfix/apps/cli_map.h"
 #include "skyfix/apps/progress.h"
 
@@ -317,6 +318,7 @@ int run_cli(int argc, char** argv, const Setup& setup) {
   locate->add_flag("--stats", loc.stats, "per-node statistics at the end");
 
   auto run_map_command = add_map_commands(app);
+  auto run_eval_command = add_eval_command(app);
 
   for (auto* sub : {run, validate, plugins, describe, graph, simulate, locate}) sub->fallthrough();
 
@@ -340,6 +342,7 @@ int run_cli(int argc, char** argv, const Setup& setup) {
   if (*simulate) return cmd_simulate(config, sets, quiet);
   if (*locate) return cmd_locate(session, loc, argv[0]);
   if (const int rc = run_map_command(); rc >= 0) return rc;
+  if (const int rc = run_eval_command(); rc >= 0) return rc;
   return kInvalid;
 }
 

@@ -11,3 +11,6 @@ target_link_libraries(vgps_eval PRIVATE skyfix::estimators CLI11::CLI11)
 
 add_executable(vgps_bench vgps_bench.cc)
 target_link_libraries(vgps_bench PRIVATE skyfix::estimators benchmark::benchmark)
+
+add_executable(odometry_bench odometry_bench.cc)
+target_link_libraries(odometry_bench PRIVATE skyfix::estimators benchmark::benchmark)

@@ -30,6 +30,19 @@ struct PoseEstimate {
   double heading_var_deg2 = NAN;
 };
 
+// A relative motion between two camera frames (visual odometry): the camera's displacement in
+// world ENU from the previous frame to this one, with its covariance.
+struct Displacement {
+  bool valid = false;
+  std::string reason;                                          // why invalid; empty when valid
+  Eigen::Vector3d delta_enu = Eigen::Vector3d::Zero();         // m, east/north/up
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Constant(NAN);  // m^2
+  double dt_s = 0;                                             // time since the previous frame
+  double heading_deg = NAN;  // the attitude heading the displacement was rotated with (compass)
+  int inliers = 0, matches = 0;
+  double scale_ratio = NAN;  // previous / current height seen by the images (1 = level flight)
+};
+
 struct Detection2D {
   std::string camera_id;
   double x_px = NAN, y_px = NAN;  // centre of the detection
@@ -71,6 +84,22 @@ struct MessageTraits<msg::PoseEstimate> {
   static void csv_row(const msg::PoseEstimate& m, std::vector<std::string>& c);
   static void serialize(const msg::PoseEstimate& m, WireWriter& w);
   static msg::PoseEstimate deserialize(WireReader& r);
+};
+
+template <>
+struct MessageTraits<msg::Displacement> {
+  static constexpr const char* kName = "Displacement";
+  static constexpr const char* kDoc = "camera displacement between two frames in ENU, with covariance (odometry)";
+  static void csv_header(std::vector<std::string>& c) {
+    c.insert(c.end(), {"valid", "dt_s", "de_m", "dn_m", "du_m", "sigma_e_m", "sigma_n_m", "sigma_u_m", "heading_deg",
+                       "inliers", "matches", "scale_ratio", "reason"});
+  }
+  static void csv_row(const msg::Displacement& m, std::vector<std::string>& c) {
+    push_cells(c, {double(m.valid), m.dt_s, m.delta_enu.x(), m.delta_enu.y(), m.delta_enu.z(),
+                   std::sqrt(m.covariance(0, 0)), std::sqrt(m.covariance(1, 1)), std::sqrt(m.covariance(2, 2)),
+                   m.heading_deg, double(m.inliers), double(m.matches), m.scale_ratio});
+    c.push_back(m.reason);
+  }
 };
 
 template <>

@@ -36,6 +36,7 @@ class DatasetSource final : public Node {
         .output<msg::ImuSample>("imu", "gyro and accelerometer, body FRD")
         .output<msg::BaroSample>("baro", "barometric height above the ground plane")
         .output<msg::GnssFix>("gnss", "GNSS fixes (none during outages; offset during spoofing)")
+        .output<msg::Attitude>("attitude", "the autopilot's attitude estimate (q_world_body, with its errors; see [ahrs])")
         .output<msg::PoseEstimate>("truth", "true position (UTM and WGS84) and heading, at IMU and frame times")
         .output<msg::Attitude>("truth_attitude", "true body attitude, q_world_body");
     c.description("Streams stop with the last frame when max_frames is set.");
@@ -54,6 +55,8 @@ class DatasetSource final : public Node {
         throw Error(t->name() + ": not a skyfix dataset table (timestamp_ns must be the first column)");
     for (const char* c : {"gx", "gy", "gz", "ax", "ay", "az", "baro_alt_m", "lat", "lon", "alt_m", "h_std_m", "v_std_m"})
       scol_[c] = sensors_.require_column(c);
+    for (const char* c : {"aqw", "aqx", "aqy", "aqz"})  // datasets before the [ahrs] section have none
+      if (const int i = sensors_.column(c); i >= 0) scol_[c] = i;
     for (const char* c : {"lat", "lon", "alt_m", "east_m", "north_m", "heading_deg", "qw", "qx", "qy", "qz"})
       tcol_[c] = truth_.require_column(c);
     frame_col_ = frames_.require_column("image");
@@ -113,6 +116,8 @@ class DatasetSource final : public Node {
         f.v_std_m = v("v_std_m").value_or(0);
         out.emit("gnss", e.t, f);
       }
+      if (scol_.count("aqw"))
+        if (auto w = v("aqw")) out.emit("attitude", e.t, msg::Attitude{Eigen::Quaterniond(*w, *v("aqx"), *v("aqy"), *v("aqz"))});
     } else {
       auto v = [&](const char* c) { return *truth_.number(e.row, tcol_.at(c)); };
       msg::PoseEstimate p;

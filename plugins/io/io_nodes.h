@@ -13,6 +13,8 @@ NodeType null_sink_type();
 NodeType passthrough_type();
 NodeType tee_type();
 NodeType resample_type();
+NodeType decimate_type();
+NodeType drop_windows_type();
 NodeType udp_sink_type();
 NodeType udp_source_type();
 NodeType ulog_source_type();

@@ -124,17 +124,58 @@ std::shared_ptr<const CameraModel> make_camera(const std::string& model, int w, 
   throw Error("unknown camera model '" + model + "' (pinhole or fisheye)");
 }
 
-std::map<std::string, std::shared_ptr<const CameraModel>> load_rig_cameras(const std::filesystem::path& file) {
-  toml::table root;
+namespace {
+toml::table parse_rig(const std::filesystem::path& file) {
   try {
-    root = toml::parse_file(file.string());
+    toml::table root = toml::parse_file(file.string());
+    if (!root["camera"].as_table()) throw Error(file.string() + ": no [camera.NAME] tables");
+    return root;
   } catch (const toml::parse_error& e) {
     throw Error(file.string() + ":" + std::to_string(e.source().begin.line) + ":" +
                 std::to_string(e.source().begin.column) + ": TOML syntax: " + std::string(e.description()));
   }
+}
+}  // namespace
+
+Eigen::Quaterniond downward_camera_mount() {
+  Eigen::Matrix3d r;  // columns: camera axes in body FRD
+  r.col(0) = Eigen::Vector3d(0, 1, 0);   // image right = body right
+  r.col(1) = Eigen::Vector3d(-1, 0, 0);  // image down = body backward
+  r.col(2) = Eigen::Vector3d(0, 0, 1);   // optical axis = body down
+  return Eigen::Quaterniond(r);
+}
+
+std::map<std::string, Eigen::Quaterniond> load_rig_mounts(const std::filesystem::path& file) {
+  const toml::table root = parse_rig(file);
+  std::map<std::string, Eigen::Quaterniond> out;
+  for (auto&& [name, node] : *root["camera"].as_table()) {
+    const auto* t = node.as_table();
+    Eigen::Quaterniond q = downward_camera_mount();
+    if (const auto* key = t ? t->get("q_body_camera") : nullptr) {
+      const auto* a = key->as_array();
+      double v[4];
+      bool ok = a && a->size() == 4;
+      for (int i = 0; ok && i < 4; ++i) {
+        const auto x = (*a)[i].value<double>();
+        ok = x.has_value();
+        v[i] = x.value_or(0);
+      }
+      const double n = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2] + v[3] * v[3]);
+      if (!ok || std::abs(n - 1) > 1e-3)
+        throw Error(file.string() + ":" + std::to_string(key->source().begin.line) + ":" +
+                    std::to_string(key->source().begin.column) + ": camera." + std::string(name.str()) +
+                    ".q_body_camera must be a unit quaternion [w, x, y, z] (body FRD <- camera)");
+      q = Eigen::Quaterniond(v[0], v[1], v[2], v[3]).normalized();
+    }
+    out[std::string(name.str())] = q;
+  }
+  return out;
+}
+
+std::map<std::string, std::shared_ptr<const CameraModel>> load_rig_cameras(const std::filesystem::path& file) {
+  const toml::table root = parse_rig(file);
   std::map<std::string, std::shared_ptr<const CameraModel>> out;
   const auto* cams = root["camera"].as_table();
-  if (!cams) throw Error(file.string() + ": no [camera.NAME] tables");
   for (auto&& [name, node] : *cams) {
     const auto* t = node.as_table();
     const auto where = file.string() + ":" + std::to_string(node.source().begin.line) + ":" +

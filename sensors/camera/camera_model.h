@@ -16,6 +16,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <opencv2/core.hpp>
 
 #include <array>
@@ -106,6 +107,14 @@ std::shared_ptr<const CameraModel> make_camera(const std::string& model, int wid
 // Cameras of a TOML rig file: one [camera.NAME] table each, with model, width, height, fx, fy,
 // cx, cy and optional distortion. Throws Error "file:line:col: ..." on problems.
 std::map<std::string, std::shared_ptr<const CameraModel>> load_rig_cameras(const std::filesystem::path& file);
+
+// The mount of a downward camera: image up = vehicle forward, image right = vehicle right,
+// optical axis = vehicle down. Returns q_body_camera (body FRD <- camera).
+Eigen::Quaterniond downward_camera_mount();
+
+// Camera mounts of a rig file: per [camera.NAME], `q_body_camera = [w, x, y, z]` (body FRD <-
+// camera), or downward_camera_mount() when the key is absent. Throws Error "file:line:col: ...".
+std::map<std::string, Eigen::Quaterniond> load_rig_mounts(const std::filesystem::path& file);
 
 // An OpenCV calibration written by cv::FileStorage (YAML, XML or JSON): camera_matrix (or
 // K-matrix), distortion_coefficients (or distCoeff), image_width/image_height (or resolution

@@ -8,14 +8,6 @@
 
 namespace skyfix::sim {
 
-Eigen::Quaterniond downward_camera_mount() {
-  Eigen::Matrix3d r;  // columns: camera axes in body FRD
-  r.col(0) = Eigen::Vector3d(0, 1, 0);   // image right = body right
-  r.col(1) = Eigen::Vector3d(-1, 0, 0);  // image down = body backward
-  r.col(2) = Eigen::Vector3d(0, 0, 1);   // optical axis = body down
-  return Eigen::Quaterniond(r);
-}
-
 Renderer::Renderer(std::shared_ptr<const GeoRaster> map, std::shared_ptr<const CameraModel> camera)
     : map_(std::move(map)), camera_(std::move(camera)) {
   if (map_->is_geographic()) throw Error("the simulator needs a projected (metric) map; warp it to UTM first");

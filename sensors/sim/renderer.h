@@ -51,8 +51,7 @@ class Renderer {
   Eigen::Vector2d center_crs_;
 };
 
-// The mount of a downward camera: image up = vehicle forward, image right = vehicle right,
-// optical axis = vehicle down. Returns q_body_camera.
-Eigen::Quaterniond downward_camera_mount();
+// The simulated camera's mount (defined with the camera models, where rig files read it).
+using skyfix::downward_camera_mount;
 
 }  // namespace skyfix::sim

@@ -62,6 +62,19 @@ void BaroSimOptions::declare(Schema<BaroSimOptions>& s) {
   s.param("drift_m_per_sqrt_s", &BaroSimOptions::drift_m_per_sqrt_s).min(0).unit("m/sqrt(s)").doc("random-walk drift");
 }
 
+void AhrsSimOptions::declare(Schema<AhrsSimOptions>& s) {
+  s.param("rate_hz", &AhrsSimOptions::rate_hz).range(0.1, 1000).unit("Hz").doc("attitude estimate rate");
+  s.param("tilt_sigma_deg", &AhrsSimOptions::tilt_sigma_deg).range(0, 90).unit("deg").doc("roll/pitch error, 1-sigma");
+  s.param("yaw_sigma_deg", &AhrsSimOptions::yaw_sigma_deg)
+      .range(0, 180)
+      .unit("deg")
+      .doc("heading error, 1-sigma (0.3: a calibrated compass; odometry drifts by about this angle in radians)");
+  s.param("correlation_s", &AhrsSimOptions::correlation_s)
+      .range(0.01, 1e5)
+      .unit("s")
+      .doc("time constant of the attitude errors (Gauss-Markov)");
+}
+
 void GnssSimOptions::declare(Schema<GnssSimOptions>& s) {
   s.param("rate_hz", &GnssSimOptions::rate_hz).range(0.1, 100).unit("Hz").doc("fix rate");
   s.param("h_sigma_m", &GnssSimOptions::h_sigma_m).min(0).unit("m").doc("horizontal error, 1-sigma per axis");
@@ -94,7 +107,8 @@ void OutputSimOptions::declare(Schema<OutputSimOptions>& s) {
 }
 
 namespace {
-const std::vector<std::string> kSections = {"world", "map", "flight", "camera", "imu", "baro", "gnss", "follower", "output"};
+const std::vector<std::string> kSections = {"world", "map",  "flight",   "camera", "imu",
+                                            "baro",  "ahrs", "gnss", "follower", "output"};
 
 template <class O>
 void section(const std::map<std::string, ParamMap>& all, const std::map<std::string, SourceLocation>& where,
@@ -120,6 +134,7 @@ SimulationOptions load_simulation(const fs::path& file, const std::vector<std::s
   section(all, where, "camera", o.camera, d);
   section(all, where, "imu", o.imu, d);
   section(all, where, "baro", o.baro, d);
+  section(all, where, "ahrs", o.ahrs, d);
   section(all, where, "gnss", o.gnss, d);
   section(all, where, "follower", o.follower, d);
   section(all, where, "output", o.output, d);
@@ -130,6 +145,7 @@ std::vector<std::pair<std::string, std::vector<ParamSpec>>> simulation_schema() 
   return {{"world", Schema<WorldOptions>::get().specs()},         {"map", Schema<MapOptions>::get().specs()},
           {"flight", Schema<FlightPlanOptions>::get().specs()},   {"camera", Schema<CameraSimOptions>::get().specs()},
           {"imu", Schema<ImuSimOptions>::get().specs()},          {"baro", Schema<BaroSimOptions>::get().specs()},
+          {"ahrs", Schema<AhrsSimOptions>::get().specs()},
           {"gnss", Schema<GnssSimOptions>::get().specs()},        {"follower", Schema<FollowerSimOptions>::get().specs()},
           {"output", Schema<OutputSimOptions>::get().specs()}};
 }
@@ -144,6 +160,7 @@ struct SensorRow {
   std::optional<std::array<double, 6>> imu;
   std::optional<double> baro;
   std::optional<std::array<double, 5>> gnss;
+  std::optional<Eigen::Quaterniond> ahrs;
 };
 
 std::string n(double v) { return format_number(v); }
@@ -214,6 +231,23 @@ class VehicleWriter {
       const TrajectoryState s = traj.state(ns_to_seconds(t));
       if (!clean) drift += rb.normal(0, o_.baro.drift_m_per_sqrt_s * std::sqrt(1.0 / o_.baro.rate_hz));
       rows[t].baro = s.p.z() + drift + (clean ? 0 : rb.normal(0, o_.baro.noise_m));
+    }
+
+    // Autopilot attitude: the truth turned by Gauss-Markov tilt and yaw errors (world axes).
+    Rng ra = rng_.fork(15);
+    {
+      const double dta = 1.0 / o_.ahrs.rate_hz, phi = std::exp(-dta / o_.ahrs.correlation_s);
+      const double q = std::sqrt(1 - phi * phi), deg = M_PI / 180;
+      const Eigen::Vector3d sig(o_.ahrs.tilt_sigma_deg * deg, o_.ahrs.tilt_sigma_deg * deg, o_.ahrs.yaw_sigma_deg * deg);
+      Eigen::Vector3d e = Eigen::Vector3d::Zero();
+      for (int a = 0; a < 3 && !clean; ++a) e[a] = ra.normal(0, sig[a]);
+      for (std::int64_t k = 0;; ++k) {
+        const Timestamp t = at_rate(k, o_.ahrs.rate_hz);
+        if (t > end_ns) break;
+        for (int a = 0; a < 3 && !clean; ++a) e[a] = phi * e[a] + q * ra.normal(0, sig[a]);
+        const Eigen::Quaterniond err(Eigen::AngleAxisd(e.norm(), e.norm() > 0 ? e.normalized() : Eigen::Vector3d::UnitZ()));
+        rows[t].ahrs = (err * traj.state(ns_to_seconds(t)).q_world_body).normalized();
+      }
     }
 
     // GNSS: first-order Gauss-Markov errors, outage windows, spoofing offsets.
@@ -292,12 +326,15 @@ class VehicleWriter {
     CsvWriter sensors;
     sensors.open(dir / "sensors.csv");
     sensors.write({"timestamp_ns", "gx", "gy", "gz", "ax", "ay", "az", "baro_alt_m", "lat", "lon", "alt_m", "h_std_m",
-                   "v_std_m"});
+                   "v_std_m", "aqw", "aqx", "aqy", "aqz"});
     for (const auto& [t, r] : rows) {
       std::vector<std::string> c{std::to_string(t)};
       for (int i = 0; i < 6; ++i) c.push_back(r.imu ? n((*r.imu)[i]) : "");
       c.push_back(r.baro ? n(*r.baro) : "");
       for (int i = 0; i < 5; ++i) c.push_back(r.gnss ? n((*r.gnss)[i]) : "");
+      const double aq[4] = {r.ahrs ? r.ahrs->w() : 0, r.ahrs ? r.ahrs->x() : 0, r.ahrs ? r.ahrs->y() : 0,
+                            r.ahrs ? r.ahrs->z() : 0};
+      for (double v : aq) c.push_back(r.ahrs ? n(v) : "");
       sensors.write(c);
     }
     sensors.close();
@@ -334,6 +371,9 @@ void write_rig(const fs::path& file, const CameraModel& cam) {
     << "model = \"" << cam.model() << "\"\nwidth = " << cam.width() << "\nheight = " << cam.height()
     << "\nfx = " << format_value(cam.fx()) << "\nfy = " << format_value(cam.fy()) << "\ncx = " << format_value(cam.cx())
     << "\ncy = " << format_value(cam.cy()) << "\ndistortion = " << format_value(cam.distortion()) << "\n";
+  const Eigen::Quaterniond q = downward_camera_mount();
+  f << "q_body_camera = " << format_value(std::vector<double>{q.w(), q.x(), q.y(), q.z()})
+    << "  # body FRD <- camera (x right, y down, z optical axis)\n";
 }
 
 void write_manifest(const fs::path& dir, const SimulationOptions& o, const GeoRaster& map, const std::string& vehicle,

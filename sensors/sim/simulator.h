@@ -8,7 +8,8 @@
 //   rig.toml           [camera.down] intrinsics; the mount is downward_camera_mount()
 //   frames/NNNNNN.jpg  camera frames (or .png); frames.csv: image,timestamp_ns
 //   sensors.csv        timestamp_ns, IMU (gx..az), baro_alt_m, GNSS (lat, lon, alt_m, h_std_m,
-//                      v_std_m): blank cells where a sensor has no sample at that time
+//                      v_std_m), the autopilot's attitude estimate (aqw..aqz, q_world_body):
+//                      blank cells where a sensor has no sample at that time
 //   truth.csv          timestamp_ns, east/north/up (m, grid frame about the map centre), lat,
 //                      lon, alt_m, qw..qz (q_world_body, ENU <- FRD), ve/vn/vu, heading_deg
 //                      (grid), at the IMU rate and at every frame
@@ -68,6 +69,17 @@ struct BaroSimOptions {
   static void declare(Schema<BaroSimOptions>& s);
 };
 
+// The autopilot's attitude estimate (an AHRS or EKF fusing this IMU with a compass), as the
+// attitude a real flight log or photo XMP carries: the true attitude turned by first-order
+// Gauss-Markov errors about world east/north (tilt) and up (yaw).
+struct AhrsSimOptions {
+  double rate_hz = 50;
+  double tilt_sigma_deg = 0.1;   // roll/pitch error, 1-sigma
+  double yaw_sigma_deg = 0.3;    // heading error, 1-sigma (a calibrated compass)
+  double correlation_s = 100;    // time constant of the errors
+  static void declare(Schema<AhrsSimOptions>& s);
+};
+
 struct GnssSimOptions {
   double rate_hz = 5;
   double h_sigma_m = 1.5, v_sigma_m = 3;
@@ -98,13 +110,14 @@ struct SimulationOptions {
   CameraSimOptions camera;
   ImuSimOptions imu;
   BaroSimOptions baro;
+  AhrsSimOptions ahrs;
   GnssSimOptions gnss;
   FollowerSimOptions follower;
   OutputSimOptions output;
   bool noise_free = false;  // every error model off (tests)
 };
 
-// Reads a simulation config (sections world, map, flight, camera, imu, baro, gnss, follower,
+// Reads a simulation config (sections world, map, flight, camera, imu, baro, ahrs, gnss, follower,
 // output). Every problem goes to `diagnostics` with its location.
 SimulationOptions load_simulation(const std::filesystem::path& file, const std::vector<std::string>& overrides,
                                   Diagnostics& diagnostics);

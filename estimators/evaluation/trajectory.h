@@ -1,0 +1,70 @@
+// Trajectory accuracy against ground truth, for `skyfix eval`: absolute trajectory error
+// (ATE), relative pose error over fixed path lengths (RPE), drift as a percentage of the
+// distance travelled, and error percentiles.
+//
+// Both trajectories are CSV files with timestamp_ns and lat, lon (alt_m optional): what
+// csv_sink writes for PoseEstimate streams and what `skyfix simulate` writes as truth.csv.
+// Rows whose status column (when there is one) is not "ok", or whose position is empty, are
+// skipped. Truth is interpolated linearly at each estimate's timestamp; estimates outside the
+// truth's time span are skipped. Positions are compared in UTM (the truth's first zone).
+//
+// Definitions (horizontal unless stated):
+//   e_i           = est_i - truth_i (E, N);  d_i = path length of the truth up to sample i
+//   ATE RMSE      = sqrt(mean |e_i|^2), no alignment (both are georeferenced)
+//   drift %       = 100 |e_last - e_first| / d_last: error gained per distance travelled,
+//                   independent of the starting error (the anchor's GNSS error)
+//   max drift %   = max over d_i >= min_drift_distance_m of 100 |e_i - e_first| / d_i
+//   RPE           = |(est_j - est_i) - (truth_j - truth_i)| for each i and the first j with
+//                   d_j - d_i >= segment_m; reported as RMSE and mean % of the segment
+#pragma once
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "skyfix/core/base/time.h"
+
+namespace skyfix {
+
+class GeoRaster;
+
+struct TrajectorySample {
+  Timestamp t = 0;
+  Eigen::Vector3d p = Eigen::Vector3d::Zero();  // UTM easting, northing (m), height (NaN when absent)
+};
+
+// Reads a trajectory CSV (see above). `zone`: 0 picks the first row's zone and returns it.
+std::vector<TrajectorySample> read_trajectory_csv(const std::filesystem::path& file, int& zone);
+
+struct TrajectoryMetrics {
+  int samples = 0, skipped = 0;
+  double duration_s = 0, distance_m = 0;
+  double ate_rmse_m = NAN, vertical_rmse_m = NAN;
+  double p50_m = NAN, p90_m = NAN, p95_m = NAN, p99_m = NAN, max_m = NAN;
+  double drift_pct = NAN, max_drift_pct = NAN, final_error_m = NAN;
+  double segment_m = 100, rpe_rmse_m = NAN, rpe_mean_pct = NAN;
+  int rpe_segments = 0;
+  std::vector<Timestamp> times;               // per matched sample
+  std::vector<double> errors_m, distances_m;  // per matched sample
+  std::vector<Eigen::Vector2d> estimate_en, truth_en;
+};
+
+TrajectoryMetrics evaluate_trajectory(const std::vector<TrajectorySample>& truth,
+                                      const std::vector<TrajectorySample>& estimate, double segment_m = 100,
+                                      double min_drift_distance_m = 200);
+
+std::string to_json(const TrajectoryMetrics& m);
+// Per matched sample: timestamp_ns, distance_m, error_east_m, error_north_m, error_m.
+void write_errors_csv(const TrajectoryMetrics& m, const std::filesystem::path& file);
+// A few lines for a terminal.
+std::string to_text(const TrajectoryMetrics& m);
+
+// Estimate (red) against truth (green) in map coordinates, over `map` when given (a georeferenced
+// raster in the same UTM zone), else on white; with a scale bar. About `size_px` on the long side.
+cv::Mat plot_trajectory(const TrajectoryMetrics& m, const GeoRaster* map = nullptr, int size_px = 1200);
+
+}  // namespace skyfix

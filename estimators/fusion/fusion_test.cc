@@ -1,0 +1,171 @@
+// The fusion filter: gates, heading-bias estimation, GNSS spoofing flagged against visual
+// GPS, late fixes replayed, outages.
+#include <gtest/gtest.h>
+
+#include <functional>
+#include <random>
+
+#include "skyfix/estimators/fusion/fusion_filter.h"
+
+namespace skyfix {
+namespace {
+
+constexpr Timestamp kSec = 1000000000;
+
+// A vehicle flying east at 10 m/s at 100 m, turning north over t = 60..70 s (9 deg/s, 1.6 m/s^2),
+// then flying north; odometry at 10 Hz
+// rotated by `bias_deg` (the attitude source's heading error), GNSS at 5 Hz, visual GPS at 1 Hz.
+struct Scenario {
+  double bias_deg = 0;
+  double odo_sigma = 0.02;  // per frame, m
+  double gnss_sigma = 1.5, vgps_sigma = 1.0;
+  std::function<bool(double)> gnss_on = [](double) { return true; };
+  std::function<Eigen::Vector2d(double)> spoof = [](double) { return Eigen::Vector2d(0, 0); };
+  bool vgps = false;
+  double duration_s = 120;
+
+  static constexpr double kRadius = 10 / (M_PI / 20);
+  static Eigen::Vector3d truth(double t) {
+    const Eigen::Vector3d origin(500000, 5200000, 100);
+    if (t <= 60) return origin + Eigen::Vector3d(10 * t, 0, 0);
+    if (t <= 70) {
+      const double a = (t - 60) * M_PI / 20;
+      return origin + Eigen::Vector3d(600 + kRadius * std::sin(a), kRadius * (1 - std::cos(a)), 0);
+    }
+    return origin + Eigen::Vector3d(600 + kRadius, kRadius + 10 * (t - 70), 0);
+  }
+  static double heading_deg(double t) { return t <= 60 ? 90 : t <= 70 ? 90 - (t - 60) * 9 : 0; }
+
+  // Runs the filter; returns the maximum horizontal error after the first 10 s.
+  double run(FusionFilter& f, std::mt19937& rng) const {
+    std::normal_distribution<double> n(0, 1);
+    const double b = bias_deg * M_PI / 180;
+    Eigen::Matrix2d R;
+    R << std::cos(b), -std::sin(b), std::sin(b), std::cos(b);
+    double worst = 0;
+    for (int k = 0; k <= duration_s * 10; ++k) {
+      const double t = k * 0.1;
+      const Timestamp ts = static_cast<Timestamp>(k) * kSec / 10;
+      if (k % 2 == 0 && gnss_on(t)) {
+        PositionFix g;
+        g.enu = truth(t) + Eigen::Vector3d(n(rng), n(rng), n(rng)) * gnss_sigma;
+        g.enu.head<2>() += spoof(t);
+        g.covariance = Eigen::Matrix3d::Identity() * gnss_sigma * gnss_sigma;
+        f.add_fix(ts, FusionFilter::Source::kGnss, g);
+      }
+      if (vgps && k % 10 == 5) {
+        PositionFix v;
+        v.enu = truth(t) + Eigen::Vector3d(n(rng), n(rng), 0) * vgps_sigma;
+        v.covariance = Eigen::Matrix3d::Identity() * vgps_sigma * vgps_sigma;
+        v.has_height = false;
+        f.add_fix(ts, FusionFilter::Source::kVgps, v);
+      }
+      if (k > 0) {
+        msg::Displacement d;
+        d.valid = true;
+        d.dt_s = 0.1;
+        const Eigen::Vector3d step = truth(t) - truth(t - 0.1);
+        d.delta_enu << R * step.head<2>() + Eigen::Vector2d(n(rng), n(rng)) * odo_sigma, step.z();
+        d.covariance = Eigen::Matrix3d::Identity() * odo_sigma * odo_sigma;
+        d.heading_deg = heading_deg(t) - bias_deg;  // attitude heading carries the bias
+        f.add_odometry(ts, d);
+        if (t > 10 && f.initialized()) worst = std::max(worst, (f.position() - truth(t)).head<2>().norm());
+      }
+    }
+    return worst;
+  }
+};
+
+TEST(FusionFilter, ChiSquareQuantilesMatchTables) {
+  EXPECT_NEAR(FusionFilter::chi2_quantile(0.95, 1), 3.841, 1e-3);
+  EXPECT_NEAR(FusionFilter::chi2_quantile(0.99, 2), 9.210, 1e-3);
+  EXPECT_NEAR(FusionFilter::chi2_quantile(0.999, 3), 16.266, 1e-3);
+}
+
+TEST(FusionFilter, OdometryAndGnssTrackTheTruth) {
+  FusionFilter f{FusionOptions{}};
+  std::mt19937 rng(1);
+  const double worst = Scenario{}.run(f, rng);
+  EXPECT_LT(worst, 2.0);
+  EXPECT_EQ(f.counts().gnss_rejected, 0);
+  EXPECT_LT(f.counts().odometry_rejected, 5);
+  EXPECT_NEAR(f.velocity().y(), 10, 0.6);  // flying north (one frame of odometry noise: 0.28 m/s)
+}
+
+TEST(FusionFilter, EstimatesTheAttitudeHeadingBiasFromFixes) {
+  Scenario s;
+  s.bias_deg = 3;
+  FusionFilter f{FusionOptions{}};
+  std::mt19937 rng(2);
+  s.run(f, rng);
+  EXPECT_NEAR(f.heading_bias_rad() * 180 / M_PI, 3, 0.3);  // odometry turned 3 deg anticlockwise
+  EXPECT_NEAR(f.heading_rad(), M_PI / 2, 0.01);              // flying north (ENU yaw 90 deg)
+}
+
+TEST(FusionFilter, GnssOutageIsBridgedByOdometry) {
+  Scenario s;
+  s.gnss_on = [](double t) { return t < 30 || t > 100; };
+  FusionFilter f{FusionOptions{}};
+  std::mt19937 rng(3);
+  EXPECT_LT(s.run(f, rng), 5.0);  // 70 s of odometry only, through a turn
+}
+
+TEST(FusionFilter, SpoofedGnssIsFlaggedAgainstVisualGpsAndDroppedUntilItAgrees) {
+  Scenario s;
+  s.vgps = true;
+  s.spoof = [](double t) { return t > 40 && t < 80 ? Eigen::Vector2d(200, 0) : Eigen::Vector2d(0, 0); };
+  FusionFilter f{FusionOptions{}};
+  std::mt19937 rng(4);
+  const double worst = s.run(f, rng);
+  EXPECT_LT(worst, 3.0);
+  EXPECT_EQ(f.counts().gnss_flag_events, 1);
+  EXPECT_GE(f.counts().gnss_dropped_flagged, 190);  // ~200 spoofed fixes at 5 Hz
+  EXPECT_FALSE(f.gnss_flagged());                   // agrees again after the spoof
+  EXPECT_EQ(f.counts().vgps_rejected, 0);
+}
+
+TEST(FusionFilter, AnOutlierFixFailsTheGateAndIsCounted) {
+  Scenario clean, s;
+  s.spoof = [](double t) { return std::abs(t - 50) < 0.05 ? Eigen::Vector2d(0, 60) : Eigen::Vector2d(0, 0); };
+  FusionFilter f0{FusionOptions{}}, f{FusionOptions{}};
+  std::mt19937 rng0(5), rng(5);
+  clean.run(f0, rng0);
+  EXPECT_LT(s.run(f, rng), 2.0);
+  EXPECT_EQ(f.counts().gnss_rejected, f0.counts().gnss_rejected + 1);  // the same noise, one outlier more
+  EXPECT_EQ(f.counts().gnss_flag_events, 0);  // no visual GPS: nothing to flag against
+}
+
+TEST(FusionFilter, LateFixInsideTheWindowGivesTheInOrderResult) {
+  FusionOptions o;
+  FusionFilter in_order(o), late(o);
+  PositionFix fix;
+  fix.enu = {0, 0, 100};
+  fix.covariance = Eigen::Matrix3d::Identity();
+  in_order.add_fix(0, FusionFilter::Source::kGnss, fix);
+  late.add_fix(0, FusionFilter::Source::kGnss, fix);
+  msg::Displacement d;
+  d.valid = true;
+  d.dt_s = 0.1;
+  d.delta_enu = {1, 0, 0};
+  d.covariance = Eigen::Matrix3d::Identity() * 1e-4;
+  d.heading_deg = 90;
+  PositionFix mid;
+  mid.enu = {5.3, 0.4, 100};
+  mid.covariance = Eigen::Matrix3d::Identity() * 0.25;
+  for (int k = 1; k <= 10; ++k) {
+    const Timestamp t = k * kSec / 10;
+    in_order.add_odometry(t, d);
+    if (k == 5) in_order.add_fix(t + 1, FusionFilter::Source::kGnss, mid);
+    late.add_odometry(t, d);
+  }
+  late.add_fix(5 * kSec / 10 + 1, FusionFilter::Source::kGnss, mid);  // arrives 0.5 s late
+  EXPECT_EQ(late.counts().late_replayed, 1);
+  EXPECT_LT((late.position() - in_order.position()).norm(), 1e-9);
+  EXPECT_LT((late.position_covariance() - in_order.position_covariance()).norm(), 1e-9);
+
+  late.add_fix(kSec / 10 - 5 * kSec, FusionFilter::Source::kGnss, mid);  // 5 s late: beyond the window
+  EXPECT_EQ(late.counts().late_dropped, 1);
+}
+
+}  // namespace
+}  // namespace skyfix

@@ -1,0 +1,166 @@
+#include "skyfix/estimators/odometry/homography_odometry.h"
+
+#include <opencv2/calib3d.hpp>
+
+#include <cmath>
+
+#include "skyfix/core/geo/geodesy.h"
+
+namespace skyfix {
+
+LevelMatches level_matches(const std::vector<cv::Point2f>& previous, const std::vector<cv::Point2f>& current,
+                           const CameraModel& camera, const Eigen::Quaterniond& q_before,
+                           const Eigen::Quaterniond& q_after, const HomographyOdometryOptions& o) {
+  LevelMatches m;
+  m.matches = static_cast<int>(std::min(previous.size(), current.size()));
+  const Eigen::Vector3d fwd = q_after * Eigen::Vector3d(0, -1, 0);  // image up
+  m.heading_deg = geo::enu_yaw_rad_to_heading_deg(std::atan2(fwd.y(), fwd.x()));
+  // 1. De-rotated, level, north-aligned image points.
+  std::vector<cv::Point2d> up, uc;
+  up.reserve(m.matches);
+  uc.reserve(m.matches);
+  auto level = [&](const cv::Point2f& p, const Eigen::Quaterniond& q, cv::Point2d& u) {
+    const Eigen::Vector3d r = q * camera.unproject({p.x, p.y});
+    if (r.z() > -0.05) return false;  // at or above the horizon
+    u = {r.x() / -r.z(), r.y() / -r.z()};
+    return true;
+  };
+  for (int i = 0; i < m.matches; ++i) {
+    cv::Point2d a, b;
+    if (level(previous[i], q_before, a) && level(current[i], q_after, b)) {
+      up.push_back(a);
+      uc.push_back(b);
+    }
+  }
+  if (static_cast<int>(up.size()) < std::max(4, o.min_inliers)) {
+    m.reason = "too few tracked points (" + std::to_string(up.size()) + ")";
+    return m;
+  }
+  // 2. RANSAC homography in level coordinates.
+  std::vector<unsigned char> mask;
+  const double focal = 0.5 * (camera.fx() + camera.fy());
+  const cv::Mat H = cv::findHomography(up, uc, cv::RANSAC, o.ransac_px / focal, mask, 2000, 0.999);
+  if (H.empty()) {
+    m.reason = "no homography";
+    return m;
+  }
+  for (std::size_t i = 0; i < up.size(); ++i)
+    if (mask[i]) {
+      m.previous.emplace_back(up[i].x, up[i].y);
+      m.current.emplace_back(uc[i].x, uc[i].y);
+    }
+  if (static_cast<int>(m.previous.size()) < o.min_inliers) {
+    m.reason = "too few inliers (" + std::to_string(m.previous.size()) + ")";
+    return m;
+  }
+  // The similarity's scale, u_cur ~ s u_prev + t: s = h_prev / h_cur.
+  Eigen::Vector2d mp = Eigen::Vector2d::Zero(), mc = Eigen::Vector2d::Zero();
+  for (std::size_t i = 0; i < m.previous.size(); ++i) {
+    mp += m.previous[i];
+    mc += m.current[i];
+  }
+  mp /= double(m.previous.size());
+  mc /= double(m.previous.size());
+  double sxx = 0, sxy = 0;
+  for (std::size_t i = 0; i < m.previous.size(); ++i) {
+    sxx += (m.previous[i] - mp).squaredNorm();
+    sxy += (m.previous[i] - mp).dot(m.current[i] - mc);
+  }
+  if (sxx > 0 && sxy > 0) m.scale_ratio = sxy / sxx;
+  return m;
+}
+
+msg::Displacement metric_displacement(const LevelMatches& m, double hp, double hc, double height_sigma_m,
+                                      const HomographyOdometryOptions& o) {
+  msg::Displacement d;
+  d.matches = m.matches;
+  d.heading_deg = m.heading_deg;
+  d.scale_ratio = m.scale_ratio;
+  if (!m.reason.empty()) {
+    d.reason = m.reason;
+    return d;
+  }
+  if (hp < o.min_height_m || hc < o.min_height_m) {
+    d.reason = "height above ground below min_height_m";
+    return d;
+  }
+  // 3. d_i = h_prev u_prev,i - h_cur u_cur,i; d = mean.
+  const double n = double(m.previous.size());
+  d.inliers = static_cast<int>(m.previous.size());
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero(), uc = Eigen::Vector2d::Zero();
+  for (std::size_t i = 0; i < m.previous.size(); ++i) {
+    mean += hp * m.previous[i] - hc * m.current[i];
+    uc += m.current[i];
+  }
+  mean /= n;
+  uc /= n;
+  Eigen::Matrix2d spread = Eigen::Matrix2d::Zero();
+  for (std::size_t i = 0; i < m.previous.size(); ++i) {
+    const Eigen::Vector2d e = hp * m.previous[i] - hc * m.current[i] - mean;
+    spread += e * e.transpose();
+  }
+  spread /= std::max(1.0, n - 1);
+  // 4. Covariance: tracking spread, the height through the mean level point, attitude noise.
+  const double att = o.attitude_sigma_deg * M_PI / 180;
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  cov.topLeftCorner<2, 2>() = spread / n + height_sigma_m * height_sigma_m * uc * uc.transpose() +
+                              Eigen::Matrix2d::Identity() * std::pow(hc * att, 2) * 2;
+  cov(2, 2) = 2 * height_sigma_m * height_sigma_m;
+  d.delta_enu = Eigen::Vector3d(mean.x(), mean.y(), hc - hp);
+  d.covariance = cov;
+  d.valid = true;
+  return d;
+}
+
+msg::Displacement homography_displacement(const std::vector<cv::Point2f>& previous,
+                                          const std::vector<cv::Point2f>& current, const CameraModel& camera,
+                                          const FrameGeometry& before, const FrameGeometry& after,
+                                          const HomographyOdometryOptions& o) {
+  return metric_displacement(
+      level_matches(previous, current, camera, before.q_world_camera, after.q_world_camera, o), before.height_m,
+      after.height_m, o.height_sigma_m, o);
+}
+
+double HeightFilter::update(double baro, double scale_ratio, double dt_s) {
+  if (!have_ || tau_ <= 0) {
+    h_ = baro;
+    sigma_eff_ = sigma_;
+    have_ = true;
+    return h_;
+  }
+  const double a = std::exp(-std::max(0.0, dt_s) / tau_);
+  const double predicted = std::isfinite(scale_ratio) && scale_ratio > 0 ? h_ / scale_ratio : h_;
+  h_ = a * predicted + (1 - a) * baro;
+  sigma_eff_ = sigma_ * std::sqrt((1 - a) / (1 + a));
+  return h_;
+}
+
+void DeadReckoning::anchor(const Eigen::Vector3d& position, const Eigen::Matrix3d& covariance) {
+  anchored_ = true;
+  anchor_ = position_ = position;
+  sum_ = covariance;
+  distance_m_ = 0;
+}
+
+void DeadReckoning::add(const msg::Displacement& d, double coast_sigma_mps) {
+  if (d.valid) {
+    position_ += d.delta_enu;
+    sum_ += d.covariance;
+    distance_m_ += d.delta_enu.head<2>().norm();
+    if (d.dt_s > 0) velocity_ = d.delta_enu / d.dt_s;
+    return;
+  }
+  const Eigen::Vector3d step = velocity_ * d.dt_s;
+  position_ += step;
+  sum_ += Eigen::Matrix3d::Identity() * std::pow(coast_sigma_mps * d.dt_s, 2);
+  distance_m_ += step.head<2>().norm();
+  ++coasted_;
+}
+
+Eigen::Matrix3d DeadReckoning::covariance() const {
+  const Eigen::Vector2d r = (position_ - anchor_).head<2>();
+  const Eigen::Vector3d perp(-r.y(), r.x(), 0);
+  return sum_ + heading_sigma_rad_ * heading_sigma_rad_ * perp * perp.transpose();
+}
+
+}  // namespace skyfix

@@ -1,0 +1,1 @@
+skyfix_plugin(fusion SOURCES fusion.cc LIBS skyfix::estimators)

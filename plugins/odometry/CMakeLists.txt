@@ -1,0 +1,1 @@
+skyfix_plugin(odometry SOURCES odometry.cc LIBS skyfix::estimators skyfix::sensors)

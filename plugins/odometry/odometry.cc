@@ -1,0 +1,268 @@
+// Odometry plugins: klt_tracker and homography_odometry, thin adapters over
+// estimators/odometry (KltTracker, homography_displacement, DeadReckoning).
+#include <opencv2/imgproc.hpp>
+
+#include <spdlog/spdlog.h>
+
+#include <optional>
+
+#include "skyfix/core/geo/geodesy.h"
+#include "skyfix/core/msg/estimates.h"
+#include "skyfix/core/msg/sensors.h"
+#include "skyfix/core/msg/vision.h"
+#include "skyfix/core/plugin/plugin_abi.h"
+#include "skyfix/estimators/odometry/homography_odometry.h"
+#include "skyfix/estimators/odometry/klt_tracker.h"
+
+namespace skyfix::odometry {
+namespace {
+
+class KltTrackerNode final : public Node {
+ public:
+  struct Options : KltOptions {
+    static void declare(Schema<Options>& s) { KltOptions::declare_fields(s); }
+  };
+  static constexpr const char* kType = "klt_tracker";
+  static void declare(ContractBuilder& c) {
+    c.doc("tracks corners frame to frame: good-features-to-track, pyramidal Lucas-Kanade, forward-backward check")
+        .description("Each frame's output pairs the previous frame's points (train) with where they are now (query), "
+                     "match i <-> i, extractor \"klt\". The first frame gives an empty set. Lost tracks are replaced "
+                     "so that tracks stay spread over a grid x grid layout. See estimators/odometry/klt_tracker.h.")
+        .input<msg::Image>("image", InputPolicy::kAny, "frames (gray or BGR)")
+        .output<msg::Matches>("matches", "tracks previous -> this frame, at the frame's timestamp");
+  }
+  KltTrackerNode(const Options& o, const NodeContext&) : klt_(o) {}
+
+  void process(const InputSet& in, Outputs& out) override {
+    const auto& img = in.get<msg::Image>(0);
+    cv::Mat gray = img.pixels;
+    if (gray.channels() == 3) cv::cvtColor(img.pixels, gray, cv::COLOR_BGR2GRAY);
+    if (gray.channels() == 4) cv::cvtColor(img.pixels, gray, cv::COLOR_BGRA2GRAY);
+    const KltResult r = klt_.track(gray);
+    msg::Matches m;
+    m.query.extractor = m.train.extractor = "klt";
+    m.query.image_size = m.train.image_size = gray.size();
+    m.query.image = img;
+    m.query.keypoints.reserve(r.current.size());
+    m.train.keypoints.reserve(r.previous.size());
+    for (std::size_t i = 0; i < r.current.size(); ++i) {
+      m.query.keypoints.emplace_back(r.current[i], 1.f, -1.f, 0.f, 0, static_cast<int>(r.ids[i]));
+      m.train.keypoints.emplace_back(r.previous[i], 1.f, -1.f, 0.f, 0, static_cast<int>(r.ids[i]));
+      m.matches.emplace_back(static_cast<int>(i), static_cast<int>(i), 0.f);
+    }
+    out.emit(0, Packet::make(in.timestamp(), std::move(m)));
+  }
+
+ private:
+  KltTracker klt_;
+};
+
+class HomographyOdometryNode final : public Node {
+ public:
+  struct Options : HomographyOdometryOptions {
+    std::filesystem::path rig;
+    std::string camera = "down";
+    double fx = 0, fy = 0, cx = -1, cy = -1;
+    double ground_height_m = 0;
+    bool reanchor = true;
+    double max_gnss_sigma_m = 5;
+    int utm_zone = 0;
+    double coast_sigma_mps = 2;
+    static void declare(Schema<Options>& s) {
+      s.param("rig", &Options::rig)
+          .doc("rig file with [camera.NAME] intrinsics and q_body_camera (the mount); without it, fx..cy and a "
+               "downward mount");
+      s.param("camera", &Options::camera).doc("which camera of the rig");
+      s.param("fx", &Options::fx).min(0).unit("px").doc("focal length without a rig (0: needs a rig)");
+      s.param("fy", &Options::fy).min(0).unit("px").doc("focal length y without a rig (0: fx)");
+      s.param("cx", &Options::cx).unit("px").doc("principal point x without a rig (-1: image centre)");
+      s.param("cy", &Options::cy).unit("px").doc("principal point y without a rig (-1: image centre)");
+      HomographyOdometryOptions::declare_fields(s);
+      s.param("ground_height_m", &Options::ground_height_m)
+          .range(-1e4, 1e4)
+          .unit("m")
+          .doc("height of the ground above the barometer's zero (take-off point): height above ground = baro - this");
+      s.param("reanchor", &Options::reanchor)
+          .doc("re-anchor at every good GNSS fix (false: only at the first one, pure odometry after it)");
+      s.param("max_gnss_sigma_m", &Options::max_gnss_sigma_m)
+          .range(0, 1e4)
+          .unit("m")
+          .doc("a GNSS fix is good for anchoring when its horizontal 1-sigma is at most this (0 unknown: good)");
+      s.param("utm_zone", &Options::utm_zone).range(0, 60).doc("UTM zone of the output (0: the first fix's)");
+      s.param("coast_sigma_mps", &Options::coast_sigma_mps)
+          .range(0, 1000)
+          .unit("m/s")
+          .doc("when a frame pair fails, the position coasts at the last velocity; its 1-sigma grows this fast");
+    }
+  };
+  static constexpr const char* kType = "homography_odometry";
+  static void declare(ContractBuilder& c) {
+    c.doc("metric displacement per frame from tracked points, attitude and barometric height, summed from GNSS")
+        .description("Tracked points are de-rotated with the attitude (and the rig's camera mount) and placed on the "
+                     "ground plane at the barometric height; a RANSAC homography rejects outliers and the inliers "
+                     "give the displacement and its covariance. Positions are summed from the last good GNSS fix "
+                     "(or a local frame until one arrives). See estimators/odometry/homography_odometry.h.")
+        .input<msg::Matches>("matches", InputPolicy::kAny, "tracks previous -> this frame (klt_tracker)")
+        .input<msg::Attitude>("attitude", InputPolicy::kInterpolate, "body attitude q_world_body at the frame time")
+        .input<msg::BaroSample>("height", InputPolicy::kInterpolate, "barometric height at the frame time")
+        .input<msg::GnssFix>("gnss", InputPolicy::kAny, "GNSS fixes to anchor at", true)
+        .output<msg::PoseEstimate>("pose", "summed position, heading and covariance, at each frame")
+        .output<msg::Displacement>("delta", "the displacement since the previous frame, with covariance");
+  }
+
+  HomographyOdometryNode(const Options& o, const NodeContext& ctx)
+      : o_(o), name_(ctx.name), dr_(o.heading_sigma_deg), height_(o.height_smoothing_s, o.height_sigma_m) {
+    if (!o_.rig.empty()) {
+      const auto cams = load_rig_cameras(o_.rig);
+      const auto mounts = load_rig_mounts(o_.rig);
+      if (!cams.count(o_.camera)) throw Error(o_.rig.string() + ": no [camera." + o_.camera + "] (set `camera`)");
+      rig_camera_ = cams.at(o_.camera);
+      mount_ = mounts.at(o_.camera);
+    } else if (o_.fx <= 0) {
+      throw Error("homography_odometry needs the camera: set `rig` (a rig file) or `fx` (pinhole focal length, px)");
+    }
+  }
+
+  void process(const InputSet& in, Outputs& out) override {
+    const Timestamp t = in.timestamp();
+    if (in.trigger_port() == 3) {
+      const auto& g = in.get<msg::GnssFix>(3);
+      if (o_.max_gnss_sigma_m > 0 && g.h_std_m > o_.max_gnss_sigma_m) return;
+      if (!o_.reanchor && (dr_.anchored() || pending_)) return;
+      pending_ = PendingFix{t, g};
+      return;
+    }
+    const auto& m = in.get<msg::Matches>(0);
+    const CameraModel& cam = camera_for(m.query.image_size);
+    if (!in.has(1) || !in.has(2)) {
+      spdlog::warn("{}: no attitude or height at frame {} yet; skipped", name_, t);
+      return;
+    }
+    FrameGeometry g{in.get<msg::Attitude>(1).q_world_body * mount_,
+                    in.get<msg::BaroSample>(2).altitude_m - o_.ground_height_m};
+    msg::Displacement d;
+    if (!prev_) {
+      g.height_m = height_.update(g.height_m, NAN, 0);
+    } else {
+      std::vector<cv::Point2f> a, b;
+      a.reserve(m.matches.size());
+      b.reserve(m.matches.size());
+      for (const auto& mm : m.matches) {
+        a.push_back(m.train.keypoints[mm.trainIdx].pt);
+        b.push_back(m.query.keypoints[mm.queryIdx].pt);
+      }
+      const double dt = (t - prev_->t) * 1e-9;
+      const LevelMatches lm = level_matches(a, b, cam, prev_->g.q_world_camera, g.q_world_camera, o_);
+      g.height_m = height_.update(g.height_m, lm.reason.empty() ? lm.scale_ratio : NAN, dt);
+      d = metric_displacement(lm, prev_->g.height_m, g.height_m, height_.sigma_m(), o_);
+      d.dt_s = dt;
+      if (!d.valid) ++failed_;
+      dr_.add(d, o_.coast_sigma_mps);
+      if (d.valid) last_valid_ = d;
+      out.emit(1, Packet::make(t, d));
+    }
+    prev_ = Prev{t, g};
+    if (pending_ && pending_->t <= t) anchor(t);
+    out.emit(0, Packet::make(t, pose(d, g)));
+  }
+
+  void close(Outputs&) override {
+    spdlog::info("{}: {} frame pairs failed and coasted; {:.0f} m since the last anchor", name_, failed_,
+                 dr_.distance_m());
+  }
+
+ private:
+  struct Prev {
+    Timestamp t;
+    FrameGeometry g;
+  };
+  struct PendingFix {
+    Timestamp t;
+    msg::GnssFix fix;
+  };
+
+  const CameraModel& camera_for(cv::Size size) {
+    if (camera_ && camera_size_ == size) return *camera_;
+    camera_size_ = size;
+    if (rig_camera_) {
+      // Frames downscaled from the rig's resolution (image_folder max_size_px) scale the intrinsics.
+      const double s = double(size.width) / rig_camera_->width();
+      if (std::abs(s - 1) < 1e-9) {
+        camera_ = rig_camera_;
+      } else {
+        if (std::abs(double(size.height) / rig_camera_->height() - s) > 0.01)
+          throw Error(name_ + ": frames are " + std::to_string(size.width) + "x" + std::to_string(size.height) +
+                      ", not a scaled " + std::to_string(rig_camera_->width()) + "x" +
+                      std::to_string(rig_camera_->height()) + " of camera." + o_.camera);
+        camera_ = make_camera(rig_camera_->model(), size.width, size.height, rig_camera_->fx() * s,
+                              rig_camera_->fy() * s, (rig_camera_->cx() + 0.5) * s - 0.5,
+                              (rig_camera_->cy() + 0.5) * s - 0.5, rig_camera_->distortion());
+      }
+    } else {
+      camera_ = make_camera("pinhole", size.width, size.height, o_.fx, o_.fy > 0 ? o_.fy : o_.fx,
+                            o_.cx >= 0 ? o_.cx : (size.width - 1) / 2.0, o_.cy >= 0 ? o_.cy : (size.height - 1) / 2.0,
+                            {});
+    }
+    return *camera_;
+  }
+
+  void anchor(Timestamp t) {
+    const msg::GnssFix& f = pending_->fix;
+    if (zone_ == 0) zone_ = o_.utm_zone > 0 ? o_.utm_zone : geo::to_utm({f.lat_deg, f.lon_deg}).zone;
+    const geo::UtmCoord u = geo::to_utm({f.lat_deg, f.lon_deg}, zone_);
+    north_ = u.north;
+    // The fix may be older than this frame: carry it forward at the odometry's velocity.
+    Eigen::Vector3d p(u.easting_m, u.northing_m, f.alt_m);
+    if (last_valid_ && last_valid_->dt_s > 0) p += last_valid_->delta_enu * ((t - pending_->t) * 1e-9 / last_valid_->dt_s);
+    const double h = f.h_std_m > 0 ? f.h_std_m : 3.0, v = f.v_std_m > 0 ? f.v_std_m : 5.0;
+    dr_.anchor(p, Eigen::Vector3d(h * h, h * h, v * v).asDiagonal());
+    pending_.reset();
+  }
+
+  msg::PoseEstimate pose(const msg::Displacement& d, const FrameGeometry& g) const {
+    msg::PoseEstimate p;
+    p.source = kType;
+    p.status = msg::FixStatus::kOk;
+    p.inliers = d.inliers;
+    const Eigen::Vector3d fwd = g.q_world_camera * Eigen::Vector3d(0, -1, 0);
+    p.heading_deg = geo::enu_yaw_rad_to_heading_deg(std::atan2(fwd.y(), fwd.x()));
+    p.heading_var_deg2 = o_.heading_sigma_deg * o_.heading_sigma_deg;
+    const Eigen::Vector3d x = dr_.position();
+    p.east_m = x.x();
+    p.north_m = x.y();
+    p.alt_m = x.z();
+    p.covariance_enu = dr_.covariance();
+    if (!d.valid && prev_) p.reason = "coasting: " + d.reason;
+    if (dr_.anchored()) {
+      p.utm_zone = zone_;
+      p.north_hemisphere = north_;
+      const geo::LatLon ll = geo::from_utm({x.x(), x.y(), zone_, north_});
+      p.lat_deg = ll.lat_deg;
+      p.lon_deg = ll.lon_deg;
+    } else {
+      p.reason = p.reason.empty() ? "not anchored: local frame" : p.reason;
+    }
+    return p;
+  }
+
+  Options o_;
+  std::string name_;
+  std::shared_ptr<const CameraModel> rig_camera_, camera_;
+  cv::Size camera_size_;
+  Eigen::Quaterniond mount_ = downward_camera_mount();
+  DeadReckoning dr_;
+  HeightFilter height_;
+  std::optional<Prev> prev_;
+  std::optional<PendingFix> pending_;
+  std::optional<msg::Displacement> last_valid_;
+  int zone_ = 0;
+  bool north_ = true;
+  int failed_ = 0;
+};
+
+}  // namespace
+}  // namespace skyfix::odometry
+
+SKYFIX_PLUGIN(odometry, "0.1.0", "MIT", "visual odometry: KLT tracking and inertial-aided homography odometry",
+              skyfix::make_node_type<skyfix::odometry::KltTrackerNode>(),
+              skyfix::make_node_type<skyfix::odometry::HomographyOdometryNode>())
