@@ -1,6 +1,7 @@
 // dataset: a dataset folder written by `skyfix simulate`, as camera, IMU, barometer, GNSS
 // and ground-truth streams, all from one node.
 #include <opencv2/imgcodecs.hpp>
+#include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <map>
@@ -41,7 +42,7 @@ class DatasetSource final : public Node {
         .output<msg::Attitude>("truth_attitude", "true body attitude, q_world_body");
     c.description("Streams stop with the last frame when max_frames is set.");
   }
-  DatasetSource(const Options& o, const NodeContext&) : o_(o) {}
+  DatasetSource(const Options& o, const NodeContext& ctx) : o_(o), name_(ctx.name) {}
 
   void open() override {
     m_ = read_dataset_manifest(o_.path);
@@ -57,6 +58,10 @@ class DatasetSource final : public Node {
       scol_[c] = sensors_.require_column(c);
     for (const char* c : {"aqw", "aqx", "aqy", "aqz"})  // datasets before the [ahrs] section have none
       if (const int i = sensors_.column(c); i >= 0) scol_[c] = i;
+    if (!scol_.count("aqw"))
+      spdlog::warn("{}: {} has no autopilot attitude (aqw..aqz): the `attitude` output stays empty; simulate the "
+                   "dataset again with this version of skyfix",
+                   name_, m_.sensors.string());
     for (const char* c : {"lat", "lon", "alt_m", "east_m", "north_m", "heading_deg", "qw", "qx", "qy", "qz"})
       tcol_[c] = truth_.require_column(c);
     frame_col_ = frames_.require_column("image");
@@ -139,6 +144,7 @@ class DatasetSource final : public Node {
   }
 
   Options o_;
+  std::string name_;
   DatasetManifest m_;
   CsvTable frames_, sensors_, truth_;
   std::map<std::string, int> scol_, tcol_;

@@ -135,7 +135,9 @@ class HomographyOdometryNode final : public Node {
     const auto& m = in.get<msg::Matches>(0);
     const CameraModel& cam = camera_for(m.query.image_size);
     if (!in.has(1) || !in.has(2)) {
-      spdlog::warn("{}: no attitude or height at frame {} yet; skipped", name_, t);
+      if (skipped_++ == 0)
+        spdlog::warn("{}: no {} at frame t = {} ns: frames are skipped until both attitude and height arrive", name_,
+                     in.has(1) ? "height" : "attitude", t);
       return;
     }
     FrameGeometry g{in.get<msg::Attitude>(1).q_world_body * mount_,
@@ -169,6 +171,7 @@ class HomographyOdometryNode final : public Node {
   void close(Outputs&) override {
     spdlog::info("{}: {} frame pairs failed and coasted; {:.0f} m since the last anchor", name_, failed_,
                  dr_.distance_m());
+    if (skipped_) spdlog::warn("{}: {} frames skipped without attitude or height", name_, skipped_);
   }
 
  private:
@@ -258,6 +261,7 @@ class HomographyOdometryNode final : public Node {
   int zone_ = 0;
   bool north_ = true;
   int failed_ = 0;
+  int skipped_ = 0;
 };
 
 }  // namespace
