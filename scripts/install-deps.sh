@@ -20,8 +20,8 @@ PACKAGES=(
   libceres-dev
   # sensors: GeoTIFF, EXIF/XMP, tile database
   libgdal-dev gdal-bin libexiv2-dev libsqlite3-dev sqlite3
-  # tests and benchmarks
-  libgtest-dev libgmock-dev libbenchmark-dev
+  # tests and benchmarks (gpsd: the NMEA output's integration test)
+  libgtest-dev libgmock-dev libbenchmark-dev gpsd gpsd-clients
   # plots and scripts
   python3 python3-numpy python3-matplotlib
 )

@@ -1,0 +1,1 @@
+skyfix_plugin(outputs SOURCES outputs.cc LIBS skyfix::sensors)
