@@ -235,7 +235,7 @@ class HomographyOdometryNode final : public Node {
     p.north_m = x.y();
     p.alt_m = x.z();
     p.covariance_enu = dr_.covariance();
-    if (!d.valid && prev_) p.reason = "coasting: " + d.reason;
+    if (!d.valid && !d.reason.empty()) p.reason = "coasting: " + d.reason;  // a failed pair (not the first frame)
     if (dr_.anchored()) {
       p.utm_zone = zone_;
       p.north_hemisphere = north_;
