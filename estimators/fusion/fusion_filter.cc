@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "skyfix/core/base/diagnostics.h"
+#include "skyfix/core/geo/geodesy.h"
 
 namespace skyfix {
 namespace {
@@ -12,8 +13,6 @@ namespace {
 constexpr int kP = 0, kV = 3, kPsi = 6, kBias = 7, kClone = 8;
 
 double wrap(double a) { return std::remainder(a, 2 * M_PI); }
-
-double heading_deg_to_yaw(double heading_deg) { return wrap((90.0 - heading_deg) * M_PI / 180); }
 
 // Chi-square CDF for 1..3 degrees of freedom, in closed form.
 double chi2_cdf(double x, int dof) {
@@ -128,7 +127,7 @@ bool FusionFilter::update(const Eigen::Matrix<double, M, 1>& nu, const Eigen::Ma
 
 void FusionFilter::apply_odometry(const msg::Displacement& d) {
   ++s_.counts.odometry;
-  if (std::isfinite(d.heading_deg)) s_.attitude_heading = heading_deg_to_yaw(d.heading_deg);
+  if (std::isfinite(d.heading_deg)) s_.attitude_heading = geo::heading_deg_to_enu_yaw_rad(d.heading_deg);
   if (!s_.initialized) return;
   auto clone = [&] {
     s_.x.segment<3>(kClone) = s_.x.segment<3>(kP);

@@ -8,13 +8,17 @@
 
 namespace skyfix {
 
+double camera_heading_deg(const Eigen::Quaterniond& q_world_camera) {
+  const Eigen::Vector3d up = q_world_camera * Eigen::Vector3d(0, -1, 0);  // image up
+  return geo::enu_yaw_rad_to_heading_deg(std::atan2(up.y(), up.x()));
+}
+
 LevelMatches level_matches(const std::vector<cv::Point2f>& previous, const std::vector<cv::Point2f>& current,
                            const CameraModel& camera, const Eigen::Quaterniond& q_before,
                            const Eigen::Quaterniond& q_after, const HomographyOdometryOptions& o) {
   LevelMatches m;
   m.matches = static_cast<int>(std::min(previous.size(), current.size()));
-  const Eigen::Vector3d fwd = q_after * Eigen::Vector3d(0, -1, 0);  // image up
-  m.heading_deg = geo::enu_yaw_rad_to_heading_deg(std::atan2(fwd.y(), fwd.x()));
+  m.heading_deg = camera_heading_deg(q_after);
   // 1. De-rotated, level, north-aligned image points.
   std::vector<cv::Point2d> up, uc;
   up.reserve(m.matches);

@@ -55,6 +55,9 @@ struct FrameGeometry {
   double height_m = 0;
 };
 
+// Compass heading of image up for a camera with this world ENU <- camera rotation.
+double camera_heading_deg(const Eigen::Quaterniond& q_world_camera);
+
 // Steps 1-2: the RANSAC inliers in level coordinates and the images' scale ratio.
 struct LevelMatches {
   std::vector<Eigen::Vector2d> previous, current;  // level, north-aligned image points (inliers)

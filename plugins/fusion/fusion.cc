@@ -64,7 +64,7 @@ class FusionNode final : public Node {
       fix.covariance.topLeftCorner<2, 2>() =
           c.allFinite() ? c : Eigen::Matrix2d::Identity() * o_.vgps_sigma_m * o_.vgps_sigma_m;
       if (std::isfinite(v.heading_deg) && std::isfinite(v.heading_var_deg2)) {
-        fix.heading_rad = std::remainder((90 - v.heading_deg) * M_PI / 180, 2 * M_PI);
+        fix.heading_rad = geo::heading_deg_to_enu_yaw_rad(v.heading_deg);
         fix.heading_var = v.heading_var_deg2 * std::pow(M_PI / 180, 2);
       }
       f_.add_fix(t, FusionFilter::Source::kVgps, fix);

@@ -227,8 +227,7 @@ class HomographyOdometryNode final : public Node {
     p.source = kType;
     p.status = msg::FixStatus::kOk;
     p.inliers = d.inliers;
-    const Eigen::Vector3d fwd = g.q_world_camera * Eigen::Vector3d(0, -1, 0);
-    p.heading_deg = geo::enu_yaw_rad_to_heading_deg(std::atan2(fwd.y(), fwd.x()));
+    p.heading_deg = camera_heading_deg(g.q_world_camera);
     p.heading_var_deg2 = o_.heading_sigma_deg * o_.heading_sigma_deg;
     const Eigen::Vector3d x = dr_.position();
     p.east_m = x.x();
