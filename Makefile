@@ -6,7 +6,7 @@
 #   make test-asan             the unit, engine, plugin and CLI tests under ASan+UBSan (build-asan/)
 #   make bench                 micro benchmarks; figures go to docs/results.md by hand
 #   make install PREFIX=/opt/skyfix
-#   make docs                  regenerate docs/plugins.md and docs/simulate.md from the code
+#   make docs                  regenerate docs/plugins.md, docs/simulate.md and docs/bench.md from the code
 BUILD ?= build
 ASAN_BUILD ?= build-asan
 PREFIX ?= /usr/local
@@ -52,6 +52,8 @@ docs: build
 	env -u SKYFIX_PLUGIN_PATH $(BUILD)/bin/skyfix describe --all --markdown > docs/plugins.md
 	sed -i '/^<!-- generated: skyfix describe simulate --markdown -->$$/q' docs/simulate.md
 	$(BUILD)/bin/skyfix describe simulate --markdown >> docs/simulate.md
+	sed -i '/^<!-- generated: skyfix describe bench --markdown -->$$/q' docs/bench.md
+	$(BUILD)/bin/skyfix describe bench --markdown >> docs/bench.md
 
 clean:
 	rm -rf $(BUILD) $(ASAN_BUILD)

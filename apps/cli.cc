@@ -19,6 +19,7 @@
 #include "skyfix/core/graph/graph.h"
 #include "skyfix/core/plugin/plugin_loader.h"
 #include "skyfix/sensors/sim/simulator.h"
+#include "skyfix/apps/cli_bench.h"
 #include "skyfix/apps/cli_eval.h"
 #include "skyfix/apps/cli_map.h"
 #include "skyfix/apps/progress.h"
@@ -153,8 +154,8 @@ int cmd_describe(Session& s, const std::string& type, bool all, bool markdown, b
     std::cerr << "skyfix describe: name a node type (or `executor`), or pass --all; `skyfix plugins` lists them\n";
     return kInvalid;
   }
-  if (type == "simulate") {
-    for (const auto& [section, specs] : sim::simulation_schema())
+  if (type == "simulate" || type == "bench") {
+    for (const auto& [section, specs] : type == "bench" ? bench_schema() : sim::simulation_schema())
       std::cout << (markdown ? "#### `[" + section + "]`\n\n" + params_markdown(specs) + "\n"
                              : "[" + section + "]\n" + params_text(specs) + "\n");
     return kOk;
@@ -291,7 +292,7 @@ int run_cli(int argc, char** argv, const Setup& setup) {
   auto* plugins = app.add_subcommand("plugins", "list node types: name, library, one-line doc");
 
   auto* describe = app.add_subcommand("describe", "show a node type's ports and parameters (as gst-inspect)");
-  describe->add_option("type", type, "node type, or `executor`, or `simulate`");
+  describe->add_option("type", type, "node type, or `executor`, `simulate` or `bench` (their config sections)");
   describe->add_flag("--all", all, "every node type");
   describe->add_flag("--markdown", markdown, "Markdown (docs/plugins.md is `describe --all --markdown`)");
   describe->add_flag("--messages", messages, "list message types instead");
@@ -319,6 +320,7 @@ int run_cli(int argc, char** argv, const Setup& setup) {
 
   auto run_map_command = add_map_commands(app);
   auto run_eval_command = add_eval_command(app);
+  auto run_bench_command = add_bench_command(app);
 
   for (auto* sub : {run, validate, plugins, describe, graph, simulate, locate}) sub->fallthrough();
 
@@ -343,6 +345,7 @@ int run_cli(int argc, char** argv, const Setup& setup) {
   if (*locate) return cmd_locate(session, loc, argv[0]);
   if (const int rc = run_map_command(); rc >= 0) return rc;
   if (const int rc = run_eval_command(); rc >= 0) return rc;
+  if (const int rc = run_bench_command(); rc >= 0) return rc;
   return kInvalid;
 }
 

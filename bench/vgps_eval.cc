@@ -12,22 +12,16 @@
 // excluded), extract_ms (per frame).
 #include <CLI/CLI.hpp>
 
-#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 
-#include "skyfix/estimators/features/extractor.h"
-#include "skyfix/estimators/localization/evaluation.h"
-#include "skyfix/estimators/localization/naive_baseline.h"
-#include "skyfix/estimators/localization/tile_matcher.h"
-#include "skyfix/sensors/sim/query_frames.h"
+#include "skyfix/estimators/evaluation/map_benchmark.h"
 
 namespace {
 
 using namespace skyfix;
-using Clock = std::chrono::steady_clock;
 
 std::vector<std::string> split(const std::string& s) {
   std::vector<std::string> out;
@@ -44,7 +38,6 @@ std::vector<std::string> split(const std::string& s) {
   return out;
 }
 
-double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
 }  // namespace
 
@@ -97,13 +90,10 @@ int main(int argc, char** argv) {
     qo.scale_min = scale_min, qo.scale_max = scale_max;
     qo.yaw_max_deg = yaw_max;
     qo.tilt_deg = tilt;
-    const auto queries = sim::make_queries(src, qo);
-    std::vector<std::pair<double, double>> truth;
-    for (const auto& q : queries) {
-      // Truth in the map's frame: the same ground point, through lat/lon.
-      const auto u = geo::to_utm(q.truth, map.utm_zone());
-      truth.emplace_back(u.easting_m, u.northing_m);
-    }
+    std::string map_name;
+    for (const auto& r : rasters) map_name += (map_name.empty() ? "" : "+") + r.name;
+    const std::string q_name = std::filesystem::path(query_path.empty() ? map_path : query_path).filename().string();
+    const BenchDataset d = make_bench_dataset(map_name, rasters, src, qo);
     const bool new_csv = !csv_path.empty() && !std::filesystem::exists(csv_path);
     std::ofstream csv;
     if (!csv_path.empty()) {
@@ -112,62 +102,32 @@ int main(int argc, char** argv) {
         csv << "map,queries,features,filter,frames,localized,rate,false_fixes,rejected,lost,median_m,p90_m,"
                "ms_per_frame,extract_ms\n";
     }
-    std::string map_name;
-    for (const auto& r : rasters) map_name += (map_name.empty() ? "" : "+") + r.name;
-    const std::string q_name = std::filesystem::path(query_path.empty() ? map_path : query_path).filename().string();
-    auto row = [&](const std::string& f, const std::string& filter, const LocalizationScore& s, double ms, double ex_ms) {
-      std::printf("%-6s %-11s %s, %.1f ms/frame (+%.1f ms features)\n", f.c_str(), filter.c_str(), to_string(s).c_str(),
-                  ms, ex_ms);
+    auto row = [&](const CellResult& c) {
+      const LocalizationScore& s = c.score;
+      std::printf("%-6s %-11s %s, %.1f ms/frame (+%.1f ms features)\n", c.features.c_str(),
+                  (c.matcher == "naive" ? "naive" : c.filter).c_str(), to_string(s).c_str(), c.ms_per_frame,
+                  c.extract_ms);
+      if (verbose)
+        for (std::size_t i = 0; i < c.fixes.size(); ++i)
+          std::printf("  %3zu %-8s %4d inl err %8.1f m  %s\n", i, msg::to_string(c.fixes[i].status), c.fixes[i].inliers,
+                      std::hypot(c.fixes[i].east_m - d.truth_en[i].first, c.fixes[i].north_m - d.truth_en[i].second),
+                      c.fixes[i].reason.c_str());
       std::fflush(stdout);
       if (csv.is_open())
-        csv << map_name << ',' << q_name << ',' << f << ',' << filter << ',' << s.frames << ',' << s.localized << ','
-            << s.rate() << ',' << s.false_fixes << ',' << s.rejected << ',' << s.lost << ',' << s.median_error_m << ','
-            << s.p90_error_m << ',' << ms << ',' << ex_ms << '\n';
+        csv << map_name << ',' << q_name << ',' << c.features << ',' << (c.matcher == "naive" ? "naive" : c.filter)
+            << ',' << s.frames << ',' << s.localized << ',' << s.rate() << ',' << s.false_fixes << ',' << s.rejected
+            << ',' << s.lost << ',' << s.median_error_m << ',' << s.p90_error_m << ',' << c.ms_per_frame << ','
+            << c.extract_ms << '\n';
     };
-
+    BenchMapOptions mo;
+    mo.tile_px = tile;
+    mo.overlap = overlap;
+    mo.map_features = n_features;
+    mo.query_features = query_features;
     for (const std::string& f : split(features)) {
-      FeatureOptions fo;
-      fo.kind = f == "rootsift" ? "sift" : f;
-      fo.rootsift = f == "rootsift";
-      fo.n_features = n_features;
-      MapBuildOptions bo;
-      bo.tile_px = tile;
-      bo.overlap = overlap;
-      bo.features = fo;
-      bo.keep_images = false;
-      auto db = std::make_shared<const MapDatabase>(build_map(rasters, bo));
-      FeatureOptions qf = fo;
-      qf.n_features = query_features;
-      const FeatureExtractor ex(qf);
-      std::vector<msg::Features> qfeat;
-      const auto t0 = Clock::now();
-      for (const auto& q : queries) qfeat.push_back(ex.extract(q.image));
-      const double ex_ms = ms_since(t0) / queries.size();
-      for (const std::string& filter : split(filters)) {
-        TileMatcherOptions o = tm;
-        o.filter = filter;
-        TileMatcher m(db, o);
-        std::vector<msg::PoseEstimate> fixes;
-        const auto t1 = Clock::now();
-        for (std::size_t i = 0; i < qfeat.size(); ++i) {
-          fixes.push_back(m.localize_global(qfeat[i]).pose);
-          if (verbose)
-            std::printf("  %3zu %-8s %4d inl err %8.1f m  %s\n", i, msg::to_string(fixes.back().status), fixes.back().inliers,
-                        std::hypot(fixes.back().east_m - truth[i].first, fixes.back().north_m - truth[i].second),
-                        fixes.back().reason.c_str());
-        }
-        row(f, filter, score_fixes(fixes, truth, radius), ms_since(t1) / queries.size(), ex_ms);
-      }
-      if (naive) {
-        std::vector<msg::PoseEstimate> fixes;
-        const auto t1 = Clock::now();
-        // The protocol's naive tiling: 256 px at 50% overlap.
-        MapBuildOptions nb = bo;
-        nb.tile_px = 256, nb.overlap = 0.5;
-        const MapDatabase naive_db = build_map(rasters, nb);
-        for (const auto& qf2 : qfeat) fixes.push_back(naive_localize(qf2, naive_db).pose);
-        row(f, "naive", score_fixes(fixes, truth, radius), ms_since(t1) / queries.size(), ex_ms);
-      }
+      const FeatureSet fs = prepare_features(d, f, mo, naive);
+      for (const std::string& filter : split(filters)) row(run_cell(d, fs, tm.matcher, filter, tm, radius));
+      if (naive) row(run_cell(d, fs, "naive", "ransac", tm, radius));
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "vgps_eval: %s\n", e.what());

@@ -4,13 +4,14 @@ skyfix_add_module(estimators
     localization/map_database.cc localization/map_store.cc localization/tile_matcher.cc localization/draw.cc
     localization/naive_baseline.cc localization/evaluation.cc
     odometry/klt_tracker.cc odometry/homography_odometry.cc fusion/fusion_filter.cc evaluation/trajectory.cc
+    evaluation/map_benchmark.cc
   PUBLIC_LIBS skyfix::core skyfix::sensors opencv_features2d opencv_calib3d opencv_flann opencv_video
   PRIVATE_LIBS SQLite::SQLite3)
 
 if(SKYFIX_BUILD_TESTS)
   skyfix_add_test(estimators_test
     SOURCES fgm/fgm_test.cc features/extractor_test.cc localization/localization_test.cc
-      odometry/odometry_test.cc fusion/fusion_test.cc evaluation/trajectory_test.cc
+      odometry/odometry_test.cc fusion/fusion_test.cc evaluation/trajectory_test.cc evaluation/map_benchmark_test.cc
     LIBS skyfix::estimators
     LABELS unit
     # LeakSanitizer's exit scan (GCC 12 libsanitizer, glibc 2.36) crashes in this binary on a

@@ -47,4 +47,37 @@ TEST(VgpsData, AeroVlocQueryZeroWithinFiveMetresAndTheOutsideQueryRejected) {
 }
 
 }  // namespace
+
+// The shipped config on real imagery: 2016 map, 2018 queries (the naip-nd protocol).
+TEST(BenchData, MatchersConfigOnNaipBeatsTheNaiveApproach) {
+  SKYFIX_REQUIRE_DATA(naip, "naip-nd");
+  testing::TempDir dir("bench_naip");
+  const std::string cmd =
+      std::string(SKYFIX_BIN_DIR) + "/skyfix bench " + SKYFIX_SOURCE_DIR + "/configs/bench/matchers.toml -q --no-plots -o " +
+      dir.path().string() +
+      " --set 'matrix.datasets=[\"naip-nd\"]' --set 'matrix.features=[\"sift\"]' --set rotation.enabled=false"
+      " --set 'matrix.filters=[\"ransac\"]' --set 'matrix.matchers=[\"bf\", \"naive\"]'"
+      " --set queries.count=20 --set naip-nd.map=" +
+      (naip / "m_4709963_se_14_1_20160816.tif").string() +
+      " --set naip-nd.queries_from=" + (naip / "m_4709963_se_14_1_20180716.tif").string();
+  const auto r = testing::run_shell(cmd);
+  ASSERT_EQ(r.code, 0) << r.output;
+  const CsvTable t = CsvTable::read(dir.path() / "results.csv");
+  ASSERT_EQ(t.rows(), 2u);  // sift + bf + ransac, sift + naive
+  auto row = [&](const std::string& matcher) -> std::size_t {
+    for (std::size_t i = 0; i < t.rows(); ++i)
+      if (t.cell(i, t.require_column("matcher")) == matcher) return i;
+    ADD_FAILURE() << "no " << matcher << " row";
+    return 0;
+  };
+  const std::size_t tm = row("bf"), naive = row("naive");
+  auto num = [&](std::size_t r, const char* col) { return t.number(r, t.require_column(col)).value_or(NAN); };
+  EXPECT_EQ(t.cell(tm, t.require_column("dataset")), "naip-nd");
+  EXPECT_EQ(num(tm, "frames"), 20);
+  EXPECT_EQ(num(tm, "false_fixes"), 0);
+  EXPECT_GT(num(tm, "rate"), num(naive, "rate"));
+  EXPECT_GE(num(tm, "rate"), 0.5);
+  EXPECT_LT(num(tm, "median_m"), 5.0);  // one map pixel
+}
+
 }  // namespace skyfix

@@ -15,19 +15,12 @@
 #include "skyfix/sensors/sim/world.h"
 #include "skyfix/test/kit/data.h"
 #include "skyfix/test/kit/temp_dir.h"
+#include "skyfix/test/kit/worlds.h"
 
 namespace skyfix {
 namespace {
 
-const GeoRaster& small_world() {  // 512 m x 512 m at 0.5 m
-  static const GeoRaster w = [] {
-    sim::WorldOptions o;
-    o.size_px = 1024;
-    o.fields = 12, o.roads = 2, o.villages = 2, o.lakes = 1, o.trees = 600;
-    return sim::generate_world(o);
-  }();
-  return w;
-}
+using testing::small_world;  // 512 m x 512 m at 0.5 m
 
 MapBuildOptions small_build(int tile = 256, int features = 400) {
   MapBuildOptions b;

@@ -9,6 +9,7 @@
 #include <optional>
 
 #include "skyfix/core/config/config.h"
+#include "skyfix/core/config/sections.h"
 #include "skyfix/core/geo/geodesy.h"
 #include "skyfix/core/graph/graph.h"
 #include "skyfix/sensors/io/csv.h"
@@ -110,34 +111,22 @@ namespace {
 const std::vector<std::string> kSections = {"world", "map",  "flight",   "camera", "imu",
                                             "baro",  "ahrs", "gnss", "follower", "output"};
 
-template <class O>
-void section(const std::map<std::string, ParamMap>& all, const std::map<std::string, SourceLocation>& where,
-             const std::string& name, O& out, Diagnostics& d) {
-  ParamMap p = all.count(name) ? all.at(name) : ParamMap{};
-  const SourceLocation w = where.count(name) ? where.at(name) : SourceLocation{};
-  Diagnostics local;
-  check_params(Schema<O>::get().specs(), p, "[" + name + "]", w, local);
-  if (!local.has_errors())
-    for (const auto& problem : validate_options(Schema<O>::get().bind(p))) local.error(w, "[" + name + "]: " + problem);
-  for (const auto& i : local.items()) d.error(i.where, i.message);
-  if (!local.has_errors()) out = Schema<O>::get().bind(p);
-}
 }  // namespace
 
 SimulationOptions load_simulation(const fs::path& file, const std::vector<std::string>& overrides, Diagnostics& d) {
   SimulationOptions o;
   std::map<std::string, SourceLocation> where;
   const auto all = load_sections(file, kSections, overrides, d, &where);
-  section(all, where, "world", o.world, d);
-  section(all, where, "map", o.map, d);
-  section(all, where, "flight", o.flight, d);
-  section(all, where, "camera", o.camera, d);
-  section(all, where, "imu", o.imu, d);
-  section(all, where, "baro", o.baro, d);
-  section(all, where, "ahrs", o.ahrs, d);
-  section(all, where, "gnss", o.gnss, d);
-  section(all, where, "follower", o.follower, d);
-  section(all, where, "output", o.output, d);
+  bind_section(all, where, "world", o.world, d);
+  bind_section(all, where, "map", o.map, d);
+  bind_section(all, where, "flight", o.flight, d);
+  bind_section(all, where, "camera", o.camera, d);
+  bind_section(all, where, "imu", o.imu, d);
+  bind_section(all, where, "baro", o.baro, d);
+  bind_section(all, where, "ahrs", o.ahrs, d);
+  bind_section(all, where, "gnss", o.gnss, d);
+  bind_section(all, where, "follower", o.follower, d);
+  bind_section(all, where, "output", o.output, d);
   return o;
 }
 

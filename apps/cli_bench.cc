@@ -1,0 +1,471 @@
+#include "skyfix/apps/cli_bench.h"
+
+#include <fmt/format.h>
+#include <opencv2/core.hpp>
+#include <toml++/toml.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <ctime>
+#include <fstream>
+#include <iostream>
+#include <mutex>
+#include <set>
+#include <thread>
+
+#include "skyfix/apps/cli.h"
+#include "skyfix/core/base/strings.h"
+#include "skyfix/core/config/config.h"
+#include "skyfix/core/config/sections.h"
+#include "skyfix/estimators/evaluation/map_benchmark.h"
+#include "skyfix/sensors/sim/simulator.h"
+
+namespace skyfix::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::vector<std::string> kFeatureKinds{"sift", "rootsift", "orb", "akaze"};
+const std::vector<std::string> kMetrics{"rate", "false_fixes", "error", "inlier_ratio", "time"};
+
+struct BenchSection {
+  fs::path output = "out/bench";
+  int jobs = 1;
+  double radius_m = 25;
+  std::vector<std::string> metrics = kMetrics;
+  bool plots = true;
+  static void declare(Schema<BenchSection>& s) {
+    using T = BenchSection;
+    s.param("output", &T::output).doc("folder for results.csv, results.md, results.json, rotation.csv and plots/ "
+                                      "(relative to the config file; created)");
+    s.param("jobs", &T::jobs).range(1, 256).doc("cells run in parallel (--jobs overrides); with more than one, "
+                                                "OpenCV runs single-threaded in each");
+    s.param("radius_m", &T::radius_m).range(0.1, 100000).unit("m").doc("a fix within this of the truth is localized");
+    s.param("metrics", &T::metrics).choices(kMetrics).doc("columns of the Markdown table (results.csv has them all)");
+    s.param("plots", &T::plots).doc("write PNG plots with scripts/plot_bench.py (Debian's python3-matplotlib)");
+  }
+};
+
+struct MatrixSection {
+  std::vector<std::string> features{"sift", "orb", "akaze"};
+  std::vector<std::string> matchers{"bf", "naive"};
+  std::vector<std::string> filters{"ransac", "fgm"};
+  std::vector<std::string> datasets;
+  static void declare(Schema<MatrixSection>& s) {
+    using T = MatrixSection;
+    s.param("features", &T::features).choices(kFeatureKinds).doc("feature kinds; each gets its own map database");
+    s.param("matchers", &T::matchers)
+        .choices({"bf", "flann", "naive"})
+        .doc("bf, flann: tile_matcher's descriptor matcher (global search, no prior); naive: match every 256 px tile "
+             "by brute force, 0.75 ratio, RANSAC homography, most inliers wins (the naip-nd protocol's baseline; "
+             "it takes no filter)");
+    s.param("filters", &T::filters).choices({"ransac", "fgm", "fgm+ransac"}).doc("tile_matcher's outlier rejection");
+    s.param("datasets", &T::datasets).doc("names of the data set sections to run (each a [name] table)");
+  }
+};
+
+struct DatasetSection {
+  fs::path map, queries_from, world;
+  bool optional = false;
+  static void declare(Schema<DatasetSection>& s) {
+    using T = DatasetSection;
+    s.param("map", &T::map).doc("map raster (GeoTIFF); or give `world`");
+    s.param("queries_from", &T::queries_from).doc("raster the query frames are rendered from (default: the map), "
+                                                  "e.g. another year of the same place");
+    s.param("world", &T::world).doc("a simulation config (skyfix simulate): its world is generated and used as the map");
+    s.param("optional", &T::optional).doc("when a file is missing, skip this data set with a warning instead of failing");
+  }
+  void validate(std::vector<std::string>& problems) const {
+    if (map.empty() == world.empty()) problems.push_back("give exactly one of `map` and `world`");
+  }
+};
+
+struct RotationSection : RotationOptions {
+  bool enabled = true;
+  std::vector<std::string> features{"sift", "orb", "akaze"};
+  std::vector<std::string> datasets;
+  static void declare(Schema<RotationSection>& s) {
+    using T = RotationSection;
+    s.param("enabled", &T::enabled).doc("run the rotation study (the swarm paper's table)");
+    s.param("features", &T::features).choices(kFeatureKinds).doc("feature kinds of the study");
+    s.param("datasets", &T::datasets).doc("data sets of the study (default: the matrix's)");
+    RotationOptions::declare_fields(s);
+  }
+};
+
+// [tile_matcher] sets every tile_matcher option except the three the matrix varies.
+struct TileMatcherSection : TileMatcherOptions {
+  static void declare(Schema<TileMatcherSection>& s) { TileMatcherOptions::declare_fields(s); }
+  void validate(std::vector<std::string>& problems) const {
+    const TileMatcherOptions d;
+    if (mode != d.mode || matcher != d.matcher || filter != d.filter)
+      problems.push_back("mode, matcher and filter are set by the bench ([matrix] matchers and filters; the search "
+                         "is always global)");
+  }
+};
+
+const std::vector<std::string> kSections{"bench", "matrix", "queries", "map", "tile_matcher", "rotation"};
+
+struct BenchConfig {
+  fs::path file;
+  BenchSection bench;
+  MatrixSection matrix;
+  sim::QueryOptions queries;
+  BenchMapOptions map;
+  TileMatcherSection tile_matcher;
+  RotationSection rotation;
+  std::vector<std::pair<std::string, DatasetSection>> datasets;  // in first-use order
+  std::map<std::string, SourceLocation> where;
+};
+
+// Sections: the fixed ones, and one per data set (any other name).
+BenchConfig load_bench(const fs::path& file, const std::vector<std::string>& sets, Diagnostics& d) {
+  BenchConfig c;
+  c.file = file;
+  std::vector<std::string> allowed = kSections;
+  try {
+    for (auto&& [k, v] : toml::parse_file(file.string()))
+      if (std::find(allowed.begin(), allowed.end(), std::string(k.str())) == allowed.end())
+        allowed.emplace_back(k.str());
+  } catch (const toml::parse_error&) {
+    // load_sections reports it with its location
+  } catch (const std::exception& e) {
+    d.error({file.string()}, e.what());
+    return c;
+  }
+  if (!fs::exists(file)) {
+    d.error({file.string()}, "no such file");
+    return c;
+  }
+  const auto all = load_sections(file, allowed, sets, d, &c.where);
+  bind_section(all, c.where, "bench", c.bench, d);
+  bind_section(all, c.where, "matrix", c.matrix, d);
+  bind_section(all, c.where, "queries", c.queries, d);
+  bind_section(all, c.where, "map", c.map, d);
+  bind_section(all, c.where, "tile_matcher", c.tile_matcher, d);
+  bind_section(all, c.where, "rotation", c.rotation, d);
+  const SourceLocation matrix_at = c.where.count("matrix") ? c.where["matrix"] : SourceLocation{file.string()};
+  if (all.count("matrix") && all.at("matrix").count("datasets")) {
+    // The data set names even when another [matrix] key is wrong, so that their checks still run.
+    Diagnostics ignored;
+    MatrixSection names;
+    bind_section({{"matrix", {{"datasets", all.at("matrix").at("datasets")}}}}, c.where, "matrix", names, ignored);
+    c.matrix.datasets = names.datasets;
+  }
+  if (c.matrix.datasets.empty()) d.error(matrix_at, "[matrix]: `datasets` names no data set (e.g. datasets = [\"synthetic\"])");
+  if (c.rotation.datasets.empty()) c.rotation.datasets = c.matrix.datasets;
+  std::vector<std::string> used = c.matrix.datasets;
+  for (const auto& r : c.rotation.datasets)
+    if (std::find(used.begin(), used.end(), r) == used.end()) used.push_back(r);
+  for (const auto& name : used) {
+    if (std::find(kSections.begin(), kSections.end(), name) != kSections.end()) {
+      d.error(matrix_at, "data set name '" + name + "' is a section of the bench itself; pick another name");
+      continue;
+    }
+    if (!all.count(name)) {
+      std::vector<std::string> present;
+      for (const auto& [k, v] : all)
+        if (std::find(kSections.begin(), kSections.end(), k) == kSections.end()) present.push_back(k);
+      d.error(matrix_at, "data set '" + name + "' has no [" + name + "] section" + did_you_mean(name, present));
+      continue;
+    }
+    DatasetSection ds;
+    bind_section(all, c.where, name, ds, d);
+    c.datasets.emplace_back(name, ds);
+  }
+  // Sections not named in the lists are data sets too, defined for --set: checked, not run.
+  for (const auto& [k, v] : all)
+    if (std::find(kSections.begin(), kSections.end(), k) == kSections.end() &&
+        std::find(used.begin(), used.end(), k) == used.end()) {
+      DatasetSection ds;
+      bind_section(all, c.where, k, ds, d);
+    }
+  return c;
+}
+
+struct LoadedDataset {
+  BenchDataset data;
+  std::shared_ptr<GeoRaster> source;  // the query raster
+};
+
+std::string missing_file(const DatasetSection& ds) {
+  for (const fs::path& p : {ds.map, ds.queries_from, ds.world})
+    if (!p.empty() && !fs::exists(p)) return p.string();
+  return "";
+}
+
+LoadedDataset load_dataset(const std::string& name, const DatasetSection& ds, const sim::QueryOptions& q) {
+  std::vector<NamedRaster> map;
+  if (!ds.world.empty()) {
+    Diagnostics d;
+    const sim::SimulationOptions so = sim::load_simulation(ds.world, {}, d);
+    if (d.has_errors()) throw Error(d.str());
+    if (!so.map.path.empty())
+      map.push_back({so.map.path.filename().string(), GeoRaster::load(so.map.path)});
+    else
+      map.push_back({"world of " + ds.world.filename().string(), sim::generate_world(so.world)});
+  } else {
+    map.push_back({ds.map.filename().string(), GeoRaster::load(ds.map)});
+  }
+  LoadedDataset l;
+  l.source = std::make_shared<GeoRaster>(ds.queries_from.empty() ? map.front().raster : GeoRaster::load(ds.queries_from));
+  l.data = make_bench_dataset(name, std::move(map), *l.source, q);
+  return l;
+}
+
+// scripts/plot_bench.py: $SKYFIX_PLOT_SCRIPT, installed beside this binary, or in the source
+// tree this binary was built from.
+fs::path plot_script() {
+  if (const char* env = std::getenv("SKYFIX_PLOT_SCRIPT"); env && *env) return env;
+  std::error_code ec;
+  const fs::path exe = fs::canonical("/proc/self/exe", ec);
+  std::vector<fs::path> tries;
+  if (!ec) tries.push_back(exe.parent_path() / "../share/skyfix/scripts/plot_bench.py");
+  tries.push_back(fs::path(SKYFIX_SOURCE_DIR) / "scripts/plot_bench.py");
+  for (const fs::path& p : tries)
+    if (fs::exists(p)) return fs::weakly_canonical(p);
+  return {};
+}
+
+std::string python() {
+  if (const char* env = std::getenv("SKYFIX_PYTHON"); env && *env) return env;
+  return fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";  // Debian's, with python3-matplotlib
+}
+
+std::string shell_quote(const std::string& s) {
+  std::string o = "'";
+  for (char ch : s) o += ch == '\'' ? std::string("'\\''") : std::string(1, ch);
+  return o + "'";
+}
+
+std::string machine_line() {
+  std::ifstream cpu("/proc/cpuinfo");
+  std::string line, model = "unknown CPU";
+  while (std::getline(cpu, line))
+    if (line.rfind("model name", 0) == 0) {
+      model = trim(line.substr(line.find(':') + 1));
+      break;
+    }
+  return fmt::format("{}, {} logical CPUs", model, std::thread::hardware_concurrency());
+}
+
+struct BenchArgs {
+  std::string config, output;
+  std::vector<std::string> sets;
+  int jobs = 0;
+  bool quiet = false, json = false, no_plots = false;
+};
+
+int run_bench(const BenchArgs& a) {
+  Diagnostics d;
+  BenchConfig c = load_bench(a.config, a.sets, d);
+  if (!d.items().empty()) std::cerr << d.str();
+  if (d.has_errors()) {
+    std::cerr << fmt::format("{}: {} error{}\n", a.config, d.error_count(), d.error_count() == 1 ? "" : "s");
+    return kInvalid;
+  }
+  const int jobs = a.jobs > 0 ? a.jobs : c.bench.jobs;
+  const fs::path out = a.output.empty() ? c.bench.output : fs::path(a.output);
+  std::mutex say_mu;
+  auto say = [&](const std::string& s) {
+    if (a.quiet) return;
+    std::lock_guard<std::mutex> lock(say_mu);
+    std::cerr << s << "\n";
+  };
+  const auto t_start = std::chrono::steady_clock::now();
+  try {
+    fs::create_directories(out);
+    // Data sets: loaded (and worlds generated) one after another.
+    std::map<std::string, LoadedDataset> loaded;
+    std::vector<std::string> skipped;
+    for (const auto& [name, ds] : c.datasets) {
+      if (const std::string m = missing_file(ds); !m.empty()) {
+        const std::string msg = fmt::format("data set '{}': {} not found", name, m);
+        if (!ds.optional)
+          throw Error(msg + " (fix the path, or --set " + name + ".map=PATH, or mark the data set optional = true)");
+        std::cerr << "skyfix bench: warning: " << msg << "; skipped (point it elsewhere with --set " << name
+                  << ".map=PATH)\n";
+        skipped.push_back(name);
+        continue;
+      }
+      say(fmt::format("bench: data set '{}': {}", name, ds.world.empty() ? "loading the map" : "generating the world"));
+      loaded.emplace(name, load_dataset(name, ds, c.queries));
+    }
+    // Cells, grouped by (data set, feature kind): the group builds the map database once.
+    struct Group {
+      const LoadedDataset* ds;
+      std::string kind;
+      std::vector<std::pair<std::string, std::string>> cells;  // matcher, filter
+      std::size_t first = 0;                                    // index of its first cell
+    };
+    std::vector<Group> groups;
+    std::size_t n_cells = 0;
+    for (const auto& name : c.matrix.datasets) {
+      if (!loaded.count(name)) continue;
+      for (const auto& kind : c.matrix.features) {
+        Group g{&loaded.at(name), kind, {}, n_cells};
+        for (const auto& m : c.matrix.matchers) {
+          if (m == "naive") {
+            g.cells.emplace_back(m, "ransac");
+            continue;
+          }
+          for (const auto& f : c.matrix.filters) g.cells.emplace_back(m, f);
+        }
+        n_cells += g.cells.size();
+        groups.push_back(std::move(g));
+      }
+    }
+    struct RotationTask {
+      const LoadedDataset* ds;
+      std::string kind;
+    };
+    std::vector<RotationTask> rot_tasks;
+    if (c.rotation.enabled)
+      for (const auto& name : c.rotation.datasets)
+        if (loaded.count(name))
+          for (const auto& kind : c.rotation.features) rot_tasks.push_back({&loaded.at(name), kind});
+
+    const bool naive = std::find(c.matrix.matchers.begin(), c.matrix.matchers.end(), "naive") != c.matrix.matchers.end();
+    std::vector<CellResult> cells(n_cells);
+    std::vector<std::vector<RotationResult>> rotation(rot_tasks.size());
+    const std::size_t n_tasks = groups.size() + rot_tasks.size();
+    const int cv_threads = cv::getNumThreads();
+    if (jobs > 1) cv::setNumThreads(1);
+    std::atomic<std::size_t> next{0}, done_cells{0};
+    std::atomic<bool> failed{false};
+    std::string error;
+    auto worker = [&]() {
+      for (std::size_t t; !failed && (t = next++) < n_tasks;) {
+        try {
+          if (t < groups.size()) {
+            const Group& g = groups[t];
+            const FeatureSet fs = prepare_features(g.ds->data, g.kind, c.map, naive);
+            say(fmt::format("bench: {} {}: map of {} tiles in {:.1f} s, {:.1f} ms features per frame", g.ds->data.name,
+                            g.kind, fs.db->tiles.size(), fs.map_build_s, fs.extract_ms));
+            for (std::size_t k = 0; k < g.cells.size() && !failed; ++k) {
+              CellResult r = run_cell(g.ds->data, fs, g.cells[k].first, g.cells[k].second, c.tile_matcher,
+                                      c.bench.radius_m);
+              say(fmt::format("bench: [{}/{}] {}: {}: {}, inlier ratio {:.2f}, {:.1f} ms/frame", ++done_cells, n_cells,
+                              r.dataset, cell_label(r), to_string(r.score), r.inlier_ratio, r.ms_per_frame));
+              cells[g.first + k] = std::move(r);
+            }
+          } else {
+            const RotationTask& rt = rot_tasks[t - groups.size()];
+            const auto& ds = rt.ds->data;
+            rotation[t - groups.size()] =
+                rotation_study(ds.name, ds.map.front().raster, *rt.ds->source, c.queries, rt.kind, c.rotation);
+            std::string line;
+            for (const auto& r : rotation[t - groups.size()])
+              line += fmt::format(" {:.0f}°:{:.0f}%", r.angle_deg, 100 * r.matching_rate());
+            say(fmt::format("bench: rotation {} {}:{}", ds.name, rt.kind, line));
+          }
+        } catch (const std::exception& e) {
+          std::lock_guard<std::mutex> lock(say_mu);
+          if (!failed.exchange(true)) error = e.what();
+        }
+      }
+    };
+    std::vector<std::thread> pool;
+    for (int i = 0; i < std::max(1, std::min<int>(jobs, static_cast<int>(n_tasks))); ++i) pool.emplace_back(worker);
+    for (auto& th : pool) th.join();
+    cv::setNumThreads(cv_threads);
+    if (failed) {
+      // Keep what finished: a long run's cells are not lost to one failing cell.
+      std::vector<CellResult> finished;
+      for (const auto& cell : cells)
+        if (!cell.dataset.empty()) finished.push_back(cell);
+      if (!finished.empty()) {
+        write_cells_csv(finished, out / "results.partial.csv");
+        std::cerr << fmt::format("skyfix bench: {} finished cells written to {}\n", finished.size(),
+                                 (out / "results.partial.csv").string());
+      }
+      throw Error(error);
+    }
+
+    std::vector<RotationResult> rot;
+    for (auto& r : rotation) rot.insert(rot.end(), r.begin(), r.end());
+    write_cells_csv(cells, out / "results.csv");
+    write_rotation_csv(rot, out / "rotation.csv");
+    const std::string json = bench_json(cells, rot);
+    std::ofstream(out / "results.json") << json;
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+    {
+      std::ofstream md(out / "results.md");
+      const auto& q = c.queries;
+      std::time_t now = std::time(nullptr);
+      char date[32];
+      std::strftime(date, sizeof date, "%Y-%m-%d", std::localtime(&now));
+      md << "# skyfix bench " << a.config << "\n\n"
+         << fmt::format("{}; {}; {} job{}, OpenCV threads {}; {:.0f} s in all.\n\n", date, machine_line(), jobs,
+                        jobs == 1 ? "" : "s", jobs > 1 ? 1 : cv_threads, wall)
+         << fmt::format("Queries: {} frames of {} px per data set (seed {}), heading {:g}-{:g}°, scale {:g}-{:g}, "
+                        "tilt {:g}°; map tiles {} px at {:g} overlap, {} features per tile, {} per frame; localized "
+                        "within {:g} m; global search, no prior.\n\n",
+                        q.count, q.size_px, q.seed, q.yaw_min_deg, q.yaw_max_deg, q.scale_min, q.scale_max,
+                        q.tilt_deg, c.map.tile_px, c.map.overlap, c.map.map_features, c.map.query_features,
+                        c.bench.radius_m);
+      for (const auto& s : skipped) md << "Skipped: data set '" << s << "' (a file is missing).\n\n";
+      md << cells_markdown(cells, c.bench.metrics);
+      if (!rot.empty())
+        md << fmt::format("## Rotation\n\n{} places per angle, {} features per frame, ratio {:g}, correct within "
+                          "{:g} px.\n\n",
+                          c.rotation.count, c.rotation.n_features, c.rotation.ratio, c.rotation.threshold_px)
+           << rotation_markdown(rot);
+    }
+    std::vector<std::string> plots;
+    if (c.bench.plots && !a.no_plots) {
+      const fs::path script = plot_script();
+      if (script.empty()) {
+        std::cerr << "skyfix bench: warning: scripts/plot_bench.py not found (set SKYFIX_PLOT_SCRIPT); no plots\n";
+      } else {
+        const std::string cmd = shell_quote(python()) + " " + shell_quote(script.string()) + " " +
+                                shell_quote(out.string()) + (a.quiet ? " >/dev/null" : " >&2");
+        if (std::system(cmd.c_str()) != 0)
+          std::cerr << "skyfix bench: warning: the plots failed (" << cmd
+                    << "); the tables are written. Debian: apt-get install python3-matplotlib\n";
+        else
+          for (const char* p : {"rate", "error", "time", "inlier_ratio", "rotation"})
+            if (fs::exists(out / "plots" / (std::string(p) + ".png"))) plots.push_back((out / "plots" / p).string() + ".png");
+      }
+    }
+    if (a.json)
+      std::cout << json;
+    else if (!a.quiet)
+      std::cerr << fmt::format("bench: {} cells, {} rotation rows in {:.0f} s; wrote {}/results.csv, results.md, "
+                               "results.json, rotation.csv{}\n",
+                               cells.size(), rot.size(), wall, out.string(), plots.empty() ? "" : " and plots/*.png");
+    return kOk;
+  } catch (const std::exception& e) {
+    std::cerr << "skyfix bench: error: " << e.what() << "\n";
+    return kRunFailed;
+  }
+}
+
+}  // namespace
+
+std::vector<std::pair<std::string, std::vector<ParamSpec>>> bench_schema() {
+  return {{"bench", Schema<BenchSection>::get().specs()},
+          {"matrix", Schema<MatrixSection>::get().specs()},
+          {"queries", Schema<sim::QueryOptions>::get().specs()},
+          {"map", Schema<BenchMapOptions>::get().specs()},
+          {"tile_matcher", Schema<TileMatcherSection>::get().specs()},
+          {"rotation", Schema<RotationSection>::get().specs()},
+          {"dataset", Schema<DatasetSection>::get().specs()}};
+}
+
+std::function<int()> add_bench_command(CLI::App& app) {
+  auto a = std::make_shared<BenchArgs>();
+  auto* bench = app.add_subcommand("bench", "compare features, matchers and filters on data sets: tables and plots");
+  bench->add_option("config", a->config, "bench TOML file (see `skyfix describe bench`, configs/bench/)")->required();
+  bench->add_option("--set", a->sets, "override a setting: section.key=value (repeatable)");
+  bench->add_option("-j,--jobs", a->jobs, "cells in parallel (default: [bench] jobs)")->check(CLI::Range(1, 256));
+  bench->add_option("-o,--output", a->output, "output folder (default: [bench] output)");
+  bench->add_flag("-q,--quiet", a->quiet, "no progress or summary (warnings and errors still)");
+  bench->add_flag("--json", a->json, "print the results as JSON on stdout (also written as results.json)");
+  bench->add_flag("--no-plots", a->no_plots, "skip the PNG plots");
+  bench->fallthrough();
+  return [bench, a]() { return *bench ? run_bench(*a) : -1; };
+}
+
+}  // namespace skyfix::cli

@@ -1,0 +1,24 @@
+// `skyfix bench CONFIG`: a features x matchers x filters x data sets matrix of map
+// localization, and the rotation study, written as results.csv, results.md, results.json
+// and PNG plots (scripts/plot_bench.py, python3-matplotlib). The config's sections are
+// documented by `skyfix describe bench`; docs/user-guide.md, "Comparing matchers", shows one.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <functional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "skyfix/core/params/params.h"
+
+namespace skyfix::cli {
+
+// Adds the subcommand; the returned function runs it when it was parsed (else returns -1).
+std::function<int()> add_bench_command(CLI::App& app);
+
+// The config's fixed sections and their parameters (a data set's section is `dataset`).
+std::vector<std::pair<std::string, std::vector<ParamSpec>>> bench_schema();
+
+}  // namespace skyfix::cli
