@@ -207,5 +207,33 @@ TEST(TrackFiles, TumTrajectoryIsMetresFromTheFirstPose) {
   EXPECT_NEAR(rows[4][7], std::cos(M_PI / 8), 1e-9);  // heading 45: ENU yaw 45, about up
 }
 
+TEST(TrackFiles, TumQuaternionIsTheHeadingWithNonNegativeW) {
+  testing::TempDir tmp("tum_heading");
+  const double headings[] = {0, 90, 180, 270, 300, 359};
+  testing::NodeRunner r("type = \"tum_sink\"\npath = \"" + (tmp / "h.tum").string() + "\"");
+  for (int k = 0; k < 6; ++k) {
+    msg::PoseEstimate p = pose(k);
+    p.heading_deg = headings[k];
+    r.feed("in", kStart + k * kSec, p);
+  }
+  r.run();
+  std::ifstream f(tmp / "h.tum");
+  int k = 0;
+  for (std::string line; std::getline(f, line);) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream s(line);
+    std::array<double, 8> v{};
+    for (double& x : v) ASSERT_TRUE(s >> x) << line;
+    ASSERT_LT(k, 6);
+    SCOPED_TRACE(headings[k]);
+    EXPECT_GE(v[7], 0);  // w
+    EXPECT_NEAR(v[6] * v[6] + v[7] * v[7], 1, 1e-9);
+    const double yaw = 2 * std::atan2(v[6], v[7]);  // about ENU up
+    EXPECT_NEAR(geo::enu_yaw_rad_to_heading_deg(yaw), headings[k], 1e-6);
+    ++k;
+  }
+  EXPECT_EQ(k, 6);
+}
+
 }  // namespace
 }  // namespace skyfix

@@ -118,7 +118,8 @@ void TrackFileWriter::add(Timestamp t, const msg::PoseEstimate& p) {
         have_origin_ = true;
       }
       const geo::UtmCoord u = geo::to_utm({p.lat_deg, p.lon_deg}, origin_zone_);
-      const double yaw = std::isfinite(p.heading_deg) ? (90 - p.heading_deg) * M_PI / 180 : 0;
+      // ENU yaw in (-pi, pi]: the quaternion's w is never negative (one form per rotation).
+      const double yaw = std::isfinite(p.heading_deg) ? geo::heading_deg_to_enu_yaw_rad(p.heading_deg) : 0;
       out_ << fmt::format("{:.9f} {:.4f} {:.4f} {:.4f} 0 0 {:.9f} {:.9f}\n", t * 1e-9, u.easting_m - origin_e_,
                           u.northing_m - origin_n_, alt - origin_u_, std::sin(yaw / 2), std::cos(yaw / 2));
       break;
