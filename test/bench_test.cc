@@ -119,7 +119,9 @@ TEST(Bench, SmallSyntheticMatrixWritesTablesPlotsAndJson) {
   ASSERT_EQ(rot.size(), 6u);  // 2 features x 3 angles
   for (const auto& row : rot) {
     EXPECT_EQ(row.at("frames"), "4");
-    if (row.at("features") == "sift") EXPECT_GT(std::stod(row.at("matching_rate")), 0.8) << row.at("angle_deg");
+    if (row.at("features") == "sift") {
+      EXPECT_GT(std::stod(row.at("matching_rate")), 0.8) << row.at("angle_deg");
+    }
   }
 
   const std::string md = slurp(d / "out" / "results.md");
