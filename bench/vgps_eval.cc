@@ -38,7 +38,6 @@ std::vector<std::string> split(const std::string& s) {
   return out;
 }
 
-
 }  // namespace
 
 int main(int argc, char** argv) {
