@@ -123,21 +123,25 @@ CellResult run_cell(const BenchDataset& d, const FeatureSet& f, const std::strin
   c.extract_ms = f.extract_ms, c.map_build_s = f.map_build_s;
   std::vector<LocalizeResult> results;
   results.reserve(f.queries.size());
-  const auto t0 = Clock::now();
   if (matcher == "naive") {
     if (filter != "ransac") throw Error("the naive approach has its own RANSAC; its filter is 'ransac'");
     if (!f.naive_db) throw Error("run_cell: the naive approach needs prepare_features(..., naive = true)");
+    const auto t0 = Clock::now();
     for (const auto& q : f.queries) results.push_back(naive_localize(q, *f.naive_db));
+    c.ms_per_frame = f.queries.empty() ? 0 : ms_since(t0) / f.queries.size();
   } else {
     if (matcher != "bf" && matcher != "flann") throw Error("unknown matcher '" + matcher + "' (bf, flann, naive)");
     TileMatcherOptions o = base;
     o.matcher = matcher;
     o.filter = filter;
     o.mode = "global";
-    TileMatcher m(f.db, o);
+    const auto t_setup = Clock::now();
+    TileMatcher m(f.db, o);  // builds the retrieval index
+    c.setup_s = ms_since(t_setup) / 1000;
+    const auto t0 = Clock::now();
     for (const auto& q : f.queries) results.push_back(m.localize_global(q));
+    c.ms_per_frame = f.queries.empty() ? 0 : ms_since(t0) / f.queries.size();
   }
-  c.ms_per_frame = f.queries.empty() ? 0 : ms_since(t0) / f.queries.size();
   double ratio_sum = 0;
   for (const auto& r : results) {
     c.fixes.push_back(r.pose);
@@ -220,14 +224,15 @@ void write_cells_csv(const std::vector<CellResult>& cells, const std::filesystem
   std::ofstream f(file);
   if (!f) throw Error("cannot write " + file.string());
   f << "dataset,features,matcher,filter,frames,localized,rate,false_fixes,rejected,lost,median_m,p90_m,max_m,"
-       "ms_per_frame,extract_ms,map_build_s,inlier_ratio,modelled\n";
+       "ms_per_frame,extract_ms,map_build_s,setup_s,inlier_ratio,modelled\n";
   for (const auto& c : cells) {
     const auto& s = c.score;
     f << '"' << c.dataset << "\"," << c.features << ',' << c.matcher << ',' << c.filter << ',' << s.frames << ','
       << s.localized << ',' << format_number(s.rate()) << ',' << s.false_fixes << ',' << s.rejected << ',' << s.lost
       << ',' << format_number(s.median_error_m) << ',' << format_number(s.p90_error_m) << ','
       << format_number(s.max_error_m) << ',' << format_number(c.ms_per_frame) << ',' << format_number(c.extract_ms)
-      << ',' << format_number(c.map_build_s) << ',' << format_number(c.inlier_ratio) << ',' << c.modelled << '\n';
+      << ',' << format_number(c.map_build_s) << ',' << format_number(c.setup_s) << ',' << format_number(c.inlier_ratio)
+      << ',' << c.modelled << '\n';
   }
   if (!f) throw Error("cannot write " + file.string());
 }
@@ -295,7 +300,8 @@ std::string bench_json(const std::vector<CellResult>& cells, const std::vector<R
       << ", \"rejected\": " << s.rejected << ", \"lost\": " << s.lost << ", \"median_m\": " << jnum(s.median_error_m)
       << ", \"p90_m\": " << jnum(s.p90_error_m) << ", \"max_m\": " << jnum(s.max_error_m)
       << ", \"ms_per_frame\": " << jnum(c.ms_per_frame) << ", \"extract_ms\": " << jnum(c.extract_ms)
-      << ", \"map_build_s\": " << jnum(c.map_build_s) << ", \"inlier_ratio\": " << jnum(c.inlier_ratio) << "}";
+      << ", \"map_build_s\": " << jnum(c.map_build_s) << ", \"setup_s\": " << jnum(c.setup_s)
+      << ", \"inlier_ratio\": " << jnum(c.inlier_ratio) << "}";
   }
   j << "\n  ],\n  \"rotation\": [";
   for (std::size_t i = 0; i < rotation.size(); ++i) {

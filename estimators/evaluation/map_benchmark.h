@@ -10,7 +10,8 @@
 // Definitions:
 //   localized, false fix, median/p90 error: estimators/localization/evaluation.h (a fix within
 //     radius_m of the truth; the naip-nd README's protocol)
-//   ms_per_frame  localization only (the query's features are extracted once, `extract_ms`)
+//   ms_per_frame  localization only: not the query's features (extracted once, `extract_ms`),
+//                 the map's (`map_build_s`) or the matcher's setup (`setup_s`)
 //   inlier_ratio  mean over frames that reached a model of inliers / tentative matches on
 //                 the tile the pose came from
 //
@@ -75,6 +76,7 @@ struct CellResult {
   std::string dataset, features, matcher, filter;
   LocalizationScore score;
   double ms_per_frame = 0, extract_ms = 0, map_build_s = 0;
+  double setup_s = 0;  // the matcher's own setup (tile_matcher's retrieval index), not in ms_per_frame
   double inlier_ratio = NAN;
   int modelled = 0;  // frames that reached a model (the inlier ratio's denominator)
   std::vector<msg::PoseEstimate> fixes;  // per query frame
