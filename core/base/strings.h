@@ -21,5 +21,8 @@ std::string did_you_mean(std::string_view name, const std::vector<std::string>& 
 std::string join(const std::vector<std::string>& parts, std::string_view separator);
 std::vector<std::string> split(std::string_view s, char separator);
 std::string trim(std::string_view s);
+// The inside of a JSON string literal: quotes and backslashes escaped, control characters
+// as \u00XX.
+std::string json_escape(std::string_view s);
 
 }  // namespace skyfix

@@ -27,4 +27,10 @@ TEST(Strings, SplitKeepsEmptyFieldsAndTrimTrims) {
   EXPECT_EQ(trim("  x y \t"), "x y");
 }
 
+TEST(Strings, JsonEscapeQuotesBackslashesAndControlCharacters) {
+  EXPECT_EQ(json_escape("plain"), "plain");
+  EXPECT_EQ(json_escape("a\"b\\c"), "a\\\"b\\\\c");
+  EXPECT_EQ(json_escape(std::string("x\ny\t") + char(1)), "x\\u000ay\\u0009\\u0001");
+}
+
 }  // namespace skyfix

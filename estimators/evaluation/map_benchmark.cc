@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "skyfix/core/base/diagnostics.h"
+#include "skyfix/core/base/strings.h"
 #include "skyfix/core/msg/message.h"
 #include "skyfix/estimators/localization/naive_baseline.h"
 #include "skyfix/estimators/matching/matcher.h"
@@ -278,14 +279,7 @@ std::string cells_markdown(const std::vector<CellResult>& cells, const std::vect
 
 namespace {
 std::string jnum(double v) { return std::isfinite(v) ? format_number(v) : "null"; }
-std::string jstr(const std::string& v) {
-  std::string o = "\"";
-  for (char ch : v) {
-    if (ch == '"' || ch == '\\') o += '\\';
-    if (static_cast<unsigned char>(ch) >= 0x20) o += ch;
-  }
-  return o + '"';
-}
+std::string jstr(const std::string& v) { return "\"" + json_escape(v) + "\""; }
 }  // namespace
 
 std::string bench_json(const std::vector<CellResult>& cells, const std::vector<RotationResult>& rotation) {

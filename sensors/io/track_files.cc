@@ -6,6 +6,7 @@
 #include <ctime>
 
 #include "skyfix/core/base/diagnostics.h"
+#include "skyfix/core/base/strings.h"
 #include "skyfix/core/geo/geodesy.h"
 
 namespace skyfix {
@@ -21,19 +22,6 @@ std::string xml_escape(const std::string& s) {
       case '"': o += "&quot;"; break;
       default: o += c;
     }
-  }
-  return o;
-}
-
-std::string json_escape(const std::string& s) {
-  std::string o;
-  for (char c : s) {
-    if (c == '"' || c == '\\') o += '\\';
-    if (static_cast<unsigned char>(c) < 0x20) {
-      o += fmt::format("\\u{:04x}", int(c));
-      continue;
-    }
-    o += c;
   }
   return o;
 }
