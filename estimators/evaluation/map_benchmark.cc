@@ -22,11 +22,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
-cv::Point2d apply(const cv::Matx33d& H, const cv::Point2d& p) {
-  const cv::Vec3d v = H * cv::Vec3d(p.x, p.y, 1);
-  return {v[0] / v[2], v[1] / v[2]};
-}
-
 // source raster pixel -> map raster pixel near `at`, as an affine fitted through lat/lon at
 // three points (exact for rasters in one projected CRS, and to well under a pixel otherwise).
 cv::Matx33d source_to_map(const GeoRaster& source, const GeoRaster& map, const Eigen::Vector2d& at) {
@@ -171,16 +166,16 @@ std::vector<RotationResult> rotation_study(const std::string& dataset, const Geo
   // The places (the same at every angle: the centre is drawn first from the same seed).
   const auto places = sim::make_queries(source, qo);
   const int size = qo.size_px;
-  const cv::Point2d fc(0.5 * size - 0.5, 0.5 * size - 0.5);
+  const Eigen::Vector2d fc = frame_centre(cv::Size(size, size));
   std::vector<msg::Features> db_features;
   std::vector<cv::Matx33d> map_to_db;  // map px -> database frame px
   std::vector<cv::Matx33d> src_to_map;
   for (const auto& p : places) {
     const cv::Matx33d s2m = source_to_map(source, map, p.truth_px);
-    const cv::Point2d c = apply(s2m, {p.truth_px.x(), p.truth_px.y()});
+    const Eigen::Vector2d c = apply_homography(s2m, p.truth_px);
     const double scale = p.scale * std::sqrt(std::abs(s2m(0, 0) * s2m(1, 1) - s2m(0, 1) * s2m(1, 0)));
     // database frame px -> map px: north-up, the query's scale, centred on the place.
-    const cv::Matx33d M(scale, 0, c.x - scale * fc.x, 0, scale, c.y - scale * fc.y, 0, 0, 1);
+    const cv::Matx33d M(scale, 0, c.x() - scale * fc.x(), 0, scale, c.y() - scale * fc.y(), 0, 0, 1);
     cv::Mat img;
     cv::warpPerspective(map.image(), img, M, cv::Size(size, size), cv::INTER_LINEAR | cv::WARP_INVERSE_MAP,
                         cv::BORDER_CONSTANT);
@@ -203,14 +198,14 @@ std::vector<RotationResult> rotation_study(const std::string& dataset, const Geo
       const auto [from, to] = matched_points(f, db_features[i], matches);
       r.tentative += static_cast<int>(matches.size());
       for (std::size_t k = 0; k < from.size(); ++k) {
-        const cv::Point2d t = apply(truth, from[k]);
-        if (std::hypot(t.x - to[k].x, t.y - to[k].y) <= o.threshold_px) ++r.correct;
+        const Eigen::Vector2d t = apply_homography(truth, {from[k].x, from[k].y});
+        if ((t - Eigen::Vector2d(to[k].x, to[k].y)).norm() <= o.threshold_px) ++r.correct;
       }
       if (from.size() < 4) continue;
       const cv::Mat H = cv::findHomography(from, to, cv::RANSAC, o.threshold_px);
       if (H.empty()) continue;
-      const cv::Point2d got = apply(cv::Matx33d(H), fc), want = apply(truth, fc);
-      if (std::hypot(got.x - want.x, got.y - want.y) <= o.threshold_px) ++r.frames_matched;
+      if ((apply_homography(cv::Matx33d(H), fc) - apply_homography(truth, fc)).norm() <= o.threshold_px)
+        ++r.frames_matched;
     }
     out.push_back(r);
   }
