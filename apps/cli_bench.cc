@@ -106,9 +106,11 @@ struct TileMatcherSection : TileMatcherOptions {
 };
 
 const std::vector<std::string> kSections{"bench", "matrix", "queries", "map", "tile_matcher", "rotation"};
+bool is_bench_section(const std::string& name) {
+  return std::find(kSections.begin(), kSections.end(), name) != kSections.end();
+}
 
 struct BenchConfig {
-  fs::path file;
   BenchSection bench;
   MatrixSection matrix;
   sim::QueryOptions queries;
@@ -122,12 +124,10 @@ struct BenchConfig {
 // Sections: the fixed ones, and one per data set (any other name).
 BenchConfig load_bench(const fs::path& file, const std::vector<std::string>& sets, Diagnostics& d) {
   BenchConfig c;
-  c.file = file;
   std::vector<std::string> allowed = kSections;
   try {
     for (auto&& [k, v] : toml::parse_file(file.string()))
-      if (std::find(allowed.begin(), allowed.end(), std::string(k.str())) == allowed.end())
-        allowed.emplace_back(k.str());
+      if (!is_bench_section(std::string(k.str()))) allowed.emplace_back(k.str());
   } catch (const toml::parse_error&) {
     // load_sections reports it with its location
   } catch (const std::exception& e) {
@@ -159,14 +159,14 @@ BenchConfig load_bench(const fs::path& file, const std::vector<std::string>& set
   for (const auto& r : c.rotation.datasets)
     if (std::find(used.begin(), used.end(), r) == used.end()) used.push_back(r);
   for (const auto& name : used) {
-    if (std::find(kSections.begin(), kSections.end(), name) != kSections.end()) {
+    if (is_bench_section(name)) {
       d.error(matrix_at, "data set name '" + name + "' is a section of the bench itself; pick another name");
       continue;
     }
     if (!all.count(name)) {
       std::vector<std::string> present;
       for (const auto& [k, v] : all)
-        if (std::find(kSections.begin(), kSections.end(), k) == kSections.end()) present.push_back(k);
+        if (!is_bench_section(k)) present.push_back(k);
       d.error(matrix_at, "data set '" + name + "' has no [" + name + "] section" + did_you_mean(name, present));
       continue;
     }
@@ -176,8 +176,7 @@ BenchConfig load_bench(const fs::path& file, const std::vector<std::string>& set
   }
   // Sections not named in the lists are data sets too, defined for --set: checked, not run.
   for (const auto& [k, v] : all)
-    if (std::find(kSections.begin(), kSections.end(), k) == kSections.end() &&
-        std::find(used.begin(), used.end(), k) == used.end()) {
+    if (!is_bench_section(k) && std::find(used.begin(), used.end(), k) == used.end()) {
       DatasetSection ds;
       bind_section(all, c.where, k, ds, d);
     }
