@@ -125,7 +125,10 @@ std::string bench_json(const std::vector<CellResult>& cells, const std::vector<R
 template <class O>
 void RotationOptions::declare_fields(Schema<O>& s) {
   using T = RotationOptions;
-  s.template param<std::vector<double>>("angles_deg", &T::angles_deg).unit("deg").doc("rotation angles of the query frames");
+  s.template param<std::vector<double>>("angles_deg", &T::angles_deg)
+      .range(-360, 360)
+      .unit("deg")
+      .doc("rotation angles of the query frames");
   s.template param<int>("count", &T::count).range(1, 10000).doc("places (frame pairs) per angle");
   s.template param<int>("n_features", &T::n_features).range(10, 100000).doc("features per frame");
   s.template param<double>("ratio", &T::ratio).range(0.1, 1).doc("Lowe's ratio test of the matching");
