@@ -28,8 +28,11 @@ configure: deps
 build: configure
 	cmake --build $(BUILD) -j $(JOBS)
 
+# Tests labelled `realtime` pace themselves on the wall clock: they run after the others,
+# one at a time, so that no other test takes their cores.
 test: build
-	cd $(BUILD) && ctest --output-on-failure -j $(JOBS) --timeout 600
+	cd $(BUILD) && ctest --output-on-failure -j $(JOBS) --timeout 600 -LE realtime
+	cd $(BUILD) && ctest --output-on-failure --timeout 900 -L realtime
 
 test-asan: deps
 	@if [ ! -f $(ASAN_BUILD)/build.ninja ]; then \

@@ -225,6 +225,9 @@ int cmd_locate(Session& s, const LocateArgs& a, const char* argv0) {
     return kInvalid;
   }
   std::vector<std::string> sets{"camera.path=" + a.images, "map.path=" + a.map, "fixes.path=" + a.out};
+  // The default pipeline brings frames to the map's scale (ground_scale "scale"); a pipeline of
+  // one's own may have no such node.
+  if (a.config.empty()) sets.push_back("scale.map=" + a.map);
   if (!a.draw.empty()) sets.push_back("map.draw_dir=" + a.draw);
   sets.insert(sets.end(), a.sets.begin(), a.sets.end());
   const int rc = cmd_run(s, {config}, sets, a.stats, "");

@@ -1,8 +1,8 @@
 # skyfix::estimators — the algorithms as plain libraries, no plugin glue.
 skyfix_add_module(estimators
-  SOURCES features/extractor.cc matching/matcher.cc geometry/robust_fit.cc fgm/fgm.cc
+  SOURCES features/extractor.cc matching/matcher.cc geometry/robust_fit.cc geometry/a_contrario.cc fgm/fgm.cc
     localization/map_database.cc localization/map_store.cc localization/tile_matcher.cc localization/draw.cc
-    localization/naive_baseline.cc localization/evaluation.cc
+    localization/naive_baseline.cc localization/evaluation.cc localization/ground_scale.cc
     odometry/klt_tracker.cc odometry/homography_odometry.cc fusion/fusion_filter.cc evaluation/trajectory.cc
     evaluation/map_benchmark.cc
   PUBLIC_LIBS skyfix::core skyfix::sensors opencv_features2d opencv_calib3d opencv_flann opencv_video
@@ -10,7 +10,8 @@ skyfix_add_module(estimators
 
 if(SKYFIX_BUILD_TESTS)
   skyfix_add_test(estimators_test
-    SOURCES fgm/fgm_test.cc features/extractor_test.cc localization/localization_test.cc
+    SOURCES fgm/fgm_test.cc features/extractor_test.cc localization/localization_test.cc geometry/a_contrario_test.cc
+      localization/ground_scale_test.cc
       odometry/odometry_test.cc fusion/fusion_test.cc evaluation/trajectory_test.cc evaluation/map_benchmark_test.cc
     LIBS skyfix::estimators
     LABELS unit

@@ -3,7 +3,9 @@
 
 #include <array>
 #include <cmath>
+#include <algorithm>
 #include <cstdio>
+#include <map>
 
 #include "skyfix/core/geo/geodesy.h"
 #include "skyfix/sensors/io/csv.h"
@@ -21,8 +23,26 @@ int sh(const std::string& cmd, std::string& output) {
 }
 
 // Query 0 is a real UAV photo of another season over the map; query 1 lies elsewhere. Ground
-// truth: queries/queries.txt (lon lat).
-TEST(VgpsData, AeroVlocQueryZeroWithinFiveMetresAndTheOutsideQueryRejected) {
+// truth: queries/queries.txt (lon lat). A fix must never be false: query 1 is rejected, and
+// query 0, when it is reported, is within 5 m. (Its evidence, about 1e-1 expected false fixes,
+// is short of the a contrario bound of 1e-3 in the shipped configs: docs/results.md.)
+void expect_aero_vloc_never_false(const CsvTable& f, const CsvTable& truth) {
+  ASSERT_EQ(f.rows(), 2u);
+  EXPECT_EQ(f.cell(0, f.column("image")), "0.jpg");
+  if (f.cell(0, f.column("status")) == "ok") {
+    const geo::LatLon t{std::stod(truth.cell(0, truth.column("lat"))), std::stod(truth.cell(0, truth.column("lon")))};
+    const geo::UtmCoord a = geo::to_utm(t), b = geo::to_utm({std::stod(f.cell(0, f.column("lat"))),
+                                                              std::stod(f.cell(0, f.column("lon")))}, a.zone);
+    const double err = std::hypot(a.easting_m - b.easting_m, a.northing_m - b.northing_m);
+    std::printf("aero-vloc query 0: %.2f m from its ground truth, %s inliers\n", err, f.cell(0, f.column("inliers")).c_str());
+    EXPECT_LT(err, 5.0);
+  } else {
+    std::printf("aero-vloc query 0: %s (%s)\n", f.cell(0, f.column("status")).c_str(), f.cell(0, f.column("reason")).c_str());
+  }
+  EXPECT_NE(f.cell(1, f.column("status")), "ok") << "query 1 is outside the map";
+}
+
+TEST(VgpsData, AeroVlocHandTunedConfigGivesNoFalseFixAndRejectsTheOutsideQuery) {
   SKYFIX_REQUIRE_DATA(dir, "aero-vloc");
   testing::TempDir tmp("vgps_aero");
   std::string out;
@@ -32,18 +52,58 @@ TEST(VgpsData, AeroVlocQueryZeroWithinFiveMetresAndTheOutsideQueryRejected) {
                         " --set fixes.path=" + (tmp / "fixes.csv").string(),
                     out);
   ASSERT_EQ(rc, 0) << out;
+  expect_aero_vloc_never_false(CsvTable::read(tmp / "fixes.csv"), CsvTable::read(dir / "queries" / "queries.txt", ' '));
+}
+
+// `skyfix locate` with nothing but the three paths: no EXIF, so the scale is searched.
+TEST(VgpsData, AeroVlocLocateDefaultsGiveNoFalseFixAndRejectTheOutsideQuery) {
+  SKYFIX_REQUIRE_DATA(dir, "aero-vloc");
+  testing::TempDir tmp("vgps_aero_locate");
+  std::string out;
+  const int rc = sh(std::string(SKYFIX_BIN_DIR) + "/skyfix locate --map " + (dir / "map" / "map_metadata.txt").string() +
+                        " --images " + (dir / "queries").string() + " --out " + (tmp / "fixes.csv").string(),
+                    out);
+  ASSERT_EQ(rc, 0) << out;
+  expect_aero_vloc_never_false(CsvTable::read(tmp / "fixes.csv"), CsvTable::read(dir / "queries" / "queries.txt", ' '));
+}
+
+// brighton-beach: 18 DJI photos at 40 m against ODM's 0.3 m orthophoto of them, with nothing
+// but the three paths: frames come to the map's scale from EXIF focal length and XMP height.
+// The first flight line (DJI_0018-0023) lies mostly off the orthophoto (13-27 % of each
+// footprint on it); the twelve frames of the other two lines are localized, and none wrongly.
+// (Before scale-aware matching: 1 of 18.)
+TEST(VgpsData, BrightonBeachLocateDefaultsLocalizeTheTwoLinesOverTheMap) {
+  SKYFIX_REQUIRE_DATA(dir, "brighton-beach");
+  testing::TempDir tmp("vgps_brighton_locate");
+  std::string out;
+  const int rc = sh(std::string(SKYFIX_BIN_DIR) + "/skyfix locate --map " +
+                        (dir / "odm_testerarm" / "odm_orthophoto.tif").string() + " --images " +
+                        (dir / "images").string() + " --out " + (tmp / "fixes.csv").string(),
+                    out);
+  ASSERT_EQ(rc, 0) << out;
   const CsvTable f = CsvTable::read(tmp / "fixes.csv");
-  const CsvTable truth = CsvTable::read(dir / "queries" / "queries.txt", ' ');
-  ASSERT_EQ(f.rows(), 2u);
-  EXPECT_EQ(f.cell(0, f.column("image")), "0.jpg");
-  ASSERT_EQ(f.cell(0, f.column("status")), "ok") << f.cell(0, f.column("reason"));
-  const geo::LatLon t{std::stod(truth.cell(0, truth.column("lat"))), std::stod(truth.cell(0, truth.column("lon")))};
-  const geo::UtmCoord a = geo::to_utm(t), b = geo::to_utm({std::stod(f.cell(0, f.column("lat"))),
-                                                            std::stod(f.cell(0, f.column("lon")))}, a.zone);
-  const double err = std::hypot(a.easting_m - b.easting_m, a.northing_m - b.northing_m);
-  std::printf("aero-vloc query 0: %.2f m from its ground truth, %s inliers\n", err, f.cell(0, f.column("inliers")).c_str());
-  EXPECT_LT(err, 5.0);
-  EXPECT_NE(f.cell(1, f.column("status")), "ok") << "query 1 is outside the map";
+  const CsvTable exif = CsvTable::read(dir / "exif_xmp.csv");
+  ASSERT_EQ(f.rows(), 18u);
+  std::map<std::string, geo::LatLon> truth;
+  for (std::size_t r = 0; r < exif.rows(); ++r)
+    truth[exif.cell(r, exif.require_column("FileName"))] = {*exif.number(r, exif.require_column("GPSLatitude")),
+                                                            *exif.number(r, exif.require_column("GPSLongitude"))};
+  int within = 0, wrong = 0;
+  std::vector<double> errors;
+  for (std::size_t r = 0; r < f.rows(); ++r) {
+    if (f.cell(r, f.column("status")) != "ok") continue;
+    const geo::LatLon t = truth.at(f.cell(r, f.column("image")));
+    const geo::UtmCoord a = geo::to_utm(t), b = geo::to_utm({std::stod(f.cell(r, f.column("lat"))),
+                                                              std::stod(f.cell(r, f.column("lon")))}, a.zone);
+    const double err = std::hypot(a.easting_m - b.easting_m, a.northing_m - b.northing_m);
+    errors.push_back(err);
+    (err < 5 ? within : wrong)++;
+  }
+  std::sort(errors.begin(), errors.end());
+  std::printf("brighton-beach: %d of 18 within 5 m of EXIF GPS, %d farther; median %.2f m\n", within, wrong,
+              errors.empty() ? NAN : errors[errors.size() / 2]);
+  EXPECT_GE(within, 12) << "the second and third lines";
+  EXPECT_EQ(wrong, 0);
 }
 
 }  // namespace

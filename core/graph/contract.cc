@@ -12,6 +12,11 @@ const char* to_string(InputPolicy p) {
   return "?";
 }
 
+ContractBuilder& ContractBuilder::lossless() {
+  if (!c_.inputs.empty()) c_.inputs.back().lossless = true;
+  return *this;
+}
+
 std::string PortSpec::type_str() const {
   if (type) return type->name;
   if (!same_as.empty()) return "same as input '" + same_as + "'";

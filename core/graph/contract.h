@@ -11,6 +11,11 @@
 //                the samples either side (the port's type must be interpolable). The engine
 //                waits for the sample after the trigger, or for the stream to end.
 // latest and interpolate slots may be empty (no sample yet): check InputSet::has().
+//
+// Lossless inputs (`.lossless()` after declaring the input): the realtime executor never drops
+// from this queue when it is full; it may grow past queue_size (its high-water mark is in
+// --stats). For relative measurements (odometry displacements, frame-to-frame matches), where
+// a lost packet is a lost piece of the trajectory, not a late sample.
 #pragma once
 
 #include <string>
@@ -33,6 +38,7 @@ struct PortSpec {
   InputPolicy policy = InputPolicy::kAny;
   bool optional = false;              // inputs only: may be left unconnected
   std::string doc;
+  bool lossless = false;              // inputs only: never dropped by the realtime executor (see above)
 
   std::string type_str() const;       // "Image", "any", "same as input 'in'"
 };
@@ -81,6 +87,8 @@ class ContractBuilder {
     c_.outputs.push_back({std::move(name), nullptr, "", std::move(param), InputPolicy::kAny, false, std::move(doc)});
     return *this;
   }
+  // Marks the input declared last as lossless (see above).
+  ContractBuilder& lossless();
 
  private:
   ContractBuilder& add_input(std::string name, const MessageType* t, InputPolicy p, std::string doc, bool opt) {

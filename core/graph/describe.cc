@@ -38,8 +38,8 @@ std::string describe_text(const NodeContract& c, const std::string& library) {
   o += fmt::format("\nLibrary: {}\n\nInputs:\n", library);
   if (c.inputs.empty()) o += "  (none: a source)\n";
   for (const auto& p : c.inputs)
-    o += fmt::format("  {:<20} {:<14} {:<12}{} {}\n", p.name, p.type_str(), to_string(p.policy),
-                     p.optional ? " optional" : "", p.doc);
+    o += fmt::format("  {:<20} {:<14} {:<12}{}{} {}\n", p.name, p.type_str(), to_string(p.policy),
+                     p.optional ? " optional" : "", p.lossless ? " lossless" : "", p.doc);
   o += "\nOutputs:\n";
   if (c.outputs.empty()) o += "  (none: a sink)\n";
   for (const auto& p : c.outputs) o += fmt::format("  {:<20} {:<14} {}\n", p.name, p.type_str(), p.doc);
@@ -63,8 +63,8 @@ std::string describe_markdown(const NodeContract& c, const std::string& library)
   if (!c.inputs.empty()) {
     o += "| input | type | policy | description |\n|---|---|---|---|\n";
     for (const auto& p : c.inputs)
-      o += fmt::format("| `{}` | {} | {}{} | {} |\n", p.name, p.type_str(), to_string(p.policy),
-                       p.optional ? ", optional" : "", md_escape(p.doc));
+      o += fmt::format("| `{}` | {} | {}{}{} | {} |\n", p.name, p.type_str(), to_string(p.policy),
+                       p.optional ? ", optional" : "", p.lossless ? ", lossless" : "", md_escape(p.doc));
     o += "\n";
   }
   if (!c.outputs.empty()) {

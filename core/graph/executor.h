@@ -39,6 +39,7 @@ struct NodeRunStats {
   // Trigger times at which an interpolate input had no sample on one side (before the
   // signal started, or after it ended): not a loss, the slot was just empty.
   std::map<std::string, std::uint64_t> unmatched;
+  std::map<std::string, std::size_t> queue_high_water;  // input port -> the most packets queued at once
   double p50_us = 0, p90_us = 0, p99_us = 0, max_us = 0, total_ms = 0;  // with measure_latency
 };
 

@@ -11,6 +11,7 @@ InputState::InputState(const NodeContract& contract, const std::vector<bool>& co
   for (std::size_t i = 0; i < ports_.size(); ++i) {
     ports_[i].policy = contract.inputs[i].policy;
     ports_[i].connected = connected[i];
+    ports_[i].lossless = contract.inputs[i].lossless;
     // An unconnected port has ended before it began.
     if (!connected[i]) ports_[i].bound = kTimestampDone;
     if (connected[i] && is_trigger(ports_[i].policy)) {
@@ -25,6 +26,7 @@ void InputState::push(std::size_t port, Packet p) {
   const Timestamp t = p.timestamp();
   q.queue.push_back(std::move(p));
   ++q.counters.received;
+  q.counters.high_water = std::max(q.counters.high_water, q.queue.size());
   if (t >= q.bound) q.bound = t == kTimestampDone ? t : t + 1;
 }
 
@@ -40,6 +42,58 @@ void InputState::drop_oldest(std::size_t port) {
   if (q.queue.empty()) return;
   q.queue.pop_front();
   ++q.counters.dropped_queue_full;
+}
+
+std::size_t InputState::make_room(std::size_t port, std::size_t capacity) {
+  auto& q = ports_[port];
+  if (q.lossless || q.queue.size() < capacity) return 0;
+  if (q.policy == InputPolicy::kLatest || q.policy == InputPolicy::kInterpolate) return prune_samples(q, capacity);
+  std::size_t lost = 0;
+  while (q.queue.size() >= capacity && !q.queue.empty()) {
+    drop_oldest(port);
+    ++lost;
+  }
+  return lost;
+}
+
+std::size_t InputState::prune_samples(Port& p, std::size_t capacity) {
+  // The times a trigger can still ask for: every queued trigger packet, and from `future` on.
+  std::vector<Timestamp> asks;
+  Timestamp future = kTimestampDone;
+  for (std::size_t i : triggers_) {
+    for (const auto& k : ports_[i].queue) asks.push_back(k.timestamp());
+    future = std::min(future, ports_[i].bound);
+  }
+  asks.push_back(future);
+  std::sort(asks.begin(), asks.end());
+  auto& q = p.queue;
+  std::vector<char> keep(q.size(), 0);
+  std::size_t j = 0;  // first sample after the ask
+  for (Timestamp t : asks) {
+    while (j < q.size() && q[j].timestamp() <= t) ++j;
+    if (j > 0) keep[j - 1] = 1;                                             // the newest at or before t
+    if (j < q.size() && p.policy == InputPolicy::kInterpolate) keep[j] = 1;  // the one after
+  }
+  for (std::size_t k = 0; k < q.size(); ++k)
+    if (q[k].timestamp() > future) keep[k] = 1;
+  std::deque<Packet> kept;
+  for (std::size_t k = 0; k < q.size(); ++k)
+    if (keep[k]) kept.push_back(std::move(q[k]));
+  q.swap(kept);
+  if (q.size() < capacity) return 0;
+  // Still full: thin the future, oldest first, sparing the samples around pending triggers.
+  for (std::size_t k = 0; k < q.size(); ++k) {
+    const Timestamp t = q[k].timestamp();
+    if (t <= future) continue;
+    bool near_ask = false;
+    for (Timestamp a : asks)
+      if (a != future && ((k > 0 && q[k - 1].timestamp() <= a && t > a) || t == a)) near_ask = true;
+    if (near_ask || k + 1 == q.size()) continue;
+    q.erase(q.begin() + static_cast<std::ptrdiff_t>(k));
+    ++p.counters.dropped_queue_full;
+    return 1;
+  }
+  return 0;
 }
 
 Timestamp InputState::output_bound() const {

@@ -29,6 +29,7 @@ struct PortCounters {
   std::uint64_t dropped_queue_full = 0;   // realtime drop_oldest
   std::uint64_t dropped_sync_incomplete = 0;  // sync timestamp missing on another port
   std::uint64_t interpolate_missing = 0;  // no sample on one side of the trigger
+  std::size_t high_water = 0;             // the most packets this queue ever held
 };
 
 class InputState {
@@ -52,6 +53,15 @@ class InputState {
   std::size_t queued(std::size_t port) const { return ports_[port].queue.size(); }
   // Removes the oldest packet of `port` (drop_oldest policy); counts it.
   void drop_oldest(std::size_t port);
+  // Makes room on `port` for one more packet under a bound of `capacity` (the realtime
+  // executor's drop_oldest policy), and returns how many packets were lost:
+  //   - a lossless port keeps everything (it may grow past capacity);
+  //   - a sampled port (latest, interpolate) first discards the samples no trigger can still
+  //     use: only the samples either side of each pending trigger time, and those from the
+  //     trigger ports' bound on, are needed. If it is still full, the oldest sample after the
+  //     bound that no pending trigger needs is dropped; pending triggers keep their exact values;
+  //   - any other port drops its oldest packet.
+  std::size_t make_room(std::size_t port, std::size_t capacity);
   const PortCounters& counters(std::size_t port) const { return ports_[port].counters; }
   std::size_t size() const { return ports_.size(); }
 
@@ -61,10 +71,12 @@ class InputState {
     Timestamp bound = kTimestampMin;
     InputPolicy policy = InputPolicy::kAny;
     bool connected = false;
+    bool lossless = false;
     PortCounters counters;
   };
   Packet sample_latest(Port& p, Timestamp t);
   Packet sample_interpolated(Port& p, Timestamp t);
+  std::size_t prune_samples(Port& p, std::size_t capacity);
 
   std::vector<Port> ports_;
   std::vector<std::size_t> triggers_;  // connected any/sync ports

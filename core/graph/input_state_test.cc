@@ -124,3 +124,55 @@ TEST(InputState, UnconnectedPortsNeverBlock) {
 }
 
 }  // namespace skyfix
+
+namespace skyfix {
+
+TEST(InputState, MakeRoomNeverDropsALosslessPort) {
+  NodeContract c = contract({InputPolicy::kAny});
+  c.inputs[0].lossless = true;
+  InputState st(c, {true});
+  for (int k = 0; k < 10; ++k) {
+    EXPECT_EQ(st.make_room(0, 4), 0u);
+    st.push(0, s(k, k));
+  }
+  EXPECT_EQ(st.queued(0), 10u);
+  EXPECT_EQ(st.counters(0).dropped_queue_full, 0u);
+  EXPECT_EQ(st.counters(0).high_water, 10u);
+}
+
+TEST(InputState, MakeRoomDropsTheOldestTrigger) {
+  InputState st(contract({InputPolicy::kAny}), {true});
+  for (int k = 0; k < 6; ++k) {
+    st.make_room(0, 4);
+    st.push(0, s(k, k));
+  }
+  EXPECT_EQ(st.queued(0), 4u);
+  EXPECT_EQ(st.counters(0).dropped_queue_full, 2u);
+}
+
+// A slow consumer with two frames waiting and a fast signal behind them: making room keeps the
+// samples either side of each waiting frame, so both still interpolate exactly.
+TEST(InputState, MakeRoomOnAnInterpolatedPortKeepsWhatPendingTriggersNeed) {
+  InputState st(contract({InputPolicy::kAny, InputPolicy::kInterpolate}), {true, true});
+  st.push(0, s(105, 0));
+  st.push(0, s(205, 0));
+  st.raise_bound(0, 300);  // the next frame comes at 300 or later
+  for (int k = 0; k <= 40; ++k) {
+    st.make_room(1, 8);
+    st.push(1, s(10 * k, k));  // value = t / 10
+  }
+  EXPECT_LE(st.queued(1), 10u) << "bounded";
+  std::vector<Packet> slots;
+  Timestamp t;
+  std::size_t trig;
+  ASSERT_EQ(st.next(slots, t, trig), InputState::Status::kReady);
+  EXPECT_EQ(t, 105);
+  ASSERT_TRUE(slots[1]);
+  EXPECT_DOUBLE_EQ(val(slots[1]), 10.5);
+  ASSERT_EQ(st.next(slots, t, trig), InputState::Status::kReady);
+  EXPECT_EQ(t, 205);
+  ASSERT_TRUE(slots[1]);
+  EXPECT_DOUBLE_EQ(val(slots[1]), 20.5);
+}
+
+}  // namespace skyfix

@@ -2,7 +2,11 @@
 //
 // Lifecycle, in this order, each call made by the executor:
 //   construction (configure)  from the validated options struct and a NodeContext;
-//   open()                    once, before any packet; acquire files and devices here;
+//   open()                    once, before any packet and before any source starts (every
+//                             node of the graph is opened first); acquire files and devices,
+//                             and do expensive set-up (map indexes, databases, models) here,
+//                             not on the first packet, where a realtime run would queue and
+//                             drop live data behind it;
 //   produce() | process()     sources: produce() until it returns false; others: process()
 //                             once per ready input set, in timestamp order;
 //   close()                   once, after the last input (end of data, or a stop request);

@@ -7,7 +7,9 @@
 //
 // Sources produce their next batch ahead of time, so their bound is known while they sleep
 // until the batch is due (wall clock x speed). Drop policies, when a queue is at queue_size:
-//   drop_oldest  the oldest packet of that queue is discarded and counted;
+//   drop_oldest  the oldest packet of that queue is discarded and counted; sampled inputs
+//                (latest, interpolate) first shed the samples no trigger can use, and
+//                lossless inputs never drop (InputState::make_room);
 //   block        sources wait while any busy node has a full queue (nodes never block, so
 //                the pool cannot deadlock; a queue whose node waits on another input may
 //                grow past queue_size rather than stall the graph).
@@ -55,13 +57,9 @@ RunStats run_realtime(Runtime& rt, const ExecutorOptions& opt) {
   };
   auto push = [&](int c, int port, const Packet& p) {
     auto& in = nodes[c].inputs;
-    if (!block)
-      while (in.queued(port) >= capacity) {
-        in.drop_oldest(port);
-        if (in.counters(port).dropped_queue_full == 1)
-          SKYFIX_LOG_WARN("node '{}': input '{}' is full ({} packets): dropping the oldest (counted in --stats)",
-                          nodes[c].info->spec.name, nodes[c].info->contract().inputs[port].name, capacity);
-      }
+    if (!block && in.make_room(port, capacity) > 0 && in.counters(port).dropped_queue_full == 1)
+      SKYFIX_LOG_WARN("node '{}': input '{}' is full ({} packets): dropping the oldest (counted in --stats)",
+                      nodes[c].info->spec.name, nodes[c].info->contract().inputs[port].name, capacity);
     in.push(port, p);
     mark(c);
   };

@@ -150,6 +150,7 @@ RunStats Runtime::finish(double wall_s, bool stopped) {
       if (c.dropped_sync_incomplete)
         ns.drops["sync set incomplete on '" + inputs[i].name + "'"] += c.dropped_sync_incomplete;
       if (c.interpolate_missing) ns.unmatched["'" + inputs[i].name + "'"] += c.interpolate_missing;
+      ns.queue_high_water[inputs[i].name] = c.high_water;
     }
     n.latency.fill(ns);
     s.nodes.push_back(std::move(ns));

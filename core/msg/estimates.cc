@@ -20,7 +20,9 @@ void MessageTraits<msg::PoseEstimate>::csv_row(const msg::PoseEstimate& m, std::
   const double nan = std::nan("");
   push_cells(c, {ok ? m.lat_deg : nan, ok ? m.lon_deg : nan, ok ? m.alt_m : nan, ok ? m.east_m : nan,
                  ok ? m.north_m : nan, double(m.utm_zone), ok ? m.heading_deg : nan, double(m.inliers),
-                 std::sqrt(m.covariance_enu(0, 0)), std::sqrt(m.covariance_enu(1, 1))});
+                 std::sqrt(m.covariance_enu(0, 0)), std::sqrt(m.covariance_enu(1, 1)),
+                 ok ? std::sqrt(m.covariance_enu(2, 2)) : nan, ok ? m.velocity_enu.x() : nan,
+                 ok ? m.velocity_enu.y() : nan, ok ? m.velocity_enu.z() : nan});
   c.push_back(m.source);
   c.push_back(m.reason);
 }
@@ -36,6 +38,7 @@ void MessageTraits<msg::PoseEstimate>::serialize(const msg::PoseEstimate& m, Wir
   w.put<std::uint8_t>(m.north_hemisphere ? 1 : 0);
   w.put<std::int32_t>(m.inliers);
   w.put_doubles(m.covariance_enu.data(), 9);
+  w.put_doubles(m.velocity_enu.data(), 3);
 }
 
 msg::PoseEstimate MessageTraits<msg::PoseEstimate>::deserialize(WireReader& r) {
@@ -52,6 +55,7 @@ msg::PoseEstimate MessageTraits<msg::PoseEstimate>::deserialize(WireReader& r) {
   m.north_hemisphere = r.get<std::uint8_t>() != 0;
   m.inliers = r.get<std::int32_t>();
   r.get_doubles(m.covariance_enu.data(), 9);
+  r.get_doubles(m.velocity_enu.data(), 3);
   return m;
 }
 

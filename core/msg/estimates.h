@@ -28,6 +28,7 @@ struct PoseEstimate {
   int inliers = 0;
   Eigen::Matrix3d covariance_enu = Eigen::Matrix3d::Constant(NAN);  // m^2, east/north/up
   double heading_var_deg2 = NAN;
+  Eigen::Vector3d velocity_enu = Eigen::Vector3d::Constant(NAN);  // m/s, east/north/up; NaN when not estimated
 };
 
 // A relative motion between two camera frames (visual odometry): the camera's displacement in
@@ -79,7 +80,8 @@ struct MessageTraits<msg::PoseEstimate> {
   static constexpr const char* kDoc = "position and heading with covariance, status and source";
   static void csv_header(std::vector<std::string>& c) {
     c.insert(c.end(), {"image", "status", "lat", "lon", "alt_m", "east_m", "north_m", "utm_zone", "heading_deg",
-                       "inliers", "std_east_m", "std_north_m", "source", "reason"});
+                       "inliers", "std_east_m", "std_north_m", "std_up_m", "ve_mps", "vn_mps", "vu_mps", "source",
+                       "reason"});
   }
   static void csv_row(const msg::PoseEstimate& m, std::vector<std::string>& c);
   static void serialize(const msg::PoseEstimate& m, WireWriter& w);

@@ -17,6 +17,11 @@ struct Image {
   std::string camera_id;          // which camera of the rig took it
   double exposure_s = 0;          // exposure duration (0 when unknown)
   std::string source;             // file name or stream the frame came from (for outputs and logs)
+  double focal_px = 0;            // focal length in pixels of these pixels (0: unknown); scales with resizing
+  double gsd_m = 0;               // ground metres per pixel at the nadir, when known (ground_scale sets it)
+  // A request to feature extractors: also extract on this many octave levels below the image
+  // (each half the size of the one before), for a scale search when gsd_m is unknown. 0: none.
+  int scale_levels = 0;
 };
 
 }  // namespace skyfix::msg

@@ -18,6 +18,10 @@ struct Features {
   std::string extractor;                // "sift", "orb", ... (matchers refuse to mix kinds)
   cv::Size image_size;
   Image image;                          // the frame they came from (shared pixels, for drawing)
+  // Octave pyramid (when the frame asked for it, Image::scale_levels): the same frame at
+  // `scale` = 1/2, 1/4, ... of its size, keypoints in that level's pixels. Empty otherwise.
+  double scale = 1;                     // this set's pixels per frame pixel
+  std::vector<Features> levels;
 };
 
 struct Matches {

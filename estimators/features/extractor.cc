@@ -17,6 +17,9 @@ void FeatureOptions::declare(Schema<FeatureOptions>& s) {
   s.param("sift_contrast_threshold", &FeatureOptions::sift_contrast_threshold)
       .range(0, 1)
       .doc("SIFT: DoG contrast threshold (lower finds more features in flat imagery)");
+  s.param("sift_min_contrast_threshold", &FeatureOptions::sift_min_contrast_threshold)
+      .range(0, 1)
+      .doc("SIFT: an image with fewer than n_features is searched again at half the threshold, down to this");
   s.param("sift_edge_threshold", &FeatureOptions::sift_edge_threshold).range(1, 100).doc("SIFT: edge rejection");
   s.param("orb_fast_threshold", &FeatureOptions::orb_fast_threshold).range(1, 255).doc("ORB: FAST threshold");
   s.param("akaze_threshold", &FeatureOptions::akaze_threshold).range(1e-6, 1).doc("AKAZE: detector response threshold");
@@ -32,6 +35,8 @@ FeatureExtractor::FeatureExtractor(const FeatureOptions& o) : o_(o) {
   const int candidates = static_cast<int>(o.n_features * o.oversample);
   if (o.kind == "sift") {
     detector_ = cv::SIFT::create(candidates, 3, o.sift_contrast_threshold, o.sift_edge_threshold, 1.6);
+    for (double c = o.sift_contrast_threshold / 2; c >= o.sift_min_contrast_threshold * (1 - 1e-9); c /= 2)
+      fallbacks_.push_back(cv::SIFT::create(candidates, 3, c, o.sift_edge_threshold, 1.6));
   } else if (o.kind == "orb") {
     detector_ = cv::ORB::create(candidates, 1.2f, 8, 31, 0, 2, cv::ORB::HARRIS_SCORE, 31, o.orb_fast_threshold);
   } else if (o.kind == "akaze") {
@@ -95,6 +100,8 @@ msg::Features FeatureExtractor::extract(const cv::Mat& image, const cv::Mat& use
   std::vector<cv::KeyPoint> kps;
   cv::Mat desc;
   detector_->detectAndCompute(gray, mask, kps, desc);
+  for (std::size_t k = 0; k < fallbacks_.size() && static_cast<int>(kps.size()) < o_.n_features / 4; ++k)
+    fallbacks_[k]->detectAndCompute(gray, mask, kps, desc);
   const std::vector<int> keep = spread_evenly(kps, gray.size(), o_.grid_cols, o_.grid_rows, o_.n_features);
   msg::Features f;
   f.extractor = extractor_name(o_);

@@ -5,6 +5,11 @@
 //   FeatureExtractor sift(o);
 //   msg::Features f = sift.extract(gray_or_bgr);
 //
+// SIFT on a feature-poor image (a small frame at the map's scale, a small map) runs again at
+// half the contrast threshold, down to sift_min_contrast_threshold, while it finds fewer than a
+// quarter of n_features;
+// images rich in features pay nothing for it.
+//
 // Spread: detect `oversample` x n_features candidates, then keep the strongest in each cell
 // of a grid_cols x grid_rows grid (equal quota per cell, the rest by response), so texture-rich
 // corners of the frame cannot take every feature.
@@ -25,7 +30,8 @@ struct FeatureOptions {
   std::string kind = "sift";
   int n_features = 2000;
   bool rootsift = false;
-  double sift_contrast_threshold = 0.04;
+  double sift_contrast_threshold = 0.04;      // OpenCV's default
+  double sift_min_contrast_threshold = 0.04;  // feature-poor images: SIFT again at half the threshold, down to this (0.04: off)
   double sift_edge_threshold = 10;
   int orb_fast_threshold = 20;
   double akaze_threshold = 0.001;
@@ -47,6 +53,7 @@ class FeatureExtractor {
  private:
   FeatureOptions o_;
   cv::Ptr<cv::Feature2D> detector_;
+  std::vector<cv::Ptr<cv::Feature2D>> fallbacks_;  // SIFT at lower contrast thresholds, for feature-poor images
 };
 
 // The Features::extractor tag of these options: the kind, "-root" for RootSIFT. Descriptors

@@ -202,6 +202,7 @@ void FusionFilter::initialize(const PositionFix& fix) {
   s_.P.setZero();
   s_.x.head<3>() = fix.enu;
   s_.P.topLeftCorner<3, 3>() = fix.covariance;
+  s_.height_known = fix.has_height;
   if (!fix.has_height) s_.P(2, 2) = 1e4;
   s_.P.block<3, 3>(kV, kV) = Eigen::Matrix3d::Identity() * std::pow(o_.initial_speed_sigma_mps, 2);
   if (s_.attitude_heading) {
@@ -217,13 +218,61 @@ void FusionFilter::initialize(const PositionFix& fix) {
   s_.P.block<3, 3>(kClone, kClone) = Eigen::Matrix3d::Identity() * 1e6;
 }
 
+bool FusionFilter::sources_agree(Source source, const PositionFix& fix) const {
+  const auto& other = s_.last_fix[source == Source::kGnss ? 1 : 0];
+  if (!other) return false;
+  const double dt = std::abs(double(s_.t - other->first)) * 1e-9;
+  if (dt > o_.agree_window_s) return false;
+  // Both fixes' covariances, and the motion between them at the filter's speed.
+  const double moved = s_.x.segment<2>(kV).norm() * dt;
+  const Eigen::Matrix2d S = fix.covariance.topLeftCorner<2, 2>() + other->second.covariance.topLeftCorner<2, 2>() +
+                            Eigen::Matrix2d::Identity() * (moved * moved + 1e-6);
+  const Eigen::Vector2d d = (fix.enu - other->second.enu).head<2>();
+  return d.dot(S.ldlt().solve(d)) <= gate_[2];
+}
+
+bool FusionFilter::reinitialize_if_locked_out(Source source, const PositionFix& fix) {
+  if (o_.reinit_after <= 0 || !sources_agree(source, fix)) {
+    s_.disagree_run = 0;
+    return false;
+  }
+  if (++s_.disagree_run < o_.reinit_after) return false;
+  // Start again from GNSS (it has a height) where it is the one at hand, else from visual GPS.
+  const auto& g = s_.last_fix[0];
+  const PositionFix& from = source == Source::kGnss ? fix : g ? g->second : fix;
+  const auto heading = s_.attitude_heading;
+  const FusionCounts counts = s_.counts;
+  const Eigen::Vector3d v = s_.x.segment<3>(kV);
+  const Eigen::Matrix3d Pv = s_.P.block<3, 3>(kV, kV);
+  initialize(from);
+  s_.x.segment<3>(kV) = v;
+  s_.P.block<3, 3>(kV, kV) = Pv + Eigen::Matrix3d::Identity() * std::pow(o_.initial_speed_sigma_mps, 2);
+  s_.attitude_heading = heading;
+  s_.counts = counts;
+  ++s_.counts.reinitializations;
+  s_.gnss_flagged = false;
+  s_.gnss_reject_run = s_.gnss_agree_run = s_.disagree_run = 0;
+  s_.last_vgps = s_.t;
+  s_.last_rejection = "re-initialized: GNSS and visual GPS agree with each other, not with the filter";
+  return true;
+}
+
 void FusionFilter::apply_fix(Source source, const PositionFix& fix) {
   const bool gnss = source == Source::kGnss;
   (gnss ? s_.counts.gnss : s_.counts.vgps)++;
+  s_.last_fix[gnss ? 0 : 1] = std::make_pair(s_.t, fix);
   if (!s_.initialized) {
     initialize(fix);
     if (!gnss) s_.last_vgps = s_.t;
     return;
+  }
+  if (fix.has_height && !s_.height_known && std::isfinite(fix.enu.z()) && std::isfinite(fix.covariance(2, 2))) {
+    // The first height: the vertical channel starts here (the horizontal is still gated below).
+    s_.x[kP + 2] = fix.enu.z();
+    s_.P.row(kP + 2).setZero();
+    s_.P.col(kP + 2).setZero();
+    s_.P(kP + 2, kP + 2) = fix.covariance(2, 2);
+    s_.height_known = true;
   }
   const bool vgps_recent = s_.last_vgps && (s_.t - *s_.last_vgps) * 1e-9 <= o_.vgps_window_s;
   Eigen::Matrix3d R = fix.covariance;
@@ -233,7 +282,7 @@ void FusionFilter::apply_fix(Source source, const PositionFix& fix) {
   }
   bool pass;
   auto try_update = [&](bool apply) {
-    if (fix.has_height) {
+    if (fix.has_height && gnss) {
       const Eigen::Vector3d nu = fix.enu - s_.x.segment<3>(kP);
       Eigen::Matrix<double, 3, 11> H = Eigen::Matrix<double, 3, 11>::Zero();
       H.block<3, 3>(0, kP).setIdentity();
@@ -249,6 +298,7 @@ void FusionFilter::apply_fix(Source source, const PositionFix& fix) {
     pass = try_update(false);
     s_.gnss_agree_run = pass ? s_.gnss_agree_run + 1 : 0;
     if (s_.gnss_agree_run < o_.clear_after) {
+      if (!pass && reinitialize_if_locked_out(source, fix)) return;
       ++s_.counts.gnss_dropped_flagged;
       s_.last_rejection = "GNSS flagged: it disagreed with visual GPS (spoofed or jammed)";
       return;
@@ -258,10 +308,18 @@ void FusionFilter::apply_fix(Source source, const PositionFix& fix) {
   }
   pass = try_update(true);
   if (pass) {
+    s_.disagree_run = 0;
     if (gnss) {
       s_.gnss_reject_run = 0;
     } else {
       s_.last_vgps = s_.t;
+      if (fix.has_height && std::isfinite(fix.enu.z()) && std::isfinite(fix.covariance(2, 2))) {
+        Eigen::Matrix<double, 1, 11> H = Eigen::Matrix<double, 1, 11>::Zero();
+        H(0, kP + 2) = 1;
+        Eigen::Matrix<double, 1, 1> nu(fix.enu.z() - s_.x[kP + 2]), Rz(fix.covariance(2, 2));
+        if (update<1>(nu, H, Rz)) ++s_.counts.vgps_height;
+        else ++s_.counts.vgps_height_rejected;
+      }
       if (std::isfinite(fix.heading_rad) && std::isfinite(fix.heading_var)) {
         Eigen::Matrix<double, 1, 11> H = Eigen::Matrix<double, 1, 11>::Zero();
         H(0, kPsi) = 1;
@@ -272,6 +330,7 @@ void FusionFilter::apply_fix(Source source, const PositionFix& fix) {
     return;
   }
   s_.last_rejection = std::string(gnss ? "GNSS" : "visual GPS") + " fix failed the gate";
+  if (reinitialize_if_locked_out(source, fix)) return;
   if (!gnss) {
     ++s_.counts.vgps_rejected;
     return;

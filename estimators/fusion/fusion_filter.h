@@ -21,6 +21,11 @@
 // `reset_after` consecutive rejected GNSS fixes re-initialize the position on GNSS (0: never).
 // `odometry_reset_after` consecutive rejected displacements re-initialize the velocity from the
 // odometry: a manoeuvre the constant-velocity model did not expect must not lock odometry out.
+// Lock-out recovery: when `reinit_after` fixes in a row fail the gate while GNSS and visual GPS
+// agree with each other (within agree_window_s, both covariances), the filter is what went
+// wrong (a bad initialization, a long coast): it re-initializes on the fixes and counts it.
+// Visual GPS altitude (from the scale ratio) updates the height on its own, gated in 1D. The
+// first height of a filter started without one (on visual GPS) sets it, ungated.
 //
 // Late measurements (time before the filter's) within `late_window_s` roll the filter back to
 // the last state before them and replay what followed; older ones are dropped and counted.
@@ -54,6 +59,8 @@ struct FusionOptions {
   double vgps_window_s = 10;
   double late_window_s = 2;
   double gnss_min_sigma_m = 0.5;  // floor under a fix's stated accuracy
+  double agree_window_s = 2;      // a GNSS and a visual GPS fix this close in time may vouch for each other
+  int reinit_after = 3;           // consecutive rejected fixes that agree with the other source: re-initialize
   template <class O>
   static void declare_fields(Schema<O>& s);
   static void declare(Schema<FusionOptions>& s) { declare_fields(s); }
@@ -63,7 +70,7 @@ struct FusionOptions {
 struct PositionFix {
   Eigen::Vector3d enu = Eigen::Vector3d::Zero();
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Identity();
-  bool has_height = true;
+  bool has_height = true;  // GNSS: a 3D fix; visual GPS: an altitude from scale (enu.z, covariance(2, 2))
   double heading_rad = NAN, heading_var = NAN;  // ENU yaw (visual GPS), when known
 };
 
@@ -72,6 +79,8 @@ struct FusionCounts {
   int gnss = 0, gnss_rejected = 0, gnss_dropped_flagged = 0, gnss_flag_events = 0, gnss_resets = 0;
   int vgps = 0, vgps_rejected = 0;
   int late_replayed = 0, late_dropped = 0;
+  int vgps_height = 0, vgps_height_rejected = 0;
+  int reinitializations = 0;
 };
 
 class FusionFilter {
@@ -112,6 +121,7 @@ class FusionFilter {
   using Measurement = std::variant<Odometry, Fix>;
   struct State {
     bool initialized = false, clone_valid = false;
+    bool height_known = false;  // a height (GNSS 3D, visual GPS altitude) was ever applied
     Timestamp t = 0;
     Vec x = Vec::Zero();
     Mat P = Mat::Identity();
@@ -119,6 +129,10 @@ class FusionFilter {
     int gnss_reject_run = 0, gnss_agree_run = 0, odometry_reject_run = 0;
     std::optional<Timestamp> last_vgps;
     std::optional<double> attitude_heading;  // the last attitude heading seen (for initialization)
+    // The last fix of each source (gated or not), and how many rejected fixes in a row agreed
+    // with the other source: the filter, not the sensors, is then what is wrong.
+    std::optional<std::pair<Timestamp, PositionFix>> last_fix[2];
+    int disagree_run = 0;
     FusionCounts counts;
     std::string last_rejection;
   };
@@ -134,6 +148,10 @@ class FusionFilter {
   void apply_odometry(const msg::Displacement& d);
   void apply_fix(Source source, const PositionFix& fix);
   void initialize(const PositionFix& fix);
+  // True when the newest fix of the other source, within agree_window_s, agrees with `fix`.
+  bool sources_agree(Source source, const PositionFix& fix) const;
+  // After reinit_after rejected fixes that the other source confirms: start again from them.
+  bool reinitialize_if_locked_out(Source source, const PositionFix& fix);
   // Gated EKF update; returns false (and changes nothing) when the gate rejects it.
   template <int M>
   bool update(const Eigen::Matrix<double, M, 1>& nu, const Eigen::Matrix<double, M, 11>& H,
@@ -196,6 +214,14 @@ void FusionOptions::declare_fields(Schema<O>& s) {
       .range(0, 600)
       .unit("s")
       .doc("late measurements up to this age are applied by rolling back and replaying; older ones are dropped");
+  s.template param<double>("agree_window_s", &T::agree_window_s)
+      .range(0, 60)
+      .unit("s")
+      .doc("a GNSS and a visual GPS fix at most this far apart in time can confirm each other (lock-out recovery)");
+  s.template param<int>("reinit_after", &T::reinit_after)
+      .range(0, 1000)
+      .doc("consecutive fixes the filter rejects while GNSS and visual GPS agree with each other: re-initialize on "
+           "them and say so (0: never)");
   s.template param<double>("gnss_min_sigma_m", &T::gnss_min_sigma_m)
       .range(0, 100)
       .unit("m")

@@ -135,6 +135,50 @@ TEST(FusionFilter, AnOutlierFixFailsTheGateAndIsCounted) {
   EXPECT_EQ(f.counts().gnss_flag_events, 0);  // no visual GPS: nothing to flag against
 }
 
+// A filter started on a wrong visual GPS fix (60 m off) is locked out: every good fix after it
+// fails the gate, and GNSS is even flagged. GNSS and visual GPS agree with each other, so the
+// filter re-initializes on them, says so, and GNSS is no longer flagged.
+TEST(FusionFilter, ReinitializesWhenGnssAndVisualGpsAgreeAndTheFilterDoesNot) {
+  FusionOptions o;  // a confident motion model, as odometry makes it: the gate does not open by itself
+  o.accel_psd = 1e-4;
+  o.initial_speed_sigma_mps = 0.05;
+  FusionFilter f(o);
+  const Eigen::Vector3d truth(500000, 5200000, 120);
+  auto fix = [&](const Eigen::Vector3d& p, double sigma, bool height) {
+    PositionFix x;
+    x.enu = p;
+    x.covariance = Eigen::Matrix3d::Identity() * sigma * sigma;
+    x.has_height = height;
+    return x;
+  };
+  f.add_fix(0, FusionFilter::Source::kVgps, fix(truth + Eigen::Vector3d(60, 0, 0), 1.0, false));
+  for (int k = 1; k <= 20; ++k) {
+    const Timestamp t = k * kSec / 5;
+    f.add_fix(t, FusionFilter::Source::kGnss, fix(truth, 1.5, true));
+    if (k % 5 == 0) f.add_fix(t + 1, FusionFilter::Source::kVgps, fix(truth, 1.0, false));
+  }
+  EXPECT_EQ(f.counts().reinitializations, 1);
+  EXPECT_FALSE(f.gnss_flagged());
+  EXPECT_LT((f.position() - truth).head<2>().norm(), 3.0);
+  EXPECT_LT(std::abs(f.position().z() - truth.z()), 5.0) << "height from GNSS after the restart";
+}
+
+TEST(FusionFilter, VisualGpsAltitudeFromScaleSetsTheHeight) {
+  FusionFilter f{FusionOptions{}};
+  PositionFix v;
+  v.enu = Eigen::Vector3d(500000, 5200000, 0);
+  v.covariance = Eigen::Matrix3d::Identity();
+  v.has_height = false;
+  f.add_fix(0, FusionFilter::Source::kVgps, v);
+  EXPECT_GT(f.position_covariance()(2, 2), 1e3) << "no height yet";
+  v.has_height = true;
+  v.enu.z() = 2060;
+  v.covariance(2, 2) = 30 * 30;
+  for (int k = 1; k <= 10; ++k) f.add_fix(k * kSec, FusionFilter::Source::kVgps, v);
+  EXPECT_NEAR(f.position().z(), 2060, 15);
+  EXPECT_EQ(f.counts().vgps_height, 10);
+}
+
 TEST(FusionFilter, LateFixInsideTheWindowGivesTheInOrderResult) {
   FusionOptions o;
   FusionFilter in_order(o), late(o);

@@ -204,7 +204,11 @@ TEST(TileMatcher, AltitudeFromScaleHeadingAndPositionOfARenderedFrame) {
   o.mode = "global";
   o.focal_px = 500;
   o.ground_alt_m = 400;  // the simulator's default ground height
+  o.map_sigma_m = 0;     // the simulated world is exact: the covariance is the fit's alone
   TileMatcher m(db, o);
+  TileMatcherOptions with_map_error = o;
+  with_map_error.map_sigma_m = 3;
+  TileMatcher m3(db, with_map_error);
   // ENU about the map centre -> UTM: the map centre is pixel (511.5, 511.5).
   const geo::UtmCoord c = small_world().pixel_to_utm({511.5, 511.5}, db->utm_zone);
   for (const auto& [pos, heading] : {std::pair{Eigen::Vector3d(20, -30, 100), 35.0},
@@ -221,6 +225,15 @@ TEST(TileMatcher, AltitudeFromScaleHeadingAndPositionOfARenderedFrame) {
     const Eigen::Matrix2d cov = r.pose.covariance_enu.topLeftCorner<2, 2>();
     EXPECT_GT(cov.determinant(), 0);
     EXPECT_LT(std::sqrt(cov.trace()), 0.5);
+    // The altitude's variance: altitude_sigma_rel of the height above ground.
+    EXPECT_NEAR(std::sqrt(r.pose.covariance_enu(2, 2)), o.altitude_sigma_rel * (r.pose.alt_m - 400), 1e-9);
+    // A map with 3 m of absolute error: the same fit, and the map's variance on each axis.
+    const LocalizeResult r3 = m3.localize(f.features, 0);
+    ASSERT_EQ(r3.pose.status, msg::FixStatus::kOk) << r3.pose.reason;
+    const Eigen::Matrix2d cov3 = r3.pose.covariance_enu.topLeftCorner<2, 2>();
+    EXPECT_NEAR(cov3(0, 0), cov(0, 0) + 9, 1e-9);
+    EXPECT_NEAR(cov3(1, 1), cov(1, 1) + 9, 1e-9);
+    EXPECT_NEAR(cov3(0, 1), cov(0, 1), 1e-12);
   }
 }
 

@@ -369,6 +369,17 @@ std::vector<int> query_map_store(const std::filesystem::path& file, double min_e
   return ids;
 }
 
+double map_store_ground_resolution_m(const std::filesystem::path& file) {
+  Db db(file, SQLITE_OPEN_READONLY);
+  if (!has_table(db, "tiles")) throw Error(file.string() + ": not a skyfix tile database");
+  std::vector<double> g;
+  Stmt s(db, "SELECT gsd_m FROM tiles WHERE gsd_m > 0");
+  while (s.step()) g.push_back(s.f64(0));
+  if (g.empty()) throw Error(file.string() + ": no tiles with a ground resolution; build the map again (skyfix db build)");
+  std::nth_element(g.begin(), g.begin() + g.size() / 2, g.end());
+  return g[g.size() / 2];
+}
+
 std::string describe_map_store(const std::filesystem::path& file) {
   Db db(file, SQLITE_OPEN_READONLY);
   if (!has_table(db, "meta")) throw Error(file.string() + ": not a skyfix tile database");

@@ -51,4 +51,7 @@ std::vector<int> query_map_store(const std::filesystem::path& file, double min_e
 // One line per fact: tiles, features, zone, extractor, settings, completeness.
 std::string describe_map_store(const std::filesystem::path& file);
 
+// The median ground resolution (metres per tile pixel) of a database's tiles, without loading them.
+double map_store_ground_resolution_m(const std::filesystem::path& file);
+
 }  // namespace skyfix

@@ -9,6 +9,7 @@
 
 #include "skyfix/core/base/diagnostics.h"
 #include "skyfix/core/geo/geodesy.h"
+#include "skyfix/estimators/geometry/a_contrario.h"
 
 namespace skyfix {
 
@@ -85,7 +86,8 @@ TileMatcher::~TileMatcher() = default;
 void TileMatcher::check_features(const msg::Features& q) const {
   if (!q.extractor.empty() && q.extractor != db_->extractor)
     throw Error("tile_matcher: the frames have " + q.extractor + " features but the map holds " + db_->extractor +
-                " features; build the map with the same extractor (skyfix db build --features ...)");
+                " features; build the map with the same extractor (skyfix db build --features ...; a raster map "
+                "tiled in open(): the tile_matcher's `extractor`)");
 }
 
 std::vector<std::pair<int, double>> TileMatcher::rank_tiles(const msg::Features& q) const {
@@ -124,6 +126,23 @@ std::vector<std::pair<int, double>> TileMatcher::rank_tiles(const msg::Features&
   return ranked;
 }
 
+namespace {
+
+// log10 NFA of the pairs (from -> to) under H, with the data-driven background (a_contrario.h).
+double nfa_of(const cv::Matx33d& H, const std::vector<cv::Point2f>& from, const std::vector<cv::Point2f>& to,
+              int sample_size, double area) {
+  std::vector<double> e(from.size());
+  std::vector<cv::Point2f> predicted(e.size());
+  for (std::size_t i = 0; i < e.size(); ++i) {
+    const Eigen::Vector2d p = apply_homography(H, {from[i].x, from[i].y});
+    predicted[i] = cv::Point2f(static_cast<float>(p.x()), static_cast<float>(p.y()));
+    e[i] = std::hypot(p.x() - to[i].x, p.y() - to[i].y);
+  }
+  return a_contrario_nfa(e, to, predicted, sample_size, 1, area, 1).log10_nfa;
+}
+
+}  // namespace
+
 CandidateResult TileMatcher::verify_tile(const msg::Features& q, int tile, std::vector<cv::DMatch>& matches) const {
   CandidateResult c;
   c.tile = tile;
@@ -138,6 +157,7 @@ CandidateResult TileMatcher::verify_tile(const msg::Features& q, int tile, std::
   c.matches = static_cast<int>(matches.size());
   if (c.matches < 8) return c;
   const auto [a, b] = matched_points(q, t.features, matches);
+  const std::vector<cv::Point2f> tentative_from = a, tentative_to = b;  // for the a contrario test
   if (o_.filter == "ransac") {
     c.fit = robust_fit(a, b, o_.fit_options());
   } else {
@@ -154,9 +174,27 @@ CandidateResult TileMatcher::verify_tile(const msg::Features& q, int tile, std::
       }
     }
   }
-  // Guided matching: with the model found, look again near where it puts each feature.
+  // Guided matching: with the model found, look again near where it puts each feature. Each
+  // round's matches, less the features that built the model they were drawn around (its
+  // inliers), are fresh evidence for that model, for the a contrario test.
+  double fresh_nfa = INFINITY;
+  int fresh_tests = 0;
+  const double disc = M_PI * o_.guided_radius_px * o_.guided_radius_px;
   for (int round = 0; c.fit.ok && round < o_.guided_rounds; ++round) {
     std::vector<cv::DMatch> g = guided_matches(q, t.features, c.fit.H, o_.guided_radius_px, o_.guided_ratio);
+    {
+      std::vector<char> built(q.keypoints.size(), 0);
+      for (std::size_t i = 0; i < matches.size(); ++i)
+        if (c.fit.inliers[i]) built[matches[i].queryIdx] = 1;
+      std::vector<cv::Point2f> from, to;
+      for (const auto& m : g)
+        if (!built[m.queryIdx]) {
+          from.push_back(q.keypoints[m.queryIdx].pt);
+          to.push_back(t.features.keypoints[m.trainIdx].pt);
+        }
+      fresh_nfa = std::min(fresh_nfa, nfa_of(c.fit.H, from, to, 0, disc));
+      ++fresh_tests;
+    }
     if (g.size() < 8) break;
     const auto [ga, gb] = matched_points(q, t.features, g);
     FitResult f = robust_fit(ga, gb, o_.fit_options());
@@ -174,18 +212,35 @@ CandidateResult TileMatcher::verify_tile(const msg::Features& q, int tile, std::
     FitResult f = robust_fit_subset(ga, gb, c.fit.inliers, h);
     if (f.ok && f.n_inliers >= c.fit.n_inliers * 0.9) c.fit = std::move(f);
   }
-  if (c.fit.ok) c.center_utm = t.utm_of(apply_homography(c.fit.H, frame_centre(q.image_size)));
+  if (c.fit.ok) {
+    c.center_utm = t.utm_of(apply_homography(c.fit.H, frame_centre(q.image_size)));
+    // A contrario: the descriptor matches under the final model (AC-RANSAC: the model came
+    // from them; background: anywhere in the tile, or as crowded as the matched map features
+    // are there), and each round's fresh guided matches under the model that drew them (fixed
+    // before they were drawn; background: anywhere within guided_radius_px, where they were
+    // looked for). The best of them, each counted as a test.
+    c.log10_nfa = std::min(nfa_of(c.fit.H, tentative_from, tentative_to, 4, double(t.rect.width) * t.rect.height),
+                           fresh_nfa) +
+                  std::log10(1.0 + fresh_tests);
+  }
   return c;
 }
 
 namespace {
 
 // The first gate a fit fails, or "" when it passes.
+// expected_scale: map pixels per frame pixel the frame's known ground resolution implies (0: unknown).
 std::string gate(const TileMatcherOptions& o, const cv::Matx33d& H, cv::Size frame, const Eigen::Vector2d& centre,
-                 int inliers) {
+                 int inliers, double log10_nfa, double expected_scale) {
   std::ostringstream why;
   if (inliers < o.min_inliers) {
     why << inliers << " inliers < min_inliers " << o.min_inliers;
+    return why.str();
+  }
+  if (!(log10_nfa <= std::log10(o.expected_false_fixes))) {
+    why.precision(2);
+    why << "not distinguishable from chance: NFA 1e" << std::fixed << log10_nfa << " > expected_false_fixes "
+        << std::defaultfloat << o.expected_false_fixes << " (" << inliers << " inliers)";
     return why.str();
   }
   Eigen::Matrix2d J;
@@ -199,6 +254,11 @@ std::string gate(const TileMatcherOptions& o, const cv::Matx33d& H, cv::Size fra
   const double scale = std::sqrt(J.determinant());
   if (scale < o.min_scale || scale > o.max_scale) {
     why << "scale " << scale << " outside [" << o.min_scale << ", " << o.max_scale << "]";
+    return why.str();
+  }
+  if (expected_scale > 0 && (scale > expected_scale * o.scale_tolerance || scale < expected_scale / o.scale_tolerance)) {
+    why << "scale " << scale << " is not the expected " << expected_scale << " within scale_tolerance "
+        << o.scale_tolerance << " (height, focal length and map resolution say otherwise)";
     return why.str();
   }
   const double wc = H(2, 0) * centre.x() + H(2, 1) * centre.y() + H(2, 2);
@@ -219,7 +279,8 @@ std::string gate(const TileMatcherOptions& o, const cv::Matx33d& H, cv::Size fra
 }  // namespace
 
 LocalizeResult TileMatcher::verify(const msg::Features& q, const std::vector<std::pair<int, double>>& tiles,
-                                   const std::optional<Eigen::Vector2d>& nadir_px, const char* search) const {
+                                   const std::optional<Eigen::Vector2d>& nadir_px, const char* search, double focal_px,
+                                   double tests) const {
   check_features(q);
   LocalizeResult r;
   r.search = search;
@@ -260,6 +321,9 @@ LocalizeResult TileMatcher::verify(const msg::Features& q, const std::vector<std
   r.matches = std::move(best_matches);
   r.inlier_mask = c.fit.inliers;
   r.pose.inliers = c.fit.n_inliers;
+  r.scale = q.scale;
+  // Every tile verified for this frame was a test; so were the levels searched before.
+  r.log10_nfa = c.log10_nfa + std::log10(tests + static_cast<double>(r.candidates.size()));
 
   const Eigen::Vector2d centre = frame_centre(q.image_size);
   const Eigen::Vector2d at = nadir_px.value_or(centre);
@@ -277,20 +341,31 @@ LocalizeResult TileMatcher::verify(const msg::Features& q, const std::vector<std
   const double grid_bearing = std::atan2(up.x(), up.y()) * 180 / M_PI;
   r.pose.heading_deg = geo::wrap_360(grid_bearing + geo::grid_convergence_deg(ll, db_->utm_zone));
   const double m_per_px = std::sqrt(std::abs(J.determinant()));
-  if (o_.focal_px > 0) r.pose.alt_m = o_.ground_alt_m + o_.focal_px * m_per_px;
+  const double agl_m = focal_px * m_per_px;
   // Covariance of the fit at the reported point, tile pixels -> metres.
   const auto [a, b] = matched_points(q, t.features, r.matches);
   const Eigen::Matrix2d cov_px = mapped_point_covariance(c.fit.H, a, b, c.fit.inliers, cv::Point2d(at.x(), at.y()));
   r.pose.covariance_enu = Eigen::Matrix3d::Constant(NAN);
-  r.pose.covariance_enu.topLeftCorner<2, 2>() = A * cov_px * A.transpose();
+  // Plus the map's own absolute error: a fix is no better than the map it is read from.
+  r.pose.covariance_enu.topLeftCorner<2, 2>() =
+      A * cov_px * A.transpose() + Eigen::Matrix2d::Identity() * o_.map_sigma_m * o_.map_sigma_m;
+  if (focal_px > 0) {
+    r.pose.alt_m = o_.ground_alt_m + agl_m;
+    r.pose.covariance_enu(2, 2) = std::pow(o_.altitude_sigma_rel * agl_m, 2);
+  }
 
   // Gates.
-  std::string why = gate(o_, c.fit.H, q.image_size, centre, c.fit.n_inliers);
+  // The frame's known ground resolution (ground_scale; per pyramid level) against the tile's.
+  const double frame_gsd = q.image.gsd_m;  // 0 on pyramid levels: their scale is what is searched
+  const double expected_scale = frame_gsd > 0 && t.gsd_m > 0 ? frame_gsd / t.gsd_m : 0;
+  std::string why = gate(o_, c.fit.H, q.image_size, centre, c.fit.n_inliers, r.log10_nfa, expected_scale);
   if (why.empty() && o_.ambiguity_ratio < 1) {
     for (const auto& other : r.candidates)
       if (other.fit.ok && &other != &c && (other.center_utm - c.center_utm).norm() > o_.ambiguity_distance_m &&
           other.fit.n_inliers >= o_.ambiguity_ratio * c.fit.n_inliers &&
-          gate(o_, other.fit.H, q.image_size, centre, other.fit.n_inliers).empty()) {
+          gate(o_, other.fit.H, q.image_size, centre, other.fit.n_inliers, r.log10_nfa - c.log10_nfa + other.log10_nfa,
+               expected_scale)
+              .empty()) {
         std::ostringstream s;
         s << "ambiguous: tile " << other.tile << " has " << other.fit.n_inliers << " inliers "
           << static_cast<int>((other.center_utm - c.center_utm).norm()) << " m away";
@@ -303,19 +378,45 @@ LocalizeResult TileMatcher::verify(const msg::Features& q, const std::vector<std
   return r;
 }
 
-LocalizeResult TileMatcher::localize_global(const msg::Features& q, const std::optional<Eigen::Vector2d>& nadir_px) {
+LocalizeResult TileMatcher::global(const msg::Features& q, const std::optional<Eigen::Vector2d>& nadir_px,
+                                   double focal_px, double tests) const {
   auto ranked = rank_tiles(q);
   if (index_ && static_cast<int>(ranked.size()) > o_.candidates) ranked.resize(o_.candidates);
-  return verify(q, ranked, nadir_px, "global");
+  return verify(q, ranked, nadir_px, "global", focal_px, tests);
 }
 
-LocalizeResult TileMatcher::localize(const msg::Features& q, double t_s, const std::optional<PositionPrior>& prior,
-                                     const std::optional<Eigen::Vector2d>& nadir_px) {
-  std::optional<PositionPrior> p = prior;
-  if (!p && last_fix_) {
-    p = last_fix_;
-    p->sigma_m += o_.max_speed_mps * std::max(0.0, t_s - last_fix_t_);
+namespace {
+
+// The focal length (pixels of `q`) for the nadir and altitude: the frame's own, else the option's.
+double level_focal_px(const msg::Features& top, const msg::Features& q, double option_focal_px) {
+  const double f = top.image.focal_px > 0 ? top.image.focal_px : option_focal_px;
+  return f * q.scale;
+}
+
+// The better of two results of one frame: a fix over none, then the stronger evidence.
+bool better(const LocalizeResult& a, const LocalizeResult& b) {
+  const bool ok_a = a.pose.status == msg::FixStatus::kOk, ok_b = b.pose.status == msg::FixStatus::kOk;
+  if (ok_a != ok_b) return ok_a;
+  if (a.log10_nfa != b.log10_nfa) return a.log10_nfa < b.log10_nfa;
+  return a.pose.inliers > b.pose.inliers;
+}
+
+}  // namespace
+
+LocalizeResult TileMatcher::localize_global(const msg::Features& q, const std::optional<Eigen::Vector2d>& nadir_px) {
+  LocalizeResult best = global(q, nadir_px, level_focal_px(q, q, o_.focal_px), 0);
+  double tests = best.candidates.size();
+  for (const auto& l : q.levels) {
+    const std::optional<Eigen::Vector2d> n = nadir_px ? std::optional<Eigen::Vector2d>(*nadir_px * l.scale) : std::nullopt;
+    LocalizeResult r = global(l, n, level_focal_px(q, l, o_.focal_px), tests);
+    tests += r.candidates.size();
+    if (better(r, best)) best = std::move(r);
   }
+  return best;
+}
+
+LocalizeResult TileMatcher::search(const msg::Features& q, const std::optional<PositionPrior>& p,
+                                   const std::optional<Eigen::Vector2d>& nadir_px, double focal_px, double tests) {
   LocalizeResult r;
   const bool may_track = o_.mode != "global" && p.has_value();
   if (may_track) {
@@ -325,19 +426,49 @@ LocalizeResult TileMatcher::localize(const msg::Features& q, double t_s, const s
       if (static_cast<int>(tiles.size()) >= o_.track_max_tiles) break;
       tiles.emplace_back(id, 0.0);
     }
-    r = verify(q, tiles, nadir_px, "tracking");
+    r = verify(q, tiles, nadir_px, "tracking", focal_px, tests);
     if (r.search == "none") r.pose.reason = "no map tile within the tracking radius of the prior";
   }
   const bool tracked_ok = may_track && r.pose.status == msg::FixStatus::kOk;
   if (!tracked_ok) {
     if (o_.mode == "global" || (o_.mode == "recovery")) {
-      r = localize_global(q, nadir_px);
+      r = global(q, nadir_px, focal_px, tests + r.candidates.size());
     } else if (!may_track) {
       r = LocalizeResult{};
       r.search = "none";
       r.pose.source = "tile_matcher";
       r.pose.status = msg::FixStatus::kLost;
       r.pose.reason = "tracking mode without a prior";
+    }
+  }
+  return r;
+}
+
+LocalizeResult TileMatcher::localize(const msg::Features& q, double t_s, const std::optional<PositionPrior>& prior,
+                                     const std::optional<Eigen::Vector2d>& nadir_px) {
+  std::optional<PositionPrior> p = prior;
+  if (!p && last_fix_) {
+    p = last_fix_;
+    p->sigma_m += o_.max_speed_mps * std::max(0.0, t_s - last_fix_t_);
+  }
+  // The frame itself and its pyramid levels (a scale search): the level of the last fix
+  // first, then the others from the finest; the first fix ends the search (every level tried
+  // counts in the NFA, so stopping early keeps the false-fix bound).
+  const int n_levels = 1 + static_cast<int>(q.levels.size());
+  std::vector<int> order{std::clamp(last_level_, 0, n_levels - 1)};
+  for (int l = 0; l < n_levels; ++l)
+    if (l != order.front()) order.push_back(l);
+  LocalizeResult r;
+  double tests = 0;
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    const msg::Features& l = order[k] == 0 ? q : q.levels[order[k] - 1];
+    const std::optional<Eigen::Vector2d> n = nadir_px ? std::optional<Eigen::Vector2d>(*nadir_px * l.scale) : std::nullopt;
+    LocalizeResult rl = search(l, p, n, level_focal_px(q, l, o_.focal_px), tests);
+    tests += rl.candidates.size();
+    if (k == 0 || better(rl, r)) r = std::move(rl);
+    if (r.pose.status == msg::FixStatus::kOk) {
+      last_level_ = order[k];
+      break;
     }
   }
   if (r.pose.status == msg::FixStatus::kOk) {

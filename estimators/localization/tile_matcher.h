@@ -13,9 +13,10 @@
 // `exhaustive_tiles` tiles are verified in full, without the vote.
 //
 // A fix must pass every gate, or it is `rejected` with the reason:
-//   inliers >= min_inliers; det > 0 (no mirror image); anisotropy (ratio of the singular
+//   inliers >= min_inliers; the a contrario test (NFA <= expected_false_fixes); det > 0 (no mirror image); anisotropy (ratio of the singular
 //   values of the homography's Jacobian at the frame centre) <= max_anisotropy; scale (map
-//   pixels per frame pixel) in [min_scale, max_scale]; perspective (how far the projective
+//   pixels per frame pixel) in [min_scale, max_scale], and within scale_tolerance of the expected
+//   scale when the frame's ground resolution is known (Image::gsd_m); perspective (how far the projective
 //   divisor strays from 1 over the frame's corners) <= max_perspective; and no other place on
 //   the map with ambiguity_ratio x as many inliers (repetitive texture).
 // Frames with no tile to verify, or no model, are `lost`.
@@ -73,15 +74,19 @@ struct TileMatcherOptions {
   int track_accept_inliers = 40;
   int lost_after = 3;
   // gates
-  int min_inliers = 20;
+  double expected_false_fixes = 1e-3;
+  int min_inliers = 8;
   double max_anisotropy = 1.6;
   double min_scale = 0.1, max_scale = 10.0;
+  double scale_tolerance = 1.5;
   double max_perspective = 0.3;
   double ambiguity_ratio = 0.8;
   double ambiguity_distance_m = 50;
   // pose
   double focal_px = 0;
   double ground_alt_m = 0;
+  double map_sigma_m = 2.5;
+  double altitude_sigma_rel = 0.03;
 
   template <class O>
   static void declare_fields(Schema<O>& s);
@@ -102,6 +107,7 @@ struct CandidateResult {
   double vote = 0;
   int matches = 0;
   FitResult fit;
+  double log10_nfa = INFINITY;  // a contrario: false alarms expected of this model for one test
   Eigen::Vector2d center_utm = Eigen::Vector2d::Constant(NAN);
 };
 
@@ -111,8 +117,10 @@ struct LocalizeResult {
   int tile = -1;       // the tile the pose came from (-1: none)
   std::vector<cv::DMatch> matches;          // query -> that tile
   std::vector<unsigned char> inlier_mask;   // per match
-  cv::Matx33d H = cv::Matx33d::eye();       // query px -> tile px
+  cv::Matx33d H = cv::Matx33d::eye();       // query px -> tile px (query px of the chosen level)
   std::vector<CandidateResult> candidates;  // every tile verified, in search order
+  double scale = 1;                         // the pyramid level matched (its px per frame px)
+  double log10_nfa = INFINITY;              // a contrario NFA of the fix, over every test of the frame
 };
 
 class TileMatcher {
@@ -134,8 +142,15 @@ class TileMatcher {
   std::vector<std::pair<int, double>> rank_tiles(const msg::Features& query) const;
 
  private:
+  // `tests`: hypotheses tried for this frame before these tiles (pyramid levels), for the NFA.
   LocalizeResult verify(const msg::Features& query, const std::vector<std::pair<int, double>>& tiles,
-                        const std::optional<Eigen::Vector2d>& nadir_px, const char* search) const;
+                        const std::optional<Eigen::Vector2d>& nadir_px, const char* search, double focal_px,
+                        double tests) const;
+  // One pyramid level: tracking near the prior and/or global search, by mode. No state change.
+  LocalizeResult search(const msg::Features& query, const std::optional<PositionPrior>& prior,
+                        const std::optional<Eigen::Vector2d>& nadir_px, double focal_px, double tests);
+  LocalizeResult global(const msg::Features& query, const std::optional<Eigen::Vector2d>& nadir_px, double focal_px,
+                        double tests) const;
   void check_features(const msg::Features& q) const;  // throws Error on a feature kind the map lacks
   CandidateResult verify_tile(const msg::Features& query, int tile, std::vector<cv::DMatch>& matches) const;
 
@@ -150,6 +165,7 @@ class TileMatcher {
   std::optional<PositionPrior> last_fix_;
   double last_fix_t_ = 0;
   int failures_ = 0;
+  int last_level_ = 0;  // the pyramid level of the last fix
 };
 
 // Where the nadir (the ground point straight below the camera) is in a frame, for a camera
@@ -215,17 +231,38 @@ void TileMatcherOptions::declare_fields(Schema<O>& s) {
       .range(4, 100000)
       .doc("tracking stops verifying further tiles once one gives this many inliers");
   s.template param<int>("lost_after", &T::lost_after).range(1, 1000).doc("failed frames before the own-fix prior is dropped");
-  s.template param<int>("min_inliers", &T::min_inliers).range(4, 100000).doc("gate: fewest inliers for a fix");
+  s.template param<double>("expected_false_fixes", &T::expected_false_fixes)
+      .range(1e-30, 1)
+      .doc("gate (a contrario): a fix is kept when fewer than this many false fixes per frame are expected of "
+           "random matches as good as its own (NFA over every tile and pyramid level tried; docs/localization.md)");
+  s.template param<int>("min_inliers", &T::min_inliers).range(5, 100000).doc("gate: fewest inliers for a fix (a floor under the a contrario test)");
   s.template param<double>("max_anisotropy", &T::max_anisotropy).range(1, 100).doc("gate: largest singular-value ratio of the local map");
   s.template param<double>("min_scale", &T::min_scale).range(0.001, 1000).doc("gate: fewest map pixels per frame pixel");
   s.template param<double>("max_scale", &T::max_scale).range(0.001, 1000).doc("gate: most map pixels per frame pixel");
+  s.template param<double>("scale_tolerance", &T::scale_tolerance)
+      .range(1, 100)
+      .doc("gate: when the frame's ground resolution is known (ground_scale), its scale on the map must be within "
+           "this factor of the expected one (height, focal length and terrain errors; a collapsed model is not)");
   s.template param<double>("max_perspective", &T::max_perspective).range(0, 10).doc("gate: largest |w - 1| over the frame corners");
   s.template param<double>("ambiguity_ratio", &T::ambiguity_ratio)
       .range(0, 1)
       .doc("gate: reject when another place has this share of the best inliers (1: off)");
   s.template param<double>("ambiguity_distance_m", &T::ambiguity_distance_m).range(0, 1e6).unit("m").doc("what counts as another place");
-  s.template param<double>("focal_px", &T::focal_px).range(0, 1e6).unit("px").doc("camera focal length for altitude from scale (0: no altitude)");
+  s.template param<double>("focal_px", &T::focal_px)
+      .range(0, 1e6)
+      .unit("px")
+      .doc("camera focal length for altitude from scale and the nadir, when the frames carry none (EXIF, rig, "
+           "ground_scale set it; 0: no altitude)");
   s.template param<double>("ground_alt_m", &T::ground_alt_m).range(-1000, 10000).unit("m").doc("ground height added to the altitude above ground");
+  s.template param<double>("map_sigma_m", &T::map_sigma_m)
+      .range(0, 1000)
+      .unit("m")
+      .doc("1-sigma absolute horizontal accuracy of the map, added to every fix's covariance (NAIP: 6 m at 95% = "
+           "2.45 m; 0 for an exact map such as the simulator's world)");
+  s.template param<double>("altitude_sigma_rel", &T::altitude_sigma_rel)
+      .range(0, 1)
+      .doc("1-sigma of the altitude from scale, as a fraction of the height above ground (focal length error, "
+           "relief, tilt): the fix's vertical variance");
 }
 
 }  // namespace skyfix

@@ -1,4 +1,6 @@
 // Feature plugins: sift, orb and akaze, thin adapters over estimators/features.
+#include <opencv2/imgproc.hpp>
+
 #include "skyfix/core/msg/image.h"
 #include "skyfix/core/msg/vision.h"
 #include "skyfix/core/plugin/plugin_abi.h"
@@ -41,11 +43,20 @@ FeatureOptions to_options(const Common& c, const char* kind) {
 
 class ExtractorNode : public Node {
  public:
+  static constexpr int kMinLevelPx = 64;  // pyramid levels stop before the shorter side falls below this
   explicit ExtractorNode(const FeatureOptions& o) : ex_(o) {}
   void process(const InputSet& in, Outputs& out) override {
     const auto& img = in.get<msg::Image>(0);
     msg::Features f = ex_.extract(img.pixels);
     f.image = img;
+    // A scale search asked for (ground_scale, scale unknown): octave levels below the frame.
+    cv::Mat level = img.pixels;
+    for (int l = 1; l < img.scale_levels && std::min(level.cols, level.rows) >= 2 * kMinLevelPx; ++l) {
+      cv::resize(level, level, cv::Size((level.cols + 1) / 2, (level.rows + 1) / 2), 0, 0, cv::INTER_AREA);
+      msg::Features fl = ex_.extract(level);
+      fl.scale = double(level.cols) / img.pixels.cols;
+      f.levels.push_back(std::move(fl));
+    }
     out.emit(0, Packet::make(in.timestamp(), std::move(f)));
   }
 
@@ -63,13 +74,18 @@ class Sift final : public ExtractorNode {
  public:
   struct Options : Common {
     bool rootsift = false;
-    double contrast_threshold = 0.04, edge_threshold = 10;
+    double contrast_threshold = FeatureOptions{}.sift_contrast_threshold, edge_threshold = FeatureOptions{}.sift_edge_threshold;
+    double min_contrast_threshold = FeatureOptions{}.sift_min_contrast_threshold;
     static void declare(Schema<Options>& s) {
       declare_common(s);
       s.param("rootsift", &Options::rootsift).doc("RootSIFT descriptors (L1-normalised, square-rooted)");
       s.param("contrast_threshold", &Options::contrast_threshold)
           .range(0, 1)
           .doc("DoG contrast threshold (lower finds more features in flat imagery)");
+      s.param("min_contrast_threshold", &Options::min_contrast_threshold)
+          .range(0, 1)
+          .doc("a frame with fewer than n_features is searched again at half the contrast threshold, down to this "
+               "(small frames at the map's scale); frames rich in features are not");
       s.param("edge_threshold", &Options::edge_threshold).range(1, 100).doc("edge-response rejection");
     }
   };
@@ -82,6 +98,7 @@ class Sift final : public ExtractorNode {
     FeatureOptions f = to_options(o, "sift");
     f.rootsift = o.rootsift;
     f.sift_contrast_threshold = o.contrast_threshold;
+    f.sift_min_contrast_threshold = o.min_contrast_threshold;
     f.sift_edge_threshold = o.edge_threshold;
     return f;
   }

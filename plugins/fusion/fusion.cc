@@ -40,6 +40,7 @@ class FusionNode final : public Node {
                      "(at every fix when no odometry is connected). See estimators/fusion/fusion_filter.h and "
                      "docs/fusion.md.")
         .input<msg::Displacement>("odometry", InputPolicy::kAny, "frame-to-frame displacements (homography_odometry.delta)", true)
+        .lossless()
         .input<msg::PoseEstimate>("vgps", InputPolicy::kAny, "absolute fixes from visual GPS (tile_matcher.fix)", true)
         .input<msg::GnssFix>("gnss", InputPolicy::kAny, "GNSS fixes", true)
         .output<msg::PoseEstimate>("pose", "the fused pose with covariance (reason says when GNSS is flagged)");
@@ -58,16 +59,23 @@ class FusionNode final : public Node {
       if (v.status != msg::FixStatus::kOk || !std::isfinite(v.lat_deg)) return;
       PositionFix fix;
       fix.enu.head<2>() = to_enu(v.lat_deg, v.lon_deg);
-      fix.has_height = false;
       const Eigen::Matrix2d c = v.covariance_enu.topLeftCorner<2, 2>();
       fix.covariance = Eigen::Matrix3d::Identity() * 1e4;
       fix.covariance.topLeftCorner<2, 2>() =
           c.allFinite() ? c : Eigen::Matrix2d::Identity() * o_.vgps_sigma_m * o_.vgps_sigma_m;
+      // Altitude from the scale ratio, when the matcher knew the focal length.
+      fix.has_height = std::isfinite(v.alt_m) && std::isfinite(v.covariance_enu(2, 2));
+      if (fix.has_height) {
+        fix.enu.z() = v.alt_m;
+        fix.covariance(2, 2) = v.covariance_enu(2, 2);
+      }
       if (std::isfinite(v.heading_deg) && std::isfinite(v.heading_var_deg2)) {
         fix.heading_rad = geo::heading_deg_to_enu_yaw_rad(v.heading_deg);
         fix.heading_var = v.heading_var_deg2 * std::pow(M_PI / 180, 2);
       }
+      const int reinits = f_.counts().reinitializations;
       f_.add_fix(t, FusionFilter::Source::kVgps, fix);
+      warn_reinit(reinits, t);
     } else {
       const auto& g = in.get<msg::GnssFix>(2);
       if (g.fix_type < 2) return;
@@ -78,7 +86,9 @@ class FusionNode final : public Node {
       fix.covariance = Eigen::Vector3d(h * h, h * h, v * v).asDiagonal();
       fix.has_height = g.fix_type >= 3;
       const bool was_flagged = f_.gnss_flagged();
+      const int reinits = f_.counts().reinitializations;
       f_.add_fix(t, FusionFilter::Source::kGnss, fix);
+      warn_reinit(reinits, t);
       if (f_.gnss_flagged() != was_flagged)
         spdlog::warn("{}: GNSS {} at t = {:.1f} s", name_,
                      f_.gnss_flagged() ? "flagged (disagrees with visual GPS: spoofed or jammed)" : "agrees again",
@@ -92,13 +102,21 @@ class FusionNode final : public Node {
   void close(Outputs&) override {
     const FusionCounts& c = f_.counts();
     spdlog::info(
-        "{}: odometry {} (rejected {}, invalid {}, velocity restarts {}), visual GPS {} (rejected {}), GNSS {} "
-        "(rejected {}, dropped while flagged {}, flag events {}, resets {}), late replayed {}, late dropped {}",
-        name_, c.odometry, c.odometry_rejected, c.odometry_invalid, c.odometry_resets, c.vgps, c.vgps_rejected, c.gnss,
-        c.gnss_rejected, c.gnss_dropped_flagged, c.gnss_flag_events, c.gnss_resets, c.late_replayed, c.late_dropped);
+        "{}: odometry {} (rejected {}, invalid {}, velocity restarts {}), visual GPS {} (rejected {}; heights {}, "
+        "rejected {}), GNSS {} (rejected {}, dropped while flagged {}, flag events {}, resets {}), re-initializations "
+        "{}, late replayed {}, late dropped {}",
+        name_, c.odometry, c.odometry_rejected, c.odometry_invalid, c.odometry_resets, c.vgps, c.vgps_rejected,
+        c.vgps_height, c.vgps_height_rejected, c.gnss, c.gnss_rejected, c.gnss_dropped_flagged, c.gnss_flag_events,
+        c.gnss_resets, c.reinitializations, c.late_replayed, c.late_dropped);
   }
 
  private:
+  void warn_reinit(int before, Timestamp t) const {
+    if (f_.counts().reinitializations != before)
+      spdlog::warn("{}: re-initialized at t = {:.1f} s: GNSS and visual GPS agree with each other, not with the filter",
+                   name_, t * 1e-9);
+  }
+
   Eigen::Vector2d to_enu(double lat, double lon) {
     if (zone_ == 0) zone_ = o_.utm_zone > 0 ? o_.utm_zone : geo::to_utm({lat, lon}).zone;
     const geo::UtmCoord u = geo::to_utm({lat, lon}, zone_);
@@ -122,6 +140,7 @@ class FusionNode final : public Node {
     p.heading_deg = geo::enu_yaw_rad_to_heading_deg(f_.heading_rad());
     p.heading_var_deg2 = f_.heading_variance() * std::pow(180 / M_PI, 2);
     p.covariance_enu = f_.position_covariance();
+    p.velocity_enu = f_.velocity();
     if (f_.gnss_flagged()) p.reason = "GNSS flagged: disagrees with visual GPS";
     return p;
   }

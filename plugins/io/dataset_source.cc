@@ -13,6 +13,7 @@
 #include "skyfix/core/msg/sensors.h"
 #include "skyfix/plugins/io/io_nodes.h"
 #include "skyfix/sensors/io/csv.h"
+#include "skyfix/sensors/camera/camera_model.h"
 #include "skyfix/sensors/io/dataset.h"
 
 namespace skyfix::io {
@@ -46,6 +47,10 @@ class DatasetSource final : public Node {
 
   void open() override {
     m_ = read_dataset_manifest(o_.path);
+    if (!m_.rig.empty() && std::filesystem::exists(m_.rig)) {
+      const auto cams = load_rig_cameras(m_.rig);
+      if (auto it = cams.find(m_.camera); it != cams.end()) focal_px_ = it->second->fx();
+    }
     frames_ = CsvTable::read(m_.frames);
     sensors_ = CsvTable::read(m_.sensors);
     truth_ = CsvTable::read(m_.truth);
@@ -106,6 +111,7 @@ class DatasetSource final : public Node {
       if (img.pixels.empty()) throw Error("cannot read frame '" + file.string() + "'");
       img.camera_id = m_.camera;
       img.source = file.filename().string();
+      img.focal_px = focal_px_;
       out.emit("image", e.t, std::move(img));
     } else if (e.kind == 1) {
       auto v = [&](const char* c) { return sensors_.number(e.row, scol_.at(c)); };
@@ -153,6 +159,7 @@ class DatasetSource final : public Node {
   std::size_t next_ = 0;
   Timestamp end_ = 0;
   double center_e_ = 0, center_n_ = 0;
+  double focal_px_ = 0;  // the rig camera's, stamped on frames
   bool north_ = true;
 };
 

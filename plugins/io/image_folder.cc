@@ -35,6 +35,7 @@ class ImageFolder final : public Node {
     double exposure_s = 0;
     bool metadata = true;
     std::string attitude_from = "gimbal";
+    double focal_px = 0;
 
     static void declare(Schema<Options>& s) {
       s.param("path", &Options::path).required().doc("directory holding the images");
@@ -69,6 +70,11 @@ class ImageFolder final : public Node {
           .doc("attitude output from the gimbal angles (DJI: the gimbal head's frame, the camera looking along "
                "its x axis) or the airframe angles (senseFly: a fixed camera, looking along the airframe's z axis); "
                "falls back to the other when absent");
+      s.param("focal_px", &Options::focal_px)
+          .range(0, 1e6)
+          .unit("px")
+          .doc("focal length of the files' pixels, stamped on every frame (0: from each photo's EXIF focal length "
+               "and pixel pitch, sensor width or 35 mm equivalent, when present)");
     }
     void validate(std::vector<std::string>& problems) const {
       if (timestamps == "csv" && timestamps_csv.empty())
@@ -135,15 +141,17 @@ class ImageFolder final : public Node {
       msg::Image img;
       img.pixels = cv::imread(f.file.string(), o_.grayscale ? cv::IMREAD_GRAYSCALE : cv::IMREAD_COLOR);
       if (img.pixels.empty()) throw Error("cannot decode image '" + f.file.string() + "'");
+      img.camera_id = o_.camera_id;
+      img.exposure_s = o_.exposure_s;
+      img.source = f.file.filename().string();
+      img.focal_px = o_.focal_px;
+      if (o_.metadata) emit_metadata(f, img, out);  // before resizing: EXIF focal length is for the decoded size
       const int longer = std::max(img.pixels.cols, img.pixels.rows);
       if (o_.max_size_px > 0 && longer > o_.max_size_px) {
         const double k = double(o_.max_size_px) / longer;
         cv::resize(img.pixels, img.pixels, cv::Size(), k, k, cv::INTER_AREA);
+        img.focal_px *= k;
       }
-      img.camera_id = o_.camera_id;
-      img.exposure_s = o_.exposure_s;
-      img.source = f.file.filename().string();
-      if (o_.metadata) emit_metadata(f, img, out);
       out.emit("image", f.t, std::move(img));
       return next_ < frames_.size();
     }
@@ -163,6 +171,13 @@ class ImageFolder final : public Node {
       return;  // formats without EXIF (PNG, BMP): no metadata, not an error
     }
     if (img.exposure_s == 0 && m.exposure_s) img.exposure_s = *m.exposure_s;
+    if (img.focal_px == 0) {
+      try {
+        img.focal_px = camera_from_exif(m.optics, img.pixels.cols, img.pixels.rows)->fx();
+      } catch (const Error&) {
+        // no focal length in EXIF: stays unknown
+      }
+    }
     if (m.lat_deg && m.lon_deg) {
       msg::GnssFix g;
       g.lat_deg = *m.lat_deg;

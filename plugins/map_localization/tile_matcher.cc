@@ -7,6 +7,7 @@
 #include <memory>
 #include <mutex>
 
+#include "skyfix/core/base/log.h"
 #include "skyfix/core/msg/estimates.h"
 #include "skyfix/core/msg/sensors.h"
 #include "skyfix/core/msg/vision.h"
@@ -14,6 +15,7 @@
 #include "skyfix/estimators/localization/draw.h"
 #include "skyfix/estimators/localization/map_store.h"
 #include "skyfix/estimators/localization/tile_matcher.h"
+#include "skyfix/plugins/map_localization/map_localization_nodes.h"
 #include "skyfix/sensors/sim/renderer.h"
 
 namespace skyfix::map_localization {
@@ -23,19 +25,31 @@ class TileMatcherNode final : public Node {
  public:
   struct Options : TileMatcherOptions {
     std::filesystem::path path;
-    int tile_px = 512;
+    int tile_px = 0;
     double overlap = 0.5;
     int map_features = 2000;
+    std::string extractor = "sift";
     double prior_sigma_m = 0;
     std::filesystem::path draw_dir;
     static void declare(Schema<Options>& s) {
       s.param("path", &Options::path)
           .required()
           .doc("a tile database (skyfix db build), a GeoTIFF, or an aero-vloc map_metadata.txt; rasters are "
-               "tiled in memory with the frames' feature kind on the first frame");
-      s.param("tile_px", &Options::tile_px).range(64, 8192).unit("px").doc("raster maps: tile size");
+               "tiled in memory (see tile_px)");
+      s.param("tile_px", &Options::tile_px)
+          .range(0, 8192)
+          .unit("px")
+          .doc("raster maps: tile size. 0: sized from the first frame's ground footprint (twice its longer side "
+               "in map pixels, 256-2048; 1024 when its scale is unknown), tiled when that frame arrives; > 0: "
+               "tiled in open(), before any frame (realtime runs), with `extractor`");
       s.param("overlap", &Options::overlap).range(0, 0.95).doc("raster maps: tile overlap");
-      s.param("map_features", &Options::map_features).range(10, 100000).doc("raster maps: features per tile");
+      s.param("map_features", &Options::map_features)
+          .range(10, 100000)
+          .doc("raster maps: features per 512 x 512 px of tile (scaled with the tile's area)");
+      s.param("extractor", &Options::extractor)
+          .choices({"sift", "sift-root", "orb", "akaze"})
+          .doc("raster maps with tile_px > 0: the feature kind tiled in open(); it must be the frames' (sift-root: "
+               "RootSIFT). With tile_px = 0 the first frame's kind is used");
       TileMatcherOptions::declare_fields(s);
       s.param("prior_sigma_m", &Options::prior_sigma_m)
           .range(0, 1e6)
@@ -63,12 +77,18 @@ class TileMatcherNode final : public Node {
     if (!std::filesystem::exists(o_.path))
       throw Error("map '" + o_.path.string() + "' does not exist; set `path` to a tile database or a raster");
     if (!o_.draw_dir.empty()) std::filesystem::create_directories(o_.draw_dir);
-    if (is_map_database(o_.path)) open(load_map_store(o_.path, !o_.draw_dir.empty()));
+  }
+
+  // Expensive set-up before the sources start: the database and its retrieval index, or a
+  // raster's tiles when their size is given.
+  void open() override {
+    if (is_map_database(o_.path)) use(load_map_store(o_.path, !o_.draw_dir.empty()));
+    else if (o_.tile_px > 0) build_from_raster(o_.extractor, nullptr);
   }
 
   void process(const InputSet& in, Outputs& out) override {
     const auto& f = in.get<msg::Features>(0);
-    if (!matcher_) build_from_raster(f.extractor);
+    if (!matcher_) build_from_raster(f.extractor, &f);
     std::optional<PositionPrior> prior;
     if (in.has(1)) {
       const auto& p = in.get<msg::PoseEstimate>(1);
@@ -83,37 +103,53 @@ class TileMatcherNode final : public Node {
       }
     }
     std::optional<Eigen::Vector2d> nadir;
-    if (in.has(2) && o_.focal_px > 0) nadir = nadir_pixel(in.get<msg::Attitude>(2), f.image_size);
+    const double focal = f.image.focal_px > 0 ? f.image.focal_px : o_.focal_px;
+    if (in.has(2) && focal > 0) nadir = nadir_pixel(in.get<msg::Attitude>(2), f.image_size, focal);
     LocalizeResult r = matcher_->localize(f, in.timestamp() * 1e-9, prior, nadir);
     r.pose.image = f.image.source;
+    SKYFIX_LOG_DEBUG("{}: {}: {} ({}) tile {} level {} inliers {} log10 NFA {:.1f} {}", name_, f.image.source,
+                     msg::to_string(r.pose.status), r.search, r.tile, r.scale, r.pose.inliers, r.log10_nfa, r.pose.reason);
     if (!o_.draw_dir.empty()) draw(f, r, in.timestamp());
     out.emit(0, Packet::make(in.timestamp(), std::move(r.pose)));
   }
 
  private:
-  void open(MapDatabase db) {
+  void use(MapDatabase db) {
     spdlog::info("{}: map {} ({} tiles, {} features, {})", name_, o_.path.string(), db.tiles.size(), db.feature_count(),
                  db.extractor);
     matcher_ = std::make_unique<TileMatcher>(std::make_shared<const MapDatabase>(std::move(db)), o_);
   }
 
-  void build_from_raster(const std::string& extractor) {
+  // `first` (tile_px = 0): the first frame, whose footprint sizes the tiles.
+  void build_from_raster(const std::string& extractor, const msg::Features* first) {
+    auto rasters = load_map_rasters(o_.path);
+    const int tile_px = first ? footprint_tile_px(*first, rasters.front().raster.gsd_m()) : o_.tile_px;
     MapBuildOptions b;
-    b.tile_px = o_.tile_px;
+    b.tile_px = tile_px;
     b.overlap = o_.overlap;
     b.features.kind = extractor.rfind("sift", 0) == 0 ? "sift" : extractor;
     b.features.rootsift = extractor == "sift-root";
-    b.features.n_features = o_.map_features;
+    b.features.n_features = std::max(10, static_cast<int>(std::lround(o_.map_features * (tile_px / 512.0) * (tile_px / 512.0))));
     b.keep_images = !o_.draw_dir.empty();
     spdlog::info("{}: tiling {} ({} px tiles, {} features each)", name_, o_.path.string(), b.tile_px, b.features.n_features);
-    open(build_map(load_map_rasters(o_.path), b));
+    use(build_map(rasters, b));
+  }
+
+  // tile_px = 0: tiles twice the frame's ground footprint (its longer side in map pixels), so
+  // a frame fits whole inside a tile at any heading.
+  int footprint_tile_px(const msg::Features& f, double map_gsd) const {
+    if (o_.tile_px > 0) return o_.tile_px;
+    if (!(f.image.gsd_m > 0) || !(map_gsd > 0)) return 1024;
+    const double side = std::max(f.image_size.width, f.image_size.height) * f.image.gsd_m / map_gsd;
+    const int px = static_cast<int>(std::ceil(2 * side / 64.0)) * 64;
+    return std::clamp(px, 256, 2048);
   }
 
   // The nadir of a downward camera (sim::downward_camera_mount) with its principal point at
   // the frame centre.
-  std::optional<Eigen::Vector2d> nadir_pixel(const msg::Attitude& a, cv::Size size) const {
+  std::optional<Eigen::Vector2d> nadir_pixel(const msg::Attitude& a, cv::Size size, double focal_px) const {
     const Eigen::Vector2d c = frame_centre(size);
-    return skyfix::nadir_pixel(a.q_world_body * sim::downward_camera_mount(), o_.focal_px, o_.focal_px, c.x(), c.y());
+    return skyfix::nadir_pixel(a.q_world_body * sim::downward_camera_mount(), focal_px, focal_px, c.x(), c.y());
   }
 
   void draw(const msg::Features& f, const LocalizeResult& r, Timestamp t) {
@@ -132,5 +168,7 @@ class TileMatcherNode final : public Node {
 }  // namespace
 }  // namespace skyfix::map_localization
 
-SKYFIX_PLUGIN(map_localization, "0.1.0", "MIT", "map localization: tile matching with global search, tracking, recovery",
-              skyfix::make_node_type<skyfix::map_localization::TileMatcherNode>())
+SKYFIX_PLUGIN(map_localization, "0.1.0", "MIT",
+              "map localization: frames at the map's scale, tile matching with global search, tracking, recovery",
+              skyfix::make_node_type<skyfix::map_localization::TileMatcherNode>(),
+              skyfix::map_localization::ground_scale_type())

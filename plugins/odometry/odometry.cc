@@ -103,6 +103,7 @@ class HomographyOdometryNode final : public Node {
                      "give the displacement and its covariance. Positions are summed from the last good GNSS fix "
                      "(or a local frame until one arrives). See estimators/odometry/homography_odometry.h.")
         .input<msg::Matches>("matches", InputPolicy::kAny, "tracks previous -> this frame (klt_tracker)")
+        .lossless()
         .input<msg::Attitude>("attitude", InputPolicy::kInterpolate, "body attitude q_world_body at the frame time")
         .input<msg::BaroSample>("height", InputPolicy::kInterpolate, "barometric height at the frame time")
         .input<msg::GnssFix>("gnss", InputPolicy::kAny, "GNSS fixes to anchor at", true)

@@ -44,8 +44,16 @@ std::vector<std::string> NmeaEncoder::encode(Timestamp t, const msg::PoseEstimat
     if (o_.gsa) out.push_back(nmea_sentence("GPGSA,A,1,,,,,,,,,,,,,99.9,99.9,99.9"));
     return out;
   }
-  // Speed and course over ground from the previous estimate.
-  if (have_prev_ && t > prev_t_) {
+  // Speed and course over ground: the estimator's velocity when it has one (a filter), else
+  // from the previous estimate.
+  if (p.velocity_enu.head<2>().allFinite()) {
+    const double ve = p.velocity_enu.x(), vn = p.velocity_enu.y();
+    speed_mps_ = std::hypot(ve, vn);
+    if (speed_mps_ > 0.05) {
+      const int zone = p.utm_zone > 0 ? p.utm_zone : geo::to_utm({p.lat_deg, p.lon_deg}).zone;
+      course_deg_ = std::fmod(std::atan2(ve, vn) * 180 / M_PI + geo::grid_convergence_deg({p.lat_deg, p.lon_deg}, zone) + 360, 360);
+    }
+  } else if (have_prev_ && t > prev_t_) {
     const double dt = (t - prev_t_) * 1e-9;
     const geo::UtmCoord a = geo::to_utm({prev_lat_, prev_lon_});
     const geo::UtmCoord b = geo::to_utm({p.lat_deg, p.lon_deg}, a.zone);

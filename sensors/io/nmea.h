@@ -8,7 +8,8 @@
 //   GGA  time, latitude/longitude (ddmm.mmmmmmm: 1e-7 minutes, 2e-9 degrees), fix quality,
 //        satellites, HDOP, altitude, geoid separation 0 (the altitude is the estimate's
 //        ellipsoidal height: no geoid model is applied)
-//   RMC  time, status A/V, position, speed (knots) and course over ground (from consecutive
+//   RMC  time, status A/V, position, speed (knots) and course over ground (the estimate's
+//        velocity when it has one, as the fusion filter's does; else from consecutive
 //        estimates), date, mode A (autonomous) / E (estimated) / N (not valid)
 //   GSA  3D/2D/no fix, PDOP, HDOP, VDOP            (optional)
 //   VTG  course and speed                           (optional)

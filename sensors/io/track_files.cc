@@ -80,9 +80,10 @@ void TrackFileWriter::add(Timestamp t, const msg::PoseEstimate& p) {
       out_ << (written_ ? ",\n" : "")
            << fmt::format("{{\"type\": \"Feature\", \"geometry\": {{\"type\": \"Point\", \"coordinates\": [{:.9f}, "
                           "{:.9f}, {:.3f}]}}, \"properties\": {{\"time\": \"{}\", \"unix_ns\": {}, \"source\": \"{}\", "
-                          "\"heading_deg\": {}, \"std_east_m\": {}, \"std_north_m\": {}, \"inliers\": {}}}}}",
+                          "\"heading_deg\": {}, \"std_east_m\": {}, \"std_north_m\": {}, \"std_up_m\": {}, "
+                          "\"inliers\": {}}}}}",
                           p.lon_deg, p.lat_deg, alt, iso8601_utc(t), t, json_escape(p.source), num(p.heading_deg, 2),
-                          num(se), num(sn), p.inliers);
+                          num(se), num(sn), num(std::sqrt(p.covariance_enu(2, 2))), p.inliers);
       break;
     case TrackFormat::kKml: {
       const std::string c = fmt::format("{:.9f},{:.9f},{:.3f}", p.lon_deg, p.lat_deg, alt);
