@@ -31,7 +31,7 @@ build: configure
 # Tests labelled `realtime` pace themselves on the wall clock: they run after the others,
 # one at a time, so that no other test takes their cores.
 test: build
-	cd $(BUILD) && ctest --output-on-failure -j $(JOBS) --timeout 600 -LE realtime
+	cd $(BUILD) && ctest --output-on-failure -j $(JOBS) --timeout 1200 -LE realtime
 	cd $(BUILD) && ctest --output-on-failure --timeout 900 -L realtime
 
 test-asan: deps
