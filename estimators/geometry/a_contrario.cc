@@ -94,8 +94,10 @@ AContrarioResult a_contrario_nfa(const std::vector<double>& e, const std::vector
     grid[static_cast<std::size_t>((int)((targets[j].y - y0) / kCell)) * gw + (int)((targets[j].x - x0) / kCell)].push_back((int)j);
   auto count_near = [&](std::size_t self, const cv::Point2f& p, double r) {
     int c = 0;
-    const int cx0 = std::max(0, (int)std::floor((p.x - r - x0) / kCell)), cx1 = std::min(gw - 1, (int)std::floor((p.x + r - x0) / kCell));
-    const int cy0 = std::max(0, (int)std::floor((p.y - r - y0) / kCell)), cy1 = std::min(gh - 1, (int)std::floor((p.y + r - y0) / kCell));
+    // Cell ranges clamped in floating point before the cast (a far prediction stays defined).
+    auto cell = [](double v, int n) { return static_cast<int>(std::clamp(std::floor(v / kCell), -1.0, double(n))); };
+    const int cx0 = std::max(0, cell(p.x - r - x0, gw)), cx1 = std::min(gw - 1, cell(p.x + r - x0, gw));
+    const int cy0 = std::max(0, cell(p.y - r - y0, gh)), cy1 = std::min(gh - 1, cell(p.y + r - y0, gh));
     const double r2 = r * r;
     for (int cy = cy0; cy <= cy1; ++cy)
       for (int cx = cx0; cx <= cx1; ++cx)
