@@ -19,7 +19,8 @@ void FeatureOptions::declare(Schema<FeatureOptions>& s) {
       .doc("SIFT: DoG contrast threshold (lower finds more features in flat imagery)");
   s.param("sift_min_contrast_threshold", &FeatureOptions::sift_min_contrast_threshold)
       .range(0, 1)
-      .doc("SIFT: an image with fewer than n_features is searched again at half the threshold, down to this");
+      .doc("SIFT: an image with fewer than a quarter of n_features is searched again at half the threshold, down "
+           "to this (0.04, the default: never)");
   s.param("sift_edge_threshold", &FeatureOptions::sift_edge_threshold).range(1, 100).doc("SIFT: edge rejection");
   s.param("orb_fast_threshold", &FeatureOptions::orb_fast_threshold).range(1, 255).doc("ORB: FAST threshold");
   s.param("akaze_threshold", &FeatureOptions::akaze_threshold).range(1e-6, 1).doc("AKAZE: detector response threshold");

@@ -7,8 +7,7 @@
 //
 // SIFT on a feature-poor image (a small frame at the map's scale, a small map) runs again at
 // half the contrast threshold, down to sift_min_contrast_threshold, while it finds fewer than a
-// quarter of n_features;
-// images rich in features pay nothing for it.
+// quarter of n_features; images rich in features pay nothing for it. Off by default.
 //
 // Spread: detect `oversample` x n_features candidates, then keep the strongest in each cell
 // of a grid_cols x grid_rows grid (equal quota per cell, the rest by response), so texture-rich

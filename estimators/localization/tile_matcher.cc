@@ -156,8 +156,7 @@ CandidateResult TileMatcher::verify_tile(const msg::Features& q, int tile, std::
   std::sort(matches.begin(), matches.end(), [](const cv::DMatch& x, const cv::DMatch& y) { return x.queryIdx < y.queryIdx; });
   c.matches = static_cast<int>(matches.size());
   if (c.matches < 8) return c;
-  const auto [a, b] = matched_points(q, t.features, matches);
-  const std::vector<cv::Point2f> tentative_from = a, tentative_to = b;  // for the a contrario test
+  const auto [a, b] = matched_points(q, t.features, matches);  // also judged by the a contrario test below
   if (o_.filter == "ransac") {
     c.fit = robust_fit(a, b, o_.fit_options());
   } else {
@@ -219,7 +218,7 @@ CandidateResult TileMatcher::verify_tile(const msg::Features& q, int tile, std::
     // are there), and each round's fresh guided matches under the model that drew them (fixed
     // before they were drawn; background: anywhere within guided_radius_px, where they were
     // looked for). The best of them, each counted as a test.
-    c.log10_nfa = std::min(nfa_of(c.fit.H, tentative_from, tentative_to, 4, double(t.rect.width) * t.rect.height),
+    c.log10_nfa = std::min(nfa_of(c.fit.H, a, b, 4, double(t.rect.width) * t.rect.height),
                            fresh_nfa) +
                   std::log10(1.0 + fresh_tests);
   }
@@ -393,6 +392,11 @@ double level_focal_px(const msg::Features& top, const msg::Features& q, double o
   return f * q.scale;
 }
 
+// A frame point in the pixels of a pyramid level at `scale`.
+std::optional<Eigen::Vector2d> at_level(const std::optional<Eigen::Vector2d>& px, double scale) {
+  return px ? std::optional<Eigen::Vector2d>(*px * scale) : std::nullopt;
+}
+
 // The better of two results of one frame: a fix over none, then the stronger evidence.
 bool better(const LocalizeResult& a, const LocalizeResult& b) {
   const bool ok_a = a.pose.status == msg::FixStatus::kOk, ok_b = b.pose.status == msg::FixStatus::kOk;
@@ -407,8 +411,7 @@ LocalizeResult TileMatcher::localize_global(const msg::Features& q, const std::o
   LocalizeResult best = global(q, nadir_px, level_focal_px(q, q, o_.focal_px), 0);
   double tests = best.candidates.size();
   for (const auto& l : q.levels) {
-    const std::optional<Eigen::Vector2d> n = nadir_px ? std::optional<Eigen::Vector2d>(*nadir_px * l.scale) : std::nullopt;
-    LocalizeResult r = global(l, n, level_focal_px(q, l, o_.focal_px), tests);
+    LocalizeResult r = global(l, at_level(nadir_px, l.scale), level_focal_px(q, l, o_.focal_px), tests);
     tests += r.candidates.size();
     if (better(r, best)) best = std::move(r);
   }
@@ -462,8 +465,7 @@ LocalizeResult TileMatcher::localize(const msg::Features& q, double t_s, const s
   double tests = 0;
   for (std::size_t k = 0; k < order.size(); ++k) {
     const msg::Features& l = order[k] == 0 ? q : q.levels[order[k] - 1];
-    const std::optional<Eigen::Vector2d> n = nadir_px ? std::optional<Eigen::Vector2d>(*nadir_px * l.scale) : std::nullopt;
-    LocalizeResult rl = search(l, p, n, level_focal_px(q, l, o_.focal_px), tests);
+    LocalizeResult rl = search(l, p, at_level(nadir_px, l.scale), level_focal_px(q, l, o_.focal_px), tests);
     tests += rl.candidates.size();
     if (k == 0 || better(rl, r)) r = std::move(rl);
     if (r.pose.status == msg::FixStatus::kOk) {

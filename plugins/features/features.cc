@@ -84,8 +84,8 @@ class Sift final : public ExtractorNode {
           .doc("DoG contrast threshold (lower finds more features in flat imagery)");
       s.param("min_contrast_threshold", &Options::min_contrast_threshold)
           .range(0, 1)
-          .doc("a frame with fewer than n_features is searched again at half the contrast threshold, down to this "
-               "(small frames at the map's scale); frames rich in features are not");
+          .doc("a frame with fewer than a quarter of n_features is searched again at half the contrast threshold, "
+               "down to this (small frames at the map's scale; the default, equal to contrast_threshold: never)");
       s.param("edge_threshold", &Options::edge_threshold).range(1, 100).doc("edge-response rejection");
     }
   };

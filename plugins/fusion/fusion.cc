@@ -73,9 +73,7 @@ class FusionNode final : public Node {
         fix.heading_rad = geo::heading_deg_to_enu_yaw_rad(v.heading_deg);
         fix.heading_var = v.heading_var_deg2 * std::pow(M_PI / 180, 2);
       }
-      const int reinits = f_.counts().reinitializations;
-      f_.add_fix(t, FusionFilter::Source::kVgps, fix);
-      warn_reinit(reinits, t);
+      add_fix(t, FusionFilter::Source::kVgps, fix);
     } else {
       const auto& g = in.get<msg::GnssFix>(2);
       if (g.fix_type < 2) return;
@@ -86,9 +84,7 @@ class FusionNode final : public Node {
       fix.covariance = Eigen::Vector3d(h * h, h * h, v * v).asDiagonal();
       fix.has_height = g.fix_type >= 3;
       const bool was_flagged = f_.gnss_flagged();
-      const int reinits = f_.counts().reinitializations;
-      f_.add_fix(t, FusionFilter::Source::kGnss, fix);
-      warn_reinit(reinits, t);
+      add_fix(t, FusionFilter::Source::kGnss, fix);
       if (f_.gnss_flagged() != was_flagged)
         spdlog::warn("{}: GNSS {} at t = {:.1f} s", name_,
                      f_.gnss_flagged() ? "flagged (disagrees with visual GPS: spoofed or jammed)" : "agrees again",
@@ -111,7 +107,10 @@ class FusionNode final : public Node {
   }
 
  private:
-  void warn_reinit(int before, Timestamp t) const {
+  // The filter's add_fix, and a warning when it re-initialized on that fix.
+  void add_fix(Timestamp t, FusionFilter::Source source, const PositionFix& fix) {
+    const int before = f_.counts().reinitializations;
+    f_.add_fix(t, source, fix);
     if (f_.counts().reinitializations != before)
       spdlog::warn("{}: re-initialized at t = {:.1f} s: GNSS and visual GPS agree with each other, not with the filter",
                    name_, t * 1e-9);

@@ -107,7 +107,7 @@ class TileMatcherNode final : public Node {
     if (in.has(2) && focal > 0) nadir = nadir_pixel(in.get<msg::Attitude>(2), f.image_size, focal);
     LocalizeResult r = matcher_->localize(f, in.timestamp() * 1e-9, prior, nadir);
     r.pose.image = f.image.source;
-    SKYFIX_LOG_DEBUG("{}: {}: {} ({}) tile {} level {} inliers {} log10 NFA {:.1f} {}", name_, f.image.source,
+    SKYFIX_LOG_DEBUG("{}: {}: {} ({}) tile {} scale {} inliers {} log10 NFA {:.1f} {}", name_, f.image.source,
                      msg::to_string(r.pose.status), r.search, r.tile, r.scale, r.pose.inliers, r.log10_nfa, r.pose.reason);
     if (!o_.draw_dir.empty()) draw(f, r, in.timestamp());
     out.emit(0, Packet::make(in.timestamp(), std::move(r.pose)));
@@ -138,7 +138,6 @@ class TileMatcherNode final : public Node {
   // tile_px = 0: tiles twice the frame's ground footprint (its longer side in map pixels), so
   // a frame fits whole inside a tile at any heading.
   int footprint_tile_px(const msg::Features& f, double map_gsd) const {
-    if (o_.tile_px > 0) return o_.tile_px;
     if (!(f.image.gsd_m > 0) || !(map_gsd > 0)) return 1024;
     const double side = std::max(f.image_size.width, f.image_size.height) * f.image.gsd_m / map_gsd;
     const int px = static_cast<int>(std::ceil(2 * side / 64.0)) * 64;
