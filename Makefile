@@ -3,6 +3,7 @@
 #
 #   make demo                  simulate the default world and flight, run a pipeline over them
 #   make test                  build everything and run every test (what CI runs)
+#   make test-long             the long accuracy runs (label `long`, ~10 min): not in `make test`
 #   make test-asan             the unit, engine, plugin and CLI tests under ASan+UBSan (build-asan/)
 #   make bench                 micro benchmarks; figures go to docs/results.md by hand
 #   make install PREFIX=/opt/skyfix
@@ -14,7 +15,7 @@ JOBS ?= $(shell nproc)
 BUILD_TYPE ?= RelWithDebInfo
 CMAKE_FLAGS ?=
 
-.PHONY: all deps configure build test test-asan demo bench install docs clean
+.PHONY: all deps configure build test test-long test-asan demo bench install docs clean
 
 all: build
 
@@ -29,10 +30,14 @@ build: configure
 	cmake --build $(BUILD) -j $(JOBS)
 
 # Tests labelled `realtime` pace themselves on the wall clock: they run after the others,
-# one at a time, so that no other test takes their cores.
+# one at a time, so that no other test takes their cores. Tests labelled `long` are the long
+# accuracy runs: `make test-long`.
 test: build
-	cd $(BUILD) && ctest --output-on-failure -j $(JOBS) --timeout 1200 -LE realtime
+	cd $(BUILD) && ctest --output-on-failure -j $(JOBS) --timeout 900 -LE 'realtime|long'
 	cd $(BUILD) && ctest --output-on-failure --timeout 900 -L realtime
+
+test-long: build
+	cd $(BUILD) && ctest --output-on-failure -j $(JOBS) --timeout 1800 -L long
 
 test-asan: deps
 	@if [ ! -f $(ASAN_BUILD)/build.ninja ]; then \

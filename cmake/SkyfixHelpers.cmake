@@ -25,11 +25,14 @@ function(skyfix_plugin NAME)
   skyfix_add_plugin(${NAME} ${ARGN} OUTPUT_DIR ${SKYFIX_PLUGIN_OUTPUT_DIR} INSTALL_DIR ${SKYFIX_INSTALL_PLUGIN_DIR})
 endfunction()
 
-# skyfix_add_test(NAME SOURCES src... [LIBS ...] [LABELS ...] [SERIAL]): one gtest binary, each test its own ctest entry.
+# skyfix_add_test(NAME SOURCES src... [LIBS ...] [LABELS ...] [SERIAL] [ONE_PROCESS]): one gtest binary, each
+# test its own ctest entry.
 # SANITIZE_ENV: extra environment for this binary's tests in sanitized builds only.
 # SERIAL: its tests run alone (ctest RUN_SERIAL): they pace themselves on the wall clock.
+# ONE_PROCESS: the whole binary is one ctest entry named NAME, so a suite's shared setup (a
+# simulated flight, a reference run) is made once for all its tests.
 function(skyfix_add_test NAME)
-  cmake_parse_arguments(T "SERIAL" "" "SOURCES;LIBS;LABELS;SANITIZE_ENV" ${ARGN})
+  cmake_parse_arguments(T "SERIAL;ONE_PROCESS" "" "SOURCES;LIBS;LABELS;SANITIZE_ENV" ${ARGN})
   add_executable(${NAME} ${T_SOURCES})
   target_link_libraries(${NAME} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main GTest::gmock)
   set(env "SKYFIX_PLUGIN_PATH=${SKYFIX_TEST_PLUGIN_DIR}/good" "SKYFIX_LOG_LEVEL=warn")
@@ -40,5 +43,11 @@ function(skyfix_add_test NAME)
   if(T_SERIAL)
     set(serial TRUE)
   endif()
-  gtest_discover_tests(${NAME} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${T_LABELS}" ENVIRONMENT "${env}" RUN_SERIAL ${serial})
+  if(T_ONE_PROCESS)
+    add_test(NAME ${NAME} COMMAND ${NAME})
+    set_tests_properties(${NAME} PROPERTIES LABELS "${T_LABELS}" ENVIRONMENT "${env}" RUN_SERIAL ${serial})
+  else()
+    gtest_discover_tests(${NAME} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${T_LABELS}" ENVIRONMENT "${env}"
+      RUN_SERIAL ${serial})
+  endif()
 endfunction()

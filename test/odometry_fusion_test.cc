@@ -13,15 +13,12 @@
 #include "skyfix/test/kit/data.h"
 #include "skyfix/test/kit/shell.h"
 #include "skyfix/test/kit/temp_dir.h"
+#include "skyfix/test/kit/trajectory.h"
 
 namespace skyfix {
 namespace {
 
-int sh(const std::string& cmd, std::string& output) {
-  const testing::ShellResult r = testing::run_shell(cmd);
-  output += r.output;
-  return r.code;
-}
+using testing::sh;
 
 const std::string kBin = SKYFIX_BIN_DIR;
 const std::string kSrc = SKYFIX_SOURCE_DIR;
@@ -33,11 +30,7 @@ void simulate(const std::string& config, const std::filesystem::path& out) {
       << log;
 }
 
-TrajectoryMetrics score(const std::filesystem::path& dataset, const std::filesystem::path& estimate) {
-  int zone = 0;
-  const auto truth = read_trajectory_csv(dataset / "truth.csv", zone);
-  return evaluate_trajectory(truth, read_trajectory_csv(estimate, zone));
-}
+using testing::score;
 
 // 2 km at 100 m above ground with the simulator's default IMU, barometer and attitude errors:
 // odometry alone, anchored at the first GNSS fix only.
@@ -59,61 +52,6 @@ TEST(OdometryAccuracy, TwoKilometreFlightDriftsAtMostOnePercent) {
   EXPECT_LE(m.drift_pct, 1.0);
   EXPECT_LE(m.max_drift_pct, 1.0);
   EXPECT_EQ(m.samples, 2160);  // a pose for every frame pair: nothing lost
-}
-
-// 10.9 km, GNSS lost at t = 60 s for 5 minutes and back with a 200 m spoofing offset to the end;
-// odometry on every frame, visual GPS at 2 Hz, GNSS checked against visual GPS.
-TEST(FusionAccuracy, TenKilometresBoundedThroughOutageAndSpoofing) {
-  testing::TempDir tmp("fusion10km");
-  simulate("long-flight.toml", tmp / "ds");
-  std::string log;
-  const std::string ds = (tmp / "ds").string();
-  ASSERT_EQ(sh(kBin + "/skyfix run " + kSrc + "/configs/vgps_vo_fusion.toml --set data.path=" + ds +
-                   " --set odometry.rig=" + ds + "/rig.toml --set map.path=" + ds +
-                   "/world.tif --set vgps_log.path=" + (tmp / "vgps.csv").string() +
-                   " --set odometry_log.path=" + (tmp / "odo.csv").string() +
-                   " --set fused_log.path=" + (tmp / "fused.csv").string(),
-               log),
-            0)
-      << log;
-  const TrajectoryMetrics v = score(tmp / "ds", tmp / "vgps.csv");
-  const TrajectoryMetrics f = score(tmp / "ds", tmp / "fused.csv");
-  const TrajectoryMetrics o = score(tmp / "ds", tmp / "odo.csv");
-  ASSERT_GT(f.distance_m, 10000);
-  // After the filter's first 10 s (it starts from one GNSS fix, 1.5 m sigma, until visual GPS
-  // pulls it in), against the visual GPS median.
-  double worst = 0, worst_after_spoof = 0;
-  std::vector<double> first, last;
-  for (std::size_t i = 0; i < f.times.size(); ++i) {
-    const double t = f.times[i] * 1e-9, d = f.distances_m[i];
-    if (t >= 10) worst = std::max(worst, f.errors_m[i]);
-    if (t >= 360) worst_after_spoof = std::max(worst_after_spoof, f.errors_m[i]);
-    if (d < f.distance_m / 3) first.push_back(f.errors_m[i]);
-    if (d > 2 * f.distance_m / 3) last.push_back(f.errors_m[i]);
-  }
-  auto rms = [](const std::vector<double>& e) {
-    double s = 0;
-    for (double x : e) s += x * x;
-    return std::sqrt(s / std::max<std::size_t>(1, e.size()));
-  };
-  std::printf("visual GPS median %.3f m; fused max %.3f m (after 10 s), %.3f m after the spoof began; RMSE first "
-              "third %.3f m, last third %.3f m; odometry anchored on GNSS: %.1f m\n",
-              v.p50_m, worst, worst_after_spoof, rms(first), rms(last), o.final_error_m);
-  EXPECT_LE(worst, 3 * v.p50_m);
-  EXPECT_LE(rms(last), 1.5 * rms(first)) << "the error grows with distance";
-  // The spoof was real (the odometry, which trusts GNSS, followed it), and the filter flagged it.
-  EXPECT_GT(o.final_error_m, 150);
-  EXPECT_LE(worst_after_spoof, 3 * v.p50_m);
-  EXPECT_NE(log.find("GNSS flagged"), std::string::npos) << log;
-  const CsvTable fused = CsvTable::read(tmp / "fused.csv");
-  const int reason = fused.require_column("reason"), ts = fused.require_column("timestamp_ns");
-  int flagged = 0, after = 0;
-  for (std::size_t r = 0; r < fused.rows(); ++r)
-    if (*fused.number(r, ts) > 361e9) {
-      ++after;
-      flagged += fused.cell(r, reason).find("GNSS flagged") != std::string::npos;
-    }
-  EXPECT_EQ(flagged, after) << "GNSS stays flagged while it is spoofed";
 }
 
 // Real photos: per frame pair, the odometry's displacement against the EXIF GPS displacement.
@@ -183,6 +121,51 @@ TEST(OdometryRealData, SenecaPairsAgreeWithGpsInDirection) {
   ASSERT_GE(a.size(), 30u) << "fewer than half the 59 pairs matched";
   std::printf("seneca: %zu of 59 pairs, median direction error %.1f deg\n", a.size(), a[a.size() / 2]);
   EXPECT_LT(a[a.size() / 2], 15.0);
+}
+
+// GNSS-denied over a real map of another year (issue 11): the simulator flies over the naip-nd
+// 2018 raster, GNSS lost after 60 s (configs/sim/naip-nd.toml); visual GPS at 1 Hz against
+// the 2016 raster, with NAIP's absolute error (6 m at 95%) as map_sigma_m = 2.5 m. The two
+// years disagree by metres, so genuine GNSS before the outage must not be flagged, and the
+// altitude comes from the barometer and visual GPS's scale.
+TEST(FusionData, NaipDeniedFlightOnAnotherYearsMap) {
+  SKYFIX_REQUIRE_DATA(naip, "naip-nd");
+  testing::TempDir tmp("fusion_naip");
+  std::string log;
+  const std::string ds = (tmp / "ds").string();
+  ASSERT_EQ(sh(kBin + "/skyfix simulate -q " + kSrc + "/configs/sim/naip-nd.toml --set output.path=" + ds +
+                   " --set map.path=" + (naip / "m_4709963_se_14_1_20180716.tif").string(),
+               log),
+            0)
+      << log;
+  ASSERT_EQ(sh(kBin + "/skyfix run " + kSrc + "/configs/vgps_vo_fusion.toml --set data.path=" + ds +
+                   " --set odometry.rig=" + ds + "/rig.toml --set vgps_frames.every=2 --set map.path=" +
+                   (naip / "m_4709963_se_14_1_20160816.tif").string() +
+                   " --set map.map_sigma_m=2.5 --set map.ground_alt_m=560 --set vgps_log.path=" +
+                   (tmp / "vgps.csv").string() + " --set odometry_log.path=" + (tmp / "odo.csv").string() +
+                   " --set fused_log.path=" + (tmp / "fused.csv").string(),
+               log),
+            0)
+      << log;
+  const TrajectoryMetrics f = score(tmp / "ds", tmp / "fused.csv");
+  const CsvTable vgps = CsvTable::read(tmp / "vgps.csv");
+  const int status = vgps.require_column("status");
+  int fixes = 0;
+  for (std::size_t r = 0; r < vgps.rows(); ++r) fixes += vgps.cell(r, status) == "ok";
+  std::printf("visual GPS %d of %zu frames (%.1f %%); fused ATE %.2f m, p95 %.2f m, max %.2f m, altitude RMSE %.2f m\n",
+              fixes, vgps.rows(), 100.0 * fixes / std::max<std::size_t>(1, vgps.rows()), f.ate_rmse_m, f.p95_m,
+              f.max_m, f.vertical_rmse_m);
+  EXPECT_GT(f.distance_m, 6000);
+  EXPECT_LT(f.vertical_rmse_m, 5.0);
+  EXPECT_GE(fixes, 0.7 * vgps.rows());
+  // Within the map's own error: NAIP is 6 m at 95%.
+  EXPECT_LT(f.ate_rmse_m, 6.0);
+  EXPECT_LT(f.max_m, 15.0);
+  EXPECT_EQ(log.find("GNSS flagged"), std::string::npos) << log;
+  const CsvTable fused = CsvTable::read(tmp / "fused.csv");
+  const int reason = fused.require_column("reason");
+  for (std::size_t r = 0; r < fused.rows(); ++r)
+    EXPECT_EQ(fused.cell(r, reason).find("GNSS flagged"), std::string::npos) << "row " << r;
 }
 
 }  // namespace

@@ -16,11 +16,7 @@
 namespace skyfix {
 namespace {
 
-int sh(const std::string& cmd, std::string& output) {
-  const testing::ShellResult r = testing::run_shell(cmd);
-  output += r.output;
-  return r.code;
-}
+using testing::sh;
 
 // Query 0 is a real UAV photo of another season over the map; query 1 lies elsewhere. Ground
 // truth: queries/queries.txt (lon lat). A fix must never be false: query 1 is rejected, and

@@ -92,7 +92,12 @@ class FusionNode final : public Node {
     }
     // Emitted at once: a fix stamped at exactly this frame's time that the engine delivers after
     // the odometry shows in the next frame's pose (a later emission would be behind the bound).
-    if ((port == 0 || !odometry_connected_) && f_.initialized()) out.emit(0, Packet::make(t, pose()));
+    // Before the first displacement, fixes emit: a second fix at the same time (GNSS and visual
+    // GPS on one frame) is in the next pose, not a second pose at a time already emitted.
+    if ((port == 0 || !odometry_connected_) && f_.initialized() && t > last_emitted_) {
+      out.emit(0, Packet::make(t, pose()));
+      last_emitted_ = t;
+    }
   }
 
   void close(Outputs&) override {
@@ -148,6 +153,7 @@ class FusionNode final : public Node {
   std::string name_;
   FusionFilter f_;
   bool odometry_connected_ = false;
+  Timestamp last_emitted_ = kTimestampMin;
   int zone_ = 0;
   bool north_ = true;
 };

@@ -25,4 +25,11 @@ inline ShellResult run_shell(const std::string& cmd) {
   return r;
 }
 
+// run_shell, its output appended to `output` (one log over several commands): the exit code.
+inline int sh(const std::string& cmd, std::string& output) {
+  ShellResult r = run_shell(cmd);
+  output += r.output;
+  return r.code;
+}
+
 }  // namespace skyfix::testing
