@@ -6,6 +6,7 @@
 #include <array>
 #include <cstdio>
 #include <map>
+#include <vector>
 
 #include "skyfix/core/geo/geodesy.h"
 #include "skyfix/estimators/evaluation/trajectory.h"
@@ -89,22 +90,31 @@ std::string run_data_config(const std::string& name, const std::filesystem::path
   return log;
 }
 
-// brighton-beach: 18 DJI photos on three lines. The first line (five pairs, heading 45 deg)
-// gives displacements within 5 deg and 20 % of the EXIF GPS ones, with estimated intrinsics.
-TEST(OdometryRealData, BrightonBeachFirstLineMatchesGps) {
+// brighton-beach: 18 DJI photos on three lines. Every pair's displacement is within 6 deg of
+// the EXIF GPS one, its length within -10 %/+25 % (median +12 % at most): the intrinsics are
+// estimated (5 % apart in the README) and the height is above take-off, not above the ground. The middle line's XMP yaw turns 180 deg
+// while the camera does not (docs/results.md): the yaw check corrects it from the images, so
+// that line no longer runs backwards.
+TEST(OdometryRealData, BrightonBeachEveryLineMatchesGpsDespiteTheXmpYaw) {
   SKYFIX_REQUIRE_DATA(data, "brighton-beach");
   testing::TempDir tmp("vo_brighton");
-  run_data_config("brighton-beach", data, tmp);
+  const std::string log = run_data_config("brighton-beach", data, tmp);
   EXPECT_EQ(CsvTable::read(tmp / "odometry_log.csv").rows(), 18u);
   EXPECT_EQ(CsvTable::read(tmp / "fused_log.csv").rows(), 18u);
+  EXPECT_NE(log.find("2 frame pairs contradicted the attitude's yaw (corrected from the images)"), std::string::npos)
+      << log;
   const auto e = pair_errors(tmp / "delta_log.csv", tmp / "gnss_log.csv");
-  ASSERT_GE(e.size(), 5u);
-  for (int i = 0; i < 5; ++i) {
-    std::printf("pair %d: direction %+.1f deg, length x%.3f\n", i, e[i].angle_deg, e[i].scale);
-    EXPECT_LT(std::abs(e[i].angle_deg), 5.0);
-    EXPECT_GT(e[i].scale, 0.9);
-    EXPECT_LT(e[i].scale, 1.2);
+  ASSERT_EQ(e.size(), 17u);
+  std::vector<double> scales;
+  for (std::size_t i = 0; i < e.size(); ++i) {
+    std::printf("pair %zu: direction %+.1f deg, length x%.3f\n", i, e[i].angle_deg, e[i].scale);
+    EXPECT_LT(std::abs(e[i].angle_deg), 6.0) << "pair " << i;
+    EXPECT_GT(e[i].scale, 0.9) << "pair " << i;
+    EXPECT_LT(e[i].scale, 1.25) << "pair " << i;
+    scales.push_back(e[i].scale);
   }
+  std::nth_element(scales.begin(), scales.begin() + scales.size() / 2, scales.end());
+  EXPECT_LT(scales[scales.size() / 2], 1.12);
 }
 
 // seneca: 60 senseFly NIR frames ~30 m apart (fixed camera, airframe attitude, low texture):

@@ -65,13 +65,31 @@ LevelMatches level_matches(const std::vector<cv::Point2f>& previous, const std::
   }
   mp /= double(m.previous.size());
   mc /= double(m.previous.size());
-  double sxx = 0, sxy = 0;
+  double sxx = 0, sxy = 0, cross = 0;
   for (std::size_t i = 0; i < m.previous.size(); ++i) {
-    sxx += (m.previous[i] - mp).squaredNorm();
-    sxy += (m.previous[i] - mp).dot(m.current[i] - mc);
+    const Eigen::Vector2d a = m.previous[i] - mp, b = m.current[i] - mc;
+    sxx += a.squaredNorm();
+    sxy += a.dot(b);
+    cross += a.x() * b.y() - a.y() * b.x();
   }
   if (sxx > 0 && sxy > 0) m.scale_ratio = sxy / sxx;
+  if (sxx > 0) m.rotation_deg = std::atan2(cross, sxy) * 180 / M_PI;
   return m;
+}
+
+Eigen::Quaterniond YawCheck::corrected(const Eigen::Quaterniond& q) const {
+  if (offset_deg_ == 0) return q;
+  return Eigen::Quaterniond(Eigen::AngleAxisd(offset_deg_ * M_PI / 180, Eigen::Vector3d::UnitZ())) * q;
+}
+
+bool YawCheck::contradicts(const LevelMatches& m) {
+  if (check_deg_ <= 0 || !m.reason.empty() || !std::isfinite(m.rotation_deg) || std::abs(m.rotation_deg) <= check_deg_)
+    return false;
+  ++contradictions_;
+  // Level points of the current frame are rotated by rotation_deg: its yaw is that much too
+  // far counter-clockwise (ENU), so turn it back.
+  if (correct_) offset_deg_ = std::remainder(offset_deg_ - m.rotation_deg, 360.0);
+  return true;
 }
 
 msg::Displacement metric_displacement(const LevelMatches& m, double hp, double hc, double height_sigma_m,

@@ -44,6 +44,8 @@ struct HomographyOdometryOptions {
   double attitude_sigma_deg = 0.02; // change of the tilt error between frames, 1-sigma (covariance)
   double heading_sigma_deg = 0.3;   // heading error of the attitude source, 1-sigma (covariance growth)
   double height_smoothing_s = 2.0;  // complementary filter of barometer and image scale (0: raw barometer)
+  double yaw_check_deg = 60;        // the images' rotation against the attitude's yaw change (0: off)
+  bool yaw_correct = true;          // a contradiction corrects the yaw (else: the pair is not used)
   template <class O>
   static void declare_fields(Schema<O>& s);
   static void declare(Schema<HomographyOdometryOptions>& s) { declare_fields(s); }
@@ -63,6 +65,10 @@ struct LevelMatches {
   std::vector<Eigen::Vector2d> previous, current;  // level, north-aligned image points (inliers)
   int matches = 0;
   double scale_ratio = NAN;  // h_prev / h_cur seen by the images
+  // The rotation left between the level point sets (counter-clockwise, degrees): what the
+  // images say the camera turned about the vertical beyond the attitude's yaw change. About 0
+  // when the attitude is right; see YawCheck.
+  double rotation_deg = NAN;
   double heading_deg = NAN;  // compass heading of image up at the current frame
   std::string reason;        // why too few; empty when usable
 };
@@ -78,6 +84,35 @@ msg::Displacement homography_displacement(const std::vector<cv::Point2f>& previo
                                           const std::vector<cv::Point2f>& current, const CameraModel& camera,
                                           const FrameGeometry& before, const FrameGeometry& after,
                                           const HomographyOdometryOptions& o);
+
+// The attitude's yaw against the images. A frame pair whose level points are still rotated by
+// more than yaw_check_deg contradicts the attitude's yaw change: a compass or gimbal yaw that
+// jumps while the camera did not turn (brighton-beach's middle line: the XMP yaw turns 177 deg,
+// the images do not), or a turn the attitude missed. With yaw_correct the images win: the
+// camera's yaw is offset by the disagreement from that pair on (the offset returns to 0 when
+// the attitude turns back); without it the pair is not used. The check is for gross errors (a
+// flipped or frozen yaw, a 90 deg mount): below the threshold the attitude is kept. Measured on
+// seneca (fixed wing, XMP attitude per photo), images and attitude disagree by up to 44 deg
+// pair to pair, noise that does not persist: integrating the images' rotation there (the
+// correction at 10 deg) made the directions worse (p90 error 26 -> 35 deg).
+class YawCheck {
+ public:
+  explicit YawCheck(const HomographyOdometryOptions& o) : check_deg_(o.yaw_check_deg), correct_(o.yaw_correct) {}
+  // The camera's attitude with the current yaw offset.
+  Eigen::Quaterniond corrected(const Eigen::Quaterniond& q_world_camera) const;
+  // The pair's level matches (made with corrected() attitudes) checked: true when they
+  // contradict the attitude; with yaw_correct the offset then takes the disagreement.
+  bool contradicts(const LevelMatches& m);
+  double offset_deg() const { return offset_deg_; }
+  int contradictions() const { return contradictions_; }
+  bool correcting() const { return correct_; }
+
+ private:
+  double check_deg_;
+  bool correct_;
+  double offset_deg_ = 0;
+  int contradictions_ = 0;
+};
 
 // Height above ground per frame: the barometer blended with the images' scale ratio.
 class HeightFilter {
@@ -143,6 +178,14 @@ void HomographyOdometryOptions::declare_fields(Schema<O>& s) {
       .range(0, 600)
       .unit("s")
       .doc("time constant blending the barometer with the images' scale ratio (0: raw barometer per frame)");
+  s.template param<double>("yaw_check_deg", &T::yaw_check_deg)
+      .range(0, 180)
+      .unit("deg")
+      .doc("a frame pair whose images turned this much more (or less) than the attitude's yaw contradicts the "
+           "attitude (a flipped or frozen yaw): warned and counted (0: no check)");
+  s.template param<bool>("yaw_correct", &T::yaw_correct)
+      .doc("on a yaw contradiction the images win: the camera's yaw is offset by the disagreement from that pair "
+           "on (false: the pair is not used, the position coasts)");
 }
 
 }  // namespace skyfix

@@ -71,6 +71,59 @@ TEST(HomographyOdometry, ExactGeometryGivesTheDisplacementForTiltedFrames) {
   EXPECT_GT(d.covariance(0, 0), 0);
 }
 
+// A yaw that flips while the camera does not turn (brighton-beach's middle line): the level
+// points are left rotated by the flip; YawCheck corrects the yaw from that pair on, and the
+// displacement comes out right. The flip back returns the offset to zero.
+TEST(YawCheck, AFlippedYawIsCorrectedFromTheImagesAndTheFlipBackUndoesIt) {
+  const auto cam = camera();
+  std::mt19937 rng(2);
+  const Vector3d c0(0, 0, 60), c1(-4.0, -5.0, 60), c2(-8.0, -10.0, 60);
+  // The camera faces 40 deg throughout; the attitude says 40, then 220 (flipped), then 40.
+  const FrameGeometry truth{attitude(40, 1, -2) * downward_camera_mount(), 60};
+  const Quaterniond flipped = attitude(220, 1, -2) * downward_camera_mount();
+  const Pair p01 = project_ground(*cam, truth, c0, truth, c1, 150, rng);
+  const Pair p12 = project_ground(*cam, truth, c1, truth, c2, 150, rng);
+  HomographyOdometryOptions o;
+  YawCheck check(o);
+  LevelMatches m = level_matches(p01.a, p01.b, *cam, truth.q_world_camera, check.corrected(flipped), o);
+  EXPECT_NEAR(std::abs(m.rotation_deg), 180, 0.5);
+  ASSERT_TRUE(check.contradicts(m));
+  EXPECT_NEAR(std::abs(check.offset_deg()), 180, 0.5);
+  const Quaterniond q1 = check.corrected(flipped);
+  m = level_matches(p01.a, p01.b, *cam, truth.q_world_camera, q1, o);
+  EXPECT_NEAR(m.rotation_deg, 0, 0.5);
+  EXPECT_FALSE(check.contradicts(m));
+  const msg::Displacement d = metric_displacement(m, 60, 60, 0.3, o);
+  ASSERT_TRUE(d.valid) << d.reason;
+  EXPECT_NEAR(d.delta_enu.x(), -4.0, 0.1);
+  EXPECT_NEAR(d.delta_enu.y(), -5.0, 0.1);
+  // Back to the true yaw: the images did not turn, the attitude did; the offset returns.
+  m = level_matches(p12.a, p12.b, *cam, q1, check.corrected(truth.q_world_camera), o);
+  ASSERT_TRUE(check.contradicts(m));
+  EXPECT_NEAR(check.offset_deg(), 0, 1.0);
+  EXPECT_EQ(check.contradictions(), 2);
+}
+
+// Disagreements under the threshold are left to the attitude, and without yaw_correct a
+// contradiction changes nothing but the count (the caller refuses the pair).
+TEST(YawCheck, SmallDisagreementsAreKeptAndCorrectionCanBeOff) {
+  const auto cam = camera();
+  std::mt19937 rng(3);
+  const FrameGeometry g{attitude(10) * downward_camera_mount(), 80};
+  const Pair p = project_ground(*cam, g, Vector3d(0, 0, 80), g, Vector3d(3, 1, 80), 100, rng);
+  HomographyOdometryOptions o;
+  YawCheck check(o);
+  const LevelMatches small = level_matches(p.a, p.b, *cam, g.q_world_camera, attitude(30) * downward_camera_mount(), o);
+  EXPECT_NEAR(std::abs(small.rotation_deg), 20, 0.5);
+  EXPECT_FALSE(check.contradicts(small));
+  o.yaw_correct = false;
+  YawCheck flag_only(o);
+  const LevelMatches big = level_matches(p.a, p.b, *cam, g.q_world_camera, attitude(100) * downward_camera_mount(), o);
+  EXPECT_TRUE(flag_only.contradicts(big));
+  EXPECT_EQ(flag_only.offset_deg(), 0);
+  EXPECT_EQ(flag_only.contradictions(), 1);
+}
+
 TEST(HomographyOdometry, RansacRejectsThirtyPercentOutliers) {
   const auto cam = camera();
   std::mt19937 rng(2);

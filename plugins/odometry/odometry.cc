@@ -112,7 +112,11 @@ class HomographyOdometryNode final : public Node {
   }
 
   HomographyOdometryNode(const Options& o, const NodeContext& ctx)
-      : o_(o), name_(ctx.name), dr_(o.heading_sigma_deg), height_(o.height_smoothing_s, o.height_sigma_m) {
+      : o_(o),
+        name_(ctx.name),
+        dr_(o.heading_sigma_deg),
+        height_(o.height_smoothing_s, o.height_sigma_m),
+        yaw_(o) {
     if (!o_.rig.empty()) {
       const auto cams = load_rig_cameras(o_.rig);
       const auto mounts = load_rig_mounts(o_.rig);
@@ -141,8 +145,8 @@ class HomographyOdometryNode final : public Node {
                      in.has(1) ? "height" : "attitude", t);
       return;
     }
-    FrameGeometry g{in.get<msg::Attitude>(1).q_world_body * mount_,
-                    in.get<msg::BaroSample>(2).altitude_m - o_.ground_height_m};
+    const Eigen::Quaterniond q_attitude = in.get<msg::Attitude>(1).q_world_body * mount_;
+    FrameGeometry g{yaw_.corrected(q_attitude), in.get<msg::BaroSample>(2).altitude_m - o_.ground_height_m};
     msg::Displacement d;
     if (!prev_) {
       g.height_m = height_.update(g.height_m, NAN, 0);
@@ -155,7 +159,8 @@ class HomographyOdometryNode final : public Node {
         b.push_back(m.query.keypoints[mm.queryIdx].pt);
       }
       const double dt = (t - prev_->t) * 1e-9;
-      const LevelMatches lm = level_matches(a, b, cam, prev_->g.q_world_camera, g.q_world_camera, o_);
+      LevelMatches lm = level_matches(a, b, cam, prev_->g.q_world_camera, g.q_world_camera, o_);
+      if (yaw_.contradicts(lm)) check_yaw(t, q_attitude, a, b, cam, g, lm);
       g.height_m = height_.update(g.height_m, lm.reason.empty() ? lm.scale_ratio : NAN, dt);
       d = metric_displacement(lm, prev_->g.height_m, g.height_m, height_.sigma_m(), o_);
       d.dt_s = dt;
@@ -173,6 +178,10 @@ class HomographyOdometryNode final : public Node {
     spdlog::info("{}: {} frame pairs failed and coasted; {:.0f} m since the last anchor", name_, failed_,
                  dr_.distance_m());
     if (skipped_) spdlog::warn("{}: {} frames skipped without attitude or height", name_, skipped_);
+    if (yaw_.contradictions())
+      spdlog::warn("{}: {} frame pairs contradicted the attitude's yaw ({}); yaw offset at the end {:.1f} deg", name_,
+                   yaw_.contradictions(), yaw_.correcting() ? "corrected from the images" : "not used",
+                   yaw_.offset_deg());
   }
 
  private:
@@ -184,6 +193,24 @@ class HomographyOdometryNode final : public Node {
     Timestamp t;
     msg::GnssFix fix;
   };
+
+  // A pair whose images turned otherwise than the attitude (YawCheck): corrected (the pair
+  // matched again with the new yaw) or refused.
+  void check_yaw(Timestamp t, const Eigen::Quaterniond& q_attitude, const std::vector<cv::Point2f>& a,
+                 const std::vector<cv::Point2f>& b, const CameraModel& cam, FrameGeometry& g, LevelMatches& lm) {
+    const double rotation = lm.rotation_deg;
+    if (yaw_.correcting()) {
+      g.q_world_camera = yaw_.corrected(q_attitude);
+      lm = level_matches(a, b, cam, prev_->g.q_world_camera, g.q_world_camera, o_);
+    } else {
+      lm.reason = fmt::format("the images turned {:.1f} deg against the attitude's yaw", rotation);
+    }
+    if (yaw_.contradictions() <= 5)
+      spdlog::warn("{}: at t = {:.1f} s the images turned {:+.1f} deg against the attitude's yaw change{}{}", name_,
+                   t * 1e-9, rotation, yaw_.correcting() ? fmt::format(": yaw offset now {:+.1f} deg", yaw_.offset_deg())
+                                                         : std::string(": pair not used"),
+                   yaw_.contradictions() == 5 ? " (further ones are counted)" : "");
+  }
 
   const CameraModel& camera_for(cv::Size size) {
     if (camera_ && camera_size_ == size) return *camera_;
@@ -236,6 +263,8 @@ class HomographyOdometryNode final : public Node {
     p.alt_m = x.z();
     p.covariance_enu = dr_.covariance();
     if (!d.valid && !d.reason.empty()) p.reason = "coasting: " + d.reason;  // a failed pair (not the first frame)
+    if (p.reason.empty() && yaw_.offset_deg() != 0)
+      p.reason = fmt::format("yaw from the images: the attitude's offset by {:+.1f} deg", yaw_.offset_deg());
     if (dr_.anchored()) {
       p.utm_zone = zone_;
       p.north_hemisphere = north_;
@@ -255,6 +284,7 @@ class HomographyOdometryNode final : public Node {
   Eigen::Quaterniond mount_ = downward_camera_mount();
   DeadReckoning dr_;
   HeightFilter height_;
+  YawCheck yaw_;
   std::optional<Prev> prev_;
   std::optional<PendingFix> pending_;
   std::optional<msg::Displacement> last_valid_;
