@@ -3,7 +3,7 @@ skyfix_add_module(estimators
   SOURCES features/extractor.cc matching/matcher.cc geometry/robust_fit.cc geometry/a_contrario.cc fgm/fgm.cc
     localization/map_database.cc localization/map_store.cc localization/tile_matcher.cc localization/draw.cc
     localization/naive_baseline.cc localization/evaluation.cc localization/ground_scale.cc
-    odometry/klt_tracker.cc odometry/homography_odometry.cc fusion/fusion_filter.cc evaluation/trajectory.cc
+    odometry/klt_tracker.cc odometry/homography_odometry.cc odometry/naive_odometry.cc fusion/fusion_filter.cc evaluation/trajectory.cc
     evaluation/map_benchmark.cc
   PUBLIC_LIBS skyfix::core skyfix::sensors opencv_features2d opencv_calib3d opencv_flann opencv_video
   PRIVATE_LIBS SQLite::SQLite3)

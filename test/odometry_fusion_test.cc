@@ -6,6 +6,7 @@
 #include <array>
 #include <cstdio>
 #include <map>
+#include <set>
 #include <vector>
 
 #include "skyfix/core/geo/geodesy.h"
@@ -82,9 +83,16 @@ std::vector<PairError> pair_errors(const std::filesystem::path& delta_csv, const
   return out;
 }
 
+// A pose log of a real-photo config against its EXIF GPS log.
+TrajectoryMetrics against_gps(const testing::TempDir& tmp, const std::string& log) {
+  int zone = 0;
+  const auto gps = read_trajectory_csv(tmp / "gnss_log.csv", zone);
+  return evaluate_trajectory(gps, read_trajectory_csv(tmp / log, zone));
+}
+
 std::string run_data_config(const std::string& name, const std::filesystem::path& data, const testing::TempDir& tmp) {
   std::string log, sets = " --set photos.path=" + (data / "images").string();
-  for (const char* sink : {"odometry_log", "delta_log", "fused_log", "gnss_log"})
+  for (const char* sink : {"odometry_log", "delta_log", "fused_log", "gnss_log", "naive_log"})
     sets += std::string(" --set ") + sink + ".path=" + (tmp / (std::string(sink) + ".csv")).string();
   EXPECT_EQ(sh(kBin + "/skyfix run " + kSrc + "/configs/data/" + name + "-vo.toml" + sets, log), 0) << log;
   return log;
@@ -115,11 +123,16 @@ TEST(OdometryRealData, BrightonBeachEveryLineMatchesGpsDespiteTheXmpYaw) {
   }
   std::nth_element(scales.begin(), scales.begin() + scales.size() / 2, scales.end());
   EXPECT_LT(scales[scales.size() / 2], 1.12);
+  // The naive script on the same matches in the same run runs the middle line backwards.
+  const TrajectoryMetrics ours = against_gps(tmp, "odometry_log.csv"), naive = against_gps(tmp, "naive_log.csv");
+  std::printf("brighton-beach drift: odometry %.1f %%, the naive script %.1f %%\n", ours.drift_pct, naive.drift_pct);
+  EXPECT_LT(ours.drift_pct, 10.0);
+  EXPECT_LT(ours.drift_pct, naive.drift_pct / 3);
 }
 
 // seneca: 60 senseFly NIR frames ~30 m apart (fixed camera, airframe attitude, low texture):
 // most pairs match; their directions agree with GPS to a median of 15 deg.
-TEST(OdometryRealData, SenecaPairsAgreeWithGpsInDirection) {
+TEST(OdometryRealData, SenecaPairsAgreeWithGpsAndTurnsCoastAlongTheHeading) {
   SKYFIX_REQUIRE_DATA(data, "seneca");
   testing::TempDir tmp("vo_seneca");
   run_data_config("seneca", data, tmp);
@@ -131,6 +144,30 @@ TEST(OdometryRealData, SenecaPairsAgreeWithGpsInDirection) {
   ASSERT_GE(a.size(), 30u) << "fewer than half the 59 pairs matched";
   std::printf("seneca: %zu of 59 pairs, median direction error %.1f deg\n", a.size(), a[a.size() / 2]);
   EXPECT_LT(a[a.size() / 2], 15.0);
+  // The failed pairs (the turns) coast along the heading (coast = "heading"): per step, nearer
+  // the GPS step than the naive script's reuse of the last step, in the same run.
+  const TrajectoryMetrics ours = against_gps(tmp, "odometry_log.csv"), naive = against_gps(tmp, "naive_log.csv");
+  ASSERT_EQ(ours.times, naive.times);
+  const CsvTable delta = CsvTable::read(tmp / "delta_log.csv");
+  std::set<Timestamp> failed;
+  for (std::size_t r = 0; r < delta.rows(); ++r)
+    if (*delta.number(r, delta.require_column("valid")) == 0)
+      failed.insert(static_cast<Timestamp>(*delta.number(r, 0)));
+  double ours_err = 0, naive_err = 0;
+  int steps = 0;
+  for (std::size_t i = 1; i < ours.times.size(); ++i) {
+    if (!failed.count(ours.times[i])) continue;
+    const Eigen::Vector2d truth = ours.truth_en[i] - ours.truth_en[i - 1];
+    ours_err += (ours.estimate_en[i] - ours.estimate_en[i - 1] - truth).norm();
+    naive_err += (naive.estimate_en[i] - naive.estimate_en[i - 1] - truth).norm();
+    ++steps;
+  }
+  std::printf("seneca: %d failed pairs, summed step error %.0f m coasting, %.0f m the naive script; drift %.1f %% "
+              "(naive %.1f %%)\n",
+              steps, ours_err, naive_err, ours.drift_pct, naive.drift_pct);
+  EXPECT_GE(steps, 10);
+  EXPECT_LT(ours_err, 0.75 * naive_err);
+  EXPECT_LT(ours.drift_pct, 30.0) << "44 % when failed pairs coasted at the last velocity";
 }
 
 // GNSS-denied over a real map of another year (issue 11): the simulator flies over the naip-nd

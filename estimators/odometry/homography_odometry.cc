@@ -164,7 +164,15 @@ void DeadReckoning::anchor(const Eigen::Vector3d& position, const Eigen::Matrix3
   distance_m_ = 0;
 }
 
-void DeadReckoning::add(const msg::Displacement& d, double coast_sigma_mps) {
+Eigen::Vector2d coast_direction(double h0, double h1) {
+  auto unit = [](double h) {
+    const double yaw = geo::heading_deg_to_enu_yaw_rad(h);
+    return Eigen::Vector2d(std::cos(yaw), std::sin(yaw));
+  };
+  return 0.5 * (unit(h0) + unit(h1));
+}
+
+void DeadReckoning::add(const msg::Displacement& d, double coast_sigma_mps, const Eigen::Vector2d& coast_direction) {
   if (d.valid) {
     position_ += d.delta_enu;
     sum_ += d.covariance;
@@ -172,7 +180,8 @@ void DeadReckoning::add(const msg::Displacement& d, double coast_sigma_mps) {
     if (d.dt_s > 0) velocity_ = d.delta_enu / d.dt_s;
     return;
   }
-  const Eigen::Vector3d step = velocity_ * d.dt_s;
+  Eigen::Vector3d step = velocity_ * d.dt_s;
+  if (coast_direction.allFinite()) step.head<2>() = velocity_.head<2>().norm() * d.dt_s * coast_direction;
   position_ += step;
   sum_ += Eigen::Matrix3d::Identity() * std::pow(coast_sigma_mps * d.dt_s, 2);
   distance_m_ += step.head<2>().norm();

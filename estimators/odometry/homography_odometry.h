@@ -130,13 +130,21 @@ class HeightFilter {
 };
 
 // Eq. 13: displacements summed from an anchor, with the covariance described above.
+// Where an aircraft that flies where it points went between two frames of compass headings
+// h0 and h1 turning at a constant rate: the mean of the two headings' unit vectors (ENU). Its
+// norm, cos of half the turn, shortens the chord of the arc (exact: sinc; within 10 % up to a
+// 90 deg turn); a U-turn gives about 0, no direction.
+Eigen::Vector2d coast_direction(double heading_before_deg, double heading_after_deg);
+
 class DeadReckoning {
  public:
   explicit DeadReckoning(double heading_sigma_deg = 0.3) : heading_sigma_rad_(heading_sigma_deg * M_PI / 180) {}
   void anchor(const Eigen::Vector3d& position, const Eigen::Matrix3d& covariance);
-  // Adds a valid displacement; an invalid one coasts at the last velocity for `dt_s`, with its
-  // variance grown by (coast_sigma_mps dt)^2 per axis.
-  void add(const msg::Displacement& d, double coast_sigma_mps = 2.0);
+  // Adds a valid displacement; an invalid one coasts for `dt_s`, with its variance grown by
+  // (coast_sigma_mps dt)^2 per axis: at the last velocity, or, given `coast_direction` (a
+  // horizontal vector of norm <= 1, see coast_direction()), at the last horizontal speed along it.
+  void add(const msg::Displacement& d, double coast_sigma_mps = 2.0,
+           const Eigen::Vector2d& coast_direction = Eigen::Vector2d::Constant(NAN));
   bool anchored() const { return anchored_; }
   const Eigen::Vector3d& position() const { return position_; }
   Eigen::Matrix3d covariance() const;

@@ -9,6 +9,7 @@
 
 #include "skyfix/estimators/odometry/homography_odometry.h"
 #include "skyfix/estimators/odometry/klt_tracker.h"
+#include "skyfix/estimators/odometry/naive_odometry.h"
 #include "skyfix/sensors/camera/camera_model.h"
 #include "skyfix/sensors/sim/renderer.h"
 #include "skyfix/sensors/sim/world.h"
@@ -190,6 +191,31 @@ TEST(DeadReckoning, SumsDisplacementsAndGrowsTheCovarianceAcrossTrack) {
   dr.add(lost);  // coasts at 10 m/s
   EXPECT_NEAR(dr.position().x(), 1015, 1e-9);
   EXPECT_EQ(dr.coasted(), 1);
+  // Along the heading (a fixed wing): north at the same speed, then a 90 deg turn shortens it.
+  dr.add(lost, 2.0, coast_direction(0, 0));
+  EXPECT_NEAR(dr.position().x(), 1015, 1e-9);
+  EXPECT_NEAR(dr.position().y(), 25, 1e-9);
+  dr.add(lost, 2.0, coast_direction(0, 90));
+  EXPECT_NEAR(dr.position().x(), 1015 + 2.5, 1e-9);
+  EXPECT_NEAR(dr.position().y(), 25 + 2.5, 1e-9);
+  EXPECT_NEAR(coast_direction(45, 225).norm(), 0, 1e-12);  // a U-turn: no direction
+}
+
+// The naive script's step: a pure image shift of the principal point, x height / f, turned
+// by the heading (image up); roll and pitch are not its business.
+TEST(NaiveOdometry, ImageShiftTimesHeightOverFocalTurnedByTheHeading) {
+  const auto cam = camera();
+  std::vector<cv::Point2f> a, b;
+  for (int i = 0; i < 50; ++i) {
+    const cv::Point2f p(40.f + 11 * (i % 10), 60.f + 37 * (i / 10));
+    a.push_back(p);
+    b.push_back(p + cv::Point2f(0, 25));  // the ground moved down the image: the camera went forward
+  }
+  const msg::Displacement d = naive_displacement(a, b, *cam, 90, 100, 3, 15);
+  ASSERT_TRUE(d.valid) << d.reason;
+  EXPECT_NEAR(d.delta_enu.x(), 25 * 100 / 500.0, 1e-6);  // heading east: forward is east
+  EXPECT_NEAR(d.delta_enu.y(), 0, 1e-6);
+  EXPECT_FALSE(naive_displacement({a.begin(), a.begin() + 5}, {b.begin(), b.begin() + 5}, *cam, 0, 100, 3, 15).valid);
 }
 
 cv::Mat textured(int w, int h, int seed) {

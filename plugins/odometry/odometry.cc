@@ -13,6 +13,7 @@
 #include "skyfix/core/plugin/plugin_abi.h"
 #include "skyfix/estimators/odometry/homography_odometry.h"
 #include "skyfix/estimators/odometry/klt_tracker.h"
+#include "skyfix/estimators/odometry/naive_odometry.h"
 
 namespace skyfix::odometry {
 namespace {
@@ -68,6 +69,8 @@ class HomographyOdometryNode final : public Node {
     double max_gnss_sigma_m = 5;
     int utm_zone = 0;
     double coast_sigma_mps = 2;
+    std::string coast = "velocity";
+    std::string method = "homography";
     static void declare(Schema<Options>& s) {
       s.param("rig", &Options::rig)
           .doc("rig file with [camera.NAME] intrinsics and q_body_camera (the mount); without it, fx..cy and a "
@@ -92,7 +95,18 @@ class HomographyOdometryNode final : public Node {
       s.param("coast_sigma_mps", &Options::coast_sigma_mps)
           .range(0, 1000)
           .unit("m/s")
-          .doc("when a frame pair fails, the position coasts at the last velocity; its 1-sigma grows this fast");
+          .doc("when a frame pair fails, the position coasts (see coast); its 1-sigma grows this fast");
+      s.param("method", &Options::method)
+          .choices({"homography", "naive"})
+          .doc("homography: de-rotated ground-plane odometry (see the description); naive: the naive OpenCV script, "
+               "the reference to compare with on the same matches (raw-pixel homography, the principal point's "
+               "motion x height / f turned by the heading, roll and pitch ignored, a failed pair reuses the last "
+               "step; estimators/odometry/naive_odometry.h). The yaw check and coast apply to homography only");
+      s.param("coast", &Options::coast)
+          .choices({"velocity", "heading"})
+          .doc("how a failed frame pair coasts: at the last velocity (a multirotor), or at the last speed along the "
+               "camera's heading, the mean of the two frames' (a fixed wing, which flies where it points; a turn "
+               "between the frames shortens the step)");
     }
   };
   static constexpr const char* kType = "homography_odometry";
@@ -159,13 +173,24 @@ class HomographyOdometryNode final : public Node {
         b.push_back(m.query.keypoints[mm.queryIdx].pt);
       }
       const double dt = (t - prev_->t) * 1e-9;
+      if (o_.method == "naive") {
+        d = naive(a, b, cam, g, dt);
+        out.emit(1, Packet::make(t, d));
+        prev_ = Prev{t, g};
+        if (pending_ && pending_->t <= t) anchor(t);
+        out.emit(0, Packet::make(t, pose(d, g)));
+        return;
+      }
       LevelMatches lm = level_matches(a, b, cam, prev_->g.q_world_camera, g.q_world_camera, o_);
       if (yaw_.contradicts(lm)) check_yaw(t, q_attitude, a, b, cam, g, lm);
       g.height_m = height_.update(g.height_m, lm.reason.empty() ? lm.scale_ratio : NAN, dt);
       d = metric_displacement(lm, prev_->g.height_m, g.height_m, height_.sigma_m(), o_);
       d.dt_s = dt;
       if (!d.valid) ++failed_;
-      dr_.add(d, o_.coast_sigma_mps);
+      dr_.add(d, o_.coast_sigma_mps,
+              o_.coast == "heading" ? coast_direction(camera_heading_deg(prev_->g.q_world_camera),
+                                                      camera_heading_deg(g.q_world_camera))
+                                    : Eigen::Vector2d::Constant(NAN));
       if (d.valid) last_valid_ = d;
       out.emit(1, Packet::make(t, d));
     }
@@ -175,7 +200,8 @@ class HomographyOdometryNode final : public Node {
   }
 
   void close(Outputs&) override {
-    spdlog::info("{}: {} frame pairs failed and coasted; {:.0f} m since the last anchor", name_, failed_,
+    spdlog::info("{}: {} frame pairs failed and {}; {:.0f} m since the last anchor", name_, failed_,
+                 o_.method == "naive" ? "reused the last step" : "coasted",
                  dr_.distance_m());
     if (skipped_) spdlog::warn("{}: {} frames skipped without attitude or height", name_, skipped_);
     if (yaw_.contradictions())
@@ -193,6 +219,27 @@ class HomographyOdometryNode final : public Node {
     Timestamp t;
     msg::GnssFix fix;
   };
+
+  // method = "naive": the reference script's step; a failed pair reuses the last step.
+  msg::Displacement naive(const std::vector<cv::Point2f>& a, const std::vector<cv::Point2f>& b, const CameraModel& cam,
+                          const FrameGeometry& g, double dt) {
+    msg::Displacement d = naive_displacement(a, b, cam, camera_heading_deg(prev_->g.q_world_camera),
+                                             prev_->g.height_m, o_.ransac_px, o_.min_inliers);
+    d.dt_s = dt;
+    d.delta_enu.z() = g.height_m - prev_->g.height_m;
+    if (d.valid) {
+      last_valid_ = d;
+      dr_.add(d);
+    } else {
+      ++failed_;
+      if (last_valid_) {
+        msg::Displacement reused = *last_valid_;
+        reused.dt_s = dt;
+        dr_.add(reused);
+      }
+    }
+    return d;
+  }
 
   // A pair whose images turned otherwise than the attitude (YawCheck): corrected (the pair
   // matched again with the new yaw) or refused.
