@@ -3,7 +3,7 @@ configure_file(version.h.in ${CMAKE_BINARY_DIR}/generated/skyfix/core/version.h 
 
 skyfix_add_module(core
   SOURCES
-    base/diagnostics.cc base/strings.cc base/log.cc
+    base/diagnostics.cc base/strings.cc base/log.cc base/time.cc
     msg/message.cc msg/packet.cc msg/estimates.cc
     params/params.cc
     config/graph_spec.cc config/config.cc
@@ -20,7 +20,7 @@ set_source_files_properties(plugin/plugin_loader.cc PROPERTIES COMPILE_DEFINITIO
 
 if(SKYFIX_BUILD_TESTS)
   skyfix_add_test(core_test
-    SOURCES base/strings_test.cc params/params_test.cc config/config_test.cc graph/input_state_test.cc
+    SOURCES base/strings_test.cc base/time_test.cc params/params_test.cc config/config_test.cc graph/input_state_test.cc
             graph/graph_test.cc geo/geodesy_test.cc geo/frames_test.cc
     LIBS skyfix::core
     LABELS unit)

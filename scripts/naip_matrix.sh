@@ -3,11 +3,16 @@
 # ransac and fgm, and the naive approach on the same frames (bench/vgps_eval.cc).
 #
 #   scripts/naip_matrix.sh [COUNT] [OUT.csv]     # defaults: 30 frames per cell, out/bench/naip_matrix.csv
+#   FEATURES=sift FILTERS=ransac NAIVE=0 scripts/naip_matrix.sh 20    # one method (2.5 min)
 #   python3 scripts/naip_table.py out/bench/naip_matrix.csv   # the Markdown tables of docs/results.md
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 data=${SKYFIX_DATA:-$here/../shared/data}/naip-nd
 count=${1:-30}
+features=${FEATURES:-sift,orb,akaze}
+filters=${FILTERS:-ransac,fgm}
+naive=--naive
+[[ ${NAIVE:-1} == 0 ]] && naive=
 out=${2:-$here/out/bench/naip_matrix.csv}
 [[ -d $data ]] || { echo "naip_matrix: $data not found (set SKYFIX_DATA)" >&2; exit 1; }
 mkdir -p "$(dirname "$out")"
@@ -18,7 +23,7 @@ for m in "${years[@]}"; do
     [[ $m == "$q" ]] && continue
     echo "== map $m queries $q" >&2
     "$here/build/bin/vgps_eval" --map "$data/m_4709963_se_14_1_$m.tif" --queries-from "$data/m_4709963_se_14_1_$q.tif" \
-      --features sift,orb,akaze --filters ransac,fgm --naive --count "$count" --csv "$out" 2>/dev/null
+      --features "$features" --filters "$filters" $naive --count "$count" --csv "$out" 2>/dev/null
   done
 done
 echo "naip_matrix: wrote $out" >&2

@@ -8,8 +8,10 @@
 #include <cstdio>
 #include <vector>
 
+#include "skyfix/core/base/time.h"
 #include "skyfix/estimators/evaluation/trajectory.h"
 #include "skyfix/sensors/io/csv.h"
+#include "skyfix/sensors/sim/trajectory.h"
 #include "skyfix/test/kit/shell.h"
 #include "skyfix/test/kit/temp_dir.h"
 #include "skyfix/test/kit/trajectory.h"
@@ -49,10 +51,12 @@ TEST(FusionAccuracy, TenKilometresBoundedThroughOutageAndSpoofing) {
   ASSERT_GT(f.distance_m, 10000);
   // After the filter's first 10 s (it starts from one GNSS fix, 1.5 m sigma, until visual GPS
   // pulls it in), against the visual GPS median.
+  // Seconds into the flight: the dataset's clock starts at [flight] start_utc (the default).
+  const Timestamp start = *parse_iso8601_utc(sim::FlightPlanOptions{}.start_utc);
   double worst = 0, worst_after_spoof = 0;
   std::vector<double> first, last;
   for (std::size_t i = 0; i < f.times.size(); ++i) {
-    const double t = f.times[i] * 1e-9, d = f.distances_m[i];
+    const double t = (f.times[i] - start) * 1e-9, d = f.distances_m[i];
     if (t >= 10) worst = std::max(worst, f.errors_m[i]);
     if (t >= 360) worst_after_spoof = std::max(worst_after_spoof, f.errors_m[i]);
     if (d < f.distance_m / 3) first.push_back(f.errors_m[i]);
@@ -76,7 +80,7 @@ TEST(FusionAccuracy, TenKilometresBoundedThroughOutageAndSpoofing) {
   const int reason = fused.require_column("reason"), ts = fused.require_column("timestamp_ns");
   int flagged = 0, after = 0;
   for (std::size_t r = 0; r < fused.rows(); ++r)
-    if (*fused.number(r, ts) > 361e9) {
+    if (*fused.integer(r, ts) - start > 361e9) {
       ++after;
       flagged += fused.cell(r, reason).find("GNSS flagged") != std::string::npos;
     }

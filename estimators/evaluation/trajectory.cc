@@ -25,12 +25,13 @@ std::vector<TrajectorySample> read_trajectory_csv(const std::filesystem::path& f
   std::vector<TrajectorySample> out;
   for (std::size_t r = 0; r < t.rows(); ++r) {
     if (status >= 0 && t.cell(r, status) != "ok") continue;
-    const auto a = t.number(r, lat), b = t.number(r, lon), ts = t.number(r, ct);
+    const auto a = t.number(r, lat), b = t.number(r, lon);
+    const auto ts = t.integer(r, ct);
     if (!a || !b || !ts || !std::isfinite(*a) || !std::isfinite(*b)) continue;
     if (zone == 0) zone = geo::to_utm({*a, *b}).zone;
     const geo::UtmCoord u = geo::to_utm({*a, *b}, zone);
     const auto h = alt >= 0 ? t.number(r, alt) : std::nullopt;
-    out.push_back({static_cast<Timestamp>(*ts), {u.easting_m, u.northing_m, h ? *h : NAN}});
+    out.push_back({*ts, {u.easting_m, u.northing_m, h ? *h : NAN}});
   }
   std::stable_sort(out.begin(), out.end(), [](const auto& x, const auto& y) { return x.t < y.t; });
   if (out.empty()) throw Error(file.string() + ": no rows with a position");

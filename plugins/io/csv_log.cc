@@ -100,10 +100,10 @@ class CsvLog final : public Node {
 
  private:
   Timestamp time_of(std::size_t r) const {
-    auto v = table_.number(r, time_col_);
-    if (!v)
+    if (table_.cell(r, time_col_).empty())
       throw Error(table_.name() + ":" + std::to_string(table_.line(r)) + ": empty time column '" + o_.time_column + "'");
-    return static_cast<Timestamp>(std::llround(*v * scale_));
+    if (scale_ == 1) return *table_.integer(r, time_col_);  // nanoseconds: exact
+    return static_cast<Timestamp>(std::llround(*table_.number(r, time_col_) * scale_));
   }
   bool cells(std::size_t r, const std::vector<int>& cols, std::vector<double>& v) const {
     v.clear();

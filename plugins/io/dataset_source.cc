@@ -101,7 +101,7 @@ class DatasetSource final : public Node {
   };
   static Timestamp time(const CsvTable& t, std::size_t r) {
     // frames.csv: image,timestamp_ns; sensors.csv and truth.csv: timestamp_ns first.
-    return static_cast<Timestamp>(*t.number(r, t.header()[0] == "timestamp_ns" ? 0 : 1));
+    return *t.integer(r, t.header()[0] == "timestamp_ns" ? 0 : 1);
   }
   void emit(const Event& e, Outputs& out) {
     if (e.kind == 0) {

@@ -1,5 +1,7 @@
 #include "skyfix/sensors/io/csv.h"
 
+#include <cerrno>
+#include <cmath>
 #include <cstdlib>
 #include <sstream>
 
@@ -111,6 +113,16 @@ std::optional<double> CsvTable::number(std::size_t row, int col) const {
     throw Error(name_ + ":" + std::to_string(lines_[row]) + ": column '" + header_[col] + "': '" + s +
                 "' is not a number");
   return v;
+}
+
+std::optional<std::int64_t> CsvTable::integer(std::size_t row, int col) const {
+  const std::string& s = cell(row, col);
+  if (s.empty()) return std::nullopt;
+  char* end = nullptr;
+  errno = 0;
+  const long long v = std::strtoll(s.c_str(), &end, 10);
+  if (end != s.c_str() && *end == '\0' && errno == 0) return static_cast<std::int64_t>(v);
+  return static_cast<std::int64_t>(std::llround(*number(row, col)));
 }
 
 void CsvWriter::open(const std::filesystem::path& file) {

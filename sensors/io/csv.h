@@ -8,6 +8,7 @@
 // Blank lines and lines starting with '#' are skipped. An empty cell is a missing value.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <optional>
@@ -32,6 +33,9 @@ class CsvTable {
   const std::string& cell(std::size_t row, int col) const;
   // The cell as a number; nullopt when empty; throws Error "file:line: column 'x': 'abc' is not a number".
   std::optional<double> number(std::size_t row, int col) const;
+  // The cell as a 64-bit integer, exact (nanosecond timestamps since the epoch need 61 bits; a
+  // double keeps 53); a cell with a fraction or exponent is rounded. Errors as number().
+  std::optional<std::int64_t> integer(std::size_t row, int col) const;
   int line(std::size_t row) const { return lines_[row]; }
   const std::string& name() const { return name_; }
 

@@ -57,23 +57,11 @@ std::vector<fs::path> list_images(const fs::path& dir, const std::vector<std::st
   return out;
 }
 
-namespace {
-// Days since 1970-01-01 of a proleptic Gregorian date (H. Hinnant's algorithm).
-std::int64_t days_from_civil(std::int64_t y, unsigned m, unsigned d) {
-  y -= m <= 2;
-  const std::int64_t era = (y >= 0 ? y : y - 399) / 400;
-  const unsigned yoe = static_cast<unsigned>(y - era * 400);
-  const unsigned doy = (153 * (m + (m > 2 ? -3 : 9)) + 2) / 5 + d - 1;
-  const unsigned doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
-  return era * 146097 + static_cast<std::int64_t>(doe) - 719468;
-}
-}  // namespace
-
 std::optional<Timestamp> parse_exif_datetime(const std::string& datetime, const std::string& subsec) {
   int Y, M, D, h, m, s;
   if (std::sscanf(datetime.c_str(), "%d:%d:%d %d:%d:%d", &Y, &M, &D, &h, &m, &s) != 6) return std::nullopt;
   if (M < 1 || M > 12 || D < 1 || D > 31 || h > 23 || m > 59 || s > 60) return std::nullopt;
-  std::int64_t ns = (days_from_civil(Y, M, D) * 86400 + h * 3600 + m * 60 + s) * 1000000000LL;
+  std::int64_t ns = utc_ns(Y, M, D, h, m, s);
   std::string digits;
   for (char c : subsec)
     if (std::isdigit(static_cast<unsigned char>(c))) digits += c;

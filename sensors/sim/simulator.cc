@@ -161,6 +161,7 @@ class VehicleWriter {
       : o_(o), renderer_(renderer), cam_(std::move(cam)), map_(map), rng_(rng) {
     center_ = map_.pixel_to_crs({(map_.width() - 1) / 2.0, (map_.height() - 1) / 2.0});
     zone_ = map_.utm_zone();
+    epoch_ = parse_iso8601_utc(o_.flight.start_utc).value_or(0);  // validated on load
     north_ = map_.pixel_to_latlon({(map_.width() - 1) / 2.0, (map_.height() - 1) / 2.0}).lat_deg >= 0;
   }
 
@@ -306,7 +307,7 @@ class VehicleWriter {
       const std::string name = fmt::format("{:06d}.{}", k, jpg ? "jpg" : "png");
       if (!cv::imwrite((dir / "frames" / name).string(), img, encode))
         throw Error("cannot write frame '" + (dir / "frames" / name).string() + "'");
-      frames.write({name, std::to_string(t)});
+      frames.write({name, std::to_string(epoch_ + t)});
       ++sum.frames;
       if (progress) progress(static_cast<int>(k + 1), static_cast<int>(total));
     }
@@ -317,7 +318,7 @@ class VehicleWriter {
     sensors.write({"timestamp_ns", "gx", "gy", "gz", "ax", "ay", "az", "baro_alt_m", "lat", "lon", "alt_m", "h_std_m",
                    "v_std_m", "aqw", "aqx", "aqy", "aqz"});
     for (const auto& [t, r] : rows) {
-      std::vector<std::string> c{std::to_string(t)};
+      std::vector<std::string> c{std::to_string(epoch_ + t)};
       for (int i = 0; i < 6; ++i) c.push_back(r.imu ? n((*r.imu)[i]) : "");
       c.push_back(r.baro ? n(*r.baro) : "");
       for (int i = 0; i < 5; ++i) c.push_back(r.gnss ? n((*r.gnss)[i]) : "");
@@ -335,7 +336,7 @@ class VehicleWriter {
     for (const auto& [t, s] : truth) {
       const geo::LatLon ll = latlon(s.p);
       const auto& qq = s.q_world_body;
-      tw.write({std::to_string(t), n(s.p.x()), n(s.p.y()), n(s.p.z()), n(ll.lat_deg), n(ll.lon_deg),
+      tw.write({std::to_string(epoch_ + t), n(s.p.x()), n(s.p.y()), n(s.p.z()), n(ll.lat_deg), n(ll.lon_deg),
                 n(s.p.z() + o_.map.ground_alt_m), n(qq.w()), n(qq.x()), n(qq.y()), n(qq.z()), n(s.v.x()), n(s.v.y()),
                 n(s.v.z()), n(geo::enu_yaw_rad_to_heading_deg(s.yaw_enu))});
     }
@@ -352,6 +353,7 @@ class VehicleWriter {
   Eigen::Vector2d center_;
   int zone_ = 0;
   bool north_ = true;
+  Timestamp epoch_ = 0;  // [flight] start_utc: the files' t = 0
 };
 
 void write_rig(const fs::path& file, const CameraModel& cam) {
@@ -375,7 +377,8 @@ void write_manifest(const fs::path& dir, const SimulationOptions& o, const GeoRa
     << "sensors = \"sensors.csv\"\ntruth = \"truth.csv\"\nseed = " << o.output.seed << "\nworld_seed = " << o.world.seed
     << "\ncamera_rate_hz = " << format_value(o.camera.rate_hz) << "\nimu_rate_hz = " << format_value(o.imu.rate_hz)
     << "\nbaro_rate_hz = " << format_value(o.baro.rate_hz) << "\ngnss_rate_hz = " << format_value(o.gnss.rate_hz)
-    << "\nframes_count = " << s.frames << "\nduration_s = " << format_value(s.duration_s)
+    << "\nframes_count = " << s.frames << "\nstart_utc = \"" << o.flight.start_utc
+    << "\"  # t = 0; timestamps are ns since the Unix epoch\nduration_s = " << format_value(s.duration_s)
     << "\ndistance_m = " << format_value(s.distance_m) << "\n\n[dataset.origin]\n# The world frame: the map's UTM grid "
     << "about its centre (east, north, up above the ground plane).\nlat = " << format_value(c.lat_deg)
     << "\nlon = " << format_value(c.lon_deg) << "\nutm_zone = " << map.utm_zone()

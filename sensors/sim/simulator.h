@@ -6,7 +6,8 @@
 //   manifest.toml      what is here: files, rates, camera, origin, seed
 //   world.tif          the map (GeoTIFF, UTM), shared by both vehicles
 //   rig.toml           [camera.down] intrinsics; the mount is downward_camera_mount()
-//   frames/NNNNNN.jpg  camera frames (or .png); frames.csv: image,timestamp_ns
+//   frames/NNNNNN.jpg  camera frames (or .png); frames.csv: image,timestamp_ns (every timestamp_ns:
+//                      nanoseconds since the Unix epoch, UTC, from [flight] start_utc)
 //   sensors.csv        timestamp_ns, IMU (gx..az), baro_alt_m, GNSS (lat, lon, alt_m, h_std_m,
 //                      v_std_m), the autopilot's attitude estimate (aqw..aqz, q_world_body):
 //                      blank cells where a sensor has no sample at that time

@@ -4,7 +4,10 @@
 #include <opencv2/imgproc.hpp>
 
 #include <cmath>
+#include <fstream>
+#include <iterator>
 
+#include "skyfix/core/base/time.h"
 #include "skyfix/core/geo/geodesy.h"
 #include "skyfix/sensors/io/csv.h"
 #include "skyfix/sensors/io/dataset.h"
@@ -40,10 +43,18 @@ std::vector<std::vector<double>> read_numbers(const std::filesystem::path& f, co
   std::vector<int> idx;
   for (const auto& c : cols) idx.push_back(t.require_column(c));
   std::vector<std::vector<double>> out;
+  // Timestamps as ns since the flight's start (the default start_utc), exact in a double.
+  const Timestamp start = *parse_iso8601_utc(FlightPlanOptions{}.start_utc);
   for (std::size_t r = 0; r < t.rows(); ++r) {
     std::vector<double> row;
     bool ok = true;
     for (int i : idx) {
+      if (t.header()[i] == "timestamp_ns") {
+        auto v = t.integer(r, i);
+        ok &= v.has_value();
+        row.push_back(v ? static_cast<double>(*v - start) : 0);
+        continue;
+      }
       auto v = t.number(r, i);
       ok &= v.has_value();
       row.push_back(v.value_or(0));
@@ -177,6 +188,29 @@ TEST(Simulator, NoiseFreeImuIntegratesToTheTrajectoryWithinACentimetreOver60s) {
   RecordProperty("max_position_error_m", std::to_string(worst));
   RecordProperty("distance_m", std::to_string(travelled));
   std::printf("noise-free IMU integration: max position error %.6f m over %.0f m and 60 s\n", worst, travelled);
+}
+
+// The dataset's clock is UTC: t = 0 is [flight] start_utc, in every file, and the manifest
+// says so; a time that is not ISO 8601 UTC is refused with the setting's name.
+TEST(Simulator, TimestampsAreUtcFromTheFlightsStart) {
+  testing::TempDir dir("sim_utc");
+  SimulationOptions o = small(dir);
+  o.flight.max_duration_s = 2;
+  o.flight.start_utc = "2025-03-04T05:06:07.5Z";
+  simulate(o);
+  const Timestamp start = utc_ns(2025, 3, 4, 5, 6, 7) + 500000000;
+  for (const char* file : {"frames.csv", "sensors.csv", "truth.csv"}) {
+    const CsvTable t = CsvTable::read(dir / "ds" / file);
+    EXPECT_EQ(*t.integer(0, t.require_column("timestamp_ns")), start) << file;
+  }
+  std::ifstream manifest(dir / "ds" / "manifest.toml");
+  const std::string text((std::istreambuf_iterator<char>(manifest)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("start_utc = \"2025-03-04T05:06:07.5Z\""), std::string::npos) << text;
+  std::vector<std::string> problems;
+  o.flight.start_utc = "2025-03-04 05:06:07";  // no zone: a local time
+  o.flight.validate(problems);
+  ASSERT_EQ(problems.size(), 1u);
+  EXPECT_NE(problems[0].find("start_utc"), std::string::npos);
 }
 
 TEST(Simulator, GnssOutagesAndSpoofingWindows) {

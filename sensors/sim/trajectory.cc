@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "skyfix/core/base/diagnostics.h"
+#include "skyfix/core/base/time.h"
 #include "skyfix/core/geo/geodesy.h"
 
 namespace skyfix::sim {
@@ -153,9 +154,14 @@ void FlightPlanOptions::declare(Schema<FlightPlanOptions>& s) {
   s.param("waypoints", &FlightPlanOptions::waypoints)
       .doc("waypoint plan: east, north, up triples (m, relative to the map centre's ground)");
   s.param("max_duration_s", &FlightPlanOptions::max_duration_s).range(0, 1e6).unit("s").doc("cut the flight (0: whole plan)");
+  s.param("start_utc", &FlightPlanOptions::start_utc)
+      .doc("when the flight starts, ISO 8601 UTC (\"2026-06-01T10:00:00Z\"): every timestamp of the dataset is "
+           "nanoseconds since the Unix epoch from here, so NMEA dates, GPX/KML times and file times are real");
 }
 
 void FlightPlanOptions::validate(std::vector<std::string>& problems) const {
+  if (!parse_iso8601_utc(start_utc))
+    problems.push_back("start_utc '" + start_utc + "' is not an ISO 8601 UTC time such as \"2026-06-01T10:00:00Z\"");
   if (plan == "waypoints" && (waypoints.size() < 6 || waypoints.size() % 3 != 0))
     problems.push_back("waypoints needs at least two east, north, up triples (a multiple of 3 numbers)");
 }

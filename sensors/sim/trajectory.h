@@ -99,6 +99,7 @@ struct FlightPlanOptions {
   double pause_s = 0;
   std::vector<double> waypoints;               // waypoint plan: flat list e1,n1,u1,e2,n2,u2,...
   double max_duration_s = 0;                   // cut the flight here (0: fly the whole plan)
+  std::string start_utc = "2026-06-01T10:00:00Z";  // the dataset's t = 0 (every timestamp is UTC)
   static void declare(Schema<FlightPlanOptions>& s);
   void validate(std::vector<std::string>& problems) const;
 };

@@ -1,0 +1,20 @@
+#include "skyfix/core/base/time.h"
+
+#include <gtest/gtest.h>
+
+namespace skyfix {
+namespace {
+
+TEST(Time, UtcCalendarTimesAndIso8601) {
+  EXPECT_EQ(utc_ns(1970, 1, 1), 0);
+  EXPECT_EQ(utc_ns(2000, 3, 1) / 1000000000, 951868800);  // after a leap day of a century year
+  EXPECT_EQ(*parse_iso8601_utc("2026-06-01T10:00:00Z"), utc_ns(2026, 6, 1, 10));
+  EXPECT_EQ(*parse_iso8601_utc("2026-06-01T10:00:00.25Z"), utc_ns(2026, 6, 1, 10) + 250000000);
+  EXPECT_EQ(*parse_iso8601_utc("2026-06-01T10:00:00+00:00"), utc_ns(2026, 6, 1, 10));
+  for (const char* bad : {"2026-06-01 10:00:00", "2026-06-01T10:00:00", "2026-06-01T10:00:00+02:00",
+                          "2026-13-01T10:00:00Z", "2026-06-01T10:00:00.Z", "yesterday"})
+    EXPECT_FALSE(parse_iso8601_utc(bad)) << bad;
+}
+
+}  // namespace
+}  // namespace skyfix
