@@ -18,7 +18,7 @@ namespace {
 struct DbArgs {
   std::string map, out, features = "sift", file, near;
   int tile = 512, n_features = 2000, threads = 0;
-  double overlap = 0.5, radius = 100;
+  double overlap = 0.5, radius = 100, map_sigma_m = NAN;
   bool rootsift = false, no_images = false, force = false, quiet = false, json = false;
 };
 
@@ -37,6 +37,7 @@ int db_build(const DbArgs& a) {
     o.features.n_features = a.n_features;
     o.keep_images = !a.no_images;
     o.threads = a.threads;
+    o.map_sigma_m = a.map_sigma_m;
     const auto rasters = load_map_rasters(a.map);
     Progress progress("db build: tiles", a.quiet || a.json);
     const MapStoreBuildReport r = build_map_store(rasters, o, a.out, a.force, std::ref(progress));
@@ -121,6 +122,10 @@ std::function<int()> add_map_commands(CLI::App& app) {
   build->add_option("--n-features", a.n_features, "features per tile")->capture_default_str()->check(CLI::Range(10, 100000));
   build->add_flag("--no-images", a.no_images, "do not store tile pixels (smaller; match pictures show keypoints only)");
   build->add_option("--threads", a.threads, "worker threads (0: all cores)")->capture_default_str();
+  build->add_option("--map-sigma-m", a.map_sigma_m,
+                    "the map's absolute horizontal accuracy, 1-sigma, m (NAIP: 6 m at 95% = 2.45 m); stored, and "
+                    "tile_matcher adds it to every fix's covariance (unset: 2.5 m there)")
+      ->check(CLI::Range(0.0, 1000.0));
   build->add_flag("--force", a.force, "replace a database built with other settings");
   build->add_flag("-q,--quiet", a.quiet, "no progress or summary");
   build->add_flag("--json", a.json, "print the summary as one JSON object");

@@ -64,7 +64,8 @@ TEST(MapDatabase, CornerFormRastersAreGeoreferencedWithinCentimetres) {
 
 TEST(MapStore, RoundTripsEveryTileAndAnswersSpatialQueries) {
   testing::TempDir tmp("mapstore");
-  const auto b = small_build();
+  auto b = small_build();
+  b.map_sigma_m = 4;  // stated by the user: stored with the tiles
   const MapDatabase mem = build_map({{"world.tif", small_world()}}, b);
   const auto rep = build_map_store({{"world.tif", small_world()}}, b, tmp / "m.db");
   EXPECT_EQ(rep.tiles, 49);
@@ -93,6 +94,18 @@ TEST(MapStore, RoundTripsEveryTileAndAnswersSpatialQueries) {
       expect.push_back(t.id);
   EXPECT_EQ(ids, expect);
   EXPECT_NE(describe_map_store(tmp / "m.db").find("tiles: 49"), std::string::npos);
+  // The map's accuracy: stored, and the tile matcher's covariance uses it unless told otherwise.
+  EXPECT_EQ(db.map_sigma_m, 4);
+  EXPECT_NE(describe_map_store(tmp / "m.db").find("map_sigma_m: 4"), std::string::npos);
+  auto shared = std::make_shared<const MapDatabase>(db);
+  EXPECT_EQ(TileMatcher(shared, TileMatcherOptions{}).map_sigma_m(), 4);
+  TileMatcherOptions exact;
+  exact.map_sigma_m = 0;
+  EXPECT_EQ(TileMatcher(shared, exact).map_sigma_m(), 0);
+  MapDatabase unstated = mem;
+  unstated.map_sigma_m = NAN;
+  EXPECT_EQ(TileMatcher(std::make_shared<const MapDatabase>(std::move(unstated)), TileMatcherOptions{}).map_sigma_m(),
+            kDefaultMapSigmaM);
 }
 
 TEST(MapStore, AnInterruptedBuildResumesWhereItStopped) {

@@ -143,6 +143,7 @@ MapDatabase build_map(const std::vector<NamedRaster>& rasters, const MapBuildOpt
   if (rasters.empty()) throw Error("build_map: no rasters");
   MapDatabase db;
   db.build = o;
+  db.map_sigma_m = o.map_sigma_m;
   std::tie(db.utm_zone, db.north) = map_utm_zone(rasters);
   for (const auto& r : rasters) db.sources.push_back({r.name, r.raster.width(), r.raster.height()});
   const auto layout = map_tile_layout(rasters, o);

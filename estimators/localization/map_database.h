@@ -19,6 +19,7 @@
 
 #include <filesystem>
 #include <functional>
+#include <cmath>
 #include <string>
 #include <utility>
 #include <vector>
@@ -35,6 +36,9 @@ struct MapBuildOptions {
   FeatureOptions features;
   bool keep_images = true;  // tile pixels kept (and stored) for drawing match pictures
   int threads = 0;          // 0: all cores
+  // The map's absolute horizontal accuracy, 1-sigma, metres (NaN: not stated). Stored in a
+  // database (`db build --map-sigma-m`); not a tiling setting, so a resumed build may change it.
+  double map_sigma_m = NAN;
 };
 
 struct MapTile {
@@ -64,6 +68,7 @@ struct MapDatabase {
   std::string extractor;  // Features::extractor of every tile ("sift", "sift-root", "orb", "akaze")
   MapBuildOptions build;
   double max_affine_error_m = 0;
+  double map_sigma_m = NAN;  // absolute horizontal accuracy, 1-sigma (db build --map-sigma-m); NaN: not stated
   std::vector<MapSource> sources;
   std::vector<MapTile> tiles;
 

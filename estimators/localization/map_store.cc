@@ -4,7 +4,10 @@
 #include <opencv2/imgcodecs.hpp>
 #include <sqlite3.h>
 
+#include <fmt/format.h>
+
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <map>
 #include <set>
@@ -274,6 +277,7 @@ MapStoreBuildReport build_map_store(const std::vector<NamedRaster>& rasters, con
     if (s.step()) rep.features = static_cast<std::size_t>(s.i64(0));
   }
   put_meta(db, "tiles", std::to_string(rep.tiles));
+  if (std::isfinite(o.map_sigma_m)) put_meta(db, "map_sigma_m", fmt::format("{}", o.map_sigma_m));
   put_meta(db, "complete", "1");
   db.exec("PRAGMA wal_checkpoint(TRUNCATE)");
   return rep;
@@ -300,6 +304,7 @@ MapDatabase load_map_store(const std::filesystem::path& file, bool with_images) 
   m.build.features.rootsift = meta["rootsift"] == "1";
   m.build.keep_images = meta["keep_images"] == "1" && with_images;
   m.max_affine_error_m = meta.count("max_affine_error_m") ? std::stod(meta["max_affine_error_m"]) : 0;
+  m.map_sigma_m = meta.count("map_sigma_m") ? std::stod(meta["map_sigma_m"]) : NAN;
   {
     Stmt s(db, "SELECT id, name, width, height FROM sources ORDER BY id");
     while (s.step()) m.sources.push_back({s.text(1), static_cast<int>(s.i64(2)), static_cast<int>(s.i64(3))});

@@ -63,6 +63,9 @@ TileMatcher::TileMatcher(std::shared_ptr<const MapDatabase> db, const TileMatche
     : db_(std::move(db)), o_(o) {
   if (!db_ || db_->tiles.empty()) throw Error("tile_matcher: the map has no tiles");
   if (o_.min_scale >= o_.max_scale) throw Error("tile_matcher: min_scale must be below max_scale");
+  map_sigma_m_ = o_.map_sigma_m >= 0                   ? o_.map_sigma_m
+                 : std::isfinite(db_->map_sigma_m) ? db_->map_sigma_m
+                                                   : kDefaultMapSigmaM;
   if (static_cast<int>(db_->tiles.size()) <= o_.exhaustive_tiles) return;
   std::vector<cv::Mat> rows;
   for (const auto& t : db_->tiles) {
@@ -347,7 +350,7 @@ LocalizeResult TileMatcher::verify(const msg::Features& q, const std::vector<std
   r.pose.covariance_enu = Eigen::Matrix3d::Constant(NAN);
   // Plus the map's own absolute error: a fix is no better than the map it is read from.
   r.pose.covariance_enu.topLeftCorner<2, 2>() =
-      A * cov_px * A.transpose() + Eigen::Matrix2d::Identity() * o_.map_sigma_m * o_.map_sigma_m;
+      A * cov_px * A.transpose() + Eigen::Matrix2d::Identity() * map_sigma_m_ * map_sigma_m_;
   if (focal_px > 0) {
     r.pose.alt_m = o_.ground_alt_m + agl_m;
     r.pose.covariance_enu(2, 2) = std::pow(o_.altitude_sigma_rel * agl_m, 2);

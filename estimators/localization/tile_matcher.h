@@ -47,6 +47,10 @@
 
 namespace skyfix {
 
+// The map accuracy assumed when neither the options nor the database state one: NAIP's 6 m
+// at 95%, a typical orthophoto's.
+constexpr double kDefaultMapSigmaM = 2.5;
+
 struct TileMatcherOptions {
   std::string mode = "recovery";
   // matching
@@ -85,7 +89,7 @@ struct TileMatcherOptions {
   // pose
   double focal_px = 0;
   double ground_alt_m = 0;
-  double map_sigma_m = 2.5;
+  double map_sigma_m = -1;  // < 0: the map's (MapDatabase::map_sigma_m), else kDefaultMapSigmaM
   double altitude_sigma_rel = 0.03;
 
   template <class O>
@@ -138,6 +142,8 @@ class TileMatcher {
   LocalizeResult localize_global(const msg::Features& query, const std::optional<Eigen::Vector2d>& nadir_px = {});
 
   const MapDatabase& database() const { return *db_; }
+  // The map accuracy in every fix's covariance: the options', the database's, or the default.
+  double map_sigma_m() const { return map_sigma_m_; }
   // Tiles ranked by the retrieval vote (all tiles when the map is small), best first.
   std::vector<std::pair<int, double>> rank_tiles(const msg::Features& query) const;
 
@@ -156,6 +162,7 @@ class TileMatcher {
 
   std::shared_ptr<const MapDatabase> db_;
   TileMatcherOptions o_;
+  double map_sigma_m_ = kDefaultMapSigmaM;
   // Retrieval index over every tile's descriptors (built when the map has more than
   // exhaustive_tiles tiles).
   cv::Mat all_descriptors_;
@@ -255,10 +262,11 @@ void TileMatcherOptions::declare_fields(Schema<O>& s) {
            "ground_scale set it; 0: no altitude)");
   s.template param<double>("ground_alt_m", &T::ground_alt_m).range(-1000, 10000).unit("m").doc("ground height added to the altitude above ground");
   s.template param<double>("map_sigma_m", &T::map_sigma_m)
-      .range(0, 1000)
+      .range(-1, 1000)
       .unit("m")
       .doc("1-sigma absolute horizontal accuracy of the map, added to every fix's covariance (NAIP: 6 m at 95% = "
-           "2.45 m; 0 for an exact map such as the simulator's world)");
+           "2.45 m; 0 for an exact map such as the simulator's world). -1: the database's own (`db build "
+           "--map-sigma-m`), else 2.5 m");
   s.template param<double>("altitude_sigma_rel", &T::altitude_sigma_rel)
       .range(0, 1)
       .doc("1-sigma of the altitude from scale, as a fraction of the height above ground (focal length error, "

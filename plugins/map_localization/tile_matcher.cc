@@ -115,9 +115,11 @@ class TileMatcherNode final : public Node {
 
  private:
   void use(MapDatabase db) {
-    spdlog::info("{}: map {} ({} tiles, {} features, {})", name_, o_.path.string(), db.tiles.size(), db.feature_count(),
-                 db.extractor);
+    const std::size_t tiles = db.tiles.size(), features = db.feature_count();
+    const std::string extractor = db.extractor;
     matcher_ = std::make_unique<TileMatcher>(std::make_shared<const MapDatabase>(std::move(db)), o_);
+    spdlog::info("{}: map {} ({} tiles, {} features, {}; map accuracy {} m 1-sigma in every fix)", name_,
+                 o_.path.string(), tiles, features, extractor, matcher_->map_sigma_m());
   }
 
   // `first` (tile_px = 0): the first frame, whose footprint sizes the tiles.
