@@ -81,19 +81,30 @@ std::size_t InputState::prune_samples(Port& p, std::size_t capacity) {
     if (keep[k]) kept.push_back(std::move(q[k]));
   q.swap(kept);
   if (q.size() < capacity) return 0;
-  // Still full: thin the future, oldest first, sparing the samples around pending triggers.
-  for (std::size_t k = 0; k < q.size(); ++k) {
+  // Still full: thin the future evenly, sparing the samples around pending triggers. The
+  // sample whose neighbours are closest goes (the oldest of equals), so a consumer that lags
+  // far behind still finds samples spread over the whole span it will ask for, at a lower
+  // rate, instead of a gap where the oldest were dropped (issue 16: attitude dropped for the
+  // frames a lagging odometry had yet to see).
+  std::size_t victim = q.size();
+  Timestamp best_gap = kTimestampDone;
+  for (std::size_t k = 1; k + 1 < q.size(); ++k) {
     const Timestamp t = q[k].timestamp();
     if (t <= future) continue;
     bool near_ask = false;
     for (Timestamp a : asks)
-      if (a != future && ((k > 0 && q[k - 1].timestamp() <= a && t > a) || t == a)) near_ask = true;
-    if (near_ask || k + 1 == q.size()) continue;
-    q.erase(q.begin() + static_cast<std::ptrdiff_t>(k));
-    ++p.counters.dropped_queue_full;
-    return 1;
+      if (a != future && ((q[k - 1].timestamp() <= a && t > a) || t == a)) near_ask = true;
+    if (near_ask) continue;
+    const Timestamp gap = q[k + 1].timestamp() - q[k - 1].timestamp();
+    if (gap < best_gap) {
+      best_gap = gap;
+      victim = k;
+    }
   }
-  return 0;
+  if (victim == q.size()) return 0;
+  q.erase(q.begin() + static_cast<std::ptrdiff_t>(victim));
+  ++p.counters.dropped_queue_full;
+  return 1;
 }
 
 Timestamp InputState::output_bound() const {

@@ -123,6 +123,33 @@ TEST(InputState, UnconnectedPortsNeverBlock) {
   EXPECT_FALSE(slots[2]);
 }
 
+// A consumer that lags far behind (no frame queued, the next one at 0 or later): a full
+// interpolated port is thinned evenly over the span the frames will ask for, not emptied of
+// its oldest samples, so a frame at any time there still finds samples a few steps apart.
+TEST(InputState, MakeRoomThinsALaggingConsumersSamplesEvenly) {
+  InputState st(contract({InputPolicy::kAny, InputPolicy::kInterpolate}), {true, true});
+  st.raise_bound(0, 0);
+  for (int k = 0; k <= 400; ++k) {
+    st.make_room(1, 16);
+    st.push(1, s(10 * k, k));
+  }
+  EXPECT_LE(st.queued(1), 16u);
+  // Frames at the start, middle and end of the span: each within 400 (a 40-step span / 10
+  // samples) of a sample on either side, and interpolated from the samples it found.
+  for (Timestamp f : {Timestamp(5), Timestamp(2005), Timestamp(3995)}) {
+    st.push(0, s(f, 0));
+  }
+  std::vector<Packet> slots;
+  Timestamp t;
+  std::size_t trig;
+  for (double want : {0.5, 200.5, 399.5}) {
+    ASSERT_EQ(st.next(slots, t, trig), InputState::Status::kReady);
+    ASSERT_TRUE(slots[1]) << "no sample around t = " << t;
+    EXPECT_NEAR(val(slots[1]), want, 1e-9) << "the signal is linear: exact wherever the samples are";
+  }
+  EXPECT_GT(st.counters(1).dropped_queue_full, 300u);
+}
+
 }  // namespace skyfix
 
 namespace skyfix {
