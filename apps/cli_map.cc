@@ -4,6 +4,7 @@
 
 #include <iostream>
 #include <memory>
+#include <vector>
 
 #include "skyfix/apps/cli.h"
 #include "skyfix/apps/progress.h"
@@ -16,7 +17,8 @@ namespace skyfix::cli {
 namespace {
 
 struct DbArgs {
-  std::string map, out, features = "sift", file, near;
+  std::vector<std::string> maps;
+  std::string out, features = "sift", file, near;
   int tile = 512, n_features = 2000, threads = 0;
   double overlap = 0.5, radius = 100, map_sigma_m = NAN;
   bool rootsift = false, no_images = false, force = false, quiet = false, json = false;
@@ -38,7 +40,7 @@ int db_build(const DbArgs& a) {
     o.keep_images = !a.no_images;
     o.threads = a.threads;
     o.map_sigma_m = a.map_sigma_m;
-    const auto rasters = load_map_rasters(a.map);
+    const auto rasters = load_map_rasters(std::vector<std::filesystem::path>(a.maps.begin(), a.maps.end()));
     Progress progress("db build: tiles", a.quiet || a.json);
     const MapStoreBuildReport r = build_map_store(rasters, o, a.out, a.force, std::ref(progress));
     if (a.json)
@@ -111,7 +113,10 @@ std::function<int()> add_map_commands(CLI::App& app) {
   db->require_subcommand(1);
   auto* build = db->add_subcommand("build", "tile a map and store every tile's georeference and features; resumable");
   auto& a = *db_args;
-  build->add_option("--map", a.map, "GeoTIFF, or aero-vloc map_metadata.txt")->required();
+  build->add_option("--map", a.maps,
+                    "GeoTIFF, or aero-vloc map_metadata.txt; several (--map A --map B, or --map A B) make one map of "
+                    "several years or sources, every tile searched")
+      ->required();
   build->add_option("--out", a.out, "database file to write (an interrupted build resumes)")->required();
   build->add_option("--tile", a.tile, "tile size, px")->capture_default_str()->check(CLI::Range(64, 8192));
   build->add_option("--overlap", a.overlap, "tile overlap, fraction")->capture_default_str()->check(CLI::Range(0.0, 0.95));

@@ -80,7 +80,9 @@ int main(int argc, char** argv) {
   try {
     // --map takes one raster or a comma list (a map made of several years).
     std::vector<NamedRaster> rasters;
-    for (const auto& p : split(map_path)) rasters.push_back({std::filesystem::path(p).filename().string(), GeoRaster::load(p)});
+    std::vector<std::filesystem::path> map_files;
+    for (const auto& p : split(map_path)) map_files.emplace_back(p);
+    rasters = load_map_rasters(map_files);
     const GeoRaster& map = rasters.front().raster;
     const GeoRaster src = query_path.empty() ? map : GeoRaster::load(query_path);
     sim::QueryOptions qo;

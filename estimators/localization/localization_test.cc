@@ -108,6 +108,30 @@ TEST(MapStore, RoundTripsEveryTileAndAnswersSpatialQueries) {
             kDefaultMapSigmaM);
 }
 
+// A map of several files (years, sources): one database, every file's tiles; a name twice or
+// another UTM zone is refused with the file named.
+TEST(MapStore, SeveralFilesMakeOneMap) {
+  testing::TempDir tmp("mapfiles");
+  const GeoRaster w = small_world();
+  w.save_geotiff(tmp / "2016.tif");
+  w.save_geotiff(tmp / "2018.tif");
+  std::filesystem::create_directories(tmp / "other");
+  w.save_geotiff(tmp / "other" / "2016.tif");
+  const auto rasters = load_map_rasters(std::vector<std::filesystem::path>{tmp / "2016.tif", tmp / "2018.tif"});
+  ASSERT_EQ(rasters.size(), 2u);
+  EXPECT_EQ(rasters[1].name, "2018.tif");
+  const MapDatabase db = build_map(rasters, small_build());
+  ASSERT_EQ(db.sources.size(), 2u);
+  EXPECT_EQ(db.tiles.size(), 98u);
+  EXPECT_EQ(db.tiles.back().source, 1);
+  try {
+    load_map_rasters(std::vector<std::filesystem::path>{tmp / "2016.tif", tmp / "other" / "2016.tif"});
+    FAIL() << "two sources named 2016.tif";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("already in this map"), std::string::npos) << e.what();
+  }
+}
+
 TEST(MapStore, AnInterruptedBuildResumesWhereItStopped) {
   testing::TempDir tmp("mapresume");
   const auto b = small_build();

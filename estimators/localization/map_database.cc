@@ -7,6 +7,7 @@
 #include <fstream>
 #include <mutex>
 #include <thread>
+#include <set>
 #include <sstream>
 #include <tuple>
 
@@ -77,6 +78,26 @@ std::vector<NamedRaster> load_map_rasters(const std::filesystem::path& path) {
     return out;
   }
   out.push_back({path.filename().string(), GeoRaster::load(path)});
+  return out;
+}
+
+std::vector<NamedRaster> load_map_rasters(const std::vector<std::filesystem::path>& paths) {
+  std::vector<NamedRaster> out;
+  std::set<std::string> names;
+  for (const auto& p : paths)
+    for (auto& r : load_map_rasters(p)) {
+      if (!names.insert(r.name).second)
+        throw Error(p.string() + ": a map source named '" + r.name + "' is already in this map (rename the file)");
+      out.push_back(std::move(r));
+    }
+  if (out.empty()) throw Error("map: no files given");
+  const int zone = map_utm_zone(out).first;
+  for (const auto& r : out) {
+    const geo::LatLon c = r.raster.pixel_to_latlon({(r.raster.width() - 1) / 2.0, (r.raster.height() - 1) / 2.0});
+    if (geo::utm_zone(c) != zone)
+      throw Error(r.name + ": in UTM zone " + std::to_string(geo::utm_zone(c)) + ", the map's first file in zone " +
+                  std::to_string(zone) + ": one map is one zone");
+  }
   return out;
 }
 

@@ -85,6 +85,9 @@ struct NamedRaster {
 // A GeoTIFF (any raster GDAL reads with a georeference), or an aero-vloc map_metadata.txt
 // (every image it lists, georeferenced by its corners). Throws Error naming the file.
 std::vector<NamedRaster> load_map_rasters(const std::filesystem::path& path);
+// Several map files as one map (a multi-year or multi-source map: every tile of every file is
+// searched and voted on). Source names must differ; the files must share one UTM zone.
+std::vector<NamedRaster> load_map_rasters(const std::vector<std::filesystem::path>& paths);
 
 // The map's one UTM zone and hemisphere: those of the first raster's centre.
 std::pair<int, bool> map_utm_zone(const std::vector<NamedRaster>& rasters);
