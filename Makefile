@@ -3,7 +3,7 @@
 #
 #   make demo                  simulate the default world and flight, run a pipeline over them
 #   make test                  build everything and run every test (what CI runs)
-#   make test-long             the long accuracy runs (label `long`, ~10 min): not in `make test`
+#   make test-long             the long accuracy runs (label `long`, ~16 min): not in `make test`
 #   make test-asan             the unit, engine, plugin and CLI tests under ASan+UBSan (build-asan/)
 #   make bench                 micro benchmarks; figures go to docs/results.md by hand
 #   make install PREFIX=/opt/skyfix

@@ -23,9 +23,11 @@ LevelMatches level_matches(const std::vector<cv::Point2f>& previous, const std::
   std::vector<cv::Point2d> up, uc;
   up.reserve(m.matches);
   uc.reserve(m.matches);
+  const double max_angle_cos = o.max_ray_angle_deg > 0 ? std::cos(o.max_ray_angle_deg * M_PI / 180) : 0;
   auto level = [&](const cv::Point2f& p, const Eigen::Quaterniond& q, cv::Point2d& u) {
     const Eigen::Vector3d r = q * camera.unproject({p.x, p.y});
     if (r.z() > -0.05) return false;  // at or above the horizon
+    if (max_angle_cos > 0 && -r.z() < max_angle_cos * r.norm()) return false;  // too far off the vertical
     u = {r.x() / -r.z(), r.y() / -r.z()};
     return true;
   };

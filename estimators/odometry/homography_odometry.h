@@ -4,7 +4,9 @@
 //
 // Per frame pair (the paper's eqs. 5 and 9-12, in this form):
 //   1. De-rotation. Each pixel p becomes a world ray r = R_wc unproject(p) (R_wc = attitude x
-//      camera mount) and a level, north-aligned image point u = (r_e, r_n) / (-r_u). In these
+//      camera mount) and a level, north-aligned image point u = (r_e, r_n) / (-r_u). Rays more
+//      than max_ray_angle_deg from the vertical are dropped (an error of one pixel there moves
+//      u by 1/cos^2 of the angle: 2x at 45 deg, 33x at 80 deg on a fisheye's rim). In these
 //      coordinates the ground plane at height h maps between frames by a pure similarity:
 //        u_cur = (h_prev / h_cur) u_prev - d / h_cur,     d = camera displacement (E, N)
 //   2. RANSAC homography between u_prev and u_cur (threshold ransac_px / focal) rejects the
@@ -44,6 +46,7 @@ struct HomographyOdometryOptions {
   double attitude_sigma_deg = 0.02; // change of the tilt error between frames, 1-sigma (covariance)
   double heading_sigma_deg = 0.3;   // heading error of the attitude source, 1-sigma (covariance growth)
   double height_smoothing_s = 2.0;  // complementary filter of barometer and image scale (0: raw barometer)
+  double max_ray_angle_deg = 45;    // tracks seen farther from the vertical are not used
   double yaw_check_deg = 60;        // the images' rotation against the attitude's yaw change (0: off)
   bool yaw_correct = true;          // a contradiction corrects the yaw (else: the pair is not used)
   template <class O>
@@ -186,6 +189,12 @@ void HomographyOdometryOptions::declare_fields(Schema<O>& s) {
       .range(0, 600)
       .unit("s")
       .doc("time constant blending the barometer with the images' scale ratio (0: raw barometer per frame)");
+  s.template param<double>("max_ray_angle_deg", &T::max_ray_angle_deg)
+      .range(0, 90)
+      .unit("deg")
+      .doc("tracked points whose ray is farther than this from the vertical are not used: their level coordinates "
+           "carry 1/cos^2 of the pixel error and the flat-ground error grows with distance (a fisheye's edge; a "
+           "640x480 pinhole at f = 500 reaches 39 deg); 0: every point above the horizon");
   s.template param<double>("yaw_check_deg", &T::yaw_check_deg)
       .range(0, 180)
       .unit("deg")
