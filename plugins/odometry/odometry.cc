@@ -173,25 +173,7 @@ class HomographyOdometryNode final : public Node {
         b.push_back(m.query.keypoints[mm.queryIdx].pt);
       }
       const double dt = (t - prev_->t) * 1e-9;
-      if (o_.method == "naive") {
-        d = naive(a, b, cam, g, dt);
-        out.emit(1, Packet::make(t, d));
-        prev_ = Prev{t, g};
-        if (pending_ && pending_->t <= t) anchor(t);
-        out.emit(0, Packet::make(t, pose(d, g)));
-        return;
-      }
-      LevelMatches lm = level_matches(a, b, cam, prev_->g.q_world_camera, g.q_world_camera, o_);
-      if (yaw_.contradicts(lm)) check_yaw(t, q_attitude, a, b, cam, g, lm);
-      g.height_m = height_.update(g.height_m, lm.reason.empty() ? lm.scale_ratio : NAN, dt);
-      d = metric_displacement(lm, prev_->g.height_m, g.height_m, height_.sigma_m(), o_);
-      d.dt_s = dt;
-      if (!d.valid) ++failed_;
-      dr_.add(d, o_.coast_sigma_mps,
-              o_.coast == "heading" ? coast_direction(camera_heading_deg(prev_->g.q_world_camera),
-                                                      camera_heading_deg(g.q_world_camera))
-                                    : Eigen::Vector2d::Constant(NAN));
-      if (d.valid) last_valid_ = d;
+      d = o_.method == "naive" ? naive(a, b, cam, g, dt) : homography(t, q_attitude, a, b, cam, g, dt);
       out.emit(1, Packet::make(t, d));
     }
     prev_ = Prev{t, g};
@@ -219,6 +201,25 @@ class HomographyOdometryNode final : public Node {
     Timestamp t;
     msg::GnssFix fix;
   };
+
+  // method = "homography": the pair's displacement (yaw checked, height filtered, `g` updated),
+  // summed, or coasted when the pair fails.
+  msg::Displacement homography(Timestamp t, const Eigen::Quaterniond& q_attitude, const std::vector<cv::Point2f>& a,
+                               const std::vector<cv::Point2f>& b, const CameraModel& cam, FrameGeometry& g,
+                               double dt) {
+    LevelMatches lm = level_matches(a, b, cam, prev_->g.q_world_camera, g.q_world_camera, o_);
+    if (yaw_.contradicts(lm)) check_yaw(t, q_attitude, a, b, cam, g, lm);
+    g.height_m = height_.update(g.height_m, lm.reason.empty() ? lm.scale_ratio : NAN, dt);
+    msg::Displacement d = metric_displacement(lm, prev_->g.height_m, g.height_m, height_.sigma_m(), o_);
+    d.dt_s = dt;
+    if (!d.valid) ++failed_;
+    dr_.add(d, o_.coast_sigma_mps,
+            o_.coast == "heading" ? coast_direction(camera_heading_deg(prev_->g.q_world_camera),
+                                                    camera_heading_deg(g.q_world_camera))
+                                  : Eigen::Vector2d::Constant(NAN));
+    if (d.valid) last_valid_ = d;
+    return d;
+  }
 
   // method = "naive": the reference script's step; a failed pair reuses the last step.
   msg::Displacement naive(const std::vector<cv::Point2f>& a, const std::vector<cv::Point2f>& b, const CameraModel& cam,
