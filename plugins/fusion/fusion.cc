@@ -1,7 +1,7 @@
 // fusion: odometry, visual GPS and GNSS in one filter. A thin adapter over
 // estimators/fusion (FusionFilter).
-#include <spdlog/spdlog.h>
 
+#include "skyfix/core/base/log.h"
 #include "skyfix/core/geo/geodesy.h"
 #include "skyfix/core/msg/estimates.h"
 #include "skyfix/core/msg/sensors.h"
@@ -86,7 +86,7 @@ class FusionNode final : public Node {
       const bool was_flagged = f_.gnss_flagged();
       add_fix(t, FusionFilter::Source::kGnss, fix);
       if (f_.gnss_flagged() != was_flagged)
-        spdlog::warn("{}: GNSS {} at t = {:.1f} s", name_,
+        SKYFIX_LOG_WARN("{}: GNSS {} at t = {:.1f} s", name_,
                      f_.gnss_flagged() ? "flagged (disagrees with visual GPS: spoofed or jammed)" : "agrees again",
                      t * 1e-9);
     }
@@ -102,7 +102,7 @@ class FusionNode final : public Node {
 
   void close(Outputs&) override {
     const FusionCounts& c = f_.counts();
-    spdlog::info(
+    SKYFIX_LOG_INFO(
         "{}: odometry {} (rejected {}, invalid {}, velocity restarts {}), visual GPS {} (rejected {}; heights {}, "
         "rejected {}), GNSS {} (rejected {}, dropped while flagged {}, flag events {}, resets {}), re-initializations "
         "{}, late replayed {}, late dropped {}",
@@ -117,7 +117,7 @@ class FusionNode final : public Node {
     const int before = f_.counts().reinitializations;
     f_.add_fix(t, source, fix);
     if (f_.counts().reinitializations != before)
-      spdlog::warn("{}: re-initialized at t = {:.1f} s: GNSS and visual GPS agree with each other, not with the filter",
+      SKYFIX_LOG_WARN("{}: re-initialized at t = {:.1f} s: GNSS and visual GPS agree with each other, not with the filter",
                    name_, t * 1e-9);
   }
 

@@ -2,10 +2,10 @@
 // A thin adapter over estimators/localization/ground_scale.h.
 #include <opencv2/imgproc.hpp>
 
-#include <spdlog/spdlog.h>
 
 #include <cmath>
 
+#include "skyfix/core/base/log.h"
 #include "skyfix/core/msg/image.h"
 #include "skyfix/core/msg/sensors.h"
 #include "skyfix/core/plugin/plugin_abi.h"
@@ -70,7 +70,7 @@ class GroundScaleNode final : public Node {
         throw Error("map '" + o_.map.string() + "' does not exist; set `map` to the tile_matcher's map or give map_gsd_m");
       o_.map_gsd_m = map_ground_resolution_m(o_.map);
     }
-    spdlog::info("{}: map ground resolution {:.3g} m/px", name_, o_.map_gsd_m);
+    SKYFIX_LOG_INFO("{}: map ground resolution {:.3g} m/px", name_, o_.map_gsd_m);
   }
 
   void process(const InputSet& in, Outputs& out) override {
@@ -95,10 +95,10 @@ class GroundScaleNode final : public Node {
     const bool known = g.scale_levels == 0;
     if (!said_ || known != last_known_) {
       if (known)
-        spdlog::info("{}: {}: frames scaled by {:.3g} to {}x{} px ({})", name_, img.source, g.factor, img.pixels.cols,
+        SKYFIX_LOG_INFO("{}: {}: frames scaled by {:.3g} to {}x{} px ({})", name_, img.source, g.factor, img.pixels.cols,
                      img.pixels.rows, g.reason);
       else
-        spdlog::info("{}: {}: scale unknown ({}): {} octave levels from {}x{} px will be searched", name_, img.source,
+        SKYFIX_LOG_INFO("{}: {}: scale unknown ({}): {} octave levels from {}x{} px will be searched", name_, img.source,
                      g.reason, g.scale_levels, img.pixels.cols, img.pixels.rows);
       said_ = true;
       last_known_ = known;

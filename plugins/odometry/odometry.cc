@@ -2,10 +2,10 @@
 // estimators/odometry (KltTracker, homography_displacement, DeadReckoning).
 #include <opencv2/imgproc.hpp>
 
-#include <spdlog/spdlog.h>
 
 #include <optional>
 
+#include "skyfix/core/base/log.h"
 #include "skyfix/core/geo/geodesy.h"
 #include "skyfix/core/msg/estimates.h"
 #include "skyfix/core/msg/sensors.h"
@@ -155,7 +155,7 @@ class HomographyOdometryNode final : public Node {
     const CameraModel& cam = camera_for(m.query.image_size);
     if (!in.has(1) || !in.has(2)) {
       if (skipped_++ == 0)
-        spdlog::warn("{}: no {} at frame t = {} ns: frames are skipped until both attitude and height arrive", name_,
+        SKYFIX_LOG_WARN("{}: no {} at frame t = {} ns: frames are skipped until both attitude and height arrive", name_,
                      in.has(1) ? "height" : "attitude", t);
       return;
     }
@@ -182,12 +182,12 @@ class HomographyOdometryNode final : public Node {
   }
 
   void close(Outputs&) override {
-    spdlog::info("{}: {} frame pairs failed and {}; {:.0f} m since the last anchor", name_, failed_,
+    SKYFIX_LOG_INFO("{}: {} frame pairs failed and {}; {:.0f} m since the last anchor", name_, failed_,
                  o_.method == "naive" ? "reused the last step" : "coasted",
                  dr_.distance_m());
-    if (skipped_) spdlog::warn("{}: {} frames skipped without attitude or height", name_, skipped_);
+    if (skipped_) SKYFIX_LOG_WARN("{}: {} frames skipped without attitude or height", name_, skipped_);
     if (yaw_.contradictions())
-      spdlog::warn("{}: {} frame pairs contradicted the attitude's yaw ({}); yaw offset at the end {:.1f} deg", name_,
+      SKYFIX_LOG_WARN("{}: {} frame pairs contradicted the attitude's yaw ({}); yaw offset at the end {:.1f} deg", name_,
                    yaw_.contradictions(), yaw_.correcting() ? "corrected from the images" : "not used",
                    yaw_.offset_deg());
   }
@@ -254,7 +254,7 @@ class HomographyOdometryNode final : public Node {
       lm.reason = fmt::format("the images turned {:.1f} deg against the attitude's yaw", rotation);
     }
     if (yaw_.contradictions() <= 5)
-      spdlog::warn("{}: at t = {:.1f} s the images turned {:+.1f} deg against the attitude's yaw change{}{}", name_,
+      SKYFIX_LOG_WARN("{}: at t = {:.1f} s the images turned {:+.1f} deg against the attitude's yaw change{}{}", name_,
                    t * 1e-9, rotation, yaw_.correcting() ? fmt::format(": yaw offset now {:+.1f} deg", yaw_.offset_deg())
                                                          : std::string(": pair not used"),
                    yaw_.contradictions() == 5 ? " (further ones are counted)" : "");

@@ -1,10 +1,10 @@
 // Outputs that other tools read: nmea_sink (an autopilot or gpsd takes skyfix as its GPS) and
 // geojson_sink, kml_sink, gpx_sink, tum_sink (GIS and trajectory tools). Thin adapters over
 // sensors/io/nmea.h, sensors/io/byte_stream.h and sensors/io/track_files.h.
-#include <spdlog/spdlog.h>
 
 #include <memory>
 
+#include "skyfix/core/base/log.h"
 #include "skyfix/core/msg/estimates.h"
 #include "skyfix/core/plugin/plugin_abi.h"
 #include "skyfix/sensors/io/byte_stream.h"
@@ -59,7 +59,7 @@ class NmeaSink final : public Node {
 
   void open() override {
     out_ = open_byte_stream({o_.destination, o_.path, o_.host, o_.port});
-    spdlog::info("{}: NMEA to {}", name_, out_->describe());
+    SKYFIX_LOG_INFO("{}: NMEA to {}", name_, out_->describe());
   }
   void process(const InputSet& in, Outputs&) override {
     std::string bytes;
@@ -68,7 +68,7 @@ class NmeaSink final : public Node {
     ++sent_;
   }
   void close(Outputs&) override {
-    if (out_) spdlog::info("{}: {} epochs sent, {} dropped (no reader or a slow one)", name_, sent_, out_->dropped());
+    if (out_) SKYFIX_LOG_INFO("{}: {} epochs sent, {} dropped (no reader or a slow one)", name_, sent_, out_->dropped());
   }
 
  private:
@@ -106,7 +106,7 @@ class TrackSink final : public Node {
   void close(Outputs&) override {
     if (!w_) return;
     w_->close();
-    spdlog::info("{}: wrote {} estimates to {} ({} not ok, skipped)", name_, w_->written(), o_.path.string(),
+    SKYFIX_LOG_INFO("{}: wrote {} estimates to {} ({} not ok, skipped)", name_, w_->written(), o_.path.string(),
                  w_->skipped());
   }
 
