@@ -1,12 +1,12 @@
 // dataset: a dataset folder written by `skyfix simulate`, as camera, IMU, barometer, GNSS
 // and ground-truth streams, all from one node.
 #include <opencv2/imgcodecs.hpp>
-#include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <map>
 #include <tuple>
 
+#include "skyfix/core/base/log.h"
 #include "skyfix/core/geo/geodesy.h"
 #include "skyfix/core/msg/estimates.h"
 #include "skyfix/core/msg/image.h"
@@ -15,6 +15,7 @@
 #include "skyfix/sensors/io/csv.h"
 #include "skyfix/sensors/camera/camera_model.h"
 #include "skyfix/sensors/io/dataset.h"
+#include "skyfix/sensors/map/geo_raster.h"
 
 namespace skyfix::io {
 namespace {
@@ -43,7 +44,9 @@ class DatasetSource final : public Node {
         .output<msg::Attitude>("truth_attitude", "true body attitude, q_world_body");
     c.description("Streams stop with the last frame when max_frames is set.");
   }
-  DatasetSource(const Options& o, const NodeContext& ctx) : o_(o), name_(ctx.name) {}
+  DatasetSource(const Options& o, const NodeContext& ctx) : o_(o), name_(ctx.name) {
+    ensure_gdal_registered();  // imread may register GDAL on a source thread: do it here, once
+  }
 
   void open() override {
     m_ = read_dataset_manifest(o_.path);
@@ -64,7 +67,7 @@ class DatasetSource final : public Node {
     for (const char* c : {"aqw", "aqx", "aqy", "aqz"})  // datasets before the [ahrs] section have none
       if (const int i = sensors_.column(c); i >= 0) scol_[c] = i;
     if (!scol_.count("aqw"))
-      spdlog::warn("{}: {} has no autopilot attitude (aqw..aqz): the `attitude` output stays empty; simulate the "
+      SKYFIX_LOG_WARN("{}: {} has no autopilot attitude (aqw..aqz): the `attitude` output stays empty; simulate the "
                    "dataset again with this version of skyfix",
                    name_, m_.sensors.string());
     for (const char* c : {"lat", "lon", "alt_m", "east_m", "north_m", "heading_deg", "qw", "qx", "qy", "qz"})

@@ -13,6 +13,7 @@
 #include "skyfix/sensors/io/csv.h"
 #include "skyfix/sensors/io/image_folder.h"
 #include "skyfix/sensors/io/photo_metadata.h"
+#include "skyfix/sensors/map/geo_raster.h"
 
 namespace skyfix::io {
 namespace {
@@ -90,7 +91,9 @@ class ImageFolder final : public Node {
         .output<msg::BaroSample>("height", "height above take-off from XMP (DJI RelativeAltitude, senseFly Height)");
   }
 
-  ImageFolder(const Options& o, const NodeContext& ctx) : o_(o), name_(ctx.name) {}
+  ImageFolder(const Options& o, const NodeContext& ctx) : o_(o), name_(ctx.name) {
+    ensure_gdal_registered();  // imread may register GDAL on a source thread: do it here, once
+  }
 
   void open() override {
     auto files = list_images(o_.path, o_.extensions);

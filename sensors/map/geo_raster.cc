@@ -16,15 +16,18 @@
 namespace fs = std::filesystem;
 
 namespace skyfix {
-namespace {
 
-void init_gdal() {
+void ensure_gdal_registered() {
   static std::once_flag once;
   std::call_once(once, [] {
     GDALAllRegister();
     CPLSetConfigOption("GDAL_PAM_ENABLED", "NO");  // no .aux.xml files beside the user's data
   });
 }
+
+namespace {
+void init_gdal() { ensure_gdal_registered(); }
+
 
 std::string wkt_of(const OGRSpatialReference& srs) {
   char* w = nullptr;
@@ -145,6 +148,7 @@ GeoRaster GeoRaster::load_with_corners_file(const fs::path& metadata_file, const
     if (!(ss >> name >> a >> b >> c >> d)) continue;  // the header, or a malformed line
     if (name != image_name) continue;
     const fs::path img = metadata_file.parent_path() / name;
+    ensure_gdal_registered();  // before imread, which may register GDAL's drivers itself
     cv::Mat m = cv::imread(img.string(), cv::IMREAD_COLOR);
     if (m.empty()) throw Error(metadata_file.string() + ":" + std::to_string(n) + ": cannot read image '" + img.string() + "'");
     return from_corners(m, {a, b}, {c, d});

@@ -27,6 +27,11 @@
 
 namespace skyfix {
 
+// GDAL's drivers, registered once. OpenCV's imread registers them too (its GDAL decoder), and
+// two first registrations at once crash inside GDAL: call this before images are decoded on
+// several threads (the image sources do, when they are made). Raster loads call it.
+void ensure_gdal_registered();
+
 class GeoRaster {
  public:
   // GDAL geotransform: X = g0 + col*g1 + row*g2, Y = g3 + col*g4 + row*g5 (pixel corners).
