@@ -1,6 +1,8 @@
 // The deployment mode as right as replay (issue 16): the shipped fusion config on the default
 // simulated flight, in the realtime executor at live speed, against replay on the same data.
-// Runs serially (ctest RUN_SERIAL): its sources are paced by the wall clock.
+// Runs serially (ctest RUN_SERIAL): its sources are paced by the wall clock, so the flight's
+// two survey lines are cut to 300 m (75 s of flight instead of 150 s) to keep CI short; the
+// full flight's figures are in docs/results.md (the same test with kFlight empty).
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -16,6 +18,7 @@ namespace {
 
 const std::string kBin = SKYFIX_BIN_DIR;
 const std::string kSrc = SKYFIX_SOURCE_DIR;
+const std::string kFlight = " --set flight.length_m=300";  // the default flight's lines, halved
 
 struct FusionRun {
   TrajectoryMetrics fused;
@@ -52,7 +55,7 @@ class RealtimeFusion : public ::testing::Test {
     dir_ = new testing::TempDir("realtime_fusion");
     const testing::ShellResult s = testing::run_shell(kBin + "/skyfix simulate -q " + kSrc +
                                                       "/configs/sim/default.toml --set output.path=" +
-                                                      (dir_->path() / "ds").string());
+                                                      (dir_->path() / "ds").string() + kFlight);
     ASSERT_EQ(s.code, 0) << s.output;
     std::filesystem::create_directories(dir_->path() / "replay");
     replay_ = new FusionRun(run_fusion(dir_->path() / "ds", dir_->path() / "replay", ""));
