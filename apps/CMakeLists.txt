@@ -15,3 +15,5 @@ install(TARGETS skyfix-deploy RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # `skyfix bench` draws its plots with this script (python3-matplotlib).
 install(PROGRAMS ${CMAKE_SOURCE_DIR}/scripts/plot_bench.py DESTINATION ${CMAKE_INSTALL_DATADIR}/skyfix/scripts)
+# The shipped pipelines: `skyfix locate` and the bench's photo data sets run configs/vgps.toml.
+install(DIRECTORY ${CMAKE_SOURCE_DIR}/configs/ DESTINATION ${CMAKE_INSTALL_DATADIR}/skyfix/configs)

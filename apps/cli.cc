@@ -203,23 +203,8 @@ struct LocateArgs {
   bool stats = false;
 };
 
-// configs/vgps.toml: beside the working directory, in the source tree of this build, or installed.
-std::string default_locate_config(const char* argv0) {
-  std::error_code ec;
-  const std::filesystem::path exe = std::filesystem::canonical("/proc/self/exe", ec);
-  std::vector<std::filesystem::path> tries{"configs/vgps.toml"};
-  if (!ec) {
-    tries.push_back(exe.parent_path() / "../../configs/vgps.toml");        // build/bin -> source tree
-    tries.push_back(exe.parent_path() / "../share/skyfix/configs/vgps.toml");  // installed
-  }
-  (void)argv0;
-  for (const auto& t : tries)
-    if (std::filesystem::exists(t)) return std::filesystem::weakly_canonical(t).string();
-  return "";
-}
-
-int cmd_locate(Session& s, const LocateArgs& a, const char* argv0) {
-  const std::string config = a.config.empty() ? default_locate_config(argv0) : a.config;
+int cmd_locate(Session& s, const LocateArgs& a) {
+  const std::string config = a.config.empty() ? shipped_config("vgps.toml") : a.config;
   if (config.empty()) {
     std::cerr << "skyfix locate: cannot find configs/vgps.toml; pass --config\n";
     return kInvalid;
@@ -264,6 +249,19 @@ int cmd_graph(Session& s, const std::string& config, const std::vector<std::stri
 }
 
 }  // namespace
+
+std::string shipped_config(const std::string& name) {
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::canonical("/proc/self/exe", ec);
+  std::vector<std::filesystem::path> tries{std::filesystem::path("configs") / name};
+  if (!ec) {
+    tries.push_back(exe.parent_path() / "../../configs" / name);        // build/bin -> source tree
+    tries.push_back(exe.parent_path() / "../share/skyfix/configs" / name);  // installed
+  }
+  for (const auto& t : tries)
+    if (std::filesystem::exists(t)) return std::filesystem::weakly_canonical(t).string();
+  return "";
+}
 
 int run_cli(int argc, char** argv, const Setup& setup) {
   CLI::App app{"skyfix: where is the drone when GNSS is jammed, blocked or wrong.\n"
@@ -321,9 +319,12 @@ int run_cli(int argc, char** argv, const Setup& setup) {
   locate->add_option("--set", loc.sets, "override a parameter: node.param=value (repeatable)");
   locate->add_flag("--stats", loc.stats, "per-node statistics at the end");
 
-  auto run_map_command = add_map_commands(app);
+  // The map builder and the bench run node types (feature stages): they load the plugins.
+  std::unique_ptr<Session> session_ptr;
+  auto load_plugins = [&] { session_ptr->load_plugins({}); };
+  auto run_map_command = add_map_commands(app, load_plugins);
   auto run_eval_command = add_eval_command(app);
-  auto run_bench_command = add_bench_command(app);
+  auto run_bench_command = add_bench_command(app, load_plugins);
 
   for (auto* sub : {run, validate, plugins, describe, graph, simulate, locate}) sub->fallthrough();
 
@@ -338,14 +339,15 @@ int run_cli(int argc, char** argv, const Setup& setup) {
     return kInvalid;
   }
 
-  Session session(setup);
+  session_ptr = std::make_unique<Session>(setup);
+  Session& session = *session_ptr;
   if (*run) return cmd_run(session, configs, sets, stats, trace);
   if (*validate) return cmd_validate(session, config, sets);
   if (*plugins) return cmd_plugins(session);
   if (*describe) return cmd_describe(session, type, all, markdown, messages);
   if (*graph) return cmd_graph(session, config, sets, out);
   if (*simulate) return cmd_simulate(config, sets, quiet);
-  if (*locate) return cmd_locate(session, loc, argv[0]);
+  if (*locate) return cmd_locate(session, loc);
   if (const int rc = run_map_command(); rc >= 0) return rc;
   if (const int rc = run_eval_command(); rc >= 0) return rc;
   if (const int rc = run_bench_command(); rc >= 0) return rc;

@@ -8,6 +8,7 @@
 //   130  stopped by Ctrl-C (after a clean shutdown: every node closed, outputs flushed)
 #pragma once
 
+#include <string>
 #include <vector>
 
 #include "skyfix/core/plugin/plugin_abi.h"
@@ -21,6 +22,10 @@ struct Setup {
 };
 
 int run_cli(int argc, char** argv, const Setup& setup);
+
+// A config that ships with skyfix (`name` under configs/): beside the working directory, in
+// the source tree of this build, or installed. Empty when none is found.
+std::string shipped_config(const std::string& name);
 
 enum ExitCode { kOk = 0, kRunFailed = 1, kInvalid = 2, kInterrupted = 130 };
 

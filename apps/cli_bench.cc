@@ -7,6 +7,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <csignal>
 #include <ctime>
 #include <fstream>
 #include <iostream>
@@ -15,9 +16,15 @@
 #include <thread>
 
 #include "skyfix/apps/cli.h"
+#include "skyfix/core/base/log.h"
 #include "skyfix/core/base/strings.h"
 #include "skyfix/core/config/config.h"
 #include "skyfix/core/config/sections.h"
+#include "skyfix/core/graph/executor.h"
+#include "skyfix/core/graph/graph.h"
+#include "skyfix/sensors/camera/camera_model.h"
+#include "skyfix/sensors/io/csv.h"
+#include "skyfix/core/graph/inline_node.h"
 #include "skyfix/estimators/evaluation/map_benchmark.h"
 #include "skyfix/sensors/sim/simulator.h"
 
@@ -26,7 +33,10 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const std::vector<std::string> kFeatureKinds{"sift", "rootsift", "orb", "akaze"};
+const char* const kStageDoc =
+    "feature stages, each a node type that takes an Image and emits Features: a name (sift, orb, akaze, a plugin's "
+    "type; rootsift is sift rootsift=true), stage text (\"sift n_features=1000\") or an inline table ({ type = "
+    "\"sift\", rootsift = true }); n_features is set per use ([map] map_features, query_features)";
 const std::vector<std::string> kMetrics{"rate", "false_fixes", "error", "inlier_ratio", "time"};
 
 struct BenchSection {
@@ -54,7 +64,7 @@ struct MatrixSection {
   std::vector<std::string> datasets;
   static void declare(Schema<MatrixSection>& s) {
     using T = MatrixSection;
-    s.param("features", &T::features).choices(kFeatureKinds).doc("feature kinds; each gets its own map database");
+    s.param("features", &T::features).doc(std::string(kStageDoc) + "; each gets its own map database");
     s.param("matchers", &T::matchers)
         .choices({"bf", "flann", "naive"})
         .doc("bf, flann: tile_matcher's descriptor matcher (global search, no prior); naive: match every 256 px tile "
@@ -67,17 +77,45 @@ struct MatrixSection {
 
 struct DatasetSection {
   fs::path map, queries_from, world;
+  // Real photos: a folder, a truth table, an optional rig, localized by a pipeline.
+  fs::path images, truth, rig, pipeline;
+  std::string truth_image = "image", truth_lat = "lat", truth_lon = "lon", truth_separator = ",";
+  int count = 0;
+  double radius_m = 0;
   bool optional = false;
   static void declare(Schema<DatasetSection>& s) {
     using T = DatasetSection;
-    s.param("map", &T::map).doc("map raster (GeoTIFF); or give `world`");
+    s.param("map", &T::map).doc("map raster (GeoTIFF, or an aero-vloc map_metadata.txt for photos); or give `world`");
     s.param("queries_from", &T::queries_from).doc("raster the query frames are rendered from (default: the map), "
                                                   "e.g. another year of the same place");
     s.param("world", &T::world).doc("a simulation config (skyfix simulate): its world is generated and used as the map");
+    s.param("images", &T::images)
+        .doc("real photos instead of rendered frames: a folder of images, localized on `map` by `pipeline`, "
+             "scored against `truth` (EXIF focal length and XMP/EXIF height bring them to the map's scale, as "
+             "skyfix locate does; without them, a scale search)");
+    s.param("truth", &T::truth).doc("photos: a table with a row per photo: file name, latitude, longitude (WGS84)");
+    s.param("truth_image", &T::truth_image).doc("photos: the truth table's file-name column");
+    s.param("truth_lat", &T::truth_lat).doc("photos: the truth table's latitude column (degrees)");
+    s.param("truth_lon", &T::truth_lon).doc("photos: the truth table's longitude column (degrees)");
+    s.param("truth_separator", &T::truth_separator).doc("photos: the truth table's separator (\",\" or \" \")");
+    s.param("rig", &T::rig).doc("photos: a rig file (skyfix rig format); its first camera's fx is the photos' focal "
+                                "length in pixels, for photos without EXIF focal length");
+    s.param("pipeline", &T::pipeline)
+        .doc("photos: the pipeline of a cell (default: configs/vgps.toml, what skyfix locate runs); it needs nodes "
+             "camera, features, map (tile_matcher) and fixes, and `scale` (ground_scale) when it has one");
+    s.param("count", &T::count).min(0).doc("frames: photos, the first this many; rendered, this many instead of "
+                                           "[queries] count (0: all photos, [queries] count)");
+    s.param("radius_m", &T::radius_m).min(0).unit("m").doc("a fix within this of the truth is localized (0: [bench] "
+                                                            "radius_m)");
     s.param("optional", &T::optional).doc("when a file is missing, skip this data set with a warning instead of failing");
   }
   void validate(std::vector<std::string>& problems) const {
     if (map.empty() == world.empty()) problems.push_back("give exactly one of `map` and `world`");
+    if (!images.empty()) {
+      if (truth.empty()) problems.push_back("`images` needs `truth`: a table of file name, lat, lon per photo");
+      if (!world.empty() || !queries_from.empty())
+        problems.push_back("`images` takes a `map` raster; `world` and `queries_from` are for rendered frames");
+    }
   }
 };
 
@@ -88,7 +126,7 @@ struct RotationSection : RotationOptions {
   static void declare(Schema<RotationSection>& s) {
     using T = RotationSection;
     s.param("enabled", &T::enabled).doc("run the rotation study (the swarm paper's table)");
-    s.param("features", &T::features).choices(kFeatureKinds).doc("feature kinds of the study");
+    s.param("features", &T::features).doc(std::string(kStageDoc) + "; those of the study");
     s.param("datasets", &T::datasets).doc("data sets of the study (default: the matrix's)");
     RotationOptions::declare_fields(s);
   }
@@ -111,6 +149,8 @@ bool is_bench_section(const std::string& name) {
 }
 
 struct BenchConfig {
+  std::map<std::string, BenchFeatures> stages;  // by the text in [matrix] / [rotation] features
+  ParamMap tile_matcher_params;                 // [tile_matcher] as written (photo cells' `map` node)
   BenchSection bench;
   MatrixSection matrix;
   sim::QueryOptions queries;
@@ -144,6 +184,7 @@ BenchConfig load_bench(const fs::path& file, const std::vector<std::string>& set
   bind_section(all, c.where, "queries", c.queries, d);
   bind_section(all, c.where, "map", c.map, d);
   bind_section(all, c.where, "tile_matcher", c.tile_matcher, d);
+  if (all.count("tile_matcher")) c.tile_matcher_params = all.at("tile_matcher");
   bind_section(all, c.where, "rotation", c.rotation, d);
   const SourceLocation matrix_at = c.where.count("matrix") ? c.where["matrix"] : SourceLocation{file.string()};
   if (all.count("matrix") && all.at("matrix").count("datasets")) {
@@ -154,6 +195,27 @@ BenchConfig load_bench(const fs::path& file, const std::vector<std::string>& set
     c.matrix.datasets = names.datasets;
   }
   if (c.matrix.datasets.empty()) d.error(matrix_at, "[matrix]: `datasets` names no data set (e.g. datasets = [\"synthetic\"])");
+  // Feature stages: every name checked against the node types (plugins included) now, before
+  // any data set is loaded.
+  auto stage_where = [&](const char* section) {
+    if (all.count(section) && all.at(section).count("features")) return all.at(section).at("features").where;
+    return c.where.count(section) ? c.where[section] : SourceLocation{file.string()};
+  };
+  for (const auto& [section, list] : {std::pair<const char*, const std::vector<std::string>*>{"matrix", &c.matrix.features},
+                                      {"rotation", &c.rotation.features}}) {
+    for (const std::string& text : *list) {
+      if (c.stages.count(text)) continue;
+      try {
+        const std::string spec = text == "rootsift" ? "sift rootsift=true" : text;
+        const FeatureStage stage(NodeRegistry::global(), StageSpec::parse(spec, stage_where(section)),
+                                 std::string("[") + section + "] features", stage_where(section));
+        c.stages.emplace(text, stage_features(stage, text));
+      } catch (const ConfigError& e) {
+        for (const auto& item : e.diagnostics().items())
+          d.error(item.where.file.empty() ? stage_where(section) : item.where, item.message);
+      }
+    }
+  }
   if (c.rotation.datasets.empty()) c.rotation.datasets = c.matrix.datasets;
   std::vector<std::string> used = c.matrix.datasets;
   for (const auto& r : c.rotation.datasets)
@@ -183,18 +245,51 @@ BenchConfig load_bench(const fs::path& file, const std::vector<std::string>& set
   return c;
 }
 
+// A real-photo data set: the photos' truth, in the map's UTM zone.
+struct PhotoSet {
+  DatasetSection section;
+  std::map<std::string, geo::LatLon> truth;  // by file name
+};
+
 struct LoadedDataset {
   BenchDataset data;
   std::shared_ptr<GeoRaster> source;  // the query raster
+  std::optional<PhotoSet> photos;     // set: a real-photo data set (data.queries empty)
+  double radius_m = 0;                // a fix within this of the truth is localized
 };
 
 std::string missing_file(const DatasetSection& ds) {
-  for (const fs::path& p : {ds.map, ds.queries_from, ds.world})
+  for (const fs::path& p : {ds.map, ds.queries_from, ds.world, ds.images, ds.truth, ds.rig, ds.pipeline})
     if (!p.empty() && !fs::exists(p)) return p.string();
   return "";
 }
 
-LoadedDataset load_dataset(const std::string& name, const DatasetSection& ds, const sim::QueryOptions& q) {
+PhotoSet load_photos(const std::string& name, const DatasetSection& ds) {
+  if (ds.truth_separator.size() != 1)
+    throw Error("data set '" + name + "': truth_separator is one character (\",\" or \" \")");
+  const CsvTable t = CsvTable::read(ds.truth, ds.truth_separator[0]);
+  const int img = t.require_column(ds.truth_image), lat = t.require_column(ds.truth_lat),
+            lon = t.require_column(ds.truth_lon);
+  PhotoSet p;
+  p.section = ds;
+  for (std::size_t r = 0; r < t.rows(); ++r) {
+    const auto la = t.number(r, lat), lo = t.number(r, lon);
+    if (!la || !lo) throw Error(ds.truth.string() + ": row " + std::to_string(r + 2) + ": no latitude or longitude");
+    p.truth[fs::path(t.cell(r, img)).filename().string()] = {*la, *lo};
+  }
+  if (p.truth.empty()) throw Error(ds.truth.string() + ": no rows");
+  return p;
+}
+
+LoadedDataset load_dataset(const std::string& name, const DatasetSection& ds, sim::QueryOptions q, double radius_m) {
+  if (!ds.images.empty()) {
+    LoadedDataset l;
+    l.data.name = name;
+    l.photos = load_photos(name, ds);
+    l.radius_m = ds.radius_m > 0 ? ds.radius_m : radius_m;
+    return l;
+  }
+  if (ds.count > 0) q.count = ds.count;
   std::vector<NamedRaster> map;
   if (!ds.world.empty()) {
     Diagnostics d;
@@ -210,6 +305,7 @@ LoadedDataset load_dataset(const std::string& name, const DatasetSection& ds, co
   LoadedDataset l;
   l.source = std::make_shared<GeoRaster>(ds.queries_from.empty() ? map.front().raster : GeoRaster::load(ds.queries_from));
   l.data = make_bench_dataset(name, std::move(map), *l.source, q);
+  l.radius_m = ds.radius_m > 0 ? ds.radius_m : radius_m;
   return l;
 }
 
@@ -249,6 +345,100 @@ std::string machine_line() {
   return fmt::format("{}, {} logical CPUs", model, std::thread::hardware_concurrency());
 }
 
+std::atomic<bool> g_bench_stop{false};
+
+std::string file_stem_of(std::string s) {
+  for (char& ch : s)
+    if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '-' && ch != '.') ch = '_';
+  return s;
+}
+
+// One cell on real photos, as a pipeline through the engine: the data set's pipeline (what
+// skyfix locate runs) with the cell's feature stage in the `features` node and its matcher and
+// filter in `map`, global search. Its fixes are kept in `fixes_csv`.
+CellResult run_photo_cell(const PhotoSet& ps, const std::string& dataset, const BenchFeatures& features,
+                          const std::string& matcher, const std::string& filter, const BenchConfig& c,
+                          double radius_m, const fs::path& fixes_csv) {
+  const DatasetSection& ds = ps.section;
+  const std::string pipeline = ds.pipeline.empty() ? shipped_config("vgps.toml") : ds.pipeline.string();
+  if (pipeline.empty()) throw Error("data set '" + dataset + "': cannot find configs/vgps.toml; set `pipeline`");
+  if (!features.stage) throw Error("photo data sets take feature stages");
+  Diagnostics d;
+  fs::create_directories(fixes_csv.parent_path());
+  GraphSpec spec = load_config(pipeline, d);
+  std::vector<std::string> sets{"camera.path=" + ds.images.string(), "map.path=" + ds.map.string(),
+                                "fixes.path=" + fixes_csv.string(), "map.mode=global", "map.matcher=" + matcher,
+                                "map.filter=" + filter, "map.map_features=" + std::to_string(c.map.map_features),
+                                "map.overlap=" + format_value(ParamValue{c.map.overlap})};
+  if (spec.find("scale")) sets.push_back("scale.map=" + ds.map.string());
+  if (ds.count > 0) sets.push_back("camera.max_frames=" + std::to_string(ds.count));
+  if (!ds.rig.empty()) {
+    const auto cams = load_rig_cameras(ds.rig);
+    if (cams.empty()) throw Error(ds.rig.string() + ": no camera");
+    sets.push_back(fmt::format("camera.focal_px={}", cams.begin()->second->fx()));
+  }
+  apply_overrides(spec, sets, d);
+  NodeSpec* f = spec.find("features");
+  NodeSpec* m = spec.find("map");
+  if (!f || !m || !spec.find("camera") || !spec.find("fixes"))
+    throw Error(pipeline + ": a bench pipeline needs nodes camera, features, map and fixes");
+  f->type = features.stage->type();
+  f->params = features.stage->spec().params;
+  if (features.stage->has_param("n_features"))
+    f->params["n_features"] = ConfiguredParam{std::int64_t{c.map.query_features}, {}, {}};
+  for (const auto& [k, v] : c.tile_matcher_params) m->params[k] = v;
+  auto g = Graph::build(spec, NodeRegistry::global(), d);
+  if (!g) throw Error("data set '" + dataset + "': " + d.str());
+  RunOptions opt;
+  opt.measure_latency = true;
+  opt.stop = &g_bench_stop;
+  const RunStats stats = run_graph(*g, opt);
+
+  CellResult r;
+  r.dataset = dataset, r.features = features.label, r.matcher = matcher, r.filter = filter;
+  const CsvTable fixes = CsvTable::read(fixes_csv);
+  const int img = fixes.require_column("image"), st = fixes.require_column("status"), lat = fixes.require_column("lat"),
+            lon = fixes.require_column("lon");
+  // Each photo's truth and fix in the truth's own UTM zone (photos may lie far apart: a
+  // negative example elsewhere); a fix that cannot be expressed there is far off: a false fix.
+  std::vector<std::pair<double, double>> truth_en;
+  for (std::size_t i = 0; i < fixes.rows(); ++i) {
+    const std::string name = fs::path(fixes.cell(i, img)).filename().string();
+    const auto t = ps.truth.find(name);
+    if (t == ps.truth.end())
+      throw Error("data set '" + dataset + "': photo " + name + " has no row in " + ds.truth.string());
+    const auto tu = geo::to_utm(t->second);
+    truth_en.emplace_back(tu.easting_m, tu.northing_m);
+    msg::PoseEstimate p;
+    const std::string status = fixes.cell(i, st);
+    p.status = status == "ok" ? msg::FixStatus::kOk : status == "lost" ? msg::FixStatus::kLost : msg::FixStatus::kRejected;
+    if (p.status == msg::FixStatus::kOk) {
+      try {
+        const auto u = geo::to_utm({*fixes.number(i, lat), *fixes.number(i, lon)}, tu.zone);
+        p.east_m = u.easting_m, p.north_m = u.northing_m;
+      } catch (const std::exception&) {
+        p.east_m = tu.easting_m + 1e7, p.north_m = tu.northing_m;
+      }
+    }
+    r.fixes.push_back(p);
+  }
+  r.score = score_fixes(r.fixes, truth_en, radius_m);
+  for (const auto& n : stats.nodes) {
+    if (n.calls == 0) continue;
+    // The first photo's call tiles a raster map (tile_px = 0: sized from its footprint).
+    const double first_ms = n.max_us / 1000;
+    if (n.name == "features") r.extract_ms = n.total_ms / n.calls;
+    if (n.name == "map") {
+      r.map_build_s = first_ms / 1000;
+      r.ms_per_frame = n.calls > 1 ? (n.total_ms - first_ms) / (n.calls - 1) : n.total_ms;
+    }
+  }
+  int ok = 0;
+  for (const auto& p : r.fixes) ok += p.status == msg::FixStatus::kOk;
+  r.modelled = ok;
+  return r;
+}
+
 struct BenchArgs {
   std::string config, output;
   std::vector<std::string> sets;
@@ -256,7 +446,15 @@ struct BenchArgs {
   bool quiet = false, json = false, no_plots = false;
 };
 
-int run_bench(const BenchArgs& a) {
+extern "C" void on_bench_sigint(int) {
+  if (g_bench_stop.exchange(true)) _exit(kInterrupted);  // second Ctrl-C: leave now
+  const char msg[] = "\nskyfix bench: stopping after the running cells (Ctrl-C again to quit at once)\n";
+  ssize_t r = write(STDERR_FILENO, msg, sizeof msg - 1);
+  (void)r;
+}
+
+int run_bench(const BenchArgs& a, const std::function<void()>& load_plugins) {
+  load_plugins();
   Diagnostics d;
   BenchConfig c = load_bench(a.config, a.sets, d);
   if (!d.items().empty()) std::cerr << d.str();
@@ -288,9 +486,22 @@ int run_bench(const BenchArgs& a) {
         skipped.push_back(name);
         continue;
       }
-      say(fmt::format("bench: data set '{}': {}", name, ds.world.empty() ? "loading the map" : "generating the world"));
-      loaded.emplace(name, load_dataset(name, ds, c.queries));
+      say(fmt::format("bench: data set '{}': {}", name, !ds.images.empty() ? "reading the truth of its photos" : ds.world.empty() ? "loading the map" : "generating the world"));
+      loaded.emplace(name, load_dataset(name, ds, c.queries, c.bench.radius_m));
     }
+    // Photo cells run pipelines, whose own progress lines (info) would drown the bench's:
+    // warnings and errors only, unless a more verbose level was asked for (--log-level debug).
+    struct LevelGuard {
+      bool on = false;
+      ~LevelGuard() {
+        if (on) logger().set_level(spdlog::level::info);
+      }
+    } level_guard;
+    for (const auto& [name, l] : loaded)
+      if (l.photos && logger().level() == spdlog::level::info) {
+        logger().set_level(spdlog::level::warn);
+        level_guard.on = true;
+      }
     // Cells, grouped by (data set, feature kind): the group builds the map database once.
     struct Group {
       const LoadedDataset* ds;
@@ -306,7 +517,9 @@ int run_bench(const BenchArgs& a) {
         Group g{&loaded.at(name), kind, {}, n_cells};
         for (const auto& m : c.matrix.matchers) {
           if (m == "naive") {
-            g.cells.emplace_back(m, "ransac");
+            // The naive approach matches rendered frames, which are at the map's scale; photos
+            // need the pipeline's ground_scale first (not part of it).
+            if (!g.ds->photos) g.cells.emplace_back(m, "ransac");
             continue;
           }
           for (const auto& f : c.matrix.filters) g.cells.emplace_back(m, f);
@@ -322,7 +535,7 @@ int run_bench(const BenchArgs& a) {
     std::vector<RotationTask> rot_tasks;
     if (c.rotation.enabled)
       for (const auto& name : c.rotation.datasets)
-        if (loaded.count(name))
+        if (loaded.count(name) && !loaded.at(name).photos)  // the study renders its frames
           for (const auto& kind : c.rotation.features) rot_tasks.push_back({&loaded.at(name), kind});
 
     const bool naive = std::find(c.matrix.matchers.begin(), c.matrix.matchers.end(), "naive") != c.matrix.matchers.end();
@@ -331,20 +544,38 @@ int run_bench(const BenchArgs& a) {
     const std::size_t n_tasks = groups.size() + rot_tasks.size();
     const int cv_threads = cv::getNumThreads();
     if (jobs > 1) cv::setNumThreads(1);
+    ensure_gdal_registered();  // before the workers decode images (GDAL's first registration is not thread-safe)
     std::atomic<std::size_t> next{0}, done_cells{0};
     std::atomic<bool> failed{false};
     std::string error;
+    g_bench_stop = false;
+    std::signal(SIGINT, on_bench_sigint);
+    std::signal(SIGTERM, on_bench_sigint);
+    auto stopped = [&] { return failed || g_bench_stop; };
     auto worker = [&]() {
-      for (std::size_t t; !failed && (t = next++) < n_tasks;) {
+      for (std::size_t t; !stopped() && (t = next++) < n_tasks;) {
         try {
-          if (t < groups.size()) {
+          if (t < groups.size() && groups[t].ds->photos) {
             const Group& g = groups[t];
-            const FeatureSet fs = prepare_features(g.ds->data, g.kind, c.map, naive);
+            for (std::size_t k = 0; k < g.cells.size() && !stopped(); ++k) {
+              const fs::path fixes = out / "fixes" /
+                                     file_stem_of(g.ds->data.name + "_" + g.kind + "_" + g.cells[k].first + "_" +
+                                                  g.cells[k].second + ".csv");
+              CellResult r = run_photo_cell(*g.ds->photos, g.ds->data.name, c.stages.at(g.kind), g.cells[k].first,
+                                            g.cells[k].second, c, g.ds->radius_m, fixes);
+              if (g_bench_stop) break;  // an interrupted pipeline: not a result
+              say(fmt::format("bench: [{}/{}] {}: {}: {}, {:.1f} ms/frame (fixes: {})", ++done_cells, n_cells,
+                              r.dataset, cell_label(r), to_string(r.score), r.ms_per_frame, fixes.string()));
+              cells[g.first + k] = std::move(r);
+            }
+          } else if (t < groups.size()) {
+            const Group& g = groups[t];
+            const FeatureSet fs = prepare_features(g.ds->data, c.stages.at(g.kind), c.map, naive);
             say(fmt::format("bench: {} {}: map of {} tiles in {:.1f} s, {:.1f} ms features per frame", g.ds->data.name,
                             g.kind, fs.db->tiles.size(), fs.map_build_s, fs.extract_ms));
-            for (std::size_t k = 0; k < g.cells.size() && !failed; ++k) {
+            for (std::size_t k = 0; k < g.cells.size() && !stopped(); ++k) {
               CellResult r = run_cell(g.ds->data, fs, g.cells[k].first, g.cells[k].second, c.tile_matcher,
-                                      c.bench.radius_m);
+                                      g.ds->radius_m);
               say(fmt::format("bench: [{}/{}] {}: {}: {}, inlier ratio {:.2f}, {:.1f} ms/frame", ++done_cells, n_cells,
                               r.dataset, cell_label(r), to_string(r.score), r.inlier_ratio, r.ms_per_frame));
               cells[g.first + k] = std::move(r);
@@ -353,7 +584,7 @@ int run_bench(const BenchArgs& a) {
             const RotationTask& rt = rot_tasks[t - groups.size()];
             const auto& ds = rt.ds->data;
             rotation[t - groups.size()] =
-                rotation_study(ds.name, ds.map.front().raster, *rt.ds->source, c.queries, rt.kind, c.rotation);
+                rotation_study(ds.name, ds.map.front().raster, *rt.ds->source, c.queries, c.stages.at(rt.kind), c.rotation);
             std::string line;
             for (const auto& r : rotation[t - groups.size()])
               line += fmt::format(" {:.0f}°:{:.0f}%", r.angle_deg, 100 * r.matching_rate());
@@ -369,17 +600,21 @@ int run_bench(const BenchArgs& a) {
     for (int i = 0; i < std::max(1, std::min<int>(jobs, static_cast<int>(n_tasks))); ++i) pool.emplace_back(worker);
     for (auto& th : pool) th.join();
     cv::setNumThreads(cv_threads);
-    if (failed) {
-      // Keep what finished: a long run's cells are not lost to one failing cell.
+    std::signal(SIGINT, SIG_DFL);
+    std::signal(SIGTERM, SIG_DFL);
+    if (failed || g_bench_stop) {
+      // Keep what finished: a long run's cells are not lost to one failing cell, or to Ctrl-C.
       std::vector<CellResult> finished;
       for (const auto& cell : cells)
         if (!cell.dataset.empty()) finished.push_back(cell);
       if (!finished.empty()) {
         write_cells_csv(finished, out / "results.partial.csv");
-        std::cerr << fmt::format("skyfix bench: {} finished cells written to {}\n", finished.size(),
+        std::cerr << fmt::format("skyfix bench: {} of {} cells finished, written to {}\n", finished.size(), n_cells,
                                  (out / "results.partial.csv").string());
       }
-      throw Error(error);
+      if (failed) throw Error(error);
+      std::cerr << "skyfix bench: stopped (Ctrl-C)\n";
+      return kInterrupted;
     }
 
     std::vector<RotationResult> rot;
@@ -404,6 +639,13 @@ int run_bench(const BenchArgs& a) {
                         q.count, q.size_px, q.seed, q.yaw_min_deg, q.yaw_max_deg, q.scale_min, q.scale_max,
                         q.tilt_deg, c.map.tile_px, c.map.overlap, c.map.map_features, c.map.query_features,
                         c.bench.radius_m);
+      for (const auto& [name, l] : loaded)
+        if (l.photos)
+          md << fmt::format("Photos: data set '{}', {} (truth {}, localized within {:g} m), through {} with each cell's "
+                            "feature stage, matcher and filter, global search; fixes per cell in fixes/. The naive "
+                            "approach and the rotation study take rendered frames only.\n\n",
+                            name, l.photos->section.images.string(), l.photos->section.truth.string(), l.radius_m,
+                            l.photos->section.pipeline.empty() ? "configs/vgps.toml" : l.photos->section.pipeline.string());
       for (const auto& s : skipped) md << "Skipped: data set '" << s << "' (a file is missing).\n\n";
       md << cells_markdown(cells, c.bench.metrics);
       if (!rot.empty())
@@ -453,7 +695,7 @@ std::vector<std::pair<std::string, std::vector<ParamSpec>>> bench_schema() {
           {"dataset", Schema<DatasetSection>::get().specs()}};
 }
 
-std::function<int()> add_bench_command(CLI::App& app) {
+std::function<int()> add_bench_command(CLI::App& app, std::function<void()> load_plugins) {
   auto a = std::make_shared<BenchArgs>();
   auto* bench = app.add_subcommand("bench", "compare features, matchers and filters on data sets: tables and plots");
   bench->add_option("config", a->config, "bench TOML file (see `skyfix describe bench`, configs/bench/)")->required();
@@ -464,7 +706,7 @@ std::function<int()> add_bench_command(CLI::App& app) {
   bench->add_flag("--json", a->json, "print the results as JSON on stdout (also written as results.json)");
   bench->add_flag("--no-plots", a->no_plots, "skip the PNG plots");
   bench->fallthrough();
-  return [bench, a]() { return *bench ? run_bench(*a) : -1; };
+  return [bench, a, load_plugins]() { return *bench ? run_bench(*a, load_plugins) : -1; };
 }
 
 }  // namespace skyfix::cli

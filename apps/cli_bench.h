@@ -16,7 +16,8 @@
 namespace skyfix::cli {
 
 // Adds the subcommand; the returned function runs it when it was parsed (else returns -1).
-std::function<int()> add_bench_command(CLI::App& app);
+// `load_plugins` makes every node type known (the feature stages may be any of them).
+std::function<int()> add_bench_command(CLI::App& app, std::function<void()> load_plugins);
 
 // The config's fixed sections and their parameters (a data set's section is `dataset`).
 std::vector<std::pair<std::string, std::vector<ParamSpec>>> bench_schema();

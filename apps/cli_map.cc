@@ -9,6 +9,9 @@
 #include "skyfix/apps/cli.h"
 #include "skyfix/apps/progress.h"
 #include "skyfix/core/base/diagnostics.h"
+#include "skyfix/core/base/strings.h"
+#include "skyfix/core/config/config.h"
+#include "skyfix/core/graph/inline_node.h"
 #include "skyfix/core/geo/geodesy.h"
 #include "skyfix/estimators/localization/map_store.h"
 #include "skyfix/sensors/sim/query_frames.h"
@@ -17,7 +20,7 @@ namespace skyfix::cli {
 namespace {
 
 struct DbArgs {
-  std::vector<std::string> maps;
+  std::vector<std::string> maps, feature_sets;
   std::string out, features = "sift", file, near;
   int tile = 512, n_features = 2000, threads = 0;
   double overlap = 0.5, radius = 100, map_sigma_m = NAN;
@@ -29,14 +32,30 @@ struct QueryArgs {
   sim::QueryOptions o;
 };
 
-int db_build(const DbArgs& a) {
+int db_build(const DbArgs& a, const std::function<void()>& load_plugins) {
   try {
+    load_plugins();
     MapBuildOptions o;
     o.tile_px = a.tile;
     o.overlap = a.overlap;
-    o.features.kind = a.features;
-    o.features.rootsift = a.rootsift;
-    o.features.n_features = a.n_features;
+    // Any node type that emits Features, with --set parameters (plugins included).
+    StageSpec stage;
+    stage.type = a.features;
+    const SourceLocation cmdline{"<command line>"};
+    for (const std::string& kv : a.feature_sets) {
+      const auto eq = kv.find('=');
+      if (eq == std::string::npos || eq == 0)
+        throw Error("--set '" + kv + "': give key=value, a parameter of the --features node type (skyfix describe " +
+                    a.features + ")");
+      stage.params[trim(kv.substr(0, eq))] =
+          ConfiguredParam{parse_value_text(trim(kv.substr(eq + 1))), {"<command line: --set " + kv + ">"}, {}};
+    }
+    if (a.rootsift) stage.params["rootsift"] = ConfiguredParam{true, cmdline, {}};
+    FeatureStage checked(NodeRegistry::global(), stage, "db build --features");
+    // --n-features for types with a feature count (its default too), unless --set gave one.
+    if (checked.has_param("n_features") && !stage.params.count("n_features"))
+      checked = checked.with("n_features", std::int64_t{a.n_features});
+    o.stage = std::make_shared<const FeatureStage>(checked);
     o.keep_images = !a.no_images;
     o.threads = a.threads;
     o.map_sigma_m = a.map_sigma_m;
@@ -50,6 +69,9 @@ int db_build(const DbArgs& a) {
       std::cerr << fmt::format("db build: wrote {} ({} tiles{}, {} features)\n", a.out, r.tiles,
                                r.reused ? fmt::format(", {} resumed from an earlier run", r.reused) : "", r.features);
     return kOk;
+  } catch (const ConfigError& e) {
+    std::cerr << e.diagnostics().str();
+    return kInvalid;
   } catch (const std::exception& e) {
     std::cerr << "skyfix db build: error: " << e.what() << "\n";
     return kRunFailed;
@@ -106,7 +128,7 @@ int make_query_frames(const QueryArgs& a) {
 
 }  // namespace
 
-std::function<int()> add_map_commands(CLI::App& app) {
+std::function<int()> add_map_commands(CLI::App& app, std::function<void()> load_plugins) {
   auto db_args = std::make_shared<DbArgs>();
   auto q_args = std::make_shared<QueryArgs>();
   auto* db = app.add_subcommand("db", "tile databases for map localization (SQLite, R*Tree)");
@@ -120,11 +142,16 @@ std::function<int()> add_map_commands(CLI::App& app) {
   build->add_option("--out", a.out, "database file to write (an interrupted build resumes)")->required();
   build->add_option("--tile", a.tile, "tile size, px")->capture_default_str()->check(CLI::Range(64, 8192));
   build->add_option("--overlap", a.overlap, "tile overlap, fraction")->capture_default_str()->check(CLI::Range(0.0, 0.95));
-  build->add_option("--features", a.features, "sift, orb or akaze")
+  build->add_option("--features", a.features,
+                    "the node type that makes the features: sift, orb, akaze, or any plugin's type that takes an Image "
+                    "and emits Features (SKYFIX_PLUGIN_PATH); the database records it with its parameters")
+      ->capture_default_str();
+  build->add_option("--set", a.feature_sets, "a parameter of the --features node type, key=value (repeatable; "
+                                             "skyfix describe TYPE lists them)");
+  build->add_flag("--rootsift", a.rootsift, "RootSIFT descriptors (sift only; the same as --set rootsift=true)");
+  build->add_option("--n-features", a.n_features, "features per tile (types with an n_features parameter)")
       ->capture_default_str()
-      ->check(CLI::IsMember({"sift", "orb", "akaze"}));
-  build->add_flag("--rootsift", a.rootsift, "RootSIFT descriptors (sift only)");
-  build->add_option("--n-features", a.n_features, "features per tile")->capture_default_str()->check(CLI::Range(10, 100000));
+      ->check(CLI::Range(10, 100000));
   build->add_flag("--no-images", a.no_images, "do not store tile pixels (smaller; match pictures show keypoints only)");
   build->add_option("--threads", a.threads, "worker threads (0: all cores)")->capture_default_str();
   build->add_option("--map-sigma-m", a.map_sigma_m,
@@ -154,7 +181,7 @@ std::function<int()> add_map_commands(CLI::App& app) {
   queries->footer("The protocol of ../shared/data/naip-nd/README.md (sensors/sim/query_frames.h).");
 
   return [=]() -> int {
-    if (build->parsed()) return db_build(*db_args);
+    if (build->parsed()) return db_build(*db_args, load_plugins);
     if (info->parsed()) return db_info(*db_args);
     if (query->parsed()) return db_query(*db_args);
     if (queries->parsed()) return make_query_frames(*q_args);

@@ -9,6 +9,7 @@
 namespace skyfix::cli {
 
 // Adds the subcommands; the returned function runs whichever was parsed (or returns -1).
-std::function<int()> add_map_commands(CLI::App& app);
+// `load_plugins` makes every node type known (db build --features runs any of them).
+std::function<int()> add_map_commands(CLI::App& app, std::function<void()> load_plugins);
 
 }  // namespace skyfix::cli

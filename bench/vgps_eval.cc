@@ -126,7 +126,7 @@ int main(int argc, char** argv) {
     mo.map_features = n_features;
     mo.query_features = query_features;
     for (const std::string& f : split(features)) {
-      const FeatureSet fs = prepare_features(d, f, mo, naive);
+      const FeatureSet fs = prepare_features(d, builtin_features(f), mo, naive);
       for (const std::string& filter : split(filters)) row(run_cell(d, fs, tm.matcher, filter, tm, radius));
       if (naive) row(run_cell(d, fs, "naive", "ransac", tm, radius));
     }

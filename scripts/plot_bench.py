@@ -38,11 +38,15 @@ def by_dataset(rows):
 
 def bars(rows, out, name, title, ylabel, value, ylim=None):
     groups = by_dataset(rows)
+    # One colour per feature stage (any node type, a plugin's included), in first-seen order.
+    stages = []
+    for r in rows:
+        if r["features"] not in stages:
+            stages.append(r["features"])
     fig, axes = plt.subplots(1, len(groups), figsize=(4.2 * len(groups) + 0.6, 3.6), dpi=90, squeeze=False)
     for ax, (ds, rs) in zip(axes[0], groups.items()):
         ys = [value(r) for r in rs]
-        colours = ["#888888" if r["matcher"] == "naive" else "C%d" % ["sift", "rootsift", "orb", "akaze"].index(
-            r["features"]) for r in rs]
+        colours = ["#888888" if r["matcher"] == "naive" else "C%d" % (stages.index(r["features"]) % 10) for r in rs]
         ax.bar(range(len(rs)), [0 if math.isnan(y) else y for y in ys], color=colours)
         for i, y in enumerate(ys):
             if math.isnan(y):

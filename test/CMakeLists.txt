@@ -13,7 +13,7 @@ skyfix_add_test(io_plugins_test SOURCES io_plugins_test.cc LIBS skyfix_testkit s
   LABELS plugins)
 skyfix_add_test(cli_test SOURCES cli_test.cc LIBS skyfix::sensors LABELS cli)
 skyfix_add_test(configs_test SOURCES configs_test.cc LIBS skyfix_testkit skyfix::sensors LABELS plugins)
-skyfix_add_test(vision_plugins_test SOURCES vision_plugins_test.cc LIBS skyfix_testkit LABELS plugins)
+skyfix_add_test(vision_plugins_test SOURCES vision_plugins_test.cc LIBS skyfix_testkit skyfix::estimators LABELS plugins)
 skyfix_add_test(vgps_data_test SOURCES vgps_data_test.cc LIBS skyfix::sensors LABELS accuracy)
 skyfix_add_test(bench_test SOURCES bench_test.cc LIBS skyfix::sensors LABELS cli)
 skyfix_add_test(odometry_plugins_test SOURCES odometry_plugins_test.cc LIBS skyfix_testkit LABELS plugins)

@@ -3,9 +3,15 @@
 // vgps_data_test, BenchData.*.)
 #include <gtest/gtest.h>
 
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
 #include <fstream>
 #include <map>
 #include <sstream>
+#include <thread>
 
 #include "skyfix/sensors/io/csv.h"
 #include "skyfix/test/kit/shell.h"
@@ -202,6 +208,122 @@ filter = "fgm"
   EXPECT_EQ(b.code, 2) << b.output;
   EXPECT_NE(b.output.find("give exactly one of `map` and `world`"), std::string::npos) << b.output;
   EXPECT_NE(b.output.find("set by the bench"), std::string::npos) << b.output;
+}
+
+// Feature stages are node types with parameters, checked like config nodes before any work.
+TEST(Bench, FeatureStagesThatAreNotFeatureNodeTypesAreRefusedAtValidation) {
+  TempDir dir("bench_stages");
+  dir.write("bad.toml", R"([matrix]
+features = ["sift", "matcher", "sfit", { type = "sift", n_feature = 5 }]
+datasets = ["small"]
+[small]
+map = "nowhere.tif"
+)");
+  const auto r = testing::run_shell(kSkyfix + " bench " + (dir.path() / "bad.toml").string());
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("bad.toml:2:"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("node type 'matcher' does not fit a feature stage: it takes query (Features), train "
+                          "(Features) and emits matches (Matches)"),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("[matrix] features: unknown node type 'sfit'; did you mean 'sift'?"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("unknown parameter 'n_feature'"), std::string::npos) << r.output;
+}
+
+// A stage with parameters is a row of its own, next to the same type with its defaults.
+TEST(Bench, AStageWithParametersIsARowOfItsOwn) {
+  TempDir dir("bench_stage_rows");
+  write_small_bench(dir);
+  const fs::path d = dir.path();
+  const auto r = testing::run_shell(kSkyfix + " bench " + (d / "bench.toml").string() +
+                                    " -q --no-plots --set rotation.enabled=false --set 'matrix.matchers=[\"bf\"]'"
+                                    " --set 'matrix.features=[\"orb\", \"orb fast_threshold=10\"]'");
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto cells = read_rows(d / "out" / "results.csv");
+  ASSERT_EQ(cells.size(), 2u);
+  const auto* plain = find_cell(cells, "orb", "bf", "ransac");
+  const auto* tuned = find_cell(cells, "orb fast_threshold=10", "bf", "ransac");
+  ASSERT_TRUE(plain && tuned);
+  EXPECT_GE(std::stoi(tuned->at("localized")), 5);
+  EXPECT_EQ(tuned->at("false_fixes"), "0");
+  EXPECT_NE(slurp(d / "out" / "results.md").find("orb fast_threshold=10 + bf + ransac"), std::string::npos);
+}
+
+// A data set of photos with a truth table (here the simulator's frames, written as files):
+// each cell runs the localization pipeline through the engine, its fixes kept per cell.
+TEST(Bench, PhotoDataSetRunsThePipelineAndScoresItsFixesAgainstTheTruthTable) {
+  TempDir dir("bench_photos");
+  dir.write("sim.toml", "[world]\nsize_px = 1024\n[flight]\nplan = \"hover\"\nhover_s = 1\n[camera]\nrate_hz = 1\n"
+                        "[output]\npath = \"ds\"\n");
+  ASSERT_EQ(testing::run_shell(kSkyfix + " simulate -q " + (dir / "sim.toml").string()).code, 0);
+  const auto q = testing::run_shell(kSkyfix + " queries --map " + (dir / "ds" / "world.tif").string() + " --out " +
+                                    (dir / "photos").string() + " --count 5 --size 320 --scale-min 0.9 --scale-max 1.1");
+  ASSERT_EQ(q.code, 0) << q.output;
+  dir.write("bench.toml", R"([bench]
+output = "out"
+[matrix]
+features = ["sift", "orb"]
+matchers = ["bf", "naive"]
+filters = ["ransac"]
+datasets = ["photos"]
+[photos]
+map = "ds/world.tif"
+images = "photos"
+truth = "photos/truth.csv"
+radius_m = 2
+)");
+  const auto r = testing::run_shell(kSkyfix + " bench " + (dir / "bench.toml").string() + " --no-plots");
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto cells = read_rows(dir / "out" / "results.csv");
+  ASSERT_EQ(cells.size(), 2u) << "sift and orb with bf; no naive cell for photos";
+  for (const char* f : {"sift", "orb"}) {
+    const auto* c = find_cell(cells, f, "bf", "ransac");
+    ASSERT_TRUE(c) << f;
+    EXPECT_EQ(c->at("frames"), "5");
+    EXPECT_EQ(c->at("localized"), "5") << f;
+    EXPECT_EQ(c->at("false_fixes"), "0") << f;
+    const CsvTable fixes = CsvTable::read(dir / "out" / "fixes" / (std::string("photos_") + f + "_bf_ransac.csv"));
+    EXPECT_EQ(fixes.rows(), 5u);
+  }
+  EXPECT_NE(slurp(dir / "out" / "results.md").find("Photos: data set 'photos'"), std::string::npos);
+  EXPECT_EQ(r.output.find("[info]"), std::string::npos) << "the pipelines' own log lines are kept out of the bench's";
+  // A photo without a truth row is an error naming it.
+  dir.write("photos/extra.png", testing::read_file(dir / "photos" / "0000.png"));
+  const auto e = testing::run_shell(kSkyfix + " bench " + (dir / "bench.toml").string() + " --no-plots -q " +
+                                    "--set 'matrix.features=[\"orb\"]' -o " + (dir / "o2").string());
+  EXPECT_EQ(e.code, 1) << e.output;
+  EXPECT_NE(e.output.find("photo extra.png has no row in"), std::string::npos) << e.output;
+}
+
+// Ctrl-C: the running cell finishes, what finished is written, exit 130.
+TEST(Bench, CtrlCWritesTheFinishedCellsAndExits130) {
+  TempDir dir("bench_sigint");
+  write_small_bench(dir);
+  const fs::path d = dir.path();
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    std::freopen((d / "stderr.txt").c_str(), "w", stderr);
+    execl(kSkyfix.c_str(), "skyfix", "bench", (d / "bench.toml").c_str(), "-j", "1", "--no-plots", "--set",
+          "rotation.enabled=false", static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  bool started = false;
+  for (int i = 0; i < 6000 && !started; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    started = slurp(d / "stderr.txt").find("[1/4]") != std::string::npos;
+  }
+  kill(pid, SIGINT);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(started) << slurp(d / "stderr.txt");
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 130) << slurp(d / "stderr.txt");
+  EXPECT_FALSE(fs::exists(d / "out" / "results.csv"));
+  const auto partial = read_rows(d / "out" / "results.partial.csv");
+  EXPECT_GE(partial.size(), 1u);
+  EXPECT_LT(partial.size(), 4u);
+  EXPECT_NE(slurp(d / "stderr.txt").find("results.partial.csv"), std::string::npos);
 }
 
 TEST(Bench, DocIsGeneratedFromTheSchemaAndListsEverySection) {

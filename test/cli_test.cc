@@ -306,6 +306,34 @@ TEST(Cli, DbBuildAndLocateFindEveryFrameOfASmallWorld) {
                             (dir / "q").string() + " --out " + (dir / "f2.csv").string());
   EXPECT_NE(missing.code, 0);
   EXPECT_NE(missing.output.find("none.db' does not exist"), std::string::npos) << missing.output;
+
+  // A map of another descriptor: refused before the first frame, with what to do.
+  const std::string root = (dir / "root.db").string();
+  const Result rb = sh(kSkyfix + " db build -q --map " + world + " --tile 512 --features sift --set rootsift=true --out " + root);
+  ASSERT_EQ(rb.code, 0) << rb.output;
+  const Result rinfo = sh(kSkyfix + " db info " + root);
+  EXPECT_NE(rinfo.output.find("descriptor_params: rootsift=true"), std::string::npos) << rinfo.output;
+  EXPECT_NE(rinfo.output.find("feature_params: black_level=8 contrast_threshold=0.04"), std::string::npos) << rinfo.output;
+  const Result refused = sh(kSkyfix + " locate --map " + root + " --images " + (dir / "q").string() + " --out " +
+                            (dir / "f3.csv").string());
+  EXPECT_EQ(refused.code, 1) << refused.output;
+  EXPECT_NE(refused.output.find("the map holds sift features (rootsift=true) but the frames' are sift "
+                                "(rootsift=false): other descriptor parameters"),
+            std::string::npos)
+      << refused.output;
+  // ... and accepted when the frames' node is given the map's descriptor.
+  const Result same = sh(kSkyfix + " locate --map " + root + " --images " + (dir / "q").string() + " --out " +
+                         (dir / "f4.csv").string() + " --set features.rootsift=true");
+  EXPECT_EQ(same.code, 0) << same.output;
+  // --features takes node types that emit Features, nothing else.
+  const Result not_features = sh(kSkyfix + " db build --map " + world + " --features matcher --out " + (dir / "x.db").string());
+  EXPECT_EQ(not_features.code, 2) << not_features.output;
+  EXPECT_NE(not_features.output.find("node type 'matcher' does not fit a feature stage"), std::string::npos)
+      << not_features.output;
+  const Result typo = sh(kSkyfix + " db build --map " + world + " --features sfit --out " + (dir / "x.db").string());
+  EXPECT_EQ(typo.code, 2) << typo.output;
+  EXPECT_NE(typo.output.find("did you mean 'sift'"), std::string::npos) << typo.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "x.db"));
 }
 
 }  // namespace skyfix

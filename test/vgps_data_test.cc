@@ -136,4 +136,39 @@ TEST(BenchData, MatchersConfigOnNaipBeatsTheNaiveApproach) {
   EXPECT_LT(num(tm, "median_m"), 5.0);  // one map pixel
 }
 
+// The shipped bench config's photo data sets: real photos and their truth, through the
+// localization pipeline, scored as the locate tests above score them.
+TEST(BenchData, PhotoDataSetsOfTheShippedConfigGiveNoFalseFix) {
+  SKYFIX_REQUIRE_DATA(brighton, "brighton-beach");
+  SKYFIX_REQUIRE_DATA(aero, "aero-vloc");
+  testing::TempDir dir("bench_photos_real");
+  const std::string cmd = std::string(SKYFIX_BIN_DIR) + "/skyfix bench " + SKYFIX_SOURCE_DIR +
+                          "/configs/bench/matchers.toml -q --no-plots -o " + dir.path().string() +
+                          " --set 'matrix.datasets=[\"brighton-beach\", \"aero-vloc\"]' --set 'matrix.features=[\"sift\"]'"
+                          " --set 'matrix.filters=[\"ransac\"]' --set 'matrix.matchers=[\"bf\"]'"
+                          " --set brighton-beach.map=" + (brighton / "odm_testerarm" / "odm_orthophoto.tif").string() +
+                          " --set brighton-beach.images=" + (brighton / "images").string() +
+                          " --set brighton-beach.truth=" + (brighton / "exif_xmp.csv").string() +
+                          " --set aero-vloc.map=" + (aero / "map" / "map_metadata.txt").string() +
+                          " --set aero-vloc.images=" + (aero / "queries").string() +
+                          " --set aero-vloc.truth=" + (aero / "queries" / "queries.txt").string();
+  const auto r = testing::run_shell(cmd);
+  ASSERT_EQ(r.code, 0) << r.output;
+  const CsvTable t = CsvTable::read(dir.path() / "results.csv");
+  ASSERT_EQ(t.rows(), 2u);
+  for (std::size_t i = 0; i < t.rows(); ++i) {
+    const std::string ds = t.cell(i, t.require_column("dataset"));
+    const double localized = *t.number(i, t.require_column("localized")), frames = *t.number(i, t.require_column("frames"));
+    std::printf("bench %s: sift + bf + ransac: %g of %g within 5 m\n", ds.c_str(), localized, frames);
+    EXPECT_EQ(*t.number(i, t.require_column("false_fixes")), 0) << ds;
+    if (ds == "brighton-beach") {
+      EXPECT_EQ(frames, 18);
+      EXPECT_GE(localized, 12) << "as skyfix locate: the two lines over the orthophoto";
+    } else {
+      EXPECT_EQ(ds, "aero-vloc");
+      EXPECT_EQ(frames, 2);
+    }
+  }
+}
+
 }  // namespace skyfix

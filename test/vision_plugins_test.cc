@@ -3,6 +3,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "skyfix/core/msg/vision.h"
+#include "skyfix/estimators/features/feature_stage.h"
 #include "skyfix/test/kit/contracts.h"
 #include "skyfix/test/kit/node_runner.h"
 
@@ -13,6 +14,42 @@ TEST(VisionPlugins, FeatureExtractors) {
   testing::ExpectFeatureExtractorContract("type = \"sift\"\nn_features = 800\nrootsift = true");
   testing::ExpectFeatureExtractorContract("type = \"orb\"\nn_features = 800");
   testing::ExpectFeatureExtractorContract("type = \"akaze\"\nn_features = 800");
+}
+
+// A feature stage: a feature node type run outside a graph (db build, raster maps, the bench).
+TEST(VisionPlugins, FeatureStageRunsAFeatureNodeTypeOutsideAGraphAndHonoursTheMask) {
+  testing::ensure_plugins_loaded();
+  const FeatureStage sift(NodeRegistry::global(), StageSpec::parse("sift n_features=300 rootsift=true"));
+  EXPECT_EQ(sift.descriptor_params(), "rootsift=true");  // the rest only changes which features are found
+  EXPECT_NE(sift.params().find("n_features=300"), std::string::npos) << sift.params();
+  EXPECT_NE(sift.params().find("grid_cols=4"), std::string::npos) << sift.params();  // defaults filled
+  EXPECT_EQ(sift.with("n_features", std::int64_t{100}).spec().str(), "sift n_features=100 rootsift=true");
+  cv::Mat img(240, 320, CV_8UC3);
+  cv::randu(img, 0, 255);
+  cv::GaussianBlur(img, img, cv::Size(5, 5), 1.5);
+  cv::Mat mask = cv::Mat::zeros(img.size(), CV_8U);
+  mask(cv::Rect(160, 0, 160, 240)).setTo(255);
+  const ImageFeaturesFn ex = sift.make_extractor();
+  const msg::Features all = ex(img, cv::Mat()), right = ex(img, mask);
+  EXPECT_EQ(all.extractor, "sift-root");
+  EXPECT_GT(all.keypoints.size(), 200u);
+  EXPECT_GT(right.keypoints.size(), 100u);
+  EXPECT_EQ(right.descriptors.rows, static_cast<int>(right.keypoints.size()));
+  for (const auto& k : right.keypoints) EXPECT_GE(k.pt.x, 159.0f);
+  // A node that ignores the mask has its keypoints on mask = 0 removed afterwards.
+  msg::Features f = all;
+  drop_masked(f, mask);
+  EXPECT_LT(f.keypoints.size(), all.keypoints.size());
+  EXPECT_EQ(f.descriptors.rows, static_cast<int>(f.keypoints.size()));
+  for (const auto& k : f.keypoints) EXPECT_GE(k.pt.x, 159.0f);
+  try {
+    FeatureStage bad(NodeRegistry::global(), StageSpec::parse("ransac"), "test stage");
+    ADD_FAILURE();
+  } catch (const ConfigError& e) {
+    EXPECT_NE(e.diagnostics().str().find("node type 'ransac' does not fit a feature stage: it takes matches (Matches)"),
+              std::string::npos)
+        << e.diagnostics().str();
+  }
 }
 
 TEST(VisionPlugins, OutlierFilters) {

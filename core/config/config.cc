@@ -56,7 +56,31 @@ std::optional<ParamValue> to_param_value(const toml::node& n, const SourceLocati
       for (const auto& e : *a) out.push_back(e.as_string()->get());
       return ParamValue{out};
     }
-    d.error(where, what + ": a list must hold only numbers or only strings");
+    // A list of stages (inline_node.h): strings, and inline tables { type = "...", k = v }
+    // written as their stage text "type k=v".
+    bool stages = true;
+    for (const auto& e : *a) stages &= e.is_string() || (e.is_table() && e.as_table()->get_as<std::string>("type"));
+    if (stages) {
+      std::vector<std::string> out;
+      for (const auto& e : *a) {
+        if (e.is_string()) {
+          out.push_back(e.as_string()->get());
+          continue;
+        }
+        const auto& t = *e.as_table();
+        std::string text = t.get_as<std::string>("type")->get();
+        for (auto&& [k, v] : t) {
+          if (k.str() == "type") continue;
+          const auto pv = to_param_value(v, where, what + "." + std::string(k.str()), d);
+          if (!pv) return std::nullopt;
+          text += " " + std::string(k.str()) + "=" + format_value(*pv);
+        }
+        out.push_back(text);
+      }
+      return ParamValue{out};
+    }
+    d.error(where, what + ": a list must hold only numbers, only strings, or stages (strings and inline tables "
+                          "with a type: { type = \"sift\", n_features = 1000 })");
     return std::nullopt;
   }
   d.error(where, what + ": unsupported value (tables and dates are not parameters)");
@@ -342,6 +366,11 @@ void apply_overrides(GraphSpec& spec, const std::vector<std::string>& overrides,
       std::vector<std::string> names;
       for (const auto& x : spec.nodes) names.push_back(x.name);
       d.error(where, "--set: no node named '" + node + "'" + did_you_mean(node, names));
+      continue;
+    }
+    if (param == "type" && std::holds_alternative<std::string>(value)) {
+      n->type = std::get<std::string>(value);  // another node type in this place (same parameters)
+      n->type_where = where;
       continue;
     }
     n->params[param] = ConfiguredParam{value, where, cwd};  // command-line paths are relative to the shell

@@ -21,6 +21,9 @@
 //
 // Overrides from the command line (--set camera.path=/data/frames, --set executor.speed=2)
 // are applied after loading; a value that is not valid TOML is taken as a string.
+// --set features.type=kaze puts another node type in a node's place, with its parameters.
+// A list of stages (core/graph/inline_node.h) may hold inline tables with a type, each read as
+// its stage text: [ "orb", { type = "sift", n_features = 1000 } ] -> ["orb", "sift n_features=1000"].
 // TOML syntax errors and structural problems are reported as file:line:col diagnostics.
 #pragma once
 

@@ -100,3 +100,29 @@ TEST(Config, OverridesParseTomlValuesOrFallBackToStrings) {
 }
 
 }  // namespace skyfix
+
+namespace skyfix {
+
+TEST(Config, StageListsTakeInlineTablesAsStageText) {
+  const auto dir = temp_dir();
+  write(dir / "b.toml", "[matrix]\nfeatures = [\"orb\", { type = \"sift\", rootsift = true, n_features = 1000 }]\n"
+                        "bad = [1, { type = 2 }]\n");
+  Diagnostics d;
+  const auto s = load_sections(dir / "b.toml", {"matrix"}, {}, d);
+  EXPECT_EQ(std::get<std::vector<std::string>>(s.at("matrix").at("features").value),
+            (std::vector<std::string>{"orb", "sift n_features=1000 rootsift=true"}));
+  ASSERT_EQ(d.error_count(), 1) << d.str();  // `bad`: a number and a table without a string type
+  EXPECT_NE(d.str().find("b.toml:3"), std::string::npos) << d.str();
+}
+
+TEST(Config, OverrideOfTypePutsAnotherNodeTypeInItsPlace) {
+  Diagnostics d;
+  auto spec = parse_config("[[node]]\nname = \"features\"\ntype = \"sift\"\nn_features = 10\n", "x.toml", ".", d);
+  apply_overrides(spec, {"features.type=kaze"}, d);
+  EXPECT_FALSE(d.has_errors()) << d.str();
+  EXPECT_EQ(spec.nodes[0].type, "kaze");
+  EXPECT_EQ(spec.nodes[0].params.count("type"), 0u);
+  EXPECT_EQ(std::get<std::int64_t>(spec.nodes[0].params.at("n_features").value), 10);
+}
+
+}  // namespace skyfix

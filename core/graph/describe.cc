@@ -27,7 +27,7 @@ std::string params_text(const std::vector<ParamSpec>& params) {
     if (!p.unit.empty()) o += " " + p.unit;
     const std::string r = p.range_str();
     if (!r.empty()) o += ", " + r;
-    o += "\n      " + p.doc + "\n";
+    o += "\n      " + p.doc + (p.interchangeable ? " [interchangeable]" : "") + "\n";
   }
   return o;
 }
@@ -52,7 +52,8 @@ std::string params_markdown(const std::vector<ParamSpec>& params) {
   std::string o = "| parameter | type | default | unit | range | description |\n|---|---|---|---|---|---|\n";
   for (const auto& p : params)
     o += fmt::format("| `{}` | {} | `{}` | {} | {} | {} |\n", p.name, to_string(p.type), md_escape(default_str(p)),
-                     p.unit, md_escape(p.range_str()), md_escape(p.doc));
+                     p.unit, md_escape(p.range_str()),
+                     md_escape(p.doc) + (p.interchangeable ? " *(interchangeable: a map and its frames may differ)*" : ""));
   return o;
 }
 

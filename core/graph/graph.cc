@@ -99,6 +99,7 @@ std::unique_ptr<Graph> Graph::build(const GraphSpec& spec, const NodeRegistry& r
                                     const UnknownTypeMessage& unknown_type) {
   auto g = std::make_unique<Graph>();
   g->file_ = spec.file;
+  g->registry_ = &registry;
   auto& nodes = g->nodes_;
 
   // Executor options.

@@ -53,6 +53,7 @@ class Graph {
   const std::vector<int>& topological_order() const { return topo_; }
   const ExecutorOptions& executor() const { return executor_; }
   const std::filesystem::path& file() const { return file_; }
+  const NodeRegistry& registry() const { return *registry_; }  // the one it was built from; must outlive it
   int find(std::string_view name) const;
 
   // Graphviz DOT: one box per node (type, name), one edge per connection labelled with ports and type.
@@ -63,6 +64,7 @@ class Graph {
   std::vector<int> topo_;
   ExecutorOptions executor_;
   std::filesystem::path file_;
+  const NodeRegistry* registry_ = nullptr;
 };
 
 // Checks `values` against `specs`: unknown names (did-you-mean), types, ranges and required

@@ -1,5 +1,6 @@
 // Graph validation: every problem of a config in one pass, each located, with did-you-mean.
 #include "skyfix/core/graph/graph.h"
+#include "skyfix/core/graph/inline_node.h"
 
 #include <gtest/gtest.h>
 
@@ -197,6 +198,84 @@ TEST(GraphValidation, ExecutorOptionsAreCheckedToo) {
   build("[executor]\ntype = \"realtim\"\nthreads = 0\n", d);
   EXPECT_TRUE(has(d, 2, "did you mean 'realtime'?")) << d.str();
   EXPECT_TRUE(has(d, 3, "out of range")) << d.str();
+}
+
+}  // namespace skyfix
+
+// Stages: a node type with parameters on one line, run in-process (inline_node.h).
+namespace skyfix {
+namespace {
+struct Gain : Node {
+  struct Options {
+    double k = 2, offset = 0;
+    static void declare(Schema<Options>& s) {
+      s.param("k", &Options::k).range(-10, 10).doc("gain");
+      s.param("offset", &Options::offset).interchangeable().doc("offset");
+    }
+  };
+  static constexpr const char* kType = "gain";
+  static void declare(ContractBuilder& c) {
+    c.doc("gain").input<msg::Scalar>("in", InputPolicy::kAny, "x").output<msg::Scalar>("out", "k x + offset");
+  }
+  Gain(const Options& o, const NodeContext&) : o_(o) {}
+  void process(const InputSet& in, Outputs& out) override {
+    out.emit(0, Packet::make(in.timestamp(), msg::Scalar{o_.k * in.get<msg::Scalar>(0).value + o_.offset}));
+  }
+  Options o_;
+};
+const NodeRegistry& stage_registry() {
+  static NodeRegistry r = [] {
+    NodeRegistry reg(&registry());
+    reg.add(make_node_type<Gain>(), "test");
+    return reg;
+  }();
+  return r;
+}
+}  // namespace
+
+TEST(Stage, ParsesTypeAndTomlValuesAndPrintsThemSorted) {
+  const StageSpec s = StageSpec::parse("sift  rootsift=true n_features=1000 name=\"a b\" list=[1, 2] mode=fast");
+  EXPECT_EQ(s.type, "sift");
+  EXPECT_EQ(std::get<bool>(s.params.at("rootsift").value), true);
+  EXPECT_EQ(std::get<std::int64_t>(s.params.at("n_features").value), 1000);
+  EXPECT_EQ(std::get<std::string>(s.params.at("name").value), "a b");
+  EXPECT_EQ(std::get<std::vector<std::int64_t>>(s.params.at("list").value), (std::vector<std::int64_t>{1, 2}));
+  EXPECT_EQ(std::get<std::string>(s.params.at("mode").value), "fast");  // not TOML: a bare string
+  EXPECT_EQ(s.str(), "sift list=[1, 2] mode=\"fast\" n_features=1000 name=\"a b\" rootsift=true");
+  EXPECT_EQ(StageSpec::parse(s.str()).str(), s.str());
+  EXPECT_THROW(StageSpec::parse(""), ConfigError);
+  EXPECT_THROW(StageSpec::parse("n_features=3"), ConfigError);
+  try {
+    StageSpec::parse("sift n_features");
+    ADD_FAILURE();
+  } catch (const ConfigError& e) {
+    EXPECT_NE(e.diagnostics().str().find("'n_features' is not key=value"), std::string::npos) << e.diagnostics().str();
+  }
+}
+
+TEST(Stage, InlineNodeRunsATypeFromTheRegistryAndChecksItLikeAConfigNode) {
+  InlineNode n(stage_registry(), StageSpec::parse("gain k=3 offset=1"));
+  auto out = n.process(5, {Packet::make(5, msg::Scalar{2})});
+  ASSERT_EQ(out.size(), 1u);
+  ASSERT_EQ(out[0].size(), 1u);
+  EXPECT_EQ(out[0][0].timestamp(), 5);
+  EXPECT_EQ(out[0][0].get<msg::Scalar>().value, 7);
+  // Every parameter with its value or default; the interchangeable ones left out on request.
+  EXPECT_EQ(resolved_params(n.contract(), n.stage().params), "k=3.0 offset=1.0");
+  EXPECT_EQ(resolved_params(n.contract(), StageSpec::parse("gain").params), "k=2.0 offset=0.0");
+  EXPECT_EQ(resolved_params(n.contract(), n.stage().params, true), "k=3.0");
+  auto fails = [](const std::string& text, const std::string& needle) {
+    try {
+      InlineNode bad(stage_registry(), StageSpec::parse(text));
+      ADD_FAILURE() << text;
+    } catch (const ConfigError& e) {
+      EXPECT_NE(e.diagnostics().str().find(needle), std::string::npos) << e.diagnostics().str();
+    }
+  };
+  fails("gian", "<stage>: error: unknown node type 'gian'; did you mean 'gain'?");
+  fails("gain kk=1", "unknown parameter 'kk'");
+  fails("gain k=100", "parameter 'k'");
+  EXPECT_THROW(n.process(6, {}), Error);  // one packet per input port
 }
 
 }  // namespace skyfix

@@ -88,13 +88,32 @@ class Outputs {
   std::vector<std::pair<std::size_t, Packet>> pending_;
 };
 
+class NodeRegistry;
+
 // What a node may know about its surroundings.
 struct NodeContext {
+  // The node that feeds one input port: its name, type and parameters as validated (the
+  // defaults of parameters not given are not in `params`).
+  struct Upstream {
+    std::string port, node, type;
+    const ParamMap* params = nullptr;
+  };
+
   std::string name;                       // the node's name in the config
   std::filesystem::path config_dir;       // directory of the config file that declared it
   const std::atomic<bool>* stop = nullptr;  // set when the run is asked to stop (Ctrl-C)
+  // The registry the graph was built from, to run another node type in-process (InlineNode),
+  // e.g. a raster map's tiles through the frames' feature extractor. May be null.
+  const NodeRegistry* registry = nullptr;
+  std::vector<Upstream> upstream;         // one per connected input port
 
   bool stop_requested() const { return stop && stop->load(std::memory_order_relaxed); }
+  // The node feeding `port`, or nullptr when it is unconnected (or unknown: a node built in code).
+  const Upstream* upstream_of(std::string_view port) const {
+    for (const auto& u : upstream)
+      if (u.port == port) return &u;
+    return nullptr;
+  }
 };
 
 class Node {

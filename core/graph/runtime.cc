@@ -64,7 +64,16 @@ Runtime::Runtime(const Graph& graph, const RunOptions& options) : graph_(graph),
     n.consumers.resize(c.outputs.size());
     for (std::size_t o = 0; o < c.outputs.size(); ++o)
       for (const auto& e : g.consumers[o]) n.consumers[o].push_back({position[e.node], e.port});
-    NodeContext ctx{g.spec.name, g.spec.base_dir, options.stop};
+    NodeContext ctx;
+    ctx.name = g.spec.name;
+    ctx.config_dir = g.spec.base_dir;
+    ctx.stop = options.stop;
+    ctx.registry = &graph.registry();
+    for (std::size_t p = 0; p < g.input_from.size(); ++p)
+      if (g.input_from[p].node >= 0) {
+        const auto& up = graph.nodes()[g.input_from[p].node].spec;
+        ctx.upstream.push_back({c.inputs[p].name, up.name, up.type, &up.params});
+      }
     try {
       n.node = g.entry->type.create(g.spec.params, ctx);
     } catch (const std::exception& e) {

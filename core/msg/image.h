@@ -14,6 +14,7 @@ namespace skyfix::msg {
 
 struct Image {
   cv::Mat pixels;                 // 8-bit gray or BGR, as decoded
+  cv::Mat mask;                   // CV_8U, non-zero where pixels are valid (a map raster's alpha); empty: all
   std::string camera_id;          // which camera of the rig took it
   double exposure_s = 0;          // exposure duration (0 when unknown)
   std::string source;             // file name or stream the frame came from (for outputs and logs)

@@ -51,6 +51,10 @@ struct ParamSpec {
   std::optional<ParamValue> default_value;  // nullopt: required
   std::optional<double> min, max;           // inclusive bounds for numbers (each element of a list)
   std::vector<std::string> choices;         // allowed values of a string
+  // Outputs made with different values of this parameter can still be compared with each other:
+  // it changes how many or which items a node finds (a feature count, a detector threshold),
+  // not what an item means (a descriptor's form). A map and its frames may differ in it.
+  bool interchangeable = false;
   std::string range_str() const;            // "[1, 100000]", ">= 0", "one of l2, rootsift" or ""
 };
 
@@ -120,6 +124,7 @@ class Schema {
     Field& range(double lo, double hi) { spec_->min = lo; spec_->max = hi; return *this; }
     Field& choices(std::vector<std::string> c) { spec_->choices = std::move(c); return *this; }
     Field& required() { spec_->default_value.reset(); return *this; }
+    Field& interchangeable() { spec_->interchangeable = true; return *this; }
 
    private:
     friend class Schema;

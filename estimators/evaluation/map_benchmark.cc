@@ -80,23 +80,47 @@ BenchDataset make_bench_dataset(std::string name, std::vector<NamedRaster> map, 
   return d;
 }
 
-FeatureOptions feature_options(const std::string& kind, int n_features) {
+BenchFeatures builtin_features(const std::string& kind) {
   static const std::set<std::string> kinds{"sift", "rootsift", "orb", "akaze"};
   if (!kinds.count(kind)) throw Error("unknown feature kind '" + kind + "' (sift, rootsift, orb, akaze)");
+  BenchFeatures b;
+  b.label = kind;
   FeatureOptions fo;
   fo.kind = kind == "rootsift" ? "sift" : kind;
   fo.rootsift = kind == "rootsift";
-  fo.n_features = n_features;
-  return fo;
+  b.builtin = fo;
+  return b;
 }
 
-FeatureSet prepare_features(const BenchDataset& d, const std::string& kind, const BenchMapOptions& o, bool naive) {
+BenchFeatures stage_features(const FeatureStage& stage, std::string label) {
+  BenchFeatures b;
+  b.label = label.empty() ? stage.spec().str() : std::move(label);
+  b.stage = std::make_shared<const FeatureStage>(stage);
+  return b;
+}
+
+ImageFeaturesFn BenchFeatures::extractor(int n) const {
+  MapBuildOptions o;
+  apply(o, n);
+  return map_extractor(o);
+}
+
+void BenchFeatures::apply(MapBuildOptions& o, int n) const {
+  if (stage) {
+    o.stage = std::make_shared<const FeatureStage>(stage->with("n_features", std::int64_t{n}));
+  } else {
+    o.features = *builtin;
+    o.features.n_features = n;
+  }
+}
+
+FeatureSet prepare_features(const BenchDataset& d, const BenchFeatures& features, const BenchMapOptions& o, bool naive) {
   FeatureSet f;
-  f.kind = kind;
+  f.kind = features.label;
   MapBuildOptions bo;
   bo.tile_px = o.tile_px;
   bo.overlap = o.overlap;
-  bo.features = feature_options(kind, o.map_features);
+  features.apply(bo, o.map_features);
   bo.keep_images = false;
   const auto t0 = Clock::now();
   f.db = std::make_shared<const MapDatabase>(build_map(d.map, bo));
@@ -105,9 +129,9 @@ FeatureSet prepare_features(const BenchDataset& d, const std::string& kind, cons
     f.naive_db = std::make_shared<const MapDatabase>(build_map(d.map, bo));
   }
   f.map_build_s = ms_since(t0) / 1000;
-  const FeatureExtractor ex(feature_options(kind, o.query_features));
+  const ImageFeaturesFn ex = features.extractor(o.query_features);
   const auto t1 = Clock::now();
-  for (const auto& q : d.queries) f.queries.push_back(ex.extract(q.image));
+  for (const auto& q : d.queries) f.queries.push_back(ex(q.image, cv::Mat()));
   f.extract_ms = d.queries.empty() ? 0 : ms_since(t1) / d.queries.size();
   return f;
 }
@@ -153,9 +177,9 @@ CellResult run_cell(const BenchDataset& d, const FeatureSet& f, const std::strin
 }
 
 std::vector<RotationResult> rotation_study(const std::string& dataset, const GeoRaster& map, const GeoRaster& source,
-                                           const sim::QueryOptions& q, const std::string& kind,
+                                           const sim::QueryOptions& q, const BenchFeatures& features,
                                            const RotationOptions& o) {
-  const FeatureExtractor ex(feature_options(kind, o.n_features));
+  const ImageFeaturesFn ex = features.extractor(o.n_features);
   MatcherOptions mo;
   mo.method = "bf";
   mo.ratio = o.ratio;
@@ -179,7 +203,7 @@ std::vector<RotationResult> rotation_study(const std::string& dataset, const Geo
     cv::Mat img;
     cv::warpPerspective(map.image(), img, M, cv::Size(size, size), cv::INTER_LINEAR | cv::WARP_INVERSE_MAP,
                         cv::BORDER_CONSTANT);
-    db_features.push_back(ex.extract(img));
+    db_features.push_back(ex(img, cv::Mat()));
     map_to_db.push_back(M.inv());
     src_to_map.push_back(s2m);
   }
@@ -188,9 +212,9 @@ std::vector<RotationResult> rotation_study(const std::string& dataset, const Geo
     qo.yaw_min_deg = qo.yaw_max_deg = angle;
     const auto frames = sim::make_queries(source, qo);
     RotationResult r;
-    r.dataset = dataset, r.features = kind, r.angle_deg = angle;
+    r.dataset = dataset, r.features = features.label, r.angle_deg = angle;
     for (std::size_t i = 0; i < frames.size(); ++i) {
-      const msg::Features f = ex.extract(frames[i].image);
+      const msg::Features f = ex(frames[i].image, cv::Mat());
       ++r.frames;
       if (f.keypoints.empty() || db_features[i].keypoints.empty()) continue;
       const auto matches = match_features(f, db_features[i], mo);
@@ -223,7 +247,7 @@ void write_cells_csv(const std::vector<CellResult>& cells, const std::filesystem
        "ms_per_frame,extract_ms,map_build_s,setup_s,inlier_ratio,modelled\n";
   for (const auto& c : cells) {
     const auto& s = c.score;
-    f << '"' << c.dataset << "\"," << c.features << ',' << c.matcher << ',' << c.filter << ',' << s.frames << ','
+    f << '"' << c.dataset << "\",\"" << c.features << "\"," << c.matcher << ',' << c.filter << ',' << s.frames << ','
       << s.localized << ',' << format_number(s.rate()) << ',' << s.false_fixes << ',' << s.rejected << ',' << s.lost
       << ',' << format_number(s.median_error_m) << ',' << format_number(s.p90_error_m) << ','
       << format_number(s.max_error_m) << ',' << format_number(c.ms_per_frame) << ',' << format_number(c.extract_ms)

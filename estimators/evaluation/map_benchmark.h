@@ -3,7 +3,8 @@
 // bench/vgps_eval run these; they hold no I/O beyond the writers at the end.
 //
 //   BenchDataset d = make_bench_dataset("naip 2016->2018", {{"2016", map}}, queries_raster, qo);
-//   FeatureSet f = prepare_features(d, "sift", BenchMapOptions{}, /*naive=*/true);
+//   FeatureSet f = prepare_features(d, builtin_features("sift"), BenchMapOptions{}, /*naive=*/true);
+//   // or any node type that emits Features: stage_features(FeatureStage(registry, StageSpec::parse("kaze")))
 //   CellResult c = run_cell(d, f, "bf", "ransac", TileMatcherOptions{}, 25);
 //   c.score.rate(); c.ms_per_frame; c.inlier_ratio;
 //
@@ -27,6 +28,7 @@
 
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -58,19 +60,33 @@ struct BenchMapOptions {
   static void declare(Schema<BenchMapOptions>& s);
 };
 
+// The feature stage of a bench row: a built-in kind (FeatureOptions) or a FeatureStage (any
+// node type that emits Features, plugins included), with the feature count set per use.
+struct BenchFeatures {
+  std::string label;                          // in the tables: "sift", "rootsift", "sift n_features=1000", "kaze"
+  std::optional<FeatureOptions> builtin;      // one of these two
+  std::shared_ptr<const FeatureStage> stage;
+  // An extractor keeping about `n` features (a stage without n_features ignores it); one per thread.
+  ImageFeaturesFn extractor(int n) const;
+  // Sets the map build's features to this stage with `n` per tile.
+  void apply(MapBuildOptions& o, int n) const;
+};
+// sift, rootsift, orb, akaze on FeatureOptions (no plugins needed). Throws Error otherwise.
+BenchFeatures builtin_features(const std::string& kind);
+// `label` empty: the stage text as written.
+BenchFeatures stage_features(const FeatureStage& stage, std::string label = "");
+
 // One feature kind over one data set: the map database, the naive approach's database (256 px
 // tiles at 50% overlap, the protocol's) when asked, and the queries' features.
 struct FeatureSet {
-  std::string kind;  // sift, rootsift, orb, akaze
+  std::string kind;  // the BenchFeatures label
   std::shared_ptr<const MapDatabase> db, naive_db;
   std::vector<msg::Features> queries;
   double extract_ms = 0;  // per query frame
   double map_build_s = 0;
 };
 
-// Throws Error for an unknown feature kind.
-FeatureOptions feature_options(const std::string& kind, int n_features);
-FeatureSet prepare_features(const BenchDataset& d, const std::string& kind, const BenchMapOptions& o, bool naive);
+FeatureSet prepare_features(const BenchDataset& d, const BenchFeatures& features, const BenchMapOptions& o, bool naive);
 
 struct CellResult {
   std::string dataset, features, matcher, filter;
@@ -107,7 +123,7 @@ struct RotationResult {
 
 // `q` gives the places, scales and photometry (its yaw range and count are replaced).
 std::vector<RotationResult> rotation_study(const std::string& dataset, const GeoRaster& map, const GeoRaster& source,
-                                           const sim::QueryOptions& q, const std::string& kind,
+                                           const sim::QueryOptions& q, const BenchFeatures& features,
                                            const RotationOptions& o);
 
 // Writers. CSV columns are fixed (documented in docs/user-guide.md, "Comparing matchers").

@@ -30,7 +30,7 @@ BenchMapOptions small_map() {
 TEST(MapBenchmark, SiftCellsLocalizeSameWorldFramesAndCountTheirInliers) {
   const BenchDataset d = make_bench_dataset("small", {{"world", world()}}, world(), few_queries(8));
   ASSERT_EQ(d.truth_en.size(), 8u);
-  const FeatureSet f = prepare_features(d, "sift", small_map(), /*naive=*/true);
+  const FeatureSet f = prepare_features(d, builtin_features("sift"), small_map(), /*naive=*/true);
   ASSERT_EQ(f.queries.size(), 8u);
   EXPECT_GT(f.db->tiles.size(), 4u);
   EXPECT_GT(f.naive_db->tiles.size(), f.db->tiles.size() - 1);  // 256 px at 50%: as many or more
@@ -52,7 +52,7 @@ TEST(MapBenchmark, SiftCellsLocalizeSameWorldFramesAndCountTheirInliers) {
   EXPECT_EQ(cell_label(naive), "sift + naive");
   EXPECT_THROW(run_cell(d, f, "naive", "fgm", TileMatcherOptions{}, 25), Error);
   EXPECT_THROW(run_cell(d, f, "kdtree", "ransac", TileMatcherOptions{}, 25), Error);
-  EXPECT_THROW(prepare_features(d, "surf", small_map(), false), Error);
+  EXPECT_THROW(builtin_features("surf"), Error);
 }
 
 TEST(MapBenchmark, RotationStudyCountsCorrectMatchesAtEveryAngle) {
@@ -60,7 +60,7 @@ TEST(MapBenchmark, RotationStudyCountsCorrectMatchesAtEveryAngle) {
   o.count = 6;
   o.angles_deg = {0, 90, 135};
   o.n_features = 600;
-  const auto rows = rotation_study("small", world(), world(), few_queries(1), "sift", o);
+  const auto rows = rotation_study("small", world(), world(), few_queries(1), builtin_features("sift"), o);
   ASSERT_EQ(rows.size(), 3u);
   for (const auto& r : rows) {
     SCOPED_TRACE(r.angle_deg);
@@ -81,7 +81,7 @@ TEST(MapBenchmark, RotationTruthGoesThroughGeoreferenceWhenRastersDiffer) {
   o.count = 5;
   o.angles_deg = {45};
   o.n_features = 600;
-  const auto rows = rotation_study("crop", world(), crop, few_queries(1), "sift", o);
+  const auto rows = rotation_study("crop", world(), crop, few_queries(1), builtin_features("sift"), o);
   ASSERT_EQ(rows.size(), 1u);
   EXPECT_GT(rows[0].matching_rate(), 0.8);
   EXPECT_EQ(rows[0].frames_matched, 5);

@@ -47,6 +47,28 @@ FeatureExtractor::FeatureExtractor(const FeatureOptions& o) : o_(o) {
   }
 }
 
+void drop_masked(msg::Features& f, const cv::Mat& mask) {
+  if (mask.empty() || f.keypoints.empty()) return;
+  // Detectors test the mask at the keypoint rounded as OpenCV's KeyPointsFilter does; SIFT's
+  // are reported shifted by a quarter pixel (see extract()): kept when either place is usable.
+  auto usable = [&](float x, float y) {
+    if (x < -0.5f || y < -0.5f) return false;
+    const int c = static_cast<int>(x + 0.5f), r = static_cast<int>(y + 0.5f);
+    return c < mask.cols && r < mask.rows && mask.at<unsigned char>(r, c) != 0;
+  };
+  std::vector<cv::KeyPoint> kps;
+  cv::Mat desc;
+  for (std::size_t i = 0; i < f.keypoints.size(); ++i) {
+    const auto& p = f.keypoints[i].pt;
+    if (!usable(p.x, p.y) && !usable(p.x + 0.25f, p.y + 0.25f)) continue;
+    kps.push_back(f.keypoints[i]);
+    if (!f.descriptors.empty()) desc.push_back(f.descriptors.row(static_cast<int>(i)));
+  }
+  if (kps.size() == f.keypoints.size()) return;
+  f.keypoints = std::move(kps);
+  f.descriptors = desc.empty() ? cv::Mat(0, f.descriptors.cols, f.descriptors.type()) : desc;
+}
+
 std::string extractor_name(const FeatureOptions& o) { return o.kind + (o.kind == "sift" && o.rootsift ? "-root" : ""); }
 
 std::vector<int> spread_evenly(const std::vector<cv::KeyPoint>& kps, cv::Size image, int cols, int rows, int n) {

@@ -17,6 +17,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/features2d.hpp>
 
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -54,6 +55,13 @@ class FeatureExtractor {
   cv::Ptr<cv::Feature2D> detector_;
   std::vector<cv::Ptr<cv::Feature2D>> fallbacks_;  // SIFT at lower contrast thresholds, for feature-poor images
 };
+
+// Any feature extractor as a function: an 8-bit image and a mask (CV_8U, non-zero = usable;
+// may be empty) -> its features. FeatureStage makes these for plugin node types.
+using ImageFeaturesFn = std::function<msg::Features(const cv::Mat& image, const cv::Mat& mask)>;
+
+// Keypoints (and their descriptor rows) on mask == 0 removed; an empty mask removes none.
+void drop_masked(msg::Features& f, const cv::Mat& mask);
 
 // The Features::extractor tag of these options: the kind, "-root" for RootSIFT. Descriptors
 // match only descriptors with the same tag.

@@ -109,7 +109,23 @@ std::vector<std::pair<int, Tile>> map_tile_layout(const std::vector<NamedRaster>
   return out;
 }
 
-MapTile make_map_tile(const NamedRaster& r, int source, const Tile& t, int zone, const FeatureExtractor& ex,
+std::string feature_mismatch(const MapDatabase& db, const std::string& type, const std::string& descriptor_params) {
+  if (db.feature_type.empty()) return "";
+  if (db.feature_type == type && db.descriptor_params == descriptor_params) return "";
+  std::string what = db.feature_type != type ? "another feature type" : "other descriptor parameters";
+  return "the map holds " + db.feature_type + " features (" + db.descriptor_params + ") but the frames' are " + type +
+         " (" + descriptor_params + "): " + what + ", so their descriptors cannot be compared. Rebuild the map with " +
+         "the frames' stage (skyfix db build --features " + type + " --set key=value ...), or give the frames' " +
+         "feature node the map's type and parameters";
+}
+
+ImageFeaturesFn map_extractor(const MapBuildOptions& o) {
+  if (o.stage) return o.stage->make_extractor();
+  auto ex = std::make_shared<const FeatureExtractor>(o.features);
+  return [ex](const cv::Mat& image, const cv::Mat& mask) { return ex->extract(image, mask); };
+}
+
+MapTile make_map_tile(const NamedRaster& r, int source, const Tile& t, int zone, const ImageFeaturesFn& extract,
                       bool keep_image, double* affine_error_m) {
   MapTile m;
   m.source = source;
@@ -131,7 +147,7 @@ MapTile make_map_tile(const NamedRaster& r, int source, const Tile& t, int zone,
   m.update_bounds();
   const cv::Mat pixels = r.raster.image()(t.rect);
   const cv::Mat mask = r.raster.mask().empty() ? cv::Mat() : r.raster.mask()(t.rect);
-  m.features = ex.extract(pixels, mask);
+  m.features = extract(pixels, mask);
   if (keep_image) m.image = pixels.clone();
   return m;
 }
@@ -174,7 +190,7 @@ MapDatabase build_map(const std::vector<NamedRaster>& rasters, const MapBuildOpt
   std::mutex progress_mutex;
   // One extractor per tile: detectors keep scratch state, and making one is cheap.
   parallel_tiles(static_cast<int>(layout.size()), o.threads, [&](int i) {
-    const FeatureExtractor ex(o.features);
+    const ImageFeaturesFn ex = map_extractor(o);
     const auto& [s, t] = layout[i];
     db.tiles[i] = make_map_tile(rasters[s], s, t, db.utm_zone, ex, o.keep_images, &err[i]);
     db.tiles[i].id = i;
@@ -185,7 +201,13 @@ MapDatabase build_map(const std::vector<NamedRaster>& rasters, const MapBuildOpt
     }
   });
   db.max_affine_error_m = err.empty() ? 0 : *std::max_element(err.begin(), err.end());
-  db.extractor = extractor_name(o.features);
+  db.extractor = o.stage ? (db.tiles.empty() ? o.stage->type() : db.tiles.front().features.extractor)
+                         : extractor_name(o.features);
+  if (o.stage) {
+    db.feature_type = o.stage->type();
+    db.feature_params = o.stage->params();
+    db.descriptor_params = o.stage->descriptor_params();
+  }
   return db;
 }
 

@@ -26,6 +26,7 @@
 
 #include "skyfix/core/msg/vision.h"
 #include "skyfix/estimators/features/extractor.h"
+#include "skyfix/estimators/features/feature_stage.h"
 #include "skyfix/sensors/map/geo_raster.h"
 
 namespace skyfix {
@@ -34,6 +35,9 @@ struct MapBuildOptions {
   int tile_px = 512;
   double overlap = 0.5;
   FeatureOptions features;
+  // A feature stage in place of `features`: any node type that emits Features (db build
+  // --features TYPE, a raster map in tile_matcher: the frames' own stage). Null: `features`.
+  std::shared_ptr<const FeatureStage> stage;
   bool keep_images = true;  // tile pixels kept (and stored) for drawing match pictures
   int threads = 0;          // 0: all cores
   // The map's absolute horizontal accuracy, 1-sigma, metres (NaN: not stated). Stored in a
@@ -66,6 +70,10 @@ struct MapDatabase {
   int utm_zone = 0;
   bool north = true;
   std::string extractor;  // Features::extractor of every tile ("sift", "sift-root", "orb", "akaze")
+  // What made the features, when a feature stage did (MapBuildOptions::stage; empty for
+  // built-in FeatureOptions): its node type, every parameter, and the descriptor parameters
+  // (FeatureStage::descriptor_params) that frames must share with the map.
+  std::string feature_type, feature_params, descriptor_params;
   MapBuildOptions build;
   double max_affine_error_m = 0;
   double map_sigma_m = NAN;  // absolute horizontal accuracy, 1-sigma (db build --map-sigma-m); NaN: not stated
@@ -100,8 +108,16 @@ bool is_map_database(const std::filesystem::path& path);
 void parallel_tiles(int n, int threads, const std::function<void(int)>& fn);
 
 // One tile of a raster: its georeference and (unless `with_features` is false) its features.
-MapTile make_map_tile(const NamedRaster& r, int source, const Tile& t, int zone, const FeatureExtractor& ex,
+MapTile make_map_tile(const NamedRaster& r, int source, const Tile& t, int zone, const ImageFeaturesFn& extract,
                       bool keep_image, double* affine_error_m = nullptr);
+
+// Why frames whose features come from `type` with `descriptor_params` (FeatureStage) cannot be
+// matched against `db`, in words with what to do; empty when they can, or when `db` does not
+// record its stage (a build from FeatureOptions: only the extractor tags are compared).
+std::string feature_mismatch(const MapDatabase& db, const std::string& type, const std::string& descriptor_params);
+
+// The extractor of a build: its stage's, or the built-in one of `features`. One per thread.
+ImageFeaturesFn map_extractor(const MapBuildOptions& o);
 
 // Builds every tile in memory; `progress(done, total)` as tiles finish.
 MapDatabase build_map(const std::vector<NamedRaster>& rasters, const MapBuildOptions& o,

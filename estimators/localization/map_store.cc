@@ -104,16 +104,22 @@ std::map<std::string, std::string> settings_of(const std::vector<NamedRaster>& r
   };
   m["tile_px"] = std::to_string(o.tile_px);
   m["overlap"] = num(o.overlap);
-  m["features"] = f.kind;
-  m["n_features"] = std::to_string(f.n_features);
-  m["rootsift"] = f.rootsift ? "1" : "0";
-  m["sift_contrast_threshold"] = num(f.sift_contrast_threshold);
-  m["sift_edge_threshold"] = num(f.sift_edge_threshold);
-  m["orb_fast_threshold"] = std::to_string(f.orb_fast_threshold);
-  m["akaze_threshold"] = num(f.akaze_threshold);
-  m["grid"] = std::to_string(f.grid_cols) + "x" + std::to_string(f.grid_rows);
-  m["oversample"] = num(f.oversample);
-  m["mask_black_borders"] = f.mask_black_borders ? std::to_string(f.black_level) : "off";
+  if (o.stage) {
+    m["features"] = o.stage->type();
+    m["feature_params"] = o.stage->params();
+    m["descriptor_params"] = o.stage->descriptor_params();
+  } else {
+    m["features"] = f.kind;
+    m["n_features"] = std::to_string(f.n_features);
+    m["rootsift"] = f.rootsift ? "1" : "0";
+    m["sift_contrast_threshold"] = num(f.sift_contrast_threshold);
+    m["sift_edge_threshold"] = num(f.sift_edge_threshold);
+    m["orb_fast_threshold"] = std::to_string(f.orb_fast_threshold);
+    m["akaze_threshold"] = num(f.akaze_threshold);
+    m["grid"] = std::to_string(f.grid_cols) + "x" + std::to_string(f.grid_rows);
+    m["oversample"] = num(f.oversample);
+    m["mask_black_borders"] = f.mask_black_borders ? std::to_string(f.black_level) : "off";
+  }
   std::string src;
   for (const auto& r : rasters)
     src += (src.empty() ? "" : ";") + r.name + ":" + std::to_string(r.raster.width()) + "x" +
@@ -221,7 +227,7 @@ MapStoreBuildReport build_map_store(const std::vector<NamedRaster>& rasters, con
   put_meta(db, "format", std::to_string(kFormat));
   put_meta(db, "utm_zone", std::to_string(zone));
   put_meta(db, "north", north ? "1" : "0");
-  put_meta(db, "extractor", extractor_name(o.features));
+  if (!o.stage) put_meta(db, "extractor", extractor_name(o.features));  // a stage's: from its first tile
   put_meta(db, "complete", "0");
   for (std::size_t i = 0; i < rasters.size(); ++i) {
     Stmt s(db, "INSERT OR REPLACE INTO sources(id, name, width, height) VALUES (?,?,?,?)");
@@ -258,12 +264,13 @@ MapStoreBuildReport build_map_store(const std::vector<NamedRaster>& rasters, con
     std::vector<MapTile> tiles(n);
     std::vector<double> err(n, 0);
     parallel_tiles(static_cast<int>(n), threads, [&](int k) {
-      const FeatureExtractor ex(o.features);
+      const ImageFeaturesFn ex = map_extractor(o);
       const int id = todo[b + k];
       const auto& [s, t] = layout[id];
       tiles[k] = make_map_tile(rasters[s], s, t, zone, ex, o.keep_images, &err[k]);
       tiles[k].id = id;
     });
+    if (o.stage && n > 0) put_meta(db, "extractor", tiles[0].features.extractor);
     for (std::size_t k = 0; k < n; ++k) {
       write_tile(db, tiles[k], o.keep_images);
       worst = std::max(worst, err[k]);
@@ -300,8 +307,13 @@ MapDatabase load_map_store(const std::filesystem::path& file, bool with_images) 
   m.build.tile_px = std::stoi(meta["tile_px"]);
   m.build.overlap = std::stod(meta["overlap"]);
   m.build.features.kind = meta["features"];
-  m.build.features.n_features = std::stoi(meta["n_features"]);
+  if (meta.count("n_features")) m.build.features.n_features = std::stoi(meta["n_features"]);
   m.build.features.rootsift = meta["rootsift"] == "1";
+  if (meta.count("feature_params")) {
+    m.feature_type = meta["features"];
+    m.feature_params = meta["feature_params"];
+    m.descriptor_params = meta["descriptor_params"];
+  }
   m.build.keep_images = meta["keep_images"] == "1" && with_images;
   m.max_affine_error_m = meta.count("max_affine_error_m") ? std::stod(meta["max_affine_error_m"]) : 0;
   m.map_sigma_m = meta.count("map_sigma_m") ? std::stod(meta["map_sigma_m"]) : NAN;

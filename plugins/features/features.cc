@@ -20,13 +20,23 @@ struct Common {
 
 template <class O>
 void declare_common(Schema<O>& s) {
-  s.template param<int>("n_features", &O::n_features).range(10, 100000).doc("features kept per image");
-  s.template param<int>("grid_cols", &O::grid_cols).range(1, 64).doc("even spread: grid columns (1 with 1 row: off)");
-  s.template param<int>("grid_rows", &O::grid_rows).range(1, 64).doc("even spread: grid rows");
-  s.template param<double>("oversample", &O::oversample).range(1, 10).doc("candidates detected per feature kept");
+  s.template param<int>("n_features", &O::n_features).range(10, 100000).interchangeable().doc("features kept per image");
+  s.template param<int>("grid_cols", &O::grid_cols)
+      .range(1, 64)
+      .interchangeable()
+      .doc("even spread: grid columns (1 with 1 row: off)");
+  s.template param<int>("grid_rows", &O::grid_rows).range(1, 64).interchangeable().doc("even spread: grid rows");
+  s.template param<double>("oversample", &O::oversample)
+      .range(1, 10)
+      .interchangeable()
+      .doc("candidates detected per feature kept");
   s.template param<bool>("mask_black_borders", &O::mask_black_borders)
+      .interchangeable()
       .doc("ignore black borders (rotated or warped queries) and features on their edge");
-  s.template param<int>("black_level", &O::black_level).range(0, 255).doc("pixels at or below this are border");
+  s.template param<int>("black_level", &O::black_level)
+      .range(0, 255)
+      .interchangeable()
+      .doc("pixels at or below this are border");
 }
 
 FeatureOptions to_options(const Common& c, const char* kind) {
@@ -47,13 +57,15 @@ class ExtractorNode : public Node {
   explicit ExtractorNode(const FeatureOptions& o) : ex_(o) {}
   void process(const InputSet& in, Outputs& out) override {
     const auto& img = in.get<msg::Image>(0);
-    msg::Features f = ex_.extract(img.pixels);
+    msg::Features f = ex_.extract(img.pixels, img.mask);
     f.image = img;
     // A scale search asked for (ground_scale, scale unknown): octave levels below the frame.
-    cv::Mat level = img.pixels;
+    cv::Mat level = img.pixels, level_mask = img.mask;
     for (int l = 1; l < img.scale_levels && std::min(level.cols, level.rows) >= 2 * kMinLevelPx; ++l) {
-      cv::resize(level, level, cv::Size((level.cols + 1) / 2, (level.rows + 1) / 2), 0, 0, cv::INTER_AREA);
-      msg::Features fl = ex_.extract(level);
+      const cv::Size half((level.cols + 1) / 2, (level.rows + 1) / 2);
+      cv::resize(level, level, half, 0, 0, cv::INTER_AREA);
+      if (!level_mask.empty()) cv::resize(level_mask, level_mask, half, 0, 0, cv::INTER_NEAREST);
+      msg::Features fl = ex_.extract(level, level_mask);
       fl.scale = double(level.cols) / img.pixels.cols;
       f.levels.push_back(std::move(fl));
     }
@@ -81,12 +93,14 @@ class Sift final : public ExtractorNode {
       s.param("rootsift", &Options::rootsift).doc("RootSIFT descriptors (L1-normalised, square-rooted)");
       s.param("contrast_threshold", &Options::contrast_threshold)
           .range(0, 1)
+          .interchangeable()
           .doc("DoG contrast threshold (lower finds more features in flat imagery)");
       s.param("min_contrast_threshold", &Options::min_contrast_threshold)
           .range(0, 1)
+          .interchangeable()
           .doc("a frame with fewer than a quarter of n_features is searched again at half the contrast threshold, "
                "down to this (small frames at the map's scale; the default, equal to contrast_threshold: never)");
-      s.param("edge_threshold", &Options::edge_threshold).range(1, 100).doc("edge-response rejection");
+      s.param("edge_threshold", &Options::edge_threshold).range(1, 100).interchangeable().doc("edge-response rejection");
     }
   };
   static constexpr const char* kType = "sift";
@@ -110,7 +124,7 @@ class Orb final : public ExtractorNode {
     int fast_threshold = 20;
     static void declare(Schema<Options>& s) {
       declare_common(s);
-      s.param("fast_threshold", &Options::fast_threshold).range(1, 255).doc("FAST corner threshold");
+      s.param("fast_threshold", &Options::fast_threshold).range(1, 255).interchangeable().doc("FAST corner threshold");
     }
   };
   static constexpr const char* kType = "orb";
@@ -131,7 +145,7 @@ class Akaze final : public ExtractorNode {
     double threshold = 0.001;
     static void declare(Schema<Options>& s) {
       declare_common(s);
-      s.param("threshold", &Options::threshold).range(1e-6, 1).doc("detector response threshold");
+      s.param("threshold", &Options::threshold).range(1e-6, 1).interchangeable().doc("detector response threshold");
     }
   };
   static constexpr const char* kType = "akaze";

@@ -2,7 +2,6 @@
 // A thin adapter over estimators/localization/ground_scale.h.
 #include <opencv2/imgproc.hpp>
 
-
 #include <cmath>
 
 #include "skyfix/core/base/log.h"

@@ -2,8 +2,6 @@
 // estimators/localization (TileMatcher, MapDatabase, map_store, draw).
 #include <opencv2/imgcodecs.hpp>
 
-#include <spdlog/spdlog.h>
-
 #include <memory>
 #include <mutex>
 
@@ -28,7 +26,7 @@ class TileMatcherNode final : public Node {
     int tile_px = 0;
     double overlap = 0.5;
     int map_features = 2000;
-    std::string extractor = "sift";
+    std::string extractor;
     double prior_sigma_m = 0;
     std::filesystem::path draw_dir;
     static void declare(Schema<Options>& s) {
@@ -47,9 +45,9 @@ class TileMatcherNode final : public Node {
           .range(10, 100000)
           .doc("raster maps: features per 512 x 512 px of tile (scaled with the tile's area)");
       s.param("extractor", &Options::extractor)
-          .choices({"sift", "sift-root", "orb", "akaze"})
-          .doc("raster maps with tile_px > 0: the feature kind tiled in open(); it must be the frames' (sift-root: "
-               "RootSIFT). With tile_px = 0 the first frame's kind is used");
+          .doc("raster maps: the feature stage that tiles the map, as stage text (\"sift rootsift=true\", any node "
+               "type that emits Features). Empty (the default): the type and parameters of the node feeding "
+               "`features`, so map and frames always match; n_features is then map_features");
       TileMatcherOptions::declare_fields(s);
       s.param("prior_sigma_m", &Options::prior_sigma_m)
           .range(0, 1e6)
@@ -77,13 +75,38 @@ class TileMatcherNode final : public Node {
     if (!std::filesystem::exists(o_.path))
       throw Error("map '" + o_.path.string() + "' does not exist; set `path` to a tile database or a raster");
     if (!o_.draw_dir.empty()) std::filesystem::create_directories(o_.draw_dir);
+    // The frames' feature stage: the node feeding `features`, when it is one (not a link).
+    const auto* up = ctx.upstream_of("features");
+    if (ctx.registry && up && up->params) {
+      try {
+        frames_stage_ = std::make_shared<const FeatureStage>(*ctx.registry, StageSpec{up->type, *up->params});
+        frames_node_ = up->node;
+      } catch (const ConfigError&) {
+        // not a feature stage (a relay, a link source): the extractor tags are still compared
+      }
+    }
+    if (!o_.extractor.empty()) {
+      const std::string text = o_.extractor == "sift-root" ? "sift rootsift=true" : o_.extractor;
+      map_stage_ = std::make_shared<const FeatureStage>(*(ctx.registry ? ctx.registry : &NodeRegistry::global()),
+                                                        StageSpec::parse(text), "tile_matcher `extractor`");
+    } else {
+      map_stage_ = frames_stage_;
+    }
   }
 
   // Expensive set-up before the sources start: the database and its retrieval index, or a
   // raster's tiles when their size is given.
   void open() override {
-    if (is_map_database(o_.path)) use(load_map_store(o_.path, !o_.draw_dir.empty()));
-    else if (o_.tile_px > 0) build_from_raster(o_.extractor, nullptr);
+    if (is_map_database(o_.path)) {
+      MapDatabase db = load_map_store(o_.path, !o_.draw_dir.empty());
+      if (frames_stage_)
+        if (const std::string why = feature_mismatch(db, frames_stage_->type(), frames_stage_->descriptor_params());
+            !why.empty())
+          throw Error("map " + o_.path.string() + " and the frames of node '" + frames_node_ + "': " + why);
+      use(std::move(db));
+    } else if (o_.tile_px > 0) {
+      build_from_raster(map_stage_ ? map_stage_->type() : "sift", nullptr);
+    }
   }
 
   void process(const InputSet& in, Outputs& out) override {
@@ -118,7 +141,7 @@ class TileMatcherNode final : public Node {
     const std::size_t tiles = db.tiles.size(), features = db.feature_count();
     const std::string extractor = db.extractor;
     matcher_ = std::make_unique<TileMatcher>(std::make_shared<const MapDatabase>(std::move(db)), o_);
-    spdlog::info("{}: map {} ({} tiles, {} features, {}; map accuracy {} m 1-sigma in every fix)", name_,
+    SKYFIX_LOG_INFO("{}: map {} ({} tiles, {} features, {}; map accuracy {} m 1-sigma in every fix)", name_,
                  o_.path.string(), tiles, features, extractor, matcher_->map_sigma_m());
   }
 
@@ -129,11 +152,26 @@ class TileMatcherNode final : public Node {
     MapBuildOptions b;
     b.tile_px = tile_px;
     b.overlap = o_.overlap;
-    b.features.kind = extractor.rfind("sift", 0) == 0 ? "sift" : extractor;
-    b.features.rootsift = extractor == "sift-root";
-    b.features.n_features = std::max(10, static_cast<int>(std::lround(o_.map_features * (tile_px / 512.0) * (tile_px / 512.0))));
+    const int n_features = std::max(10, static_cast<int>(std::lround(o_.map_features * (tile_px / 512.0) * (tile_px / 512.0))));
+    std::string stage_text;
+    if (map_stage_) {
+      // The frames' own stage (or `extractor`), with the map's feature count.
+      b.stage = std::make_shared<const FeatureStage>(map_stage_->with("n_features", std::int64_t{n_features}));
+      stage_text = b.stage->spec().str();
+    } else {
+      // Frames from outside the graph (a link): the built-in kind their tag names.
+      if (extractor != "sift" && extractor != "sift-root" && extractor != "orb" && extractor != "akaze")
+        throw Error("raster map " + o_.path.string() + ": the frames' features (" + extractor +
+                    ") do not come from a feature node in this graph; set tile_matcher's `extractor` to the stage "
+                    "that made them (e.g. \"" + extractor + "\"), or build a database with skyfix db build --features");
+      b.features.kind = extractor.rfind("sift", 0) == 0 ? "sift" : extractor;
+      b.features.rootsift = extractor == "sift-root";
+      b.features.n_features = n_features;
+      stage_text = extractor_name(b.features);
+    }
     b.keep_images = !o_.draw_dir.empty();
-    spdlog::info("{}: tiling {} ({} px tiles, {} features each)", name_, o_.path.string(), b.tile_px, b.features.n_features);
+    SKYFIX_LOG_INFO("{}: tiling {} ({} px tiles, {} features each: {})", name_, o_.path.string(), b.tile_px, n_features,
+                 stage_text);
     use(build_map(rasters, b));
   }
 
@@ -164,6 +202,8 @@ class TileMatcherNode final : public Node {
   Options o_;
   std::string name_;
   std::unique_ptr<TileMatcher> matcher_;
+  std::shared_ptr<const FeatureStage> frames_stage_, map_stage_;  // null: unknown (frames from a link)
+  std::string frames_node_;
 };
 
 }  // namespace

@@ -2,7 +2,6 @@
 // estimators/odometry (KltTracker, homography_displacement, DeadReckoning).
 #include <opencv2/imgproc.hpp>
 
-
 #include <optional>
 
 #include "skyfix/core/base/log.h"
