@@ -25,6 +25,7 @@
 #include "skyfix/sensors/camera/camera_model.h"
 #include "skyfix/sensors/io/csv.h"
 #include "skyfix/core/graph/inline_node.h"
+#include "skyfix/estimators/matching/matching_stages.h"
 #include "skyfix/estimators/evaluation/map_benchmark.h"
 #include "skyfix/sensors/sim/simulator.h"
 
@@ -66,11 +67,14 @@ struct MatrixSection {
     using T = MatrixSection;
     s.param("features", &T::features).doc(std::string(kStageDoc) + "; each gets its own map database");
     s.param("matchers", &T::matchers)
-        .choices({"bf", "flann", "naive"})
         .doc("bf, flann: tile_matcher's descriptor matcher (global search, no prior); naive: match every 256 px tile "
              "by brute force, 0.75 ratio, RANSAC homography, most inliers wins (the naip-nd protocol's baseline; "
-             "it takes no filter)");
-    s.param("filters", &T::filters).choices({"ransac", "fgm", "fgm+ransac"}).doc("tile_matcher's outlier rejection");
+             "it takes no filter); or a matcher stage in tile_matcher's place: a node type with two Features "
+             "inputs (frame, tile) and a Matches output, as a name, stage text or inline table "
+             "(\"matcher ratio=0.8\", a plugin's)");
+    s.param("filters", &T::filters)
+        .doc("tile_matcher's outlier rejection: ransac, fgm, fgm+ransac, or a filter stage in its place: a node type "
+             "with a Matches input and Matches and Homography outputs (\"ransac method=usac_magsac\", a plugin's)");
     s.param("datasets", &T::datasets).doc("names of the data set sections to run (each a [name] table)");
   }
 };
@@ -148,8 +152,12 @@ bool is_bench_section(const std::string& name) {
   return std::find(kSections.begin(), kSections.end(), name) != kSections.end();
 }
 
+const std::vector<std::string> kBuiltinMatchers{"bf", "flann", "naive"}, kBuiltinFilters{"ransac", "fgm", "fgm+ransac"};
+bool contains(const std::vector<std::string>& v, const std::string& x) { return std::find(v.begin(), v.end(), x) != v.end(); }
+
 struct BenchConfig {
   std::map<std::string, BenchFeatures> stages;  // by the text in [matrix] / [rotation] features
+  std::map<std::string, CellStages> cell_stages;  // matchers and filters that are stages, by their text
   ParamMap tile_matcher_params;                 // [tile_matcher] as written (photo cells' `map` node)
   BenchSection bench;
   MatrixSection matrix;
@@ -201,6 +209,29 @@ BenchConfig load_bench(const fs::path& file, const std::vector<std::string>& set
     if (all.count(section) && all.at(section).count("features")) return all.at(section).at("features").where;
     return c.where.count(section) ? c.where[section] : SourceLocation{file.string()};
   };
+  auto matrix_where = [&](const char* key) {
+    if (all.count("matrix") && all.at("matrix").count(key)) return all.at("matrix").at(key).where;
+    return c.where.count("matrix") ? c.where["matrix"] : SourceLocation{file.string()};
+  };
+  auto stage_error = [&](const ConfigError& e, const SourceLocation& at) {
+    for (const auto& item : e.diagnostics().items()) d.error(item.where.file.empty() ? at : item.where, item.message);
+  };
+  for (const std::string& text : c.matrix.matchers)
+    if (!contains(kBuiltinMatchers, text)) try {
+        c.cell_stages[text].matcher = std::make_shared<const MatcherStage>(
+            NodeRegistry::global(), StageSpec::parse(text, matrix_where("matchers")), "[matrix] matchers",
+            matrix_where("matchers"));
+      } catch (const ConfigError& e) {
+        stage_error(e, matrix_where("matchers"));
+      }
+  for (const std::string& text : c.matrix.filters)
+    if (!contains(kBuiltinFilters, text)) try {
+        c.cell_stages[text].filter = std::make_shared<const FilterStage>(
+            NodeRegistry::global(), StageSpec::parse(text, matrix_where("filters")), "[matrix] filters",
+            matrix_where("filters"));
+      } catch (const ConfigError& e) {
+        stage_error(e, matrix_where("filters"));
+      }
   for (const auto& [section, list] : {std::pair<const char*, const std::vector<std::string>*>{"matrix", &c.matrix.features},
                                       {"rotation", &c.rotation.features}}) {
     for (const std::string& text : *list) {
@@ -367,9 +398,11 @@ CellResult run_photo_cell(const PhotoSet& ps, const std::string& dataset, const 
   fs::create_directories(fixes_csv.parent_path());
   GraphSpec spec = load_config(pipeline, d);
   std::vector<std::string> sets{"camera.path=" + ds.images.string(), "map.path=" + ds.map.string(),
-                                "fixes.path=" + fixes_csv.string(), "map.mode=global", "map.matcher=" + matcher,
-                                "map.filter=" + filter, "map.map_features=" + std::to_string(c.map.map_features),
+                                "fixes.path=" + fixes_csv.string(), "map.mode=global",
+                                "map.map_features=" + std::to_string(c.map.map_features),
                                 "map.overlap=" + format_value(ParamValue{c.map.overlap})};
+  // Built-in names are tile_matcher's options; stages go in its matcher_stage / filter_stage.
+  const bool matcher_is_stage = !contains(kBuiltinMatchers, matcher), filter_is_stage = !contains(kBuiltinFilters, filter);
   if (spec.find("scale")) sets.push_back("scale.map=" + ds.map.string());
   if (ds.count > 0) sets.push_back("camera.max_frames=" + std::to_string(ds.count));
   if (!ds.rig.empty()) {
@@ -387,6 +420,8 @@ CellResult run_photo_cell(const PhotoSet& ps, const std::string& dataset, const 
   if (features.stage->has_param("n_features"))
     f->params["n_features"] = ConfiguredParam{std::int64_t{c.map.query_features}, {}, {}};
   for (const auto& [k, v] : c.tile_matcher_params) m->params[k] = v;
+  m->params[matcher_is_stage ? "matcher_stage" : "matcher"] = ConfiguredParam{matcher, {}, {}};
+  m->params[filter_is_stage ? "filter_stage" : "filter"] = ConfiguredParam{filter, {}, {}};
   auto g = Graph::build(spec, NodeRegistry::global(), d);
   if (!g) throw Error("data set '" + dataset + "': " + d.str());
   RunOptions opt;
@@ -574,8 +609,11 @@ int run_bench(const BenchArgs& a, const std::function<void()>& load_plugins) {
             say(fmt::format("bench: {} {}: map of {} tiles in {:.1f} s, {:.1f} ms features per frame", g.ds->data.name,
                             g.kind, fs.db->tiles.size(), fs.map_build_s, fs.extract_ms));
             for (std::size_t k = 0; k < g.cells.size() && !stopped(); ++k) {
+              CellStages st;
+              if (c.cell_stages.count(g.cells[k].first)) st.matcher = c.cell_stages.at(g.cells[k].first).matcher;
+              if (c.cell_stages.count(g.cells[k].second)) st.filter = c.cell_stages.at(g.cells[k].second).filter;
               CellResult r = run_cell(g.ds->data, fs, g.cells[k].first, g.cells[k].second, c.tile_matcher,
-                                      g.ds->radius_m);
+                                      g.ds->radius_m, st);
               say(fmt::format("bench: [{}/{}] {}: {}: {}, inlier ratio {:.2f}, {:.1f} ms/frame", ++done_cells, n_cells,
                               r.dataset, cell_label(r), to_string(r.score), r.inlier_ratio, r.ms_per_frame));
               cells[g.first + k] = std::move(r);

@@ -1,6 +1,6 @@
 # skyfix::estimators — the algorithms as plain libraries, no plugin glue.
 skyfix_add_module(estimators
-  SOURCES features/extractor.cc features/feature_stage.cc matching/matcher.cc geometry/robust_fit.cc geometry/a_contrario.cc fgm/fgm.cc
+  SOURCES features/extractor.cc features/feature_stage.cc matching/matcher.cc matching/matching_stages.cc geometry/robust_fit.cc geometry/a_contrario.cc fgm/fgm.cc
     localization/map_database.cc localization/map_store.cc localization/tile_matcher.cc localization/draw.cc
     localization/naive_baseline.cc localization/evaluation.cc localization/ground_scale.cc
     odometry/klt_tracker.cc odometry/homography_odometry.cc odometry/naive_odometry.cc fusion/fusion_filter.cc evaluation/trajectory.cc

@@ -295,6 +295,33 @@ radius_m = 2
   EXPECT_NE(e.output.find("photo extra.png has no row in"), std::string::npos) << e.output;
 }
 
+// Matchers and filters may be node types too, in tile_matcher's place; they are checked at
+// validation like the feature stages.
+TEST(Bench, MatcherAndFilterStagesTakeTileMatchersPlace) {
+  TempDir dir("bench_match_stages");
+  write_small_bench(dir);
+  const fs::path d = dir.path();
+  const auto r = testing::run_shell(kSkyfix + " bench " + (d / "bench.toml").string() +
+                                    " -q --no-plots --set rotation.enabled=false --set 'matrix.features=[\"orb\"]'"
+                                    " --set 'matrix.matchers=[\"matcher ratio=0.8\"]'"
+                                    " --set 'matrix.filters=[\"ransac method=usac_magsac\"]'");
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto cells = read_rows(d / "out" / "results.csv");
+  ASSERT_EQ(cells.size(), 1u);
+  const auto* c = find_cell(cells, "orb", "matcher ratio=0.8", "ransac method=usac_magsac");
+  ASSERT_TRUE(c);
+  EXPECT_GE(std::stoi(c->at("localized")), 5);
+  EXPECT_EQ(c->at("false_fixes"), "0");
+  const auto bad = testing::run_shell(kSkyfix + " bench " + (d / "bench.toml").string() +
+                                      " --set 'matrix.matchers=[\"sift\"]' --set 'matrix.filters=[\"matcher\"]'");
+  EXPECT_EQ(bad.code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("[matrix] matchers: node type 'sift' does not fit: it takes image (Image) and emits "
+                            "features (Features); a matcher stage takes two Features"),
+            std::string::npos)
+      << bad.output;
+  EXPECT_NE(bad.output.find("[matrix] filters: node type 'matcher' does not fit"), std::string::npos) << bad.output;
+}
+
 // Ctrl-C: the running cell finishes, what finished is written, exit 130.
 TEST(Bench, CtrlCWritesTheFinishedCellsAndExits130) {
   TempDir dir("bench_sigint");

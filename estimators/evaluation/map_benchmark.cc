@@ -48,6 +48,14 @@ std::string num(double v, int decimals) {
   return s.str();
 }
 
+// A text field: quoted (quotes doubled) when it holds a comma, a quote or a space (stage text).
+std::string csv_field(const std::string& v) {
+  if (v.find_first_of(",\" ") == std::string::npos) return v;
+  std::string o = "\"";
+  for (char ch : v) o += ch == '"' ? std::string("\"\"") : std::string(1, ch);
+  return o + "\"";
+}
+
 template <class R, class Key>
 std::vector<std::string> ordered_unique(const std::vector<R>& rows, Key key) {
   std::vector<std::string> out;
@@ -137,7 +145,7 @@ FeatureSet prepare_features(const BenchDataset& d, const BenchFeatures& features
 }
 
 CellResult run_cell(const BenchDataset& d, const FeatureSet& f, const std::string& matcher, const std::string& filter,
-                    const TileMatcherOptions& base, double radius_m) {
+                    const TileMatcherOptions& base, double radius_m, const CellStages& stages) {
   CellResult c;
   c.dataset = d.name, c.features = f.kind, c.matcher = matcher, c.filter = filter;
   c.extract_ms = f.extract_ms, c.map_build_s = f.map_build_s;
@@ -150,13 +158,17 @@ CellResult run_cell(const BenchDataset& d, const FeatureSet& f, const std::strin
     for (const auto& q : f.queries) results.push_back(naive_localize(q, *f.naive_db));
     c.ms_per_frame = f.queries.empty() ? 0 : ms_since(t0) / f.queries.size();
   } else {
-    if (matcher != "bf" && matcher != "flann") throw Error("unknown matcher '" + matcher + "' (bf, flann, naive)");
+    if (!stages.matcher && matcher != "bf" && matcher != "flann")
+      throw Error("unknown matcher '" + matcher + "' (bf, flann, naive, or a matcher stage)");
     TileMatcherOptions o = base;
-    o.matcher = matcher;
-    o.filter = filter;
+    TileMatcherStages ts;
+    if (stages.matcher) ts.match = stages.matcher->make();
+    else o.matcher = matcher;
+    if (stages.filter) ts.filter = stages.filter->make();
+    else o.filter = filter;
     o.mode = "global";
     const auto t_setup = Clock::now();
-    TileMatcher m(f.db, o);  // builds the retrieval index
+    TileMatcher m(f.db, o, std::move(ts));  // builds the retrieval index
     c.setup_s = ms_since(t_setup) / 1000;
     const auto t0 = Clock::now();
     for (const auto& q : f.queries) results.push_back(m.localize_global(q));
@@ -247,7 +259,8 @@ void write_cells_csv(const std::vector<CellResult>& cells, const std::filesystem
        "ms_per_frame,extract_ms,map_build_s,setup_s,inlier_ratio,modelled\n";
   for (const auto& c : cells) {
     const auto& s = c.score;
-    f << '"' << c.dataset << "\",\"" << c.features << "\"," << c.matcher << ',' << c.filter << ',' << s.frames << ','
+    f << '"' << c.dataset << "\"," << csv_field(c.features) << ',' << csv_field(c.matcher) << ','
+      << csv_field(c.filter) << ',' << s.frames << ','
       << s.localized << ',' << format_number(s.rate()) << ',' << s.false_fixes << ',' << s.rejected << ',' << s.lost
       << ',' << format_number(s.median_error_m) << ',' << format_number(s.p90_error_m) << ','
       << format_number(s.max_error_m) << ',' << format_number(c.ms_per_frame) << ',' << format_number(c.extract_ms)
@@ -262,7 +275,7 @@ void write_rotation_csv(const std::vector<RotationResult>& rows, const std::file
   if (!f) throw Error("cannot write " + file.string());
   f << "dataset,features,angle_deg,frames,tentative,correct,matching_rate,frames_matched\n";
   for (const auto& r : rows)
-    f << '"' << r.dataset << "\"," << r.features << ',' << format_number(r.angle_deg) << ',' << r.frames << ','
+    f << '"' << r.dataset << "\"," << csv_field(r.features) << ',' << format_number(r.angle_deg) << ',' << r.frames << ','
       << r.tentative << ',' << r.correct << ',' << format_number(r.matching_rate()) << ',' << r.frames_matched << '\n';
   if (!f) throw Error("cannot write " + file.string());
 }

@@ -98,10 +98,18 @@ struct CellResult {
   std::vector<msg::PoseEstimate> fixes;  // per query frame
 };
 
-// matcher: "bf" or "flann" (tile_matcher's descriptor matcher, global search, no prior) or
-// "naive" (the naive approach; `filter` is then its own RANSAC and must be "ransac").
+// A cell's matcher and filter when they are stages (node types, estimators/matching/
+// matching_stages.h) rather than tile_matcher's built-in names; null: the name is a built-in.
+struct CellStages {
+  std::shared_ptr<const MatcherStage> matcher;
+  std::shared_ptr<const FilterStage> filter;
+};
+
+// matcher: "bf" or "flann" (tile_matcher's descriptor matcher, global search, no prior),
+// "naive" (the naive approach; `filter` is then its own RANSAC and must be "ransac"), or the
+// label of `stages.matcher`; filter: ransac, fgm, fgm+ransac, or the label of `stages.filter`.
 CellResult run_cell(const BenchDataset& d, const FeatureSet& f, const std::string& matcher, const std::string& filter,
-                    const TileMatcherOptions& base, double radius_m);
+                    const TileMatcherOptions& base, double radius_m, const CellStages& stages = {});
 
 struct RotationOptions {
   std::vector<double> angles_deg{0, 45, 90, 135, 180, 225, 270, 315};

@@ -59,8 +59,8 @@ Eigen::Vector2d apply_homography(const cv::Matx33d& H, const Eigen::Vector2d& p,
   return {u, v};
 }
 
-TileMatcher::TileMatcher(std::shared_ptr<const MapDatabase> db, const TileMatcherOptions& o)
-    : db_(std::move(db)), o_(o) {
+TileMatcher::TileMatcher(std::shared_ptr<const MapDatabase> db, const TileMatcherOptions& o, TileMatcherStages stages)
+    : db_(std::move(db)), o_(o), stages_(std::move(stages)) {
   if (!db_ || db_->tiles.empty()) throw Error("tile_matcher: the map has no tiles");
   if (o_.min_scale >= o_.max_scale) throw Error("tile_matcher: min_scale must be below max_scale");
   map_sigma_m_ = o_.map_sigma_m >= 0                   ? o_.map_sigma_m
@@ -152,7 +152,7 @@ CandidateResult TileMatcher::verify_tile(const msg::Features& q, int tile, std::
   const MapTile& t = db_->tiles[tile];
   matches.clear();
   if (q.keypoints.empty() || t.features.keypoints.empty()) return c;
-  matches = match_features(q, t.features, o_.matcher_options());
+  matches = stages_.match ? stages_.match(q, t.features) : match_features(q, t.features, o_.matcher_options());
   // One match per map feature: such a cluster of look-alikes can out-vote the truth with a
   // collapsed model.
   matches = best_match_per_train(matches, t.features.keypoints.size());
@@ -160,7 +160,10 @@ CandidateResult TileMatcher::verify_tile(const msg::Features& q, int tile, std::
   c.matches = static_cast<int>(matches.size());
   if (c.matches < 8) return c;
   const auto [a, b] = matched_points(q, t.features, matches);  // also judged by the a contrario test below
-  if (o_.filter == "ransac") {
+  if (stages_.filter) {
+    c.fit = stages_.filter(q, t.features, matches);
+    if (c.fit.inliers.size() != matches.size()) c.fit = FitResult{};  // a mask that is not one per match
+  } else if (o_.filter == "ransac") {
     c.fit = robust_fit(a, b, o_.fit_options());
   } else {
     const std::vector<unsigned char> keep = fgm_filter(a, b, o_.fgm_options());

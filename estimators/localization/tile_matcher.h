@@ -43,6 +43,7 @@
 #include "skyfix/estimators/fgm/fgm.h"
 #include "skyfix/estimators/geometry/robust_fit.h"
 #include "skyfix/estimators/localization/map_database.h"
+#include "skyfix/estimators/matching/matching_stages.h"
 #include "skyfix/estimators/matching/matcher.h"
 
 namespace skyfix {
@@ -127,9 +128,19 @@ struct LocalizeResult {
   double log10_nfa = INFINITY;              // a contrario NFA of the fix, over every test of the frame
 };
 
+// Stages in place of the built-in descriptor matcher and outlier filter (estimators/matching/
+// matching_stages.h: any node type whose contract fits, e.g. a bench's plugin cell). An empty
+// function keeps the built-in (`matcher`, `filter`). One match per map feature, guided
+// matching, the homography refinement, the gates and the a contrario test apply after them
+// as after the built-ins.
+struct TileMatcherStages {
+  MatchFn match;
+  FilterFn filter;
+};
+
 class TileMatcher {
  public:
-  TileMatcher(std::shared_ptr<const MapDatabase> db, const TileMatcherOptions& o);
+  TileMatcher(std::shared_ptr<const MapDatabase> db, const TileMatcherOptions& o, TileMatcherStages stages = {});
   ~TileMatcher();
 
   // Localizes one frame. `prior` (from another estimator) is used for tracking; without one,
@@ -162,6 +173,7 @@ class TileMatcher {
 
   std::shared_ptr<const MapDatabase> db_;
   TileMatcherOptions o_;
+  TileMatcherStages stages_;
   double map_sigma_m_ = kDefaultMapSigmaM;
   // Retrieval index over every tile's descriptors (built when the map has more than
   // exhaustive_tiles tiles).

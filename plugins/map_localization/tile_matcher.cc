@@ -26,7 +26,7 @@ class TileMatcherNode final : public Node {
     int tile_px = 0;
     double overlap = 0.5;
     int map_features = 2000;
-    std::string extractor;
+    std::string extractor, matcher_stage, filter_stage;
     double prior_sigma_m = 0;
     std::filesystem::path draw_dir;
     static void declare(Schema<Options>& s) {
@@ -49,6 +49,12 @@ class TileMatcherNode final : public Node {
                "type that emits Features). Empty (the default): the type and parameters of the node feeding "
                "`features`, so map and frames always match; n_features is then map_features");
       TileMatcherOptions::declare_fields(s);
+      s.param("matcher_stage", &Options::matcher_stage)
+          .doc("a node type in place of the built-in `matcher`, as stage text (\"matcher ratio=0.8\", a plugin's): "
+               "two Features in (frame, map tile), Matches out. Empty: the built-in");
+      s.param("filter_stage", &Options::filter_stage)
+          .doc("a node type in place of the built-in `filter`, as stage text (\"ransac method=usac_magsac\", a "
+               "plugin's): Matches in, Matches (inlier mask) and a Homography out. Empty: the built-in");
       s.param("prior_sigma_m", &Options::prior_sigma_m)
           .range(0, 1e6)
           .unit("m")
@@ -85,10 +91,14 @@ class TileMatcherNode final : public Node {
         // not a feature stage (a relay, a link source): the extractor tags are still compared
       }
     }
+    const NodeRegistry& reg = ctx.registry ? *ctx.registry : NodeRegistry::global();
+    if (!o_.matcher_stage.empty())
+      stages_.match = MatcherStage(reg, StageSpec::parse(o_.matcher_stage), "tile_matcher `matcher_stage`").make();
+    if (!o_.filter_stage.empty())
+      stages_.filter = FilterStage(reg, StageSpec::parse(o_.filter_stage), "tile_matcher `filter_stage`").make();
     if (!o_.extractor.empty()) {
       const std::string text = o_.extractor == "sift-root" ? "sift rootsift=true" : o_.extractor;
-      map_stage_ = std::make_shared<const FeatureStage>(*(ctx.registry ? ctx.registry : &NodeRegistry::global()),
-                                                        StageSpec::parse(text), "tile_matcher `extractor`");
+      map_stage_ = std::make_shared<const FeatureStage>(reg, StageSpec::parse(text), "tile_matcher `extractor`");
     } else {
       map_stage_ = frames_stage_;
     }
@@ -140,7 +150,7 @@ class TileMatcherNode final : public Node {
   void use(MapDatabase db) {
     const std::size_t tiles = db.tiles.size(), features = db.feature_count();
     const std::string extractor = db.extractor;
-    matcher_ = std::make_unique<TileMatcher>(std::make_shared<const MapDatabase>(std::move(db)), o_);
+    matcher_ = std::make_unique<TileMatcher>(std::make_shared<const MapDatabase>(std::move(db)), o_, stages_);
     SKYFIX_LOG_INFO("{}: map {} ({} tiles, {} features, {}; map accuracy {} m 1-sigma in every fix)", name_,
                  o_.path.string(), tiles, features, extractor, matcher_->map_sigma_m());
   }
@@ -203,6 +213,7 @@ class TileMatcherNode final : public Node {
   std::string name_;
   std::unique_ptr<TileMatcher> matcher_;
   std::shared_ptr<const FeatureStage> frames_stage_, map_stage_;  // null: unknown (frames from a link)
+  TileMatcherStages stages_;                                      // matcher_stage, filter_stage
   std::string frames_node_;
 };
 

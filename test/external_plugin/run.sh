@@ -29,7 +29,7 @@ echo "out-of-tree plugin: built against the installed package, loaded, ran: ok"
 # The kaze plugin in the bench, beside SIFT, through the installed skyfix.
 "$skyfix" bench "$work/bench.toml" -q
 csv="$work/bench_out/results.csv"
-for cell in '"kaze",bf,ransac' '"kaze",naive,ransac' '"sift",bf,ransac'; do
+for cell in 'kaze,bf,ransac' 'kaze,naive,ransac' 'sift,bf,ransac'; do
   grep -q "^\"small\",$cell," "$csv" || { echo "no row $cell in results.csv:"; cat "$csv"; exit 1; }
 done
 grep -q "kaze + bf + ransac" "$work/bench_out/results.md" || { echo "no kaze row in results.md"; exit 1; }
@@ -38,7 +38,7 @@ for p in rate error time rotation; do
   [[ -s "$work/bench_out/plots/$p.png" ]] || { echo "no plots/$p.png"; exit 1; }
 done
 # KAZE localizes the simulator's frames (rate column 7), with no false fix (column 8).
-awk -F, '$2 == "\"kaze\"" && $3 == "bf" { if ($7 < 0.8 || $8 != 0) { print "kaze: rate " $7 ", false " $8; exit 1 } }' "$csv"
+awk -F, '$2 == "kaze" && $3 == "bf" { if ($7 < 0.8 || $8 != 0) { print "kaze: rate " $7 ", false " $8; exit 1 } }' "$csv"
 echo "out-of-tree feature plugin in skyfix bench: ok"
 
 # A map of kaze features; kaze frames localize on it, SIFT frames are refused.
