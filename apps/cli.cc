@@ -324,7 +324,8 @@ int run_cli(int argc, char** argv, const Setup& setup) {
   auto load_plugins = [&] { session_ptr->load_plugins({}); };
   auto run_map_command = add_map_commands(app, load_plugins);
   auto run_eval_command = add_eval_command(app);
-  auto run_bench_command = add_bench_command(app, load_plugins);
+  auto run_bench_command =
+      add_bench_command(app, [&](const std::vector<std::filesystem::path>& paths) { session_ptr->load_plugins(paths); });
 
   for (auto* sub : {run, validate, plugins, describe, graph, simulate, locate}) sub->fallthrough();
 

@@ -147,7 +147,33 @@ struct TileMatcherSection : TileMatcherOptions {
   }
 };
 
-const std::vector<std::string> kSections{"bench", "matrix", "queries", "map", "tile_matcher", "rotation"};
+// [plugins] path: plugin directories searched before SKYFIX_PLUGIN_PATH, as in a pipeline config.
+struct PluginsSection {
+  std::vector<std::string> path;
+  static void declare(Schema<PluginsSection>& s) {
+    s.param("path", &PluginsSection::path)
+        .doc("directories of plugin libraries, searched before SKYFIX_PLUGIN_PATH (relative to the config file)");
+  }
+};
+
+// The [plugins] path of a bench config, resolved against its directory (read before the rest:
+// the stages it names may come from these plugins). Problems are reported by load_bench.
+std::vector<fs::path> bench_plugin_paths(const fs::path& file) {
+  std::vector<fs::path> out;
+  try {
+    const toml::table t = toml::parse_file(file.string());
+    if (const auto* a = t["plugins"]["path"].as_array())
+      for (const auto& e : *a)
+        if (const auto* str = e.as_string()) {
+          const fs::path p = str->get();
+          out.push_back(p.is_absolute() ? p : (file.parent_path() / p).lexically_normal());
+        }
+  } catch (const std::exception&) {
+  }
+  return out;
+}
+
+const std::vector<std::string> kSections{"bench", "plugins", "matrix", "queries", "map", "tile_matcher", "rotation"};
 bool is_bench_section(const std::string& name) {
   return std::find(kSections.begin(), kSections.end(), name) != kSections.end();
 }
@@ -188,6 +214,8 @@ BenchConfig load_bench(const fs::path& file, const std::vector<std::string>& set
   }
   const auto all = load_sections(file, allowed, sets, d, &c.where);
   bind_section(all, c.where, "bench", c.bench, d);
+  PluginsSection plugins;
+  bind_section(all, c.where, "plugins", plugins, d);
   bind_section(all, c.where, "matrix", c.matrix, d);
   bind_section(all, c.where, "queries", c.queries, d);
   bind_section(all, c.where, "map", c.map, d);
@@ -488,8 +516,8 @@ extern "C" void on_bench_sigint(int) {
   (void)r;
 }
 
-int run_bench(const BenchArgs& a, const std::function<void()>& load_plugins) {
-  load_plugins();
+int run_bench(const BenchArgs& a, const std::function<void(const std::vector<fs::path>&)>& load_plugins) {
+  load_plugins(bench_plugin_paths(a.config));
   Diagnostics d;
   BenchConfig c = load_bench(a.config, a.sets, d);
   if (!d.items().empty()) std::cerr << d.str();
@@ -725,6 +753,7 @@ int run_bench(const BenchArgs& a, const std::function<void()>& load_plugins) {
 
 std::vector<std::pair<std::string, std::vector<ParamSpec>>> bench_schema() {
   return {{"bench", Schema<BenchSection>::get().specs()},
+          {"plugins", Schema<PluginsSection>::get().specs()},
           {"matrix", Schema<MatrixSection>::get().specs()},
           {"queries", Schema<sim::QueryOptions>::get().specs()},
           {"map", Schema<BenchMapOptions>::get().specs()},
@@ -733,7 +762,8 @@ std::vector<std::pair<std::string, std::vector<ParamSpec>>> bench_schema() {
           {"dataset", Schema<DatasetSection>::get().specs()}};
 }
 
-std::function<int()> add_bench_command(CLI::App& app, std::function<void()> load_plugins) {
+std::function<int()> add_bench_command(CLI::App& app,
+                                       std::function<void(const std::vector<std::filesystem::path>&)> load_plugins) {
   auto a = std::make_shared<BenchArgs>();
   auto* bench = app.add_subcommand("bench", "compare features, matchers and filters on data sets: tables and plots");
   bench->add_option("config", a->config, "bench TOML file (see `skyfix describe bench`, configs/bench/)")->required();

@@ -6,6 +6,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include <filesystem>
 #include <functional>
 #include <string>
 #include <utility>
@@ -16,8 +17,10 @@
 namespace skyfix::cli {
 
 // Adds the subcommand; the returned function runs it when it was parsed (else returns -1).
-// `load_plugins` makes every node type known (the feature stages may be any of them).
-std::function<int()> add_bench_command(CLI::App& app, std::function<void()> load_plugins);
+// `load_plugins(paths)` makes every node type known, searching `paths` (the config's [plugins]
+// path) first: the stages may be any of them.
+std::function<int()> add_bench_command(CLI::App& app,
+                                       std::function<void(const std::vector<std::filesystem::path>&)> load_plugins);
 
 // The config's fixed sections and their parameters (a data set's section is `dataset`).
 std::vector<std::pair<std::string, std::vector<ParamSpec>>> bench_schema();

@@ -26,10 +26,11 @@ rows=$(($(wc -l < "$work/out.csv") - 1))
 [[ $rows -eq 10 ]] || { echo "expected 10 rows, got $rows"; exit 1; }
 echo "out-of-tree plugin: built against the installed package, loaded, ran: ok"
 
-# The kaze plugin in the bench, beside SIFT, through the installed skyfix.
-"$skyfix" bench "$work/bench.toml" -q
+# The kaze plugin in the bench, beside SIFT, ORB and AKAZE, through the installed skyfix; found
+# through the bench config's [plugins] path.
+env -u SKYFIX_PLUGIN_PATH "$skyfix" bench "$work/bench.toml" -q
 csv="$work/bench_out/results.csv"
-for cell in 'kaze,bf,ransac' 'kaze,naive,ransac' 'sift,bf,ransac'; do
+for cell in 'kaze,bf,ransac' 'kaze,naive,ransac' 'sift,bf,ransac' 'orb,bf,ransac' 'akaze,bf,ransac'; do
   grep -q "^\"small\",$cell," "$csv" || { echo "no row $cell in results.csv:"; cat "$csv"; exit 1; }
 done
 grep -q "kaze + bf + ransac" "$work/bench_out/results.md" || { echo "no kaze row in results.md"; exit 1; }
