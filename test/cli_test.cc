@@ -317,7 +317,7 @@ TEST(Cli, DbBuildAndLocateFindEveryFrameOfASmallWorld) {
   const Result refused = sh(kSkyfix + " locate --map " + root + " --images " + (dir / "q").string() + " --out " +
                             (dir / "f3.csv").string());
   EXPECT_EQ(refused.code, 1) << refused.output;
-  EXPECT_NE(refused.output.find("the map holds sift features (rootsift=true) but the frames' are sift "
+  EXPECT_NE(refused.output.find("the map holds sift (rootsift=true) features but the frames' are sift "
                                 "(rootsift=false): other descriptor parameters"),
             std::string::npos)
       << refused.output;

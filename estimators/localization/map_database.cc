@@ -112,10 +112,11 @@ std::vector<std::pair<int, Tile>> map_tile_layout(const std::vector<NamedRaster>
 std::string feature_mismatch(const MapDatabase& db, const std::string& type, const std::string& descriptor_params) {
   if (db.feature_type.empty()) return "";
   if (db.feature_type == type && db.descriptor_params == descriptor_params) return "";
-  std::string what = db.feature_type != type ? "another feature type" : "other descriptor parameters";
-  return "the map holds " + db.feature_type + " features (" + db.descriptor_params + ") but the frames' are " + type +
-         " (" + descriptor_params + "): " + what + ", so their descriptors cannot be compared. Rebuild the map with " +
-         "the frames' stage (skyfix db build --features " + type + " --set key=value ...), or give the frames' " +
+  auto stage = [](const std::string& t, const std::string& p) { return p.empty() ? t : t + " (" + p + ")"; };
+  const std::string what = db.feature_type != type ? "another feature type" : "other descriptor parameters";
+  return "the map holds " + stage(db.feature_type, db.descriptor_params) + " features but the frames' are " +
+         stage(type, descriptor_params) + ": " + what + ", so their descriptors cannot be compared. Rebuild the map " +
+         "with the frames' stage (skyfix db build --features " + type + " --set key=value ...), or give the frames' " +
          "feature node the map's type and parameters";
 }
 

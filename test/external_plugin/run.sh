@@ -53,5 +53,5 @@ ok=$(grep -c ',ok,' "$work/kaze.csv" || true)
 if out=$("$skyfix" locate --map "$work/kaze.db" --images "$work/q" --out "$work/sift.csv" 2>&1); then
   echo "SIFT frames on a kaze map were not refused"; exit 1
 fi
-grep -q "the map holds kaze features" <<<"$out" || { echo "unexpected refusal: $out"; exit 1; }
+grep -q "the map holds kaze (extended=false upright=false) features but the frames. are sift" <<<"$out" || { echo "unexpected refusal: $out"; exit 1; }
 echo "out-of-tree feature plugin in skyfix db build and tile_matcher: ok"
