@@ -475,9 +475,11 @@ CellResult run_photo_cell(const PhotoSet& ps, const std::string& dataset, const 
     msg::PoseEstimate p;
     const std::string status = fixes.cell(i, st);
     p.status = status == "ok" ? msg::FixStatus::kOk : status == "lost" ? msg::FixStatus::kLost : msg::FixStatus::kRejected;
+    const auto la = fixes.number(i, lat), lo = fixes.number(i, lon);
+    if (p.status == msg::FixStatus::kOk && (!la || !lo)) p.status = msg::FixStatus::kRejected;  // no position
     if (p.status == msg::FixStatus::kOk) {
       try {
-        const auto u = geo::to_utm({*fixes.number(i, lat), *fixes.number(i, lon)}, tu.zone);
+        const auto u = geo::to_utm({*la, *lo}, tu.zone);
         p.east_m = u.easting_m, p.north_m = u.northing_m;
       } catch (const std::exception&) {
         p.east_m = tu.easting_m + 1e7, p.north_m = tu.northing_m;
@@ -496,10 +498,7 @@ CellResult run_photo_cell(const PhotoSet& ps, const std::string& dataset, const 
       r.ms_per_frame = n.calls > 1 ? (n.total_ms - first_ms) / (n.calls - 1) : n.total_ms;
     }
   }
-  int ok = 0;
-  for (const auto& p : r.fixes) ok += p.status == msg::FixStatus::kOk;
-  r.modelled = ok;
-  return r;
+  return r;  // no inlier ratio: the pipeline's fixes carry inlier counts, not the tentative matches
 }
 
 struct BenchArgs {
