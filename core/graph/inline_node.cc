@@ -64,6 +64,12 @@ std::string StageSpec::str() const {
   return out;
 }
 
+std::string ports_str(const std::vector<PortSpec>& ports) {
+  std::string s;
+  for (const auto& p : ports) s += (s.empty() ? "" : ", ") + p.name + " (" + p.type_str() + ")";
+  return s.empty() ? "none" : s;
+}
+
 std::string resolved_params(const NodeContract& contract, const ParamMap& params, bool only_meaningful) {
   std::vector<ParamSpec> specs = contract.params;
   std::sort(specs.begin(), specs.end(), [](const ParamSpec& a, const ParamSpec& b) { return a.name < b.name; });

@@ -42,6 +42,10 @@ std::string resolved_params(const NodeContract& contract, const ParamMap& params
 const NodeRegistry::Entry* check_stage(const NodeRegistry& registry, StageSpec& stage, const std::string& what,
                                        const SourceLocation& where, Diagnostics& diagnostics);
 
+// "query (Features), train (Features)": ports as a message names them ("none" when empty),
+// for the messages of a stage whose contract does not fit.
+std::string ports_str(const std::vector<PortSpec>& ports);
+
 class InlineNode {
  public:
   // Throws ConfigError with every problem of the stage. `name` is the node's name in messages.

@@ -7,14 +7,6 @@
 
 namespace skyfix {
 
-namespace {
-std::string ports(const std::vector<PortSpec>& ps) {
-  std::string s;
-  for (const auto& p : ps) s += (s.empty() ? "" : ", ") + p.name + " (" + p.type_str() + ")";
-  return s.empty() ? "none" : s;
-}
-}  // namespace
-
 FeatureStage::FeatureStage(const NodeRegistry& registry, StageSpec stage, const std::string& what,
                            const SourceLocation& where)
     : registry_(&registry), spec_(std::move(stage)) {
@@ -37,7 +29,7 @@ FeatureStage::FeatureStage(const NodeRegistry& registry, StageSpec stage, const 
     d.error(where.file.empty() ? SourceLocation{"<" + what + ">"} : where,
             fmt::format("{}: node type '{}' does not fit a feature stage: it takes {} and emits {}; a feature "
                             "stage takes an Image (the only required input) and emits Features",
-                            what, spec_.type, ports(c.inputs), ports(c.outputs)));
+                            what, spec_.type, ports_str(c.inputs), ports_str(c.outputs)));
     throw ConfigError(d);
   }
   image_port_ = static_cast<std::size_t>(in);

@@ -7,11 +7,6 @@
 namespace skyfix {
 
 namespace {
-std::string ports(const std::vector<PortSpec>& ps) {
-  std::string s;
-  for (const auto& p : ps) s += (s.empty() ? "" : ", ") + p.name + " (" + p.type_str() + ")";
-  return s.empty() ? "none" : s;
-}
 
 const NodeRegistry::Entry* checked(const NodeRegistry& registry, StageSpec& spec, const std::string& what,
                                    const SourceLocation& where) {
@@ -25,8 +20,8 @@ const NodeRegistry::Entry* checked(const NodeRegistry& registry, StageSpec& spec
                                const SourceLocation& where, const char* needs) {
   Diagnostics d;
   d.error(where.file.empty() ? SourceLocation{"<" + what + ">"} : where,
-          fmt::format("{}: node type '{}' does not fit: it takes {} and emits {}; {}", what, spec.type, ports(c.inputs),
-                      ports(c.outputs), needs));
+          fmt::format("{}: node type '{}' does not fit: it takes {} and emits {}; {}", what, spec.type, ports_str(c.inputs),
+                      ports_str(c.outputs), needs));
   throw ConfigError(d);
 }
 }  // namespace
