@@ -180,6 +180,10 @@ bool is_bench_section(const std::string& name) {
 
 const std::vector<std::string> kBuiltinMatchers{"bf", "flann", "naive"}, kBuiltinFilters{"ransac", "fgm", "fgm+ransac"};
 bool contains(const std::vector<std::string>& v, const std::string& x) { return std::find(v.begin(), v.end(), x) != v.end(); }
+template <class T>
+struct Tag {
+  using type = T;
+};
 
 struct BenchConfig {
   std::map<std::string, BenchFeatures> stages;  // by the text in [matrix] / [rotation] features
@@ -233,48 +237,36 @@ BenchConfig load_bench(const fs::path& file, const std::vector<std::string>& set
   if (c.matrix.datasets.empty()) d.error(matrix_at, "[matrix]: `datasets` names no data set (e.g. datasets = [\"synthetic\"])");
   // Feature stages: every name checked against the node types (plugins included) now, before
   // any data set is loaded.
-  auto stage_where = [&](const char* section) {
-    if (all.count(section) && all.at(section).count("features")) return all.at(section).at("features").where;
+  // Where a key was written (else its section, else the file), for its stages' messages.
+  auto key_where = [&](const char* section, const char* key) {
+    if (all.count(section) && all.at(section).count(key)) return all.at(section).at(key).where;
     return c.where.count(section) ? c.where[section] : SourceLocation{file.string()};
   };
-  auto matrix_where = [&](const char* key) {
-    if (all.count("matrix") && all.at("matrix").count(key)) return all.at("matrix").at(key).where;
-    return c.where.count("matrix") ? c.where["matrix"] : SourceLocation{file.string()};
-  };
-  auto stage_error = [&](const ConfigError& e, const SourceLocation& at) {
-    for (const auto& item : e.diagnostics().items()) d.error(item.where.file.empty() ? at : item.where, item.message);
+  // One stage of kind S (FeatureStage, MatcherStage, FilterStage) from its text; its problems
+  // are reported at the key that named it, and null is returned.
+  auto make_stage = [&](auto tag, const char* section, const char* key, const std::string& text) {
+    using S = typename decltype(tag)::type;
+    const SourceLocation at = key_where(section, key);
+    try {
+      return std::make_shared<const S>(NodeRegistry::global(), StageSpec::parse(text, at),
+                                       std::string("[") + section + "] " + key, at);
+    } catch (const ConfigError& e) {
+      for (const auto& item : e.diagnostics().items()) d.error(item.where.file.empty() ? at : item.where, item.message);
+      return std::shared_ptr<const S>();
+    }
   };
   for (const std::string& text : c.matrix.matchers)
-    if (!contains(kBuiltinMatchers, text)) try {
-        c.cell_stages[text].matcher = std::make_shared<const MatcherStage>(
-            NodeRegistry::global(), StageSpec::parse(text, matrix_where("matchers")), "[matrix] matchers",
-            matrix_where("matchers"));
-      } catch (const ConfigError& e) {
-        stage_error(e, matrix_where("matchers"));
-      }
+    if (!contains(kBuiltinMatchers, text))
+      if (auto s = make_stage(Tag<MatcherStage>{}, "matrix", "matchers", text)) c.cell_stages[text].matcher = s;
   for (const std::string& text : c.matrix.filters)
-    if (!contains(kBuiltinFilters, text)) try {
-        c.cell_stages[text].filter = std::make_shared<const FilterStage>(
-            NodeRegistry::global(), StageSpec::parse(text, matrix_where("filters")), "[matrix] filters",
-            matrix_where("filters"));
-      } catch (const ConfigError& e) {
-        stage_error(e, matrix_where("filters"));
-      }
+    if (!contains(kBuiltinFilters, text))
+      if (auto s = make_stage(Tag<FilterStage>{}, "matrix", "filters", text)) c.cell_stages[text].filter = s;
   for (const auto& [section, list] : {std::pair<const char*, const std::vector<std::string>*>{"matrix", &c.matrix.features},
-                                      {"rotation", &c.rotation.features}}) {
-    for (const std::string& text : *list) {
-      if (c.stages.count(text)) continue;
-      try {
-        const std::string spec = text == "rootsift" ? "sift rootsift=true" : text;
-        const FeatureStage stage(NodeRegistry::global(), StageSpec::parse(spec, stage_where(section)),
-                                 std::string("[") + section + "] features", stage_where(section));
-        c.stages.emplace(text, stage_features(stage, text));
-      } catch (const ConfigError& e) {
-        for (const auto& item : e.diagnostics().items())
-          d.error(item.where.file.empty() ? stage_where(section) : item.where, item.message);
-      }
-    }
-  }
+                                      {"rotation", &c.rotation.features}})
+    for (const std::string& text : *list)
+      if (!c.stages.count(text))
+        if (auto s = make_stage(Tag<FeatureStage>{}, section, "features", text == "rootsift" ? "sift rootsift=true" : text))
+          c.stages.emplace(text, stage_features(*s, text));
   if (c.rotation.datasets.empty()) c.rotation.datasets = c.matrix.datasets;
   std::vector<std::string> used = c.matrix.datasets;
   for (const auto& r : c.rotation.datasets)

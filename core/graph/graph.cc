@@ -46,6 +46,16 @@ void check_params(const std::vector<ParamSpec>& specs, ParamMap& values, const s
       d.error(owner_where, "missing required parameter '" + s.name + "' for " + what + " (" + s.doc + ")");
 }
 
+bool check_node_params(const NodeType& type, ParamMap& values, const std::string& what, const SourceLocation& where,
+                       Diagnostics& d) {
+  Diagnostics local;
+  check_params(type.contract.params, values, what, where, local);
+  if (!local.has_errors() && type.check)
+    for (const auto& problem : type.check(values)) local.error(where, what + ": " + problem);
+  for (const auto& item : local.items()) d.error(item.where, item.message);
+  return !local.has_errors();
+}
+
 int Graph::find(std::string_view name) const {
   for (std::size_t i = 0; i < nodes_.size(); ++i)
     if (nodes_[i].spec.name == name) return static_cast<int>(i);
@@ -130,12 +140,7 @@ std::unique_ptr<Graph> Graph::build(const GraphSpec& spec, const NodeRegistry& r
     }
     if (n.entry) {
       const auto& c = n.contract();
-      Diagnostics local;
-      check_params(c.params, n.spec.params, "node '" + ns.name + "' (" + ns.type + ")", ns.where, local);
-      if (!local.has_errors() && n.entry->type.check)
-        for (const auto& problem : n.entry->type.check(n.spec.params))
-          local.error(ns.where, "node '" + ns.name + "' (" + ns.type + "): " + problem);
-      for (const auto& item : local.items()) d.error(item.where, item.message);
+      check_node_params(n.entry->type, n.spec.params, "node '" + ns.name + "' (" + ns.type + ")", ns.where, d);
       n.input_from.assign(c.inputs.size(), Endpoint{});
       n.consumers.assign(c.outputs.size(), {});
     }

@@ -72,5 +72,9 @@ class Graph {
 // in messages ("node 'features' (sift)"); `owner_where` locates missing-parameter errors.
 void check_params(const std::vector<ParamSpec>& specs, ParamMap& values, const std::string& what,
                   const SourceLocation& owner_where, Diagnostics& diagnostics);
+// A node's parameters: check_params against its type's contract, then (when every field
+// passed) the type's own cross-field check, each problem as "`what`: problem". False on errors.
+bool check_node_params(const NodeType& type, ParamMap& values, const std::string& what, const SourceLocation& where,
+                       Diagnostics& diagnostics);
 
 }  // namespace skyfix

@@ -34,6 +34,13 @@ std::vector<std::string> tokens(const std::string& text) {
   if (!cur.empty()) out.push_back(cur);
   return out;
 }
+
+// "query (Features), train (Features)", or "none".
+std::string ports_str(const std::vector<PortSpec>& ports) {
+  std::string s;
+  for (const auto& p : ports) s += (s.empty() ? "" : ", ") + p.name + " (" + p.type_str() + ")";
+  return s.empty() ? "none" : s;
+}
 }  // namespace
 
 StageSpec StageSpec::parse(const std::string& text, const SourceLocation& where) {
@@ -64,11 +71,6 @@ std::string StageSpec::str() const {
   return out;
 }
 
-std::string ports_str(const std::vector<PortSpec>& ports) {
-  std::string s;
-  for (const auto& p : ports) s += (s.empty() ? "" : ", ") + p.name + " (" + p.type_str() + ")";
-  return s.empty() ? "none" : s;
-}
 
 std::string resolved_params(const NodeContract& contract, const ParamMap& params, bool only_meaningful) {
   std::vector<ParamSpec> specs = contract.params;
@@ -97,21 +99,31 @@ const NodeRegistry::Entry* check_stage(const NodeRegistry& registry, StageSpec& 
                     " (`skyfix plugins` lists the types; a plugin's directory goes in SKYFIX_PLUGIN_PATH)");
     return nullptr;
   }
-  Diagnostics local;
   for (auto& [k, p] : stage.params)
     if (p.where.file.empty()) p.where = at;
-  check_params(e->type.contract.params, stage.params, prefix + "stage '" + stage.type + "'", at, local);
-  if (!local.has_errors() && e->type.check)
-    for (const auto& problem : e->type.check(stage.params)) local.error(at, prefix + "stage '" + stage.type + "': " + problem);
-  for (const auto& item : local.items()) d.error(item.where, item.message);
-  return local.has_errors() ? nullptr : e;
+  return check_node_params(e->type, stage.params, prefix + "stage '" + stage.type + "'", at, d) ? e : nullptr;
+}
+
+const NodeRegistry::Entry& require_stage(const NodeRegistry& registry, StageSpec& stage, const std::string& what,
+                                         const SourceLocation& where) {
+  Diagnostics d;
+  const auto* e = check_stage(registry, stage, what, where, d);
+  if (!e) throw ConfigError(d);
+  return *e;
+}
+
+void stage_does_not_fit(const std::string& what, const StageSpec& stage, const NodeContract& contract,
+                        const SourceLocation& where, const std::string& role, const std::string& needs) {
+  Diagnostics d;
+  d.error(where.file.empty() ? SourceLocation{"<" + what + ">"} : where,
+          what + ": node type '" + stage.type + "' does not fit" + (role.empty() ? "" : " " + role) + ": it takes " +
+              ports_str(contract.inputs) + " and emits " + ports_str(contract.outputs) + "; " + needs);
+  throw ConfigError(d);
 }
 
 InlineNode::InlineNode(const NodeRegistry& registry, StageSpec stage, std::string name, std::filesystem::path base_dir)
     : stage_(std::move(stage)) {
-  Diagnostics d;
-  entry_ = check_stage(registry, stage_, name.empty() ? "stage" : "stage '" + name + "'", {}, d);
-  if (!entry_) throw ConfigError(d);
+  entry_ = &require_stage(registry, stage_, name.empty() ? "stage" : "stage '" + name + "'", {});
   NodeContext ctx;
   ctx.name = name.empty() ? stage_.type : name;
   ctx.config_dir = std::move(base_dir);

@@ -42,9 +42,14 @@ std::string resolved_params(const NodeContract& contract, const ParamMap& params
 const NodeRegistry::Entry* check_stage(const NodeRegistry& registry, StageSpec& stage, const std::string& what,
                                        const SourceLocation& where, Diagnostics& diagnostics);
 
-// "query (Features), train (Features)": ports as a message names them ("none" when empty),
-// for the messages of a stage whose contract does not fit.
-std::string ports_str(const std::vector<PortSpec>& ports);
+// check_stage that throws ConfigError with the diagnostics instead.
+const NodeRegistry::Entry& require_stage(const NodeRegistry& registry, StageSpec& stage, const std::string& what,
+                                         const SourceLocation& where);
+
+// Throws ConfigError: "`what`: node type 'T' does not fit `role`: it takes <ports> and emits
+// <ports>; `needs`", for a stage whose contract is not the one its place needs.
+[[noreturn]] void stage_does_not_fit(const std::string& what, const StageSpec& stage, const NodeContract& contract,
+                                     const SourceLocation& where, const std::string& role, const std::string& needs);
 
 class InlineNode {
  public:

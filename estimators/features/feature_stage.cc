@@ -1,7 +1,5 @@
 #include "skyfix/estimators/features/feature_stage.h"
 
-#include <fmt/format.h>
-
 #include "skyfix/core/msg/image.h"
 #include "skyfix/core/msg/vision.h"
 
@@ -10,9 +8,7 @@ namespace skyfix {
 FeatureStage::FeatureStage(const NodeRegistry& registry, StageSpec stage, const std::string& what,
                            const SourceLocation& where)
     : registry_(&registry), spec_(std::move(stage)) {
-  Diagnostics d;
-  entry_ = check_stage(registry, spec_, what, where, d);
-  if (!entry_) throw ConfigError(d);
+  entry_ = &require_stage(registry, spec_, what, where);
   const NodeContract& c = entry_->type.contract;
   const MessageType* image = message_type<msg::Image>();
   const MessageType* features = message_type<msg::Features>();
@@ -25,13 +21,9 @@ FeatureStage::FeatureStage(const NodeRegistry& registry, StageSpec stage, const 
   }
   for (std::size_t o = 0; o < c.outputs.size(); ++o)
     if (out < 0 && c.outputs[o].type == features) out = static_cast<int>(o);
-  if (in < 0 || out < 0 || !others_optional) {
-    d.error(where.file.empty() ? SourceLocation{"<" + what + ">"} : where,
-            fmt::format("{}: node type '{}' does not fit a feature stage: it takes {} and emits {}; a feature "
-                            "stage takes an Image (the only required input) and emits Features",
-                            what, spec_.type, ports_str(c.inputs), ports_str(c.outputs)));
-    throw ConfigError(d);
-  }
+  if (in < 0 || out < 0 || !others_optional)
+    stage_does_not_fit(what, spec_, c, where, "a feature stage",
+                       "a feature stage takes an Image (the only required input) and emits Features");
   image_port_ = static_cast<std::size_t>(in);
   features_port_ = static_cast<std::size_t>(out);
 }

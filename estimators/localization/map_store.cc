@@ -270,7 +270,7 @@ MapStoreBuildReport build_map_store(const std::vector<NamedRaster>& rasters, con
       tiles[k] = make_map_tile(rasters[s], s, t, zone, ex, o.keep_images, &err[k]);
       tiles[k].id = id;
     });
-    if (o.stage && n > 0) put_meta(db, "extractor", tiles[0].features.extractor);
+    if (o.stage && b == 0 && n > 0) put_meta(db, "extractor", tiles[0].features.extractor);  // once: the stage's tag
     for (std::size_t k = 0; k < n; ++k) {
       write_tile(db, tiles[k], o.keep_images);
       worst = std::max(worst, err[k]);

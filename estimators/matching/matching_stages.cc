@@ -1,35 +1,13 @@
 #include "skyfix/estimators/matching/matching_stages.h"
 
-#include <fmt/format.h>
-
 #include <memory>
 
 namespace skyfix {
 
-namespace {
-
-const NodeRegistry::Entry* checked(const NodeRegistry& registry, StageSpec& spec, const std::string& what,
-                                   const SourceLocation& where) {
-  Diagnostics d;
-  const auto* e = check_stage(registry, spec, what, where, d);
-  if (!e) throw ConfigError(d);
-  return e;
-}
-
-[[noreturn]] void does_not_fit(const std::string& what, const StageSpec& spec, const NodeContract& c,
-                               const SourceLocation& where, const char* needs) {
-  Diagnostics d;
-  d.error(where.file.empty() ? SourceLocation{"<" + what + ">"} : where,
-          fmt::format("{}: node type '{}' does not fit: it takes {} and emits {}; {}", what, spec.type, ports_str(c.inputs),
-                      ports_str(c.outputs), needs));
-  throw ConfigError(d);
-}
-}  // namespace
-
 MatcherStage::MatcherStage(const NodeRegistry& registry, StageSpec stage, const std::string& what,
                            const SourceLocation& where)
     : registry_(&registry), spec_(std::move(stage)) {
-  const NodeContract& c = checked(registry, spec_, what, where)->type.contract;
+  const NodeContract& c = require_stage(registry, spec_, what, where).type.contract;
   const MessageType* features = message_type<msg::Features>();
   std::vector<std::size_t> in;
   for (std::size_t i = 0; i < c.inputs.size(); ++i)
@@ -38,7 +16,8 @@ MatcherStage::MatcherStage(const NodeRegistry& registry, StageSpec stage, const 
   for (std::size_t o = 0; o < c.outputs.size(); ++o)
     if (out < 0 && c.outputs[o].type == message_type<msg::Matches>()) out = static_cast<int>(o);
   if (in.size() != 2 || out < 0 || !is_trigger(c.inputs[in[0]].policy))
-    does_not_fit(what, spec_, c, where, "a matcher stage takes two Features (the frame's, then the train's) and emits Matches");
+    stage_does_not_fit(what, spec_, c, where, "",
+                       "a matcher stage takes two Features (the frame's, then the train's) and emits Matches");
   query_ = in[0], train_ = in[1], out_ = static_cast<std::size_t>(out), n_inputs_ = c.inputs.size();
 }
 
@@ -59,7 +38,7 @@ MatchFn MatcherStage::make() const {
 FilterStage::FilterStage(const NodeRegistry& registry, StageSpec stage, const std::string& what,
                          const SourceLocation& where)
     : registry_(&registry), spec_(std::move(stage)) {
-  const NodeContract& c = checked(registry, spec_, what, where)->type.contract;
+  const NodeContract& c = require_stage(registry, spec_, what, where).type.contract;
   int in = -1, mo = -1, ho = -1;
   for (std::size_t i = 0; i < c.inputs.size(); ++i)
     if (in < 0 && c.inputs[i].type == message_type<msg::Matches>() && is_trigger(c.inputs[i].policy))
@@ -70,7 +49,8 @@ FilterStage::FilterStage(const NodeRegistry& registry, StageSpec stage, const st
     if (ho < 0 && t == message_type<msg::Homography>()) ho = static_cast<int>(o);
   }
   if (in < 0 || mo < 0 || ho < 0)
-    does_not_fit(what, spec_, c, where, "a filter stage takes Matches and emits Matches (the inlier mask) and a Homography");
+    stage_does_not_fit(what, spec_, c, where, "",
+                       "a filter stage takes Matches and emits Matches (the inlier mask) and a Homography");
   in_ = static_cast<std::size_t>(in), matches_out_ = static_cast<std::size_t>(mo);
   homography_out_ = static_cast<std::size_t>(ho), n_inputs_ = c.inputs.size();
 }

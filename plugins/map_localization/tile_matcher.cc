@@ -115,7 +115,7 @@ class TileMatcherNode final : public Node {
           throw Error("map " + o_.path.string() + " and the frames of node '" + frames_node_ + "': " + why);
       use(std::move(db));
     } else if (o_.tile_px > 0) {
-      build_from_raster(map_stage_ ? map_stage_->type() : "sift", nullptr);
+      build_from_raster("sift", nullptr);  // the kind when the frames' stage is unknown, as before
     }
   }
 
@@ -155,7 +155,8 @@ class TileMatcherNode final : public Node {
                  o_.path.string(), tiles, features, extractor, matcher_->map_sigma_m());
   }
 
-  // `first` (tile_px = 0): the first frame, whose footprint sizes the tiles.
+  // `first` (tile_px = 0): the first frame, whose footprint sizes the tiles. Tiles are made with
+  // map_stage_, or (frames from outside the graph) the built-in kind `extractor` names.
   void build_from_raster(const std::string& extractor, const msg::Features* first) {
     auto rasters = load_map_rasters(o_.path);
     const int tile_px = first ? footprint_tile_px(*first, rasters.front().raster.gsd_m()) : o_.tile_px;
