@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <cstdio>
 
 namespace skyfix {
@@ -21,19 +22,19 @@ std::size_t edit_distance(std::string_view a, std::string_view b) {
   return d[n][m];
 }
 
-static std::string lower(std::string_view s) {
+std::string to_lower(std::string_view s) {
   std::string out(s);
   std::transform(out.begin(), out.end(), out.begin(), [](unsigned char c) { return std::tolower(c); });
   return out;
 }
 
 std::optional<std::string> closest_match(std::string_view name, const std::vector<std::string>& candidates) {
-  const std::string key = lower(name);
+  const std::string key = to_lower(name);
   const std::size_t limit = std::max<std::size_t>(1, key.size() / 3);
   std::optional<std::string> best;
   std::size_t best_d = limit + 1;
   for (const auto& c : candidates) {
-    const std::size_t d = edit_distance(key, lower(c));
+    const std::size_t d = edit_distance(key, to_lower(c));
     if (d < best_d) {
       best_d = d;
       best = c;
@@ -88,6 +89,13 @@ std::string json_escape(std::string_view s) {
     o += c;
   }
   return o;
+}
+
+std::string format_fixed(double v, int decimals) {
+  if (std::fabs(v) < 0.5 * std::pow(10.0, -decimals)) v = 0;
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
+  return buf;
 }
 
 }  // namespace skyfix

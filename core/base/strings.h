@@ -21,8 +21,14 @@ std::string did_you_mean(std::string_view name, const std::vector<std::string>& 
 std::string join(const std::vector<std::string>& parts, std::string_view separator);
 std::vector<std::string> split(std::string_view s, char separator);
 std::string trim(std::string_view s);
+// ASCII lower case.
+std::string to_lower(std::string_view s);
 // The inside of a JSON string literal: quotes and backslashes escaped, control characters
 // as \u00XX.
 std::string json_escape(std::string_view s);
+
+// `v` with exactly `decimals` digits after the point ("12.340"); never "-0.000" (a value that
+// rounds to zero prints as zero). Reports and tables.
+std::string format_fixed(double v, int decimals);
 
 }  // namespace skyfix

@@ -137,6 +137,8 @@ toml::table parse_rig(const std::filesystem::path& file) {
 }
 }  // namespace
 
+Eigen::Quaterniond gimbal_camera_mount() { return Eigen::Quaterniond(0.5, 0.5, 0.5, 0.5); }
+
 Eigen::Quaterniond downward_camera_mount() {
   Eigen::Matrix3d r;  // columns: camera axes in body FRD
   r.col(0) = Eigen::Vector3d(0, 1, 0);   // image right = body right

@@ -111,6 +111,10 @@ std::map<std::string, std::shared_ptr<const CameraModel>> load_rig_cameras(const
 // The mount of a downward camera: image up = vehicle forward, image right = vehicle right,
 // optical axis = vehicle down. Returns q_body_camera (body FRD <- camera).
 Eigen::Quaterniond downward_camera_mount();
+// The camera in a gimbal head's frame (DJI XMP Gimbal{Yaw,Pitch,Roll}Degree describe the
+// head: x along the optical axis, y right, z down): camera z = head x, camera x = head y,
+// camera y = head z. Returns q_head_camera = [0.5, 0.5, 0.5, 0.5].
+Eigen::Quaterniond gimbal_camera_mount();
 
 // Camera mounts of a rig file: per [camera.NAME], `q_body_camera = [w, x, y, z]` (body FRD <-
 // camera), or downward_camera_mount() when the key is absent. Throws Error "file:line:col: ...".

@@ -88,6 +88,13 @@ CsvTable CsvTable::parse(const std::string& text, const std::string& name, char 
   return t;
 }
 
+int CsvTable::column_of_any(const std::vector<std::string>& candidates) const {
+  for (const auto& c : candidates)
+    for (std::size_t i = 0; i < header_.size(); ++i)
+      if (to_lower(trim(header_[i])) == c) return static_cast<int>(i);
+  return -1;
+}
+
 int CsvTable::column(std::string_view name) const {
   for (std::size_t i = 0; i < header_.size(); ++i)
     if (header_[i] == name) return static_cast<int>(i);

@@ -29,6 +29,8 @@ class CsvTable {
   const std::vector<std::string>& header() const { return header_; }
   std::size_t rows() const { return rows_.size(); }
   int column(std::string_view name) const;          // -1 when absent
+  // The first of `candidates` (lower case) that a header names, ignoring case and spaces; -1.
+  int column_of_any(const std::vector<std::string>& candidates) const;
   int require_column(std::string_view name) const;  // throws Error naming the file and the columns
   const std::string& cell(std::size_t row, int col) const;
   // The cell as a number; nullopt when empty; throws Error "file:line: column 'x': 'abc' is not a number".

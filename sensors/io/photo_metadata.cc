@@ -2,6 +2,8 @@
 
 #include <exiv2/exiv2.hpp>
 
+#include <cmath>
+#include <cstdint>
 #include <cstdlib>
 #include <mutex>
 
@@ -104,6 +106,63 @@ PhotoMetadata read_photo_metadata(const std::filesystem::path& file) {
     throw Error("cannot read metadata of '" + file.string() + "': " + err.what());
   }
   return m;
+}
+
+namespace {
+
+// Degrees as the three EXIF rationals d/1 m/1 s*1e6/1e6.
+Exiv2::URationalValue dms(double degrees) {
+  const double a = std::fabs(degrees);
+  double d = std::floor(a), m = std::floor((a - d) * 60);
+  double s = ((a - d) * 60 - m) * 60;
+  std::int64_t micro = std::llround(s * 1e6);
+  if (micro >= 60000000) {  // rounding up to a whole minute
+    micro -= 60000000;
+    if (++m >= 60) m -= 60, ++d;
+  }
+  Exiv2::URationalValue v;
+  v.value_.emplace_back(static_cast<uint32_t>(d), 1);
+  v.value_.emplace_back(static_cast<uint32_t>(m), 1);
+  v.value_.emplace_back(static_cast<uint32_t>(micro), 1000000);
+  return v;
+}
+
+}  // namespace
+
+void write_geotagged_copy(const std::filesystem::path& source, const std::filesystem::path& target, const GeoTag& tag) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (fs::exists(target) && fs::equivalent(source, target, ec))
+    throw Error("geotag: refusing to write into the original '" + source.string() + "'; choose another output folder");
+  if (!fs::copy_file(source, target, fs::copy_options::overwrite_existing, ec))
+    throw Error("geotag: cannot copy '" + source.string() + "' to '" + target.string() + "': " + ec.message());
+  try {
+    auto image = Exiv2::ImageFactory::open(target.string());
+    image->readMetadata();
+    Exiv2::ExifData& e = image->exifData();
+    Exiv2::Value::AutoPtr version = Exiv2::Value::create(Exiv2::unsignedByte);
+    version->read("2 3 0 0");
+    e["Exif.GPSInfo.GPSVersionID"] = *version;
+    e["Exif.GPSInfo.GPSLatitudeRef"] = tag.lat_deg < 0 ? "S" : "N";
+    e["Exif.GPSInfo.GPSLatitude"] = dms(tag.lat_deg);
+    e["Exif.GPSInfo.GPSLongitudeRef"] = tag.lon_deg < 0 ? "W" : "E";
+    e["Exif.GPSInfo.GPSLongitude"] = dms(tag.lon_deg);
+    Exiv2::Value::AutoPtr ref = Exiv2::Value::create(Exiv2::unsignedByte);
+    ref->read(tag.alt_m < 0 ? "1" : "0");
+    e["Exif.GPSInfo.GPSAltitudeRef"] = *ref;
+    e["Exif.GPSInfo.GPSAltitude"] =
+        Exiv2::URational(static_cast<uint32_t>(std::llround(std::fabs(tag.alt_m) * 1000)), 1000);
+    e["Exif.GPSInfo.GPSMapDatum"] = "WGS-84";
+    if (tag.direction_deg) {
+      e["Exif.GPSInfo.GPSImgDirectionRef"] = "T";
+      e["Exif.GPSInfo.GPSImgDirection"] =
+          Exiv2::URational(static_cast<uint32_t>(std::llround(*tag.direction_deg * 100)), 100);
+    }
+    image->writeMetadata();
+  } catch (const Exiv2::AnyError& err) {
+    fs::remove(target, ec);
+    throw Error("geotag: cannot write the EXIF of '" + target.string() + "': " + err.what());
+  }
 }
 
 }  // namespace skyfix

@@ -35,4 +35,16 @@ struct PhotoMetadata {
 // Throws Error when the file cannot be read; missing tags are left empty.
 PhotoMetadata read_photo_metadata(const std::filesystem::path& file);
 
+// A position to write into a photo's EXIF GPS block.
+struct GeoTag {
+  double lat_deg = 0, lon_deg = 0, alt_m = 0;  // WGS84; alt ellipsoidal (GPSAltitudeRef 0)
+  std::optional<double> direction_deg;         // GPSImgDirection (true north), when known
+};
+
+// Copies `source` to `target` and writes `tag` into the copy's EXIF (GPSLatitude/Longitude as
+// degrees, minutes and seconds with 1e-6 arcsec resolution, GPSAltitude in millimetres,
+// GPSMapDatum WGS-84). Every other EXIF and XMP field of the photo is kept. The source is
+// never opened for writing; `target` must not be `source`. Throws Error naming the file.
+void write_geotagged_copy(const std::filesystem::path& source, const std::filesystem::path& target, const GeoTag& tag);
+
 }  // namespace skyfix
