@@ -4,15 +4,17 @@ skyfix_add_module(estimators
     localization/map_database.cc localization/map_store.cc localization/tile_matcher.cc localization/draw.cc
     localization/naive_baseline.cc localization/evaluation.cc localization/ground_scale.cc
     odometry/klt_tracker.cc odometry/homography_odometry.cc odometry/naive_odometry.cc fusion/fusion_filter.cc evaluation/trajectory.cc
-    evaluation/map_benchmark.cc
+    evaluation/map_benchmark.cc georef/blur.cc georef/helmert.cc georef/footprint.cc georef/selection.cc georef/yaw_check.cc
+    georef/georef_job.cc
   PUBLIC_LIBS skyfix::core skyfix::sensors opencv_features2d opencv_calib3d opencv_flann opencv_video
-  PRIVATE_LIBS SQLite::SQLite3)
+  PRIVATE_LIBS SQLite::SQLite3 Ceres::ceres)
 
 if(SKYFIX_BUILD_TESTS)
   skyfix_add_test(estimators_test
     SOURCES fgm/fgm_test.cc features/extractor_test.cc localization/localization_test.cc geometry/a_contrario_test.cc
       localization/ground_scale_test.cc
       odometry/odometry_test.cc fusion/fusion_test.cc evaluation/trajectory_test.cc evaluation/map_benchmark_test.cc
+      georef/georef_test.cc
     LIBS skyfix::estimators
     LABELS unit
     # LeakSanitizer's exit scan (GCC 12 libsanitizer, glibc 2.36) crashes in this binary on a
@@ -27,4 +29,10 @@ if(SKYFIX_BUILD_TESTS)
     LIBS skyfix::estimators
     LABELS accuracy)
   target_compile_definitions(localization_accuracy_test PRIVATE SKYFIX_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  # Direct georeferencing on the shared real photo sets (skipped when ../shared is absent).
+  skyfix_add_test(georef_data_test
+    SOURCES georef/georef_data_test.cc
+    LIBS skyfix::estimators exiv2lib GDAL::GDAL
+    LABELS accuracy)
+  target_compile_definitions(georef_data_test PRIVATE SKYFIX_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 endif()

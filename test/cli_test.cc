@@ -336,4 +336,60 @@ TEST(Cli, DbBuildAndLocateFindEveryFrameOfASmallWorld) {
   EXPECT_FALSE(std::filesystem::exists(dir / "x.db"));
 }
 
+
+TEST(Cli, HelmertFitsTwoPointFilesAndNamesBadInput) {
+  TempDir dir("cli_helmert");
+  // Targets = the points moved 10 m east and scaled by 1.001 about the origin.
+  std::string a = "name,x,y,z\n", b = "name,x,y,z\n";
+  const double pts[6][3] = {{0, 0, 0}, {100, 0, 5}, {0, 100, 2}, {100, 100, 8}, {50, 20, 30}, {20, 70, 1}};
+  for (int i = 0; i < 6; ++i) {
+    a += "p" + std::to_string(i) + "," + std::to_string(pts[i][0]) + "," + std::to_string(pts[i][1]) + "," +
+         std::to_string(pts[i][2]) + "\n";
+    b += "p" + std::to_string(i) + "," + std::to_string(pts[i][0] * 1.001 + 10) + "," +
+         std::to_string(pts[i][1] * 1.001) + "," + std::to_string(pts[i][2] * 1.001) + "\n";
+  }
+  dir.write("a.csv", a);
+  dir.write("b.csv", b);
+  const Result ok = sh(kSkyfix + " helmert --from " + (dir / "a.csv").string() + " --to " + (dir / "b.csv").string() +
+                       " --json " + (dir / "h.json").string());
+  ASSERT_EQ(ok.code, 0) << ok.output;
+  EXPECT_NE(ok.output.find("scale                        1000.0 ppm"), std::string::npos) << ok.output;
+  EXPECT_EQ(ok.output.find("-0.0"), std::string::npos) << "no negative zeros: " << ok.output;
+  EXPECT_NE(testing::read_file(dir / "h.json").find("\"scale\": 1.001"), std::string::npos);
+  dir.write("c.csv", "name,x,y\np0,0,0\n");
+  const Result few = sh(kSkyfix + " helmert --from " + (dir / "a.csv").string() + " --to " + (dir / "c.csv").string());
+  EXPECT_EQ(few.code, 1);
+  EXPECT_NE(few.output.find("1 point pairs; 7 parameters need at least 3"), std::string::npos) << few.output;
+  EXPECT_NE(few.output.find("5 points without a partner"), std::string::npos) << few.output;
+  dir.write("d.csv", "label,foo\nx,1\n");
+  const Result cols = sh(kSkyfix + " helmert --from " + (dir / "d.csv").string() + " --to " + (dir / "b.csv").string());
+  EXPECT_EQ(cols.code, 1);
+  EXPECT_NE(cols.output.find("d.csv: no coordinates"), std::string::npos) << cols.output;
+}
+
+TEST(Cli, GeorefReportsConfigErrorsWithLocations) {
+  TempDir dir("cli_georef");
+  dir.write("bad.toml", "[photos]\npath = \"nowhere\"\n[selection]\nmax_blurr = 0.3\n[camera]\nattitude = \"sideways\"\n");
+  const Result bad = sh(kSkyfix + " georef " + (dir / "bad.toml").string());
+  EXPECT_EQ(bad.code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("bad.toml:4:13: error: unknown parameter 'max_blurr' for [selection]; did you mean 'max_blur'?"),
+            std::string::npos)
+      << bad.output;
+  EXPECT_NE(bad.output.find("bad.toml:6:12: error: parameter 'attitude' of [camera]"), std::string::npos) << bad.output;
+  dir.write("empty.toml", "[photos]\npath = \"nowhere\"\n");
+  const Result missing = sh(kSkyfix + " georef " + (dir / "empty.toml").string());
+  EXPECT_EQ(missing.code, 1);
+  EXPECT_NE(missing.output.find("nowhere"), std::string::npos) << missing.output;
+}
+
+TEST(Cli, GeorefDocIsGeneratedFromTheSchema) {
+  const Result r = sh(kSkyfix + " describe georef --markdown");
+  ASSERT_EQ(r.code, 0);
+  const std::string doc = testing::read_file(std::string(SKYFIX_SOURCE_DIR) + "/docs/georef.md");
+  const std::string marker = "<!-- generated: skyfix describe georef --markdown -->\n";
+  const auto at = doc.find(marker);
+  ASSERT_NE(at, std::string::npos) << "docs/georef.md lost its generated section marker";
+  EXPECT_EQ(doc.substr(at + marker.size()), r.output) << "docs/georef.md is stale: run `make docs`";
+}
+
 }  // namespace skyfix

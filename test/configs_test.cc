@@ -7,6 +7,7 @@
 #include "skyfix/core/msg/image.h"
 #include "skyfix/sensors/io/csv.h"
 #include "skyfix/sensors/sim/simulator.h"
+#include "skyfix/estimators/georef/georef_job.h"
 #include "skyfix/test/kit/data.h"
 #include "skyfix/test/kit/node_runner.h"
 #include "skyfix/test/kit/temp_dir.h"
@@ -31,17 +32,36 @@ std::unique_ptr<Graph> build(const std::filesystem::path& file, const std::vecto
   return Graph::build(spec, NodeRegistry::global(), d);
 }
 
+// `skyfix georef` job configs (configs/georef.toml, configs/data/*-georef.toml).
+bool is_georef_config(const std::filesystem::path& f) {
+  return f.stem() == "georef" || f.stem().string().find("-georef") != std::string::npos;
+}
+
 }  // namespace
 
 TEST(Configs, EveryPipelineConfigValidates) {
   int n = 0;
   for (const auto& dir : {kConfigs, kConfigs / "data"})
     for (const auto& f : tomls(dir)) {
+      if (is_georef_config(f)) continue;  // a batch job, not a pipeline: see the test below
       Diagnostics d;
       EXPECT_NE(build(f, {}, d), nullptr) << f << "\n" << d.str();
       ++n;
     }
   EXPECT_GE(n, 8);
+}
+
+TEST(Configs, EveryGeorefConfigLoads) {
+  int n = 0;
+  for (const auto& dir : {kConfigs, kConfigs / "data"})
+    for (const auto& f : tomls(dir)) {
+      if (!is_georef_config(f)) continue;
+      Diagnostics d;
+      load_georef(f, {}, d);
+      EXPECT_FALSE(d.has_errors()) << f << "\n" << d.str();
+      ++n;
+    }
+  EXPECT_GE(n, 3);
 }
 
 TEST(Configs, EverySimulationConfigLoads) {

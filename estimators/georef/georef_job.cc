@@ -1,0 +1,711 @@
+#include "skyfix/estimators/georef/georef_job.h"
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <iomanip>
+#include <map>
+#include <optional>
+#include <sstream>
+
+#include "skyfix/core/base/strings.h"
+#include "skyfix/core/config/config.h"
+#include "skyfix/core/config/sections.h"
+#include "skyfix/core/geo/frames.h"
+#include "skyfix/core/geo/geodesy.h"
+#include "skyfix/core/msg/message.h"
+#include "skyfix/estimators/georef/blur.h"
+#include "skyfix/estimators/georef/footprint.h"
+#include "skyfix/estimators/georef/selection.h"
+#include "skyfix/estimators/georef/yaw_check.h"
+#include "skyfix/sensors/camera/camera_model.h"
+#include "skyfix/sensors/gnss/gnss_track.h"
+#include "skyfix/sensors/gnss/lever_arm.h"
+#include "skyfix/sensors/io/csv.h"
+#include "skyfix/sensors/io/image_folder.h"
+#include "skyfix/sensors/io/photo_metadata.h"
+#include "skyfix/sensors/io/track_files.h"
+#include "skyfix/sensors/map/dem.h"
+#include "skyfix/sensors/map/geo_raster.h"
+
+namespace skyfix {
+namespace fs = std::filesystem;
+
+void GeorefPhotoOptions::declare(Schema<GeorefPhotoOptions>& s) {
+  s.param("path", &GeorefPhotoOptions::path).required().doc("folder of photos (relative to the config file)");
+  s.param("extensions", &GeorefPhotoOptions::extensions).doc("file extensions read, case-insensitive");
+  s.param("clock_offset_s", &GeorefPhotoOptions::clock_offset_s)
+      .unit("s")
+      .doc("added to each photo's EXIF time to give UTC (a camera on local time UTC-4 that runs 34 s slow: 14434)");
+  s.param("estimate_clock_offset", &GeorefPhotoOptions::estimate_clock_offset)
+      .doc(
+          "find the offset by matching the photos' EXIF GPS with the track (needs [track] path); replaces "
+          "clock_offset_s");
+  s.param("clock_search_s", &GeorefPhotoOptions::clock_search_s)
+      .range(1, 7 * 86400)
+      .unit("s")
+      .doc("the estimated offset is searched within +- this");
+}
+
+void GeorefTrackOptions::declare(Schema<GeorefTrackOptions>& s) {
+  s.param("path", &GeorefTrackOptions::path)
+      .doc("GNSS track: CSV, PX4 ULog (.ulg) or NMEA (.nmea, .log, .txt); empty: each photo's own EXIF GPS");
+  s.param("interpolation", &GeorefTrackOptions::interpolation)
+      .choices({"linear", "hermite"})
+      .doc("position at the exposure: linear between fixes, or the cubic Hermite through them with their velocities");
+  s.param("max_gap_s", &GeorefTrackOptions::max_gap_s)
+      .min(0.001)
+      .unit("s")
+      .doc("an exposure between two fixes further apart than this gets no position");
+  s.param("time_column", &GeorefTrackOptions::time_column).doc("CSV time column (empty: found by name)");
+  s.param("lat_column", &GeorefTrackOptions::lat_column).doc("CSV latitude column (empty: found by name)");
+  s.param("lon_column", &GeorefTrackOptions::lon_column).doc("CSV longitude column (empty: found by name)");
+  s.param("alt_column", &GeorefTrackOptions::alt_column).doc("CSV ellipsoidal height column (empty: found by name)");
+  s.param("horizontal_accuracy_m", &GeorefTrackOptions::horizontal_accuracy_m)
+      .min(0)
+      .unit("m")
+      .doc("written to geo.txt for the photogrammetry tool (0: not written)");
+  s.param("vertical_accuracy_m", &GeorefTrackOptions::vertical_accuracy_m)
+      .min(0)
+      .unit("m")
+      .doc("written to geo.txt with the horizontal accuracy");
+}
+
+void GeorefCameraOptions::declare(Schema<GeorefCameraOptions>& s) {
+  s.param("rig", &GeorefCameraOptions::rig)
+      .doc("rig TOML with [camera.NAME] intrinsics and mount (q_body_camera); empty: intrinsics from EXIF");
+  s.param("name", &GeorefCameraOptions::name).doc("the rig's camera (empty: the rig's only camera)");
+  s.param("focal_px", &GeorefCameraOptions::focal_px)
+      .min(0)
+      .unit("px")
+      .doc("focal length at the photos' size; 0: from EXIF (or the rig)");
+  s.param("lever_arm_m", &GeorefCameraOptions::lever_arm_m)
+      .unit("m")
+      .doc("antenna -> camera offset in the body frame (x forward, y right, z down)");
+  s.param("attitude", &GeorefCameraOptions::attitude)
+      .choices({"auto", "gimbal", "body", "nadir"})
+      .doc(
+          "where the camera's pointing comes from: gimbal angles in the XMP (DJI), the body attitude (the track's, "
+          "else the XMP flight angles) and the rig mount, or straight down with the image top along the heading; "
+          "auto: the first of these the photo has");
+  s.param("yaw_check_deg", &GeorefCameraOptions::yaw_check_deg)
+      .range(0, 180)
+      .unit("deg")
+      .doc("match each photo with its neighbour and rotate its heading when the image content disagrees with the "
+           "stated attitude by more than this (a yaw 180 degrees off, as DJI's XMP on some lines); 0: off");
+}
+
+void GeorefGroundOptions::declare(Schema<GeorefGroundOptions>& s) {
+  s.param("height_m", &GeorefGroundOptions::height_m)
+      .unit("m")
+      .doc(
+          "flat ground's ellipsoidal height; unset: the median of the photos' altitude minus their height above "
+          "take-off");
+  s.param("dem", &GeorefGroundOptions::dem).doc("elevation GeoTIFF for footprints and orthophotos (instead of flat)");
+  s.param("dem_offset_m", &GeorefGroundOptions::dem_offset_m)
+      .unit("m")
+      .doc(
+          "added to the DEM's heights to reach the track's vertical datum (the geoid undulation for an orthometric "
+          "DEM)");
+}
+
+void GeorefSelectionOptions::declare(Schema<GeorefSelectionOptions>& s) {
+  s.param("blur", &GeorefSelectionOptions::blur).doc("drop photos whose Crete et al. (2007) blur exceeds max_blur");
+  s.param("max_blur", &GeorefSelectionOptions::max_blur).range(0, 1).doc("0 sharp .. 1 blurred; the paper uses 0.35");
+  s.param("height", &GeorefSelectionOptions::height).doc("drop photos taken in ascent or descent");
+  s.param("height_tolerance", &GeorefSelectionOptions::height_tolerance)
+      .range(0, 1)
+      .doc(
+          "a height above the ground further than this fraction from the cruise (median) height is ascent or "
+          "descent");
+  s.param("max_vertical_speed_mps", &GeorefSelectionOptions::max_vertical_speed_mps)
+      .min(0)
+      .unit("m/s")
+      .doc("a photo taken climbing or sinking faster than this is dropped");
+  s.param("overlap", &GeorefSelectionOptions::overlap).doc("thin the photos to target_overlap");
+  s.param("target_overlap", &GeorefSelectionOptions::target_overlap)
+      .range(0, 1)
+      .doc("a photo is dropped while its neighbours still overlap each other by at least this");
+}
+
+void GeorefOutputOptions::declare(Schema<GeorefOutputOptions>& s) {
+  s.param("path", &GeorefOutputOptions::path)
+      .doc("output folder (relative to the config file): new, empty, or a previous run's (replaced); a folder "
+           "holding other files is refused");
+  s.param("geotag", &GeorefOutputOptions::geotag).doc("write copies of the kept photos with their position in EXIF");
+  s.param("ortho", &GeorefOutputOptions::ortho).doc("write an orthorectified GeoTIFF per kept photo");
+  s.param("ortho_gsd_m", &GeorefOutputOptions::ortho_gsd_m)
+      .min(0)
+      .unit("m")
+      .doc("orthophoto pixel size; 0: the photo's own nadir ground sample distance");
+  s.param("ortho_max_px", &GeorefOutputOptions::ortho_max_px)
+      .range(64, 32768)
+      .unit("px")
+      .doc("the longest orthophoto side; the pixel grows beyond it");
+}
+
+namespace {
+const std::vector<std::string> kSections = {"photos", "track", "camera", "ground", "selection", "output"};
+}
+
+GeorefOptions load_georef(const fs::path& file, const std::vector<std::string>& overrides, Diagnostics& d) {
+  GeorefOptions o;
+  std::map<std::string, SourceLocation> where;
+  const auto all = load_sections(file, kSections, overrides, d, &where);
+  bind_section(all, where, "photos", o.photos, d);
+  bind_section(all, where, "track", o.track, d);
+  bind_section(all, where, "camera", o.camera, d);
+  bind_section(all, where, "ground", o.ground, d);
+  bind_section(all, where, "selection", o.selection, d);
+  bind_section(all, where, "output", o.output, d);
+  if (o.camera.lever_arm_m.size() != 3)
+    d.error(where.count("camera") ? where.at("camera") : SourceLocation{},
+            "[camera] lever_arm_m: 3 values (x forward, y right, z down), not " +
+                std::to_string(o.camera.lever_arm_m.size()));
+  if (o.photos.estimate_clock_offset && o.track.path.empty())
+    d.error(where.count("photos") ? where.at("photos") : SourceLocation{},
+            "[photos] estimate_clock_offset needs a track: set [track] path");
+  return o;
+}
+
+std::vector<std::pair<std::string, std::vector<ParamSpec>>> georef_schema() {
+  return {{"photos", Schema<GeorefPhotoOptions>::get().specs()},
+          {"track", Schema<GeorefTrackOptions>::get().specs()},
+          {"camera", Schema<GeorefCameraOptions>::get().specs()},
+          {"ground", Schema<GeorefGroundOptions>::get().specs()},
+          {"selection", Schema<GeorefSelectionOptions>::get().specs()},
+          {"output", Schema<GeorefOutputOptions>::get().specs()}};
+}
+
+namespace {
+
+// Empty for a missing (NaN) value, as the CSV convention has it.
+std::string fixed(double v, int decimals) { return std::isfinite(v) ? format_fixed(v, decimals) : ""; }
+
+struct Photo {
+  fs::path file;
+  PhotoMetadata meta;
+  cv::Size size;
+  std::shared_ptr<const CameraModel> camera;
+  std::optional<Timestamp> utc;
+  std::optional<Eigen::Quaterniond> q_world_body;
+  Eigen::Vector3d antenna = Eigen::Vector3d::Zero(), camera_p = Eigen::Vector3d::Zero(), vel = Eigen::Vector3d::Zero();
+  bool have_vel = false;
+  CameraPose pose;
+  Footprint footprint;
+  GeorefPhotoResult r;
+};
+
+// The body attitude when the photo's own XMP has flight angles.
+std::optional<Eigen::Quaterniond> photo_body_attitude(const PhotoMetadata& m) {
+  if (m.flight_yaw_deg && m.flight_pitch_deg && m.flight_roll_deg)
+    return geo::attitude_from_ypr_deg(*m.flight_yaw_deg, *m.flight_pitch_deg, *m.flight_roll_deg);
+  return std::nullopt;
+}
+
+Eigen::Quaterniond level_body(double heading_deg) { return geo::attitude_from_ypr_deg(heading_deg, 0, 0); }
+
+struct CameraSource {
+  std::shared_ptr<const CameraModel> rig_camera;
+  Eigen::Quaterniond mount = downward_camera_mount();
+};
+
+CameraSource camera_source(const GeorefCameraOptions& o) {
+  CameraSource c;
+  if (o.rig.empty()) return c;
+  const auto cams = load_rig_cameras(o.rig);
+  const auto mounts = load_rig_mounts(o.rig);
+  std::string name = o.name;
+  if (name.empty()) {
+    if (cams.size() != 1)
+      throw Error(o.rig.string() + ": the rig has " + std::to_string(cams.size()) +
+                  " cameras; name one with [camera] name");
+    name = cams.begin()->first;
+  }
+  if (!cams.count(name)) {
+    std::vector<std::string> names;
+    for (const auto& [n, _] : cams) names.push_back(n);
+    throw Error(o.rig.string() + ": no camera '" + name + "'" + did_you_mean(name, names) + "; it has " +
+                join(names, ", "));
+  }
+  c.rig_camera = cams.at(name);
+  if (mounts.count(name)) c.mount = mounts.at(name);
+  return c;
+}
+
+std::shared_ptr<const CameraModel> photo_camera(const CameraSource& src, const GeorefCameraOptions& o, const Photo& p) {
+  std::shared_ptr<const CameraModel> cam;
+  if (src.rig_camera) {
+    cam = src.rig_camera;
+    if (cam->width() != p.size.width) cam = cam->scaled(double(p.size.width) / cam->width());
+  } else {
+    cam = camera_from_exif(p.meta.optics, p.size.width, p.size.height);
+  }
+  if (o.focal_px > 0)
+    cam = make_camera(cam->model(), cam->width(), cam->height(), o.focal_px, o.focal_px, cam->cx(), cam->cy(),
+                      cam->distortion());
+  return cam;
+}
+
+void write_geo_txt(const fs::path& file, const std::vector<Photo>& photos, const GeorefTrackOptions& t) {
+  std::ofstream out(file);
+  if (!out) throw Error("cannot write '" + file.string() + "'");
+  out << "EPSG:4326\n";
+  for (const Photo& p : photos) {
+    if (!p.r.dropped.empty() || !p.r.positioned) continue;
+    out << p.file.filename().string() << " " << fixed(p.r.lon_deg, 9) << " " << fixed(p.r.lat_deg, 9) << " "
+        << fixed(p.r.alt_m, 3) << " " << fixed(p.r.yaw_deg, 3) << " " << fixed(p.r.pitch_deg, 3) << " "
+        << fixed(p.r.roll_deg, 3);
+    if (t.horizontal_accuracy_m > 0)
+      out << " " << fixed(t.horizontal_accuracy_m, 3) << " " << fixed(t.vertical_accuracy_m, 3);
+    out << "\n";
+  }
+}
+
+void write_cameras_csv(const fs::path& file, const std::vector<Photo>& photos) {
+  CsvWriter w;
+  w.open(file);
+  w.write({"name", "time_utc", "lat", "lon", "alt_m", "yaw_deg", "pitch_deg", "roll_deg", "angles", "yaw_check_deg", "height_m", "blur",
+           "footprint_area_m2", "kept", "reason"});
+  for (const Photo& p : photos) {
+    const auto& r = p.r;
+    w.write({r.name, p.utc ? iso8601_utc(*p.utc) : "", r.positioned ? fixed(r.lat_deg, 9) : "",
+             r.positioned ? fixed(r.lon_deg, 9) : "", r.positioned ? fixed(r.alt_m, 3) : "",
+             r.positioned ? fixed(r.yaw_deg, 3) : "", r.positioned ? fixed(r.pitch_deg, 3) : "",
+             r.positioned ? fixed(r.roll_deg, 3) : "", r.positioned ? r.angles : "", fixed(r.yaw_check_deg, 1), fixed(r.height_m, 2),
+             fixed(r.blur, 4), fixed(r.footprint_area_m2, 1), r.dropped.empty() ? "1" : "0",
+             !r.dropped.empty() ? r.dropped : r.notes});
+  }
+  w.close();
+}
+
+void write_footprints(const fs::path& file, const std::vector<Photo>& photos, const geo::LocalEnu& frame) {
+  std::ofstream out(file);
+  if (!out) throw Error("cannot write '" + file.string() + "'");
+  out << "{\"type\": \"FeatureCollection\", \"name\": \"footprints\", \"features\": [";
+  bool first = true;
+  for (const Photo& p : photos) {
+    if (!p.footprint.valid) continue;
+    out << (first ? "" : ",") << "\n{\"type\": \"Feature\", \"properties\": {\"name\": \"" << json_escape(p.r.name)
+        << "\", \"kept\": " << (p.r.dropped.empty() ? "true" : "false")
+        << ", \"area_m2\": " << fixed(p.footprint.area_m2, 2)
+        << ", \"blur\": " << (std::isfinite(p.r.blur) ? fixed(p.r.blur, 4) : "null") << ", \"reason\": \""
+        << json_escape(p.r.dropped) << "\"}, \"geometry\": {\"type\": \"Polygon\", \"coordinates\": [[";
+    // RFC 7946: an outer ring runs counter-clockwise (positive signed area east/north).
+    std::vector<Eigen::Vector3d> ring = p.footprint.ring;
+    double signed_area = 0;
+    for (std::size_t i = 0; i < ring.size(); ++i)
+      signed_area += ring[i].x() * ring[(i + 1) % ring.size()].y() - ring[(i + 1) % ring.size()].x() * ring[i].y();
+    if (signed_area < 0) std::reverse(ring.begin(), ring.end());
+    ring.push_back(ring.front());
+    for (std::size_t i = 0; i < ring.size(); ++i) {
+      const geo::LatLonAlt g = frame.reverse(ring[i]);
+      out << (i ? ", " : "") << "[" << fixed(g.lon_deg, 9) << ", " << fixed(g.lat_deg, 9) << "]";
+    }
+    out << "]]}}";
+    first = false;
+  }
+  out << "\n]}\n";
+}
+
+// The photo resampled onto a north-up UTM grid over its footprint.
+bool write_ortho(const fs::path& file, const Photo& p, const cv::Mat& image, const GroundHeight& ground,
+                 const geo::LocalEnu& frame, int zone, bool north, const GeorefOutputOptions& o) {
+  double e0 = 1e300, e1 = -1e300, n0 = 1e300, n1 = -1e300;
+  for (const auto& x : p.footprint.ring) {
+    const geo::LatLonAlt g = frame.reverse(x);
+    const geo::UtmCoord u = geo::to_utm({g.lat_deg, g.lon_deg}, zone);
+    e0 = std::min(e0, u.easting_m), e1 = std::max(e1, u.easting_m);
+    n0 = std::min(n0, u.northing_m), n1 = std::max(n1, u.northing_m);
+  }
+  double gsd = o.ortho_gsd_m;
+  if (gsd <= 0) gsd = std::max(0.001, std::ceil(p.r.height_m / p.camera->fx() * 1000) / 1000);
+  gsd = std::max(gsd, std::max(e1 - e0, n1 - n0) / o.ortho_max_px);
+  e0 = std::floor(e0 / gsd) * gsd, n1 = std::ceil(n1 / gsd) * gsd;
+  const int w = static_cast<int>(std::ceil((e1 - e0) / gsd)), h = static_cast<int>(std::ceil((n1 - n0) / gsd));
+  if (w < 2 || h < 2) return false;
+  // Exact mapping on a coarse grid (every 8 pixels), bilinear in between: the UTM -> ENU
+  // -> camera chain is smooth at that scale.
+  const int step = 8, gw = w / step + 2, gh = h / step + 2;
+  const Eigen::Matrix3d r_cw = p.pose.q_world_camera.toRotationMatrix().transpose();
+  cv::Mat cx(gh, gw, CV_32F), cy(gh, gw, CV_32F);
+  for (int j = 0; j < gh; ++j)
+    for (int i = 0; i < gw; ++i) {
+      const double e = e0 + (i * step + 0.5) * gsd, n = n1 - (j * step + 0.5) * gsd;
+      const geo::LatLon ll = geo::from_utm({e, n, zone, north});
+      Eigen::Vector3d x = frame.forward({ll.lat_deg, ll.lon_deg, 0});
+      const auto z = ground(x.x(), x.y());
+      float u = NAN, v = NAN;
+      if (z) {
+        x.z() = *z;
+        if (auto px = p.camera->project(r_cw * (x - p.pose.p_world)))
+          u = static_cast<float>(px->x()), v = static_cast<float>(px->y());
+      }
+      cx.at<float>(j, i) = u, cy.at<float>(j, i) = v;
+    }
+  cv::Mat mx, my;
+  // Grid node (i, j) sits at output pixel i*step: resize maps it so with an affine warp.
+  const cv::Mat a = (cv::Mat_<double>(2, 3) << 1.0 / step, 0, 0, 0, 1.0 / step, 0);
+  cv::warpAffine(cx, mx, a, {w, h}, cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_REPLICATE);
+  cv::warpAffine(cy, my, a, {w, h}, cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_REPLICATE);
+  cv::Mat ortho, mask;
+  cv::remap(image, ortho, mx, my, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+  cv::remap(cv::Mat(image.size(), CV_8U, cv::Scalar(255)), mask, mx, my, cv::INTER_NEAREST, cv::BORDER_CONSTANT, 0);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      if (std::isnan(mx.at<float>(y, x)) || std::isnan(my.at<float>(y, x))) mask.at<uchar>(y, x) = 0;
+  GeoRaster r(ortho, mask, {e0, gsd, 0, n1, 0, -gsd}, crs_wkt_from_epsg(geo::utm_epsg(zone, north)));
+  r.save_geotiff(file);
+  return true;
+}
+
+void write_summary_json(const fs::path& file, const GeorefSummary& s) {
+  std::map<std::string, int> reasons;
+  for (const auto& r : s.results)
+    if (!r.dropped.empty()) ++reasons[r.dropped.substr(0, r.dropped.find(':'))];
+  std::ofstream out(file);
+  out << "{\n  \"photos\": " << s.photos << ",\n  \"positioned\": " << s.positioned << ",\n  \"kept\": " << s.kept
+      << ",\n  \"geotagged\": " << s.geotagged << ",\n  \"orthophotos\": " << s.orthos
+      << ",\n  \"clock_offset_s\": " << format_number(s.clock_offset_s)
+      << ",\n  \"clock_offset_estimated\": " << (s.clock_estimated ? "true" : "false");
+  if (s.clock_estimated) out << ",\n  \"clock_median_distance_m\": " << format_number(s.clock_median_distance_m);
+  out << ",\n  \"dropped\": {";
+  bool first = true;
+  for (const auto& [k, n] : reasons) out << (first ? "" : ", ") << "\"" << json_escape(k) << "\": " << n, first = false;
+  out << "}\n}\n";
+}
+
+}  // namespace
+
+std::string GeorefSummary::table() const {
+  std::ostringstream s;
+  s << "photo                 kept  blur    height_m  area_m2   reason\n";
+  for (const auto& r : results) {
+    std::string name = r.name;
+    if (name.size() < 20) name.resize(20, ' ');
+    s << name << "  " << (r.dropped.empty() ? "yes " : "no  ") << "  " << std::setw(6) << fixed(r.blur, 3) << "  "
+      << std::setw(8) << fixed(r.height_m, 1) << "  " << std::setw(8) << fixed(r.footprint_area_m2, 0) << "  "
+      << (r.dropped.empty() ? r.notes : r.dropped) << "\n";
+  }
+  s << photos << " photos: " << positioned << " positioned, " << kept << " kept, " << geotagged << " geotagged, "
+    << orthos << " orthophotos";
+  if (clock_estimated)
+    s << "; camera clock offset " << fixed(clock_offset_s, 3) << " s (median distance "
+      << fixed(clock_median_distance_m, 2) << " m)";
+  s << "\n";
+  return s.str();
+}
+
+namespace {
+
+const char* const kProducts[] = {"geo.txt", "cameras.csv", "footprints.geojson", "summary.json", "images", "ortho"};
+
+// An empty or new folder, or one a previous run wrote (it has summary.json): its products are
+// removed so that none of a previous selection survives. Anything else is refused before any
+// work is done, and so is the photo folder itself.
+void prepare_output(const fs::path& out, const fs::path& photos) {
+  std::error_code ec;
+  if (fs::exists(out) && !fs::is_directory(out))
+    throw Error("output '" + out.string() + "' is a file; [output] path must be a folder");
+  if (fs::exists(out) && fs::equivalent(out, photos, ec))
+    throw Error("[output] path is the photo folder '" + photos.string() + "'; choose another folder");
+  if (fs::exists(out) && !fs::is_empty(out) && !fs::exists(out / "summary.json"))
+    throw Error("output folder '" + out.string() +
+                "' holds other files; choose an empty or new folder (a folder of a previous georef run, with its "
+                "summary.json, is replaced)");
+  for (const char* p : kProducts) fs::remove_all(out / p, ec);
+  fs::create_directories(out);
+}
+
+}  // namespace
+
+GeorefSummary run_georef(const GeorefOptions& o, const std::function<void(int, int, const std::string&)>& progress) {
+  ensure_gdal_registered();
+  const auto files = list_images(o.photos.path, o.photos.extensions);
+  if (files.empty())
+    throw Error("no photos in '" + o.photos.path.string() + "' with the extensions " + join(o.photos.extensions, ", "));
+  prepare_output(o.output.path, o.photos.path);
+  const CameraSource cam_src = camera_source(o.camera);
+  std::optional<GnssTrack> track;
+  std::optional<TrackInterpolator> interp;
+  if (!o.track.path.empty()) {
+    track = read_gnss_track(o.track.path,
+                            {o.track.time_column, o.track.lat_column, o.track.lon_column, o.track.alt_column});
+    interp.emplace(*track, parse_interpolation(o.track.interpolation), o.track.max_gap_s);
+  }
+  const Eigen::Vector3d lever(o.camera.lever_arm_m[0], o.camera.lever_arm_m[1], o.camera.lever_arm_m[2]);
+  std::optional<Dem> dem;
+  if (!o.ground.dem.empty()) dem = Dem::load(o.ground.dem, o.ground.dem_offset_m);
+
+  // 1. Read every photo: metadata, pixels, camera, blur.
+  std::vector<Photo> photos(files.size());
+  const int total = static_cast<int>(files.size());
+  for (std::size_t i = 0; i < files.size(); ++i) {
+    Photo& p = photos[i];
+    p.file = files[i];
+    p.r.name = files[i].filename().string();
+    if (progress) progress(static_cast<int>(i), total, "reading photos");
+    try {
+      p.meta = read_photo_metadata(p.file);
+    } catch (const Error& e) {
+      p.r.dropped = std::string("unreadable metadata: ") + e.what();
+      continue;
+    }
+    const cv::Mat image = cv::imread(p.file.string(), cv::IMREAD_COLOR);  // not kept: jobs have thousands
+    if (image.empty()) {
+      p.r.dropped = "cannot decode the image";
+      continue;
+    }
+    p.size = image.size();
+    try {
+      p.camera = photo_camera(cam_src, o.camera, p);
+    } catch (const Error& e) {
+      p.r.dropped = std::string("no camera: ") + e.what();
+      continue;
+    }
+    if (o.selection.blur) p.r.blur = crete_blur(image);
+    if (p.meta.capture_time) p.utc = *p.meta.capture_time + seconds_to_ns(o.photos.clock_offset_s);
+  }
+  if (progress) progress(total, total, "reading photos");
+
+  // 2. The local frame, and the clock offset when asked for.
+  std::optional<geo::LocalEnu> frame;
+  if (interp) {
+    frame = interp->frame();
+  } else {
+    for (const Photo& p : photos)
+      if (p.meta.lat_deg && p.meta.lon_deg) {
+        frame.emplace(geo::LatLonAlt{*p.meta.lat_deg, *p.meta.lon_deg, p.meta.alt_m.value_or(0)});
+        break;
+      }
+    if (!frame) throw Error("no photo in '" + o.photos.path.string() + "' has EXIF GPS, and [track] path is not set");
+  }
+  GeorefSummary summary;
+  summary.folder = o.output.path;
+  summary.clock_offset_s = o.photos.clock_offset_s;
+  if (o.photos.estimate_clock_offset) {
+    std::vector<Timestamp> t;
+    std::vector<Eigen::Vector3d> x;
+    for (const Photo& p : photos)
+      if (p.r.dropped.empty() && p.meta.capture_time && p.meta.lat_deg && p.meta.lon_deg) {
+        t.push_back(*p.meta.capture_time);
+        x.push_back(frame->forward({*p.meta.lat_deg, *p.meta.lon_deg, p.meta.alt_m.value_or(0)}));
+      }
+    const ClockOffset c = estimate_clock_offset(t, x, *interp, o.photos.clock_search_s);
+    summary.clock_estimated = true;
+    summary.clock_offset_s = c.offset_s;
+    summary.clock_median_distance_m = c.median_distance_m;
+    for (Photo& p : photos)
+      if (p.meta.capture_time) p.utc = *p.meta.capture_time + seconds_to_ns(c.offset_s);
+  }
+
+  // 3. Positions and attitudes.
+  for (Photo& p : photos) {
+    if (!p.r.dropped.empty()) continue;
+    std::optional<Eigen::Quaterniond> q_body = photo_body_attitude(p.meta);
+    double heading = p.meta.flight_yaw_deg.value_or(p.meta.gimbal_yaw_deg.value_or(0));
+    if (interp) {
+      if (!p.utc) {
+        p.r.dropped = "no capture time (EXIF DateTimeOriginal) to place on the track";
+        continue;
+      }
+      const auto s = interp->state(*p.utc);
+      if (!s) {
+        p.r.dropped = "no position: the exposure at " + iso8601_utc(*p.utc) + " is " + interp->why_not(*p.utc);
+        continue;
+      }
+      p.antenna = s->p_enu;
+      p.vel = s->v_enu;
+      p.have_vel = true;
+      if (s->q_world_body) q_body = s->q_world_body;
+      if (!p.meta.flight_yaw_deg && s->v_enu.head<2>().norm() > 0.5)
+        heading = geo::wrap_360(std::atan2(s->v_enu.x(), s->v_enu.y()) * 180 / M_PI);
+    } else {
+      if (!p.meta.lat_deg || !p.meta.lon_deg) {
+        p.r.dropped = "no position: no EXIF GPS, and [track] path is not set";
+        continue;
+      }
+      p.antenna = frame->forward({*p.meta.lat_deg, *p.meta.lon_deg, p.meta.alt_m.value_or(0)});
+    }
+    const Eigen::Quaterniond body = q_body.value_or(level_body(heading));
+    p.q_world_body = body;
+    p.camera_p = camera_position(p.antenna, body, lever);
+    std::string mode = o.camera.attitude;
+    if (mode == "auto") mode = p.meta.gimbal_pitch_deg ? "gimbal" : q_body ? "body" : "nadir";
+    if (mode == "gimbal") {
+      if (!p.meta.gimbal_pitch_deg) {
+        p.r.dropped = "no gimbal angles in the XMP ([camera] attitude = \"gimbal\")";
+        continue;
+      }
+      p.pose.q_world_camera = camera_attitude_from_gimbal(p.meta.gimbal_yaw_deg.value_or(heading),
+                                                          *p.meta.gimbal_pitch_deg, p.meta.gimbal_roll_deg.value_or(0));
+    } else if (mode == "body") {
+      p.pose.q_world_camera = camera_attitude_from_body(body, cam_src.mount);
+    } else {
+      p.pose.q_world_camera = camera_attitude_from_body(level_body(heading), downward_camera_mount());
+    }
+    p.pose.p_world = p.camera_p;
+    p.r.positioned = true;
+    const geo::LatLonAlt g = frame->reverse(p.camera_p);
+    p.r.lat_deg = g.lat_deg, p.r.lon_deg = g.lon_deg, p.r.alt_m = g.alt_m;
+    // Angles as the photo's own metadata states them: a gimbal head's (pitch -90 = nadir), else
+    // the vehicle's (a nadir camera's Z-Y-X angles are degenerate at pitch -90).
+    // The gimbal's are copied, not recomputed: at pitch -90 the Z-Y-X angles are not unique.
+    p.r.angles = mode == "gimbal" ? "gimbal" : "body";
+    const Eigen::Vector3d ypr =
+        mode == "gimbal" ? Eigen::Vector3d(geo::wrap_360(p.meta.gimbal_yaw_deg.value_or(heading)),
+                                           *p.meta.gimbal_pitch_deg, p.meta.gimbal_roll_deg.value_or(0))
+                         : geo::ypr_deg_from_attitude(body);
+    p.r.yaw_deg = ypr[0], p.r.pitch_deg = ypr[1], p.r.roll_deg = ypr[2];
+    ++summary.positioned;
+  }
+  // Vertical speed without a track: from the neighbouring photos.
+  if (!interp)
+    for (std::size_t i = 0; i < photos.size(); ++i) {
+      if (!photos[i].r.positioned || !photos[i].utc) continue;
+      const std::size_t a = i > 0 && photos[i - 1].r.positioned && photos[i - 1].utc ? i - 1 : i;
+      const std::size_t b = i + 1 < photos.size() && photos[i + 1].r.positioned && photos[i + 1].utc ? i + 1 : i;
+      if (a == b) continue;
+      const double dt = ns_to_seconds(*photos[b].utc - *photos[a].utc);
+      if (dt > 0 && dt < 60) {
+        photos[i].vel.z() = (photos[b].antenna.z() - photos[a].antenna.z()) / dt;
+        photos[i].have_vel = true;
+      }
+    }
+
+  // 4. The ground.
+  GroundHeight ground;
+  if (dem) {
+    ground = [&](double e, double n) -> std::optional<double> {
+      const geo::LatLonAlt g = frame->reverse({e, n, 0});
+      const auto h = dem->height({g.lat_deg, g.lon_deg});
+      if (!h) return std::nullopt;
+      return frame->forward({g.lat_deg, g.lon_deg, *h}).z();
+    };
+  } else {
+    double z = o.ground.height_m;
+    if (!std::isfinite(z)) {
+      std::vector<double> g;
+      for (const Photo& p : photos)
+        if (p.r.positioned && p.meta.relative_alt_m && p.meta.alt_m)
+          g.push_back(*p.meta.alt_m - *p.meta.relative_alt_m);
+      if (g.empty())
+        throw Error(
+            "[ground] height_m is not set, there is no [ground] dem, and the photos carry no height above "
+            "take-off to derive it: set the ground's ellipsoidal height");
+      std::nth_element(g.begin(), g.begin() + g.size() / 2, g.end());
+      z = g[g.size() / 2];
+    }
+    ground = flat_ground(frame->forward({frame->origin().lat_deg, frame->origin().lon_deg, z}).z());
+  }
+
+  // 4b. The stated yaw against the image content, photo by photo (with the next photo, else
+  // the previous one).
+  if (o.camera.yaw_check_deg > 0) {
+    std::vector<std::size_t> placed;
+    for (std::size_t i = 0; i < photos.size(); ++i)
+      if (photos[i].r.positioned && photos[i].r.dropped.empty()) placed.push_back(i);
+    std::map<std::size_t, cv::Mat> cache;  // the two or three photos in use
+    auto image = [&](std::size_t i) -> const cv::Mat& {
+      if (!cache.count(i)) cache[i] = cv::imread(photos[i].file.string(), cv::IMREAD_GRAYSCALE);
+      return cache[i];
+    };
+    for (std::size_t k = 0; k < placed.size(); ++k) {
+      if (progress) progress(static_cast<int>(k), static_cast<int>(placed.size()), "checking yaw");
+      Photo& p = photos[placed[k]];
+      for (const std::size_t j : {k + 1, k - 1}) {
+        if (j >= placed.size()) continue;
+        const Photo& q = photos[placed[j]];
+        const auto g = ground(q.camera_p.x(), q.camera_p.y());
+        if (!g) continue;
+        const auto c = yaw_from_images(image(placed[k]), image(placed[j]), *p.camera, p.pose,
+                                 {q.camera_p.x(), q.camera_p.y(), *g});
+        if (!c) continue;
+        p.r.yaw_check_deg = c->correction_deg;
+        if (std::fabs(c->correction_deg) > o.camera.yaw_check_deg) {
+          // Heading +d: the camera and the body turned clockwise (seen from above) by d.
+          const double d = c->correction_deg;
+          p.pose = rotate_about_optical_axis(p.pose, d);
+          const Eigen::Quaterniond turn(Eigen::AngleAxisd(-d * M_PI / 180, Eigen::Vector3d::UnitZ()));
+          p.q_world_body = (turn * *p.q_world_body).normalized();
+          p.camera_p = camera_position(p.antenna, *p.q_world_body, lever);
+          p.pose.p_world = p.camera_p;
+          const geo::LatLonAlt ll = frame->reverse(p.camera_p);
+          p.r.lat_deg = ll.lat_deg, p.r.lon_deg = ll.lon_deg, p.r.alt_m = ll.alt_m;
+          p.r.yaw_deg = geo::wrap_360(p.r.yaw_deg + d);
+          p.r.notes = "yaw corrected by " + format_fixed(d, 1) + " deg: the image content disagrees with the stated " +
+                      "attitude (" + std::to_string(c->inliers) + " ORB inliers with " + q.r.name + ")";
+        }
+        break;  // one neighbour that matched decides
+      }
+      const std::size_t keep_from = k > 0 ? placed[k - 1] : 0;  // the next round uses k - 1 .. k + 2 at most
+      for (auto it = cache.begin(); it != cache.end();) it = it->first < keep_from ? cache.erase(it) : std::next(it);
+    }
+    if (progress && !placed.empty()) progress(static_cast<int>(placed.size()), static_cast<int>(placed.size()), "checking yaw");
+  }
+
+  // 5. Footprints, heights, selection.
+  std::vector<SelectionItem> items(photos.size());
+  std::vector<Footprint> fps(photos.size());
+  for (std::size_t i = 0; i < photos.size(); ++i) {
+    Photo& p = photos[i];
+    items[i].name = p.r.name;
+    items[i].blur = p.r.blur;
+    items[i].dropped = p.r.dropped;
+    if (!p.r.positioned) continue;
+    if (const auto h = ground(p.camera_p.x(), p.camera_p.y())) p.r.height_m = p.camera_p.z() - *h;
+    items[i].height_m = p.r.height_m;
+    if (p.have_vel) items[i].vertical_speed_mps = p.vel.z();
+    p.footprint = ground_footprint(*p.camera, p.pose, ground);
+    if (p.footprint.valid)
+      p.r.footprint_area_m2 = p.footprint.area_m2;
+    else
+      p.r.notes += (p.r.notes.empty() ? "" : "; ") + std::string("no footprint: ") + p.footprint.problem;
+    fps[i] = p.footprint;
+  }
+  if (o.selection.blur) select_by_blur(items, o.selection.max_blur);
+  if (o.selection.height) select_by_height(items, o.selection.height_tolerance, o.selection.max_vertical_speed_mps);
+  if (o.selection.overlap) select_by_overlap(items, fps, o.selection.target_overlap);
+  for (std::size_t i = 0; i < photos.size(); ++i) photos[i].r.dropped = items[i].dropped;
+
+  // 6. Products.
+  const fs::path out = o.output.path;
+  write_geo_txt(out / "geo.txt", photos, o.track);
+  write_cameras_csv(out / "cameras.csv", photos);
+  write_footprints(out / "footprints.geojson", photos, *frame);
+  int zone = 0;
+  bool north = true;
+  for (const Photo& p : photos)
+    if (p.r.positioned) {
+      zone = geo::utm_zone({p.r.lat_deg, p.r.lon_deg});
+      north = p.r.lat_deg >= 0;
+      break;
+    }
+  if (o.output.geotag) fs::create_directories(out / "images");
+  if (o.output.ortho) fs::create_directories(out / "ortho");
+  for (std::size_t i = 0; i < photos.size(); ++i) {
+    Photo& p = photos[i];
+    if (progress) progress(static_cast<int>(i), total, "writing products");
+    if (!p.r.dropped.empty() || !p.r.positioned) continue;
+    ++summary.kept;
+    if (o.output.geotag) {
+      write_geotagged_copy(p.file, out / "images" / p.file.filename(),
+                           GeoTag{p.r.lat_deg, p.r.lon_deg, p.r.alt_m, p.r.yaw_deg});
+      ++summary.geotagged;
+    }
+    if (o.output.ortho && p.footprint.valid && std::isfinite(p.r.height_m) &&
+        write_ortho(out / "ortho" / (p.file.stem().string() + ".tif"), p, cv::imread(p.file.string(), cv::IMREAD_COLOR),
+                    ground, *frame, zone, north, o.output))
+      ++summary.orthos;
+  }
+  if (progress) progress(total, total, "writing products");
+  summary.photos = total;
+  for (const Photo& p : photos) summary.results.push_back(p.r);
+  write_summary_json(out / "summary.json", summary);
+  return summary;
+}
+
+}  // namespace skyfix

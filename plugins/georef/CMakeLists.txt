@@ -1,0 +1,1 @@
+skyfix_plugin(georef SOURCES georef.cc LIBS skyfix::estimators)
