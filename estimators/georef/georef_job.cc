@@ -52,7 +52,8 @@ void GeorefPhotoOptions::declare(Schema<GeorefPhotoOptions>& s) {
 
 void GeorefTrackOptions::declare(Schema<GeorefTrackOptions>& s) {
   s.param("path", &GeorefTrackOptions::path)
-      .doc("GNSS track: CSV, PX4 ULog (.ulg) or NMEA (.nmea, .log, .txt); empty: each photo's own EXIF GPS");
+      .doc("GNSS track: CSV, PX4 ULog (.ulg) or NMEA 0183 (a file of sentences, any name); empty: each photo's own EXIF "
+           "GPS");
   s.param("interpolation", &GeorefTrackOptions::interpolation)
       .choices({"linear", "hermite"})
       .doc("position at the exposure: linear between fixes, or the cubic Hermite through them with their velocities");

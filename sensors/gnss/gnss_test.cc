@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -164,6 +165,10 @@ TEST(Track, NmeaLogsGiveEllipsoidalHeightsOnTheRmcDate) {
   log += "$GPGGA,173809.50,4102.08570,N,08318.32700,W,1,10,0.9,318.2,M,-34.4,M,,*00\r\n";  // bad checksum
   log += nmea_sentence("GPGGA,173810.00,4102.08564,N,08318.32500,W,1,10,0.9,318.4,M,-34.4,M,,");
   const GnssTrack t = read_gnss_track(temp_file("flight.nmea", log));
+  // A receiver log named .txt is read as NMEA by its content; a CSV named .txt stays a CSV.
+  EXPECT_EQ(read_gnss_track(temp_file("receiver.txt", log)).samples.size(), 2u);
+  EXPECT_EQ(read_gnss_track(temp_file("track.txt", "time,lat,lon\n1370367489,41,-83\n1370367490,41,-83\n")).samples.size(),
+            2u);
   ASSERT_EQ(t.samples.size(), 2u);
   EXPECT_EQ(t.samples[0].t_ns, utc_ns(2013, 6, 4, 17, 38, 9));
   EXPECT_NEAR(t.samples[0].pos.lat_deg, 41 + 2.08564 / 60, 1e-12);
@@ -171,6 +176,30 @@ TEST(Track, NmeaLogsGiveEllipsoidalHeightsOnTheRmcDate) {
   EXPECT_NEAR(t.samples[0].pos.alt_m, 318.2 - 34.4, 1e-9);
   ASSERT_TRUE(t.samples[0].vel_enu.has_value());
   EXPECT_NEAR(t.samples[0].vel_enu->x(), 10.0 * 1852 / 3600, 1e-9);  // 10 knots east
+}
+
+TEST(Track, PX4LogsGiveUtcTimesVelocitiesAndAttitudes) {
+  const char* env = std::getenv("SKYFIX_DATA");
+  const fs::path dir = (env && *env ? fs::path(env) : fs::path(SKYFIX_SOURCE_DIR) / ".." / "shared" / "data") / "px4-ulog";
+  if (!fs::is_directory(dir)) GTEST_SKIP() << "data set 'px4-ulog' not found (set SKYFIX_DATA); skipping";
+  // SITL: the default home (47.39774 N, 8.54559 E, 488 m), GPS UTC on 2022-04-29 (README).
+  const GnssTrack sitl = read_gnss_track(dir / "sample_logging_tagged_and_default_params.ulg");
+  // 190 messages, of which 146 have no fix yet (fix_type < 2): those are skipped.
+  ASSERT_EQ(sitl.samples.size(), 44u);
+  for (const TrackSample& x : sitl.samples) {
+    EXPECT_NEAR(x.pos.lat_deg, 47.39774, 1e-3);
+    EXPECT_NEAR(x.pos.lon_deg, 8.54559, 1e-3);
+    EXPECT_TRUE(x.vel_enu.has_value());
+    EXPECT_TRUE(x.q_world_body.has_value());
+  }
+  EXPECT_GE(sitl.samples.front().t_ns, utc_ns(2022, 4, 29));
+  EXPECT_LT(sitl.samples.front().t_ns, utc_ns(2022, 4, 30));
+  // The hardware log: 32 fixes at 63.41705 N, 10.40823 E.
+  const GnssTrack cube = read_gnss_track(dir / "sample_log_small.ulg");
+  EXPECT_EQ(cube.samples.size(), 32u);
+  EXPECT_NEAR(cube.samples[0].pos.lat_deg, 63.41705, 1e-3);
+  const TrackInterpolator at(cube, Interpolation::kHermite);
+  EXPECT_TRUE(at.state((at.start() + at.end()) / 2).has_value());
 }
 
 TEST(LeverArm, FiveDegreesOfAttitudeErrorMoveThePapersCameraByAtMost4cm) {

@@ -227,7 +227,13 @@ GnssTrack read_gnss_track(const fs::path& file, const TrackCsvColumns& columns) 
   if (!fs::exists(file)) throw Error("track '" + file.string() + "' does not exist");
   const std::string ext = to_lower(file.extension().string());
   if (ext == ".ulg") return read_ulog_track(file);
-  if (ext == ".nmea" || ext == ".gps" || ext == ".log" || ext == ".txt") return read_nmea_track(file);
+  if (ext == ".nmea" || ext == ".gps") return read_nmea_track(file);
+  // Anything else: NMEA when its first non-blank line is a sentence ("$GPGGA,..."), else CSV.
+  std::ifstream in(file);
+  std::string line;
+  while (std::getline(in, line) && trim(line).empty()) {
+  }
+  if (trim(line).rfind("$", 0) == 0) return read_nmea_track(file);
   return read_csv_track(file, columns);
 }
 

@@ -59,14 +59,15 @@ struct TrackCsvColumns {
   std::string time, lat, lon, alt;
 };
 
-// By extension: .ulg (PX4 ULog), .nmea/.gps/.log/.txt (NMEA 0183: GGA with RMC dates), else CSV.
+// .ulg: PX4 ULog; .nmea, .gps, or any file whose first line is a sentence ("$GPGGA,..."):
+// NMEA 0183 (GGA with RMC dates); anything else: CSV.
 // Throws Error "file:line: ..." naming what is wrong; a track with fewer than two samples is
 // an error. Samples out of time order are an error; a repeated time keeps the first sample.
 GnssTrack read_gnss_track(const std::filesystem::path& file, const TrackCsvColumns& columns = {});
 GnssTrack read_csv_track(const std::filesystem::path& file, const TrackCsvColumns& columns = {});
 // vehicle_gps_position (or sensor_gps): lat/lon 1e-7 deg, alt_ellipsoid or alt (mm), vel_*_m_s;
 // vehicle_attitude q. Times: time_utc_usec when the receiver gives it (UTC), else the log's
-// time since boot.
+// time since boot. Messages without a 2D or 3D fix (fix_type < 2) are skipped.
 GnssTrack read_ulog_track(const std::filesystem::path& file);
 // GGA (time, position, altitude + geoid separation = ellipsoidal height) with the date of the
 // latest RMC (and its speed and course as velocity). Bad checksums are skipped.
