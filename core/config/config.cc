@@ -145,7 +145,8 @@ class Loader {
       else if (k == "node") parse_nodes(value, where, name, base_dir);
       else
         d_.error(where, "unknown top-level key '" + k + "'" + did_you_mean(k, kTopLevelKeys) +
-                            " (a config holds include, [plugins], [executor] and [[node]] tables)");
+                            " (a pipeline config holds include, [plugins], [executor] and [[node]] tables; "
+                            "`skyfix simulate`, `skyfix bench` and `skyfix georef` read configs of their own)");
     }
   }
 

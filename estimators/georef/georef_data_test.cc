@@ -283,8 +283,7 @@ TEST(GeorefData, BadInputIsNamedPerPhotoAndTheRestGoesOn) {
 
   o.ground.dem = dir / "dem.tif";
   const GeorefSummary with_dem = run_georef(o);
-  EXPECT_NE(with_dem.results[0].notes.find("DEM does not cover"), std::string::npos)
-      << with_dem.results[0].notes;
+  EXPECT_NE(with_dem.results[0].notes.find("DEM does not cover"), std::string::npos) << with_dem.results[0].notes;
   EXPECT_EQ(with_dem.results[0].dropped, "") << "a photo without a footprint is still geotagged";
   EXPECT_EQ(with_dem.kept, 2);
 }

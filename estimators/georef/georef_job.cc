@@ -52,8 +52,9 @@ void GeorefPhotoOptions::declare(Schema<GeorefPhotoOptions>& s) {
 
 void GeorefTrackOptions::declare(Schema<GeorefTrackOptions>& s) {
   s.param("path", &GeorefTrackOptions::path)
-      .doc("GNSS track: CSV, PX4 ULog (.ulg) or NMEA 0183 (a file of sentences, any name); empty: each photo's own EXIF "
-           "GPS");
+      .doc(
+          "GNSS track: CSV, PX4 ULog (.ulg) or NMEA 0183 (a file of sentences, any name); empty: each photo's own EXIF "
+          "GPS");
   s.param("interpolation", &GeorefTrackOptions::interpolation)
       .choices({"linear", "hermite"})
       .doc("position at the exposure: linear between fixes, or the cubic Hermite through them with their velocities");
@@ -95,8 +96,9 @@ void GeorefCameraOptions::declare(Schema<GeorefCameraOptions>& s) {
   s.param("yaw_check_deg", &GeorefCameraOptions::yaw_check_deg)
       .range(0, 180)
       .unit("deg")
-      .doc("match each photo with its neighbour and rotate its heading when the image content disagrees with the "
-           "stated attitude by more than this (a yaw 180 degrees off, as DJI's XMP on some lines); 0: off");
+      .doc(
+          "match each photo with its neighbour and rotate its heading when the image content disagrees with the "
+          "stated attitude by more than this (a yaw 180 degrees off, as DJI's XMP on some lines); 0: off");
 }
 
 void GeorefGroundOptions::declare(Schema<GeorefGroundOptions>& s) {
@@ -134,8 +136,9 @@ void GeorefSelectionOptions::declare(Schema<GeorefSelectionOptions>& s) {
 
 void GeorefOutputOptions::declare(Schema<GeorefOutputOptions>& s) {
   s.param("path", &GeorefOutputOptions::path)
-      .doc("output folder (relative to the config file): new, empty, or a previous run's (replaced); a folder "
-           "holding other files is refused");
+      .doc(
+          "output folder (relative to the config file): new, empty, or a previous run's (replaced); a folder "
+          "holding other files is refused");
   s.param("geotag", &GeorefOutputOptions::geotag).doc("write copies of the kept photos with their position in EXIF");
   s.param("ortho", &GeorefOutputOptions::ortho).doc("write an orthorectified GeoTIFF per kept photo");
   s.param("ortho_gsd_m", &GeorefOutputOptions::ortho_gsd_m)
@@ -269,15 +272,15 @@ void write_geo_txt(const fs::path& file, const std::vector<Photo>& photos, const
 void write_cameras_csv(const fs::path& file, const std::vector<Photo>& photos) {
   CsvWriter w;
   w.open(file);
-  w.write({"name", "time_utc", "lat", "lon", "alt_m", "yaw_deg", "pitch_deg", "roll_deg", "angles", "yaw_check_deg", "height_m", "blur",
-           "footprint_area_m2", "kept", "reason"});
+  w.write({"name", "time_utc", "lat", "lon", "alt_m", "yaw_deg", "pitch_deg", "roll_deg", "angles", "yaw_check_deg",
+           "height_m", "blur", "footprint_area_m2", "kept", "reason"});
   for (const Photo& p : photos) {
     const auto& r = p.r;
     w.write({r.name, p.utc ? iso8601_utc(*p.utc) : "", r.positioned ? fixed(r.lat_deg, 9) : "",
              r.positioned ? fixed(r.lon_deg, 9) : "", r.positioned ? fixed(r.alt_m, 3) : "",
              r.positioned ? fixed(r.yaw_deg, 3) : "", r.positioned ? fixed(r.pitch_deg, 3) : "",
-             r.positioned ? fixed(r.roll_deg, 3) : "", r.positioned ? r.angles : "", fixed(r.yaw_check_deg, 1), fixed(r.height_m, 2),
-             fixed(r.blur, 4), fixed(r.footprint_area_m2, 1), r.dropped.empty() ? "1" : "0",
+             r.positioned ? fixed(r.roll_deg, 3) : "", r.positioned ? r.angles : "", fixed(r.yaw_check_deg, 1),
+             fixed(r.height_m, 2), fixed(r.blur, 4), fixed(r.footprint_area_m2, 1), r.dropped.empty() ? "1" : "0",
              !r.dropped.empty() ? r.dropped : r.notes});
   }
   w.close();
@@ -428,7 +431,6 @@ GeorefSummary run_georef(const GeorefOptions& o, const std::function<void(int, i
   const auto files = list_images(o.photos.path, o.photos.extensions);
   if (files.empty())
     throw Error("no photos in '" + o.photos.path.string() + "' with the extensions " + join(o.photos.extensions, ", "));
-  prepare_output(o.output.path, o.photos.path);
   const CameraSource cam_src = camera_source(o.camera);
   std::optional<GnssTrack> track;
   std::optional<TrackInterpolator> interp;
@@ -440,6 +442,8 @@ GeorefSummary run_georef(const GeorefOptions& o, const std::function<void(int, i
   const Eigen::Vector3d lever(o.camera.lever_arm_m[0], o.camera.lever_arm_m[1], o.camera.lever_arm_m[2]);
   std::optional<Dem> dem;
   if (!o.ground.dem.empty()) dem = Dem::load(o.ground.dem, o.ground.dem_offset_m);
+  // Every input that can fail the whole job is read: only now is a previous run's output replaced.
+  prepare_output(o.output.path, o.photos.path);
 
   // 1. Read every photo: metadata, pixels, camera, blur.
   std::vector<Photo> photos(files.size());
@@ -467,7 +471,13 @@ GeorefSummary run_georef(const GeorefOptions& o, const std::function<void(int, i
       p.r.dropped = std::string("no camera: ") + e.what();
       continue;
     }
-    if (o.selection.blur) p.r.blur = crete_blur(image);
+    if (o.selection.blur) {
+      try {
+        p.r.blur = crete_blur(image);
+      } catch (const Error& e) {
+        p.r.notes = std::string("no blur score: ") + e.what();  // kept: nothing is known against it
+      }
+    }
     if (p.meta.capture_time) p.utc = *p.meta.capture_time + seconds_to_ns(o.photos.clock_offset_s);
   }
   if (progress) progress(total, total, "reading photos");
@@ -556,10 +566,10 @@ GeorefSummary run_georef(const GeorefOptions& o, const std::function<void(int, i
     // the vehicle's (a nadir camera's Z-Y-X angles are degenerate at pitch -90).
     // The gimbal's are copied, not recomputed: at pitch -90 the Z-Y-X angles are not unique.
     p.r.angles = mode == "gimbal" ? "gimbal" : "body";
-    const Eigen::Vector3d ypr =
-        mode == "gimbal" ? Eigen::Vector3d(geo::wrap_360(p.meta.gimbal_yaw_deg.value_or(heading)),
-                                           *p.meta.gimbal_pitch_deg, p.meta.gimbal_roll_deg.value_or(0))
-                         : geo::ypr_deg_from_attitude(body);
+    const Eigen::Vector3d ypr = mode == "gimbal"
+                                    ? Eigen::Vector3d(geo::wrap_360(p.meta.gimbal_yaw_deg.value_or(heading)),
+                                                      *p.meta.gimbal_pitch_deg, p.meta.gimbal_roll_deg.value_or(0))
+                                    : geo::ypr_deg_from_attitude(body);
     p.r.yaw_deg = ypr[0], p.r.pitch_deg = ypr[1], p.r.roll_deg = ypr[2];
     ++summary.positioned;
   }
@@ -623,7 +633,7 @@ GeorefSummary run_georef(const GeorefOptions& o, const std::function<void(int, i
         const auto g = ground(q.camera_p.x(), q.camera_p.y());
         if (!g) continue;
         const auto c = yaw_from_images(image(placed[k]), image(placed[j]), *p.camera, p.pose,
-                                 {q.camera_p.x(), q.camera_p.y(), *g});
+                                       {q.camera_p.x(), q.camera_p.y(), *g});
         if (!c) continue;
         p.r.yaw_check_deg = c->correction_deg;
         if (std::fabs(c->correction_deg) > o.camera.yaw_check_deg) {
@@ -637,15 +647,17 @@ GeorefSummary run_georef(const GeorefOptions& o, const std::function<void(int, i
           const geo::LatLonAlt ll = frame->reverse(p.camera_p);
           p.r.lat_deg = ll.lat_deg, p.r.lon_deg = ll.lon_deg, p.r.alt_m = ll.alt_m;
           p.r.yaw_deg = geo::wrap_360(p.r.yaw_deg + d);
-          p.r.notes = "yaw corrected by " + format_fixed(d, 1) + " deg: the image content disagrees with the stated " +
-                      "attitude (" + std::to_string(c->inliers) + " ORB inliers with " + q.r.name + ")";
+          p.r.notes += std::string(p.r.notes.empty() ? "" : "; ") + "yaw corrected by " + format_fixed(d, 1) +
+                       " deg: the image content disagrees with the stated " + "attitude (" +
+                       std::to_string(c->inliers) + " ORB inliers with " + q.r.name + ")";
         }
         break;  // one neighbour that matched decides
       }
       const std::size_t keep_from = k > 0 ? placed[k - 1] : 0;  // the next round uses k - 1 .. k + 2 at most
       for (auto it = cache.begin(); it != cache.end();) it = it->first < keep_from ? cache.erase(it) : std::next(it);
     }
-    if (progress && !placed.empty()) progress(static_cast<int>(placed.size()), static_cast<int>(placed.size()), "checking yaw");
+    if (progress && !placed.empty())
+      progress(static_cast<int>(placed.size()), static_cast<int>(placed.size()), "checking yaw");
   }
 
   // 5. Footprints, heights, selection.

@@ -13,12 +13,12 @@
 #include "skyfix/core/geo/frames.h"
 #include "skyfix/estimators/georef/blur.h"
 #include "skyfix/estimators/georef/crete_reference_test.h"
-#include "skyfix/test/kit/temp_dir.h"
 #include "skyfix/estimators/georef/footprint.h"
 #include "skyfix/estimators/georef/georef_job.h"
 #include "skyfix/estimators/georef/helmert.h"
 #include "skyfix/estimators/georef/selection.h"
 #include "skyfix/estimators/georef/yaw_check.h"
+#include "skyfix/test/kit/temp_dir.h"
 
 namespace skyfix {
 namespace {
@@ -327,7 +327,8 @@ TEST(GeorefYawCheck, FindsAYawHalfATurnOffAndLeavesARightOneAlone) {
   const double h = 40, heading = 30;
   // Photo i at the origin, j 12 m further along the heading.
   const double dx = 12 * std::sin(heading * M_PI / 180), dy = 12 * std::cos(heading * M_PI / 180);
-  const cv::Mat img_i = nadir_photo(ground, *cam, 0, 0, h, heading), img_j = nadir_photo(ground, *cam, dx, dy, h, heading);
+  const cv::Mat img_i = nadir_photo(ground, *cam, 0, 0, h, heading),
+                img_j = nadir_photo(ground, *cam, dx, dy, h, heading);
   CameraPose stated;
   stated.p_world = {0, 0, h};
   const Eigen::Vector3d target(dx, dy, 0);
@@ -337,8 +338,8 @@ TEST(GeorefYawCheck, FindsAYawHalfATurnOffAndLeavesARightOneAlone) {
     ASSERT_TRUE(c.has_value()) << "error " << error;
     EXPECT_GT(c->inliers, 30);
     // The correction undoes the error (heading +d is the camera turned by d about its axis).
-    EXPECT_NEAR(std::remainder(c->correction_deg + error, 360.0), 0, 1.0) << "error " << error << ": "
-                                                                         << c->correction_deg;
+    EXPECT_NEAR(std::remainder(c->correction_deg + error, 360.0), 0, 1.0)
+        << "error " << error << ": " << c->correction_deg;
     const CameraPose fixed = rotate_about_optical_axis(stated, c->correction_deg);
     const auto again = yaw_from_images(img_i, img_j, *cam, fixed, target);
     ASSERT_TRUE(again.has_value());

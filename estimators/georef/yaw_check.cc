@@ -33,7 +33,7 @@ CameraPose rotate_about_optical_axis(const CameraPose& pose, double deg) {
 }
 
 std::optional<YawFromImages> yaw_from_images(const cv::Mat& image_i, const cv::Mat& image_j, const CameraModel& cam,
-                                  const CameraPose& pose_i, const Eigen::Vector3d& target, int min_inliers) {
+                                             const CameraPose& pose_i, const Eigen::Vector3d& target, int min_inliers) {
   // Where the stated pose puts the target.
   const Eigen::Vector3d pc = pose_i.q_world_camera.inverse() * (target - pose_i.p_world);
   const auto p = cam.project(pc);

@@ -32,8 +32,9 @@ struct YawFromImages {
 // nullopt when the photos do not match (too little overlap or texture: fewer than
 // `min_inliers` RANSAC inliers) or the target projects within 20 px of the principal point
 // (no direction to compare).
-std::optional<YawFromImages> yaw_from_images(const cv::Mat& image_i, const cv::Mat& image_j, const CameraModel& camera_i,
-                                  const CameraPose& pose_i, const Eigen::Vector3d& target_world, int min_inliers = 30);
+std::optional<YawFromImages> yaw_from_images(const cv::Mat& image_i, const cv::Mat& image_j,
+                                             const CameraModel& camera_i, const CameraPose& pose_i,
+                                             const Eigen::Vector3d& target_world, int min_inliers = 30);
 
 // The pose rotated about the camera's optical axis by `deg`.
 CameraPose rotate_about_optical_axis(const CameraPose& pose, double deg);

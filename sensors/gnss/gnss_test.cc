@@ -167,8 +167,9 @@ TEST(Track, NmeaLogsGiveEllipsoidalHeightsOnTheRmcDate) {
   const GnssTrack t = read_gnss_track(temp_file("flight.nmea", log));
   // A receiver log named .txt is read as NMEA by its content; a CSV named .txt stays a CSV.
   EXPECT_EQ(read_gnss_track(temp_file("receiver.txt", log)).samples.size(), 2u);
-  EXPECT_EQ(read_gnss_track(temp_file("track.txt", "time,lat,lon\n1370367489,41,-83\n1370367490,41,-83\n")).samples.size(),
-            2u);
+  EXPECT_EQ(
+      read_gnss_track(temp_file("track.txt", "time,lat,lon\n1370367489,41,-83\n1370367490,41,-83\n")).samples.size(),
+      2u);
   ASSERT_EQ(t.samples.size(), 2u);
   EXPECT_EQ(t.samples[0].t_ns, utc_ns(2013, 6, 4, 17, 38, 9));
   EXPECT_NEAR(t.samples[0].pos.lat_deg, 41 + 2.08564 / 60, 1e-12);
@@ -180,7 +181,8 @@ TEST(Track, NmeaLogsGiveEllipsoidalHeightsOnTheRmcDate) {
 
 TEST(Track, PX4LogsGiveUtcTimesVelocitiesAndAttitudes) {
   const char* env = std::getenv("SKYFIX_DATA");
-  const fs::path dir = (env && *env ? fs::path(env) : fs::path(SKYFIX_SOURCE_DIR) / ".." / "shared" / "data") / "px4-ulog";
+  const fs::path dir =
+      (env && *env ? fs::path(env) : fs::path(SKYFIX_SOURCE_DIR) / ".." / "shared" / "data") / "px4-ulog";
   if (!fs::is_directory(dir)) GTEST_SKIP() << "data set 'px4-ulog' not found (set SKYFIX_DATA); skipping";
   // SITL: the default home (47.39774 N, 8.54559 E, 488 m), GPS UTC on 2022-04-29 (README).
   const GnssTrack sitl = read_gnss_track(dir / "sample_logging_tagged_and_default_params.ulg");
