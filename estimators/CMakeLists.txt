@@ -4,7 +4,7 @@ skyfix_add_module(estimators
     localization/map_database.cc localization/map_store.cc localization/tile_matcher.cc localization/draw.cc
     localization/naive_baseline.cc localization/evaluation.cc localization/ground_scale.cc
     odometry/klt_tracker.cc odometry/homography_odometry.cc odometry/naive_odometry.cc fusion/fusion_filter.cc evaluation/trajectory.cc
-    evaluation/map_benchmark.cc georef/blur.cc georef/helmert.cc georef/footprint.cc georef/selection.cc georef/yaw_check.cc
+    evaluation/map_benchmark.cc georef/blur.cc georef/helmert.cc georef/footprint.cc georef/selection.cc georef/clock_offset.cc georef/yaw_check.cc
     georef/georef_job.cc
   PUBLIC_LIBS skyfix::core skyfix::sensors opencv_features2d opencv_calib3d opencv_flann opencv_video
   PRIVATE_LIBS SQLite::SQLite3 Ceres::ceres)

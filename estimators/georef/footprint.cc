@@ -81,15 +81,17 @@ Footprint ground_footprint(const CameraModel& camera, const CameraPose& pose, co
   return f;
 }
 
-double polygon_area(const std::vector<Eigen::Vector3d>& ring) {
+double signed_polygon_area(const std::vector<Eigen::Vector3d>& ring) {
   double a = 0;
   for (std::size_t i = 0; i < ring.size(); ++i) {
     const auto& p = ring[i];
     const auto& q = ring[(i + 1) % ring.size()];
     a += p.x() * q.y() - q.x() * p.y();
   }
-  return std::fabs(a) / 2;
+  return a / 2;
 }
+
+double polygon_area(const std::vector<Eigen::Vector3d>& ring) { return std::fabs(signed_polygon_area(ring)); }
 
 double overlap_fraction(const Footprint& a, const Footprint& b) {
   if (!a.valid || !b.valid || a.area_m2 <= 0) return 0;

@@ -50,7 +50,9 @@ std::optional<Eigen::Vector3d> ground_point(const CameraModel& camera, const Cam
 Footprint ground_footprint(const CameraModel& camera, const CameraPose& pose, const GroundHeight& ground,
                            int per_edge = 8);
 
-// Area of a polygon's horizontal projection (shoelace).
+// Area of a polygon's horizontal projection (shoelace): signed, positive when the ring runs
+// counter-clockwise seen from above (east, then north); polygon_area is its magnitude.
+double signed_polygon_area(const std::vector<Eigen::Vector3d>& ring);
 double polygon_area(const std::vector<Eigen::Vector3d>& ring);
 // Area of (a intersect b) / area of a, for convex footprints; 0 when either is invalid.
 double overlap_fraction(const Footprint& a, const Footprint& b);

@@ -18,6 +18,7 @@
 #include "skyfix/core/geo/geodesy.h"
 #include "skyfix/core/msg/message.h"
 #include "skyfix/estimators/georef/blur.h"
+#include "skyfix/estimators/georef/clock_offset.h"
 #include "skyfix/estimators/georef/footprint.h"
 #include "skyfix/estimators/georef/selection.h"
 #include "skyfix/estimators/georef/yaw_check.h"
@@ -195,12 +196,20 @@ struct Photo {
   cv::Size size;
   std::shared_ptr<const CameraModel> camera;
   std::optional<Timestamp> utc;
-  std::optional<Eigen::Quaterniond> q_world_body;
-  Eigen::Vector3d antenna = Eigen::Vector3d::Zero(), camera_p = Eigen::Vector3d::Zero(), vel = Eigen::Vector3d::Zero();
+  Eigen::Quaterniond q_world_body = Eigen::Quaterniond::Identity();
+  Eigen::Vector3d antenna = Eigen::Vector3d::Zero(), vel = Eigen::Vector3d::Zero();
   bool have_vel = false;
-  CameraPose pose;
+  CameraPose pose;  // the camera centre is the antenna plus the lever arm, see place()
   Footprint footprint;
   GeorefPhotoResult r;
+
+  // The camera centre from the antenna, the body attitude and the lever arm, and its WGS84
+  // position in the result.
+  void place(const Eigen::Vector3d& lever, const geo::LocalEnu& frame) {
+    pose.p_world = camera_position(antenna, q_world_body, lever);
+    const geo::LatLonAlt g = frame.reverse(pose.p_world);
+    r.lat_deg = g.lat_deg, r.lon_deg = g.lon_deg, r.alt_m = g.alt_m;
+  }
 };
 
 // The body attitude when the photo's own XMP has flight angles.
@@ -300,10 +309,7 @@ void write_footprints(const fs::path& file, const std::vector<Photo>& photos, co
         << json_escape(p.r.dropped) << "\"}, \"geometry\": {\"type\": \"Polygon\", \"coordinates\": [[";
     // RFC 7946: an outer ring runs counter-clockwise (positive signed area east/north).
     std::vector<Eigen::Vector3d> ring = p.footprint.ring;
-    double signed_area = 0;
-    for (std::size_t i = 0; i < ring.size(); ++i)
-      signed_area += ring[i].x() * ring[(i + 1) % ring.size()].y() - ring[(i + 1) % ring.size()].x() * ring[i].y();
-    if (signed_area < 0) std::reverse(ring.begin(), ring.end());
+    if (signed_polygon_area(ring) < 0) std::reverse(ring.begin(), ring.end());
     ring.push_back(ring.front());
     for (std::size_t i = 0; i < ring.size(); ++i) {
       const geo::LatLonAlt g = frame.reverse(ring[i]);
@@ -543,7 +549,6 @@ GeorefSummary run_georef(const GeorefOptions& o, const std::function<void(int, i
     }
     const Eigen::Quaterniond body = q_body.value_or(level_body(heading));
     p.q_world_body = body;
-    p.camera_p = camera_position(p.antenna, body, lever);
     std::string mode = o.camera.attitude;
     if (mode == "auto") mode = p.meta.gimbal_pitch_deg ? "gimbal" : q_body ? "body" : "nadir";
     if (mode == "gimbal") {
@@ -558,13 +563,10 @@ GeorefSummary run_georef(const GeorefOptions& o, const std::function<void(int, i
     } else {
       p.pose.q_world_camera = camera_attitude_from_body(level_body(heading), downward_camera_mount());
     }
-    p.pose.p_world = p.camera_p;
+    p.place(lever, *frame);
     p.r.positioned = true;
-    const geo::LatLonAlt g = frame->reverse(p.camera_p);
-    p.r.lat_deg = g.lat_deg, p.r.lon_deg = g.lon_deg, p.r.alt_m = g.alt_m;
-    // Angles as the photo's own metadata states them: a gimbal head's (pitch -90 = nadir), else
-    // the vehicle's (a nadir camera's Z-Y-X angles are degenerate at pitch -90).
-    // The gimbal's are copied, not recomputed: at pitch -90 the Z-Y-X angles are not unique.
+    // Angles as the photo's own metadata states them: a gimbal head's (pitch -90 = nadir), copied
+    // rather than recomputed, since at pitch -90 Z-Y-X angles are not unique; else the vehicle's.
     p.r.angles = mode == "gimbal" ? "gimbal" : "body";
     const Eigen::Vector3d ypr = mode == "gimbal"
                                     ? Eigen::Vector3d(geo::wrap_360(p.meta.gimbal_yaw_deg.value_or(heading)),
@@ -630,10 +632,11 @@ GeorefSummary run_georef(const GeorefOptions& o, const std::function<void(int, i
       for (const std::size_t j : {k + 1, k - 1}) {
         if (j >= placed.size()) continue;
         const Photo& q = photos[placed[j]];
-        const auto g = ground(q.camera_p.x(), q.camera_p.y());
+        const Eigen::Vector3d& qc = q.pose.p_world;
+        const auto g = ground(qc.x(), qc.y());
         if (!g) continue;
-        const auto c = yaw_from_images(image(placed[k]), image(placed[j]), *p.camera, p.pose,
-                                       {q.camera_p.x(), q.camera_p.y(), *g});
+        const auto c =
+            yaw_from_images(image(placed[k]), image(placed[j]), *p.camera, p.pose, {qc.x(), qc.y(), *g});
         if (!c) continue;
         p.r.yaw_check_deg = c->correction_deg;
         if (std::fabs(c->correction_deg) > o.camera.yaw_check_deg) {
@@ -641,15 +644,12 @@ GeorefSummary run_georef(const GeorefOptions& o, const std::function<void(int, i
           const double d = c->correction_deg;
           p.pose = rotate_about_optical_axis(p.pose, d);
           const Eigen::Quaterniond turn(Eigen::AngleAxisd(-d * M_PI / 180, Eigen::Vector3d::UnitZ()));
-          p.q_world_body = (turn * *p.q_world_body).normalized();
-          p.camera_p = camera_position(p.antenna, *p.q_world_body, lever);
-          p.pose.p_world = p.camera_p;
-          const geo::LatLonAlt ll = frame->reverse(p.camera_p);
-          p.r.lat_deg = ll.lat_deg, p.r.lon_deg = ll.lon_deg, p.r.alt_m = ll.alt_m;
+          p.q_world_body = (turn * p.q_world_body).normalized();
+          p.place(lever, *frame);  // the lever arm turns with the body
           p.r.yaw_deg = geo::wrap_360(p.r.yaw_deg + d);
           p.r.notes += std::string(p.r.notes.empty() ? "" : "; ") + "yaw corrected by " + format_fixed(d, 1) +
-                       " deg: the image content disagrees with the stated " + "attitude (" +
-                       std::to_string(c->inliers) + " ORB inliers with " + q.r.name + ")";
+                       " deg: the image content disagrees with the stated attitude (" + std::to_string(c->inliers) +
+                       " ORB inliers with " + q.r.name + ")";
         }
         break;  // one neighbour that matched decides
       }
@@ -669,7 +669,8 @@ GeorefSummary run_georef(const GeorefOptions& o, const std::function<void(int, i
     items[i].blur = p.r.blur;
     items[i].dropped = p.r.dropped;
     if (!p.r.positioned) continue;
-    if (const auto h = ground(p.camera_p.x(), p.camera_p.y())) p.r.height_m = p.camera_p.z() - *h;
+    const Eigen::Vector3d& c = p.pose.p_world;
+    if (const auto h = ground(c.x(), c.y())) p.r.height_m = c.z() - *h;
     items[i].height_m = p.r.height_m;
     if (p.have_vel) items[i].vertical_speed_mps = p.vel.z();
     p.footprint = ground_footprint(*p.camera, p.pose, ground);

@@ -12,6 +12,7 @@
 #include "skyfix/core/base/diagnostics.h"
 #include "skyfix/core/geo/frames.h"
 #include "skyfix/estimators/georef/blur.h"
+#include "skyfix/estimators/georef/clock_offset.h"
 #include "skyfix/estimators/georef/crete_reference_test.h"
 #include "skyfix/estimators/georef/footprint.h"
 #include "skyfix/estimators/georef/georef_job.h"

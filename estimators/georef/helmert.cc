@@ -219,7 +219,6 @@ HelmertResult fit_helmert(const std::vector<Eigen::Vector3d>& from, const std::v
 }
 
 namespace {
-std::string fmt(double v, int prec) { return format_fixed(v, prec); }
 constexpr double kArcsec = 180.0 / M_PI * 3600.0;
 }  // namespace
 
@@ -228,24 +227,24 @@ std::string helmert_report(const HelmertResult& h, const std::vector<std::string
   const char* axis[3] = {"x", "y", "z"};
   s << "Helmert transform, " << h.residuals.size() << " points: to = T + s R from\n";
   for (int k = 0; k < 3; ++k)
-    s << "  shift " << axis[k] << " at the centroid  " << std::setw(12) << fmt(h.shift_at_centroid[k], 4) << " m  +- "
-      << fmt(h.sigma_translation_m[k], 4) << " m\n";
+    s << "  shift " << axis[k] << " at the centroid  " << std::setw(12) << format_fixed(h.shift_at_centroid[k], 4) << " m  +- "
+      << format_fixed(h.sigma_translation_m[k], 4) << " m\n";
   const char* ang[3] = {"omega (about x)", "phi (about y)  ", "kappa (about z)"};
   for (int k = 0; k < 3; ++k)
-    s << "  " << ang[k] << "        " << std::setw(12) << fmt(h.angles_rad[k] * kArcsec, 2) << " arcsec  +- "
-      << fmt(h.sigma_angles_rad[k] * kArcsec, 2) << " arcsec\n";
-  s << "  scale                  " << std::setw(12) << fmt((h.scale - 1) * 1e6, 1) << " ppm     +- "
-    << fmt(h.sigma_scale * 1e6, 1) << " ppm\n";
-  s << "  T (full translation)   " << fmt(h.translation.x(), 4) << ", " << fmt(h.translation.y(), 4) << ", "
-    << fmt(h.translation.z(), 4) << " m\n";
-  s << "  sigma0 " << fmt(h.sigma0_m, 4) << " m, residual RMS per coordinate " << fmt(h.residual_rms_m, 4) << " m\n";
+    s << "  " << ang[k] << "        " << std::setw(12) << format_fixed(h.angles_rad[k] * kArcsec, 2) << " arcsec  +- "
+      << format_fixed(h.sigma_angles_rad[k] * kArcsec, 2) << " arcsec\n";
+  s << "  scale                  " << std::setw(12) << format_fixed((h.scale - 1) * 1e6, 1) << " ppm     +- "
+    << format_fixed(h.sigma_scale * 1e6, 1) << " ppm\n";
+  s << "  T (full translation)   " << format_fixed(h.translation.x(), 4) << ", " << format_fixed(h.translation.y(), 4) << ", "
+    << format_fixed(h.translation.z(), 4) << " m\n";
+  s << "  sigma0 " << format_fixed(h.sigma0_m, 4) << " m, residual RMS per coordinate " << format_fixed(h.residual_rms_m, 4) << " m\n";
   s << "  point                      dx        dy        dz       |d|\n";
   for (std::size_t i = 0; i < h.residuals.size(); ++i) {
     const auto& e = h.residuals[i];
     std::string name = i < names.size() ? names[i] : std::to_string(i + 1);
     if (name.size() < 20) name.resize(20, ' ');
-    s << "  " << name << std::setw(10) << fmt(e.x(), 3) << std::setw(10) << fmt(e.y(), 3) << std::setw(10)
-      << fmt(e.z(), 3) << std::setw(10) << fmt(e.norm(), 3) << (h.outlier[i] ? "  outlier" : "") << "\n";
+    s << "  " << name << std::setw(10) << format_fixed(e.x(), 3) << std::setw(10) << format_fixed(e.y(), 3) << std::setw(10)
+      << format_fixed(e.z(), 3) << std::setw(10) << format_fixed(e.norm(), 3) << (h.outlier[i] ? "  outlier" : "") << "\n";
   }
   return s.str();
 }

@@ -1,5 +1,5 @@
 // Choosing the photos a photogrammetry job should use, and saying why each other one was left
-// out: exposure clock offsets, blur, flying height and overlap.
+// out: blur, flying height and overlap.
 //
 //   std::vector<SelectionItem> items = ...;   // in capture order
 //   select_by_blur(items, 0.35);
@@ -10,15 +10,11 @@
 // An item already dropped (no time, no position) is left as it is by every step.
 #pragma once
 
-#include <Eigen/Core>
-
 #include <limits>
 #include <string>
 #include <vector>
 
-#include "skyfix/core/base/time.h"
 #include "skyfix/estimators/georef/footprint.h"
-#include "skyfix/sensors/gnss/gnss_track.h"
 
 namespace skyfix {
 
@@ -42,22 +38,5 @@ void select_by_height(std::vector<SelectionItem>& items, double tolerance, doubl
 // footprint are kept (nothing is known against them). The reason gives the overlap and the
 // ground distance to the last kept item.
 void select_by_overlap(std::vector<SelectionItem>& items, const std::vector<Footprint>& footprints, double target);
-
-// The camera clock's offset: UTC = camera time + offset. Found by matching each photo's own
-// position (EXIF GPS, in the track's frame) with the track at camera time + offset: the
-// offset that minimises the median horizontal distance, searched in 1 s steps over
-// [-search_s, search_s] wherever at least half the photos fall inside the track, then refined
-// to 1 ms by golden-section search.
-struct ClockOffset {
-  double offset_s = 0;
-  double median_distance_m = 0;  // at the offset
-  int photos = 0;                // with a time and a position
-  int covered = 0;               // of those, inside the track at the offset
-};
-// Throws Error when fewer than 2 photos have a time and a position, or no offset puts half of
-// them inside the track.
-ClockOffset estimate_clock_offset(const std::vector<Timestamp>& camera_times,
-                                  const std::vector<Eigen::Vector3d>& photo_positions, const TrackInterpolator& track,
-                                  double search_s = 86400);
 
 }  // namespace skyfix
