@@ -63,6 +63,29 @@ TEST(GeorefData, BlurEqualsThePapersStepsOnRealPhotos) {
   EXPECT_GE(n, 10);
 }
 
+// How much blur 0.35 is on the shipped photos: Gaussian blur of sigma px added to a few frames
+// (printed: docs/georef.md's table). Up to 1.5 px every frame's score rises with the blur.
+TEST(GeorefData, BlurAddedToRealPhotosRaisesTheirScore) {
+  SKYFIX_REQUIRE_DATA(seneca, "seneca");
+  SKYFIX_REQUIRE_DATA(brighton, "brighton-beach");
+  const std::vector<double> sigmas = {0, 0.5, 1, 1.5, 2, 3};
+  for (const fs::path& f : {seneca / "images" / "IMG_0458.jpg", seneca / "images" / "IMG_0470.jpg",
+                            seneca / "images" / "IMG_0482.jpg", brighton / "images" / "DJI_0020.JPG"}) {
+    const cv::Mat img = cv::imread(f.string());
+    std::printf("%s", f.filename().c_str());
+    double last = -1;
+    for (const double s : sigmas) {
+      cv::Mat b = img;
+      if (s > 0) cv::GaussianBlur(img, b, {0, 0}, s);
+      const double v = crete_blur(b);
+      std::printf("  sigma %.1f: %.3f", s, v);
+      if (s <= 1.5) EXPECT_GT(v, last) << f << " sigma " << s;
+      last = v;
+    }
+    std::printf("\n");
+  }
+}
+
 TEST(GeorefData, SenecaCameraClockOffsetIsRecoveredWithinOneSecond) {
   SKYFIX_REQUIRE_DATA(seneca, "seneca");
   TempDir out("georef_seneca");
