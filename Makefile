@@ -7,7 +7,7 @@
 #   make test-asan             the unit, engine, plugin and CLI tests under ASan+UBSan (build-asan/)
 #   make bench                 micro benchmarks; figures go to docs/results.md by hand
 #   make install PREFIX=/opt/skyfix
-#   make docs                  regenerate docs/plugins.md, docs/simulate.md, docs/bench.md and docs/georef.md from the code
+#   make docs                  regenerate docs/plugins.md, simulate.md, bench.md, georef.md and swarm.md from the code
 BUILD ?= build
 ASAN_BUILD ?= build-asan
 PREFIX ?= /usr/local
@@ -64,6 +64,8 @@ docs: build
 	$(BUILD)/bin/skyfix describe bench --markdown >> docs/bench.md
 	sed -i '/^<!-- generated: skyfix describe georef --markdown -->$$/q' docs/georef.md
 	$(BUILD)/bin/skyfix describe georef --markdown >> docs/georef.md
+	sed -i '/^<!-- generated: skyfix describe db-prepare --markdown -->$$/q' docs/swarm.md
+	$(BUILD)/bin/skyfix describe db-prepare --markdown >> docs/swarm.md
 
 clean:
 	rm -rf $(BUILD) $(ASAN_BUILD)

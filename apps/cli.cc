@@ -23,6 +23,7 @@
 #include "skyfix/apps/cli_eval.h"
 #include "skyfix/apps/cli_georef.h"
 #include "skyfix/estimators/georef/georef_job.h"
+#include "skyfix/estimators/localization/reference_views.h"
 #include "skyfix/apps/cli_map.h"
 #include "skyfix/apps/progress.h"
 
@@ -156,10 +157,11 @@ int cmd_describe(Session& s, const std::string& type, bool all, bool markdown, b
     std::cerr << "skyfix describe: name a node type (or `executor`), or pass --all; `skyfix plugins` lists them\n";
     return kInvalid;
   }
-  if (type == "simulate" || type == "bench" || type == "georef") {
-    for (const auto& [section, specs] : type == "bench"    ? bench_schema()
-                                        : type == "georef" ? georef_schema()
-                                                           : sim::simulation_schema())
+  if (type == "simulate" || type == "bench" || type == "georef" || type == "db-prepare") {
+    for (const auto& [section, specs] : type == "bench"        ? bench_schema()
+                                        : type == "georef"     ? georef_schema()
+                                        : type == "db-prepare" ? db_prepare_schema()
+                                                               : sim::simulation_schema())
       std::cout << (markdown ? "#### `[" + section + "]`\n\n" + params_markdown(specs) + "\n"
                              : "[" + section + "]\n" + params_text(specs) + "\n");
     return kOk;
@@ -297,7 +299,7 @@ int run_cli(int argc, char** argv, const Setup& setup) {
   auto* plugins = app.add_subcommand("plugins", "list node types: name, library, one-line doc");
 
   auto* describe = app.add_subcommand("describe", "show a node type's ports and parameters (as gst-inspect)");
-  describe->add_option("type", type, "node type, or `executor`, `simulate`, `bench` or `georef` (their config sections)");
+  describe->add_option("type", type, "node type, or `executor`, `simulate`, `bench`, `georef` or `db-prepare` (their config sections)");
   describe->add_flag("--all", all, "every node type");
   describe->add_flag("--markdown", markdown, "Markdown (docs/plugins.md is `describe --all --markdown`)");
   describe->add_flag("--messages", messages, "list message types instead");

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <iostream>
+#include <map>
 #include <memory>
 #include <vector>
 
@@ -14,6 +15,7 @@
 #include "skyfix/core/graph/inline_node.h"
 #include "skyfix/core/geo/geodesy.h"
 #include "skyfix/estimators/localization/map_store.h"
+#include "skyfix/estimators/localization/reference_views.h"
 #include "skyfix/sensors/sim/query_frames.h"
 
 namespace skyfix::cli {
@@ -25,6 +27,12 @@ struct DbArgs {
   int tile = 512, n_features = 2000, threads = 0;
   double overlap = 0.5, radius = 100, map_sigma_m = NAN;
   bool rootsift = false, no_images = false, force = false, quiet = false, json = false;
+};
+
+struct PrepareArgs {
+  std::string config, images, rig, camera, track, out, features;
+  std::vector<std::string> sets;
+  bool force = false, quiet = false, json = false;
 };
 
 struct QueryArgs {
@@ -74,6 +82,54 @@ int db_build(const DbArgs& a, const std::function<void()>& load_plugins) {
     return kInvalid;
   } catch (const std::exception& e) {
     std::cerr << "skyfix db build: error: " << e.what() << "\n";
+    return kRunFailed;
+  }
+}
+
+int db_prepare(const PrepareArgs& a, const std::function<void()>& load_plugins) {
+  // The flags are overrides of the config's keys (or, without a config, the whole of it).
+  std::vector<std::string> sets;
+  auto flag = [&](const std::string& key, const std::string& v) {
+    if (!v.empty()) sets.push_back(key + "=" + v);
+  };
+  flag("photos.path", a.images);
+  flag("camera.rig", a.rig);
+  flag("camera.name", a.camera);
+  flag("track.path", a.track);
+  flag("output.path", a.out);
+  flag("views.features", a.features.empty() ? "" : "\"" + a.features + "\"");
+  if (a.force) sets.push_back("output.force=true");
+  sets.insert(sets.end(), a.sets.begin(), a.sets.end());
+  Diagnostics d;
+  const DbPrepareOptions o = load_db_prepare(a.config, sets, d);
+  if (!d.items().empty()) std::cerr << d.str();
+  if (d.has_errors()) {
+    if (a.config.empty() && a.images.empty()) std::cerr << "skyfix db prepare: give --images DIR (or a config file)\n";
+    return kInvalid;
+  }
+  try {
+    load_plugins();
+    std::map<std::string, std::unique_ptr<Progress>> bars;
+    const DbPrepareReport r = run_db_prepare(o, [&](int done, int total, const std::string& stage) {
+      auto& bar = bars[stage];
+      if (!bar) bar = std::make_unique<Progress>("db prepare: " + stage, a.quiet || a.json);
+      (*bar)(done, total);
+    });
+    if (a.json) {
+      std::cout << r.json() << "\n";
+    } else if (!a.quiet) {
+      for (const std::string& why : r.dropped) std::cerr << "  not a view: " << why << "\n";
+      std::cerr << fmt::format("db prepare: wrote {} ({} views of {} photos{}, {} features)\n", r.file.string(),
+                               r.store.tiles, r.photos,
+                               r.store.reused ? fmt::format(", {} resumed from an earlier run", r.store.reused) : "",
+                               r.store.features);
+    }
+    return kOk;
+  } catch (const ConfigError& e) {
+    std::cerr << e.diagnostics().str();
+    return kInvalid;
+  } catch (const std::exception& e) {
+    std::cerr << "skyfix db prepare: error: " << e.what() << "\n";
     return kRunFailed;
   }
 }
@@ -161,6 +217,27 @@ std::function<int()> add_map_commands(CLI::App& app, std::function<void()> load_
   build->add_flag("--force", a.force, "replace a database built with other settings");
   build->add_flag("-q,--quiet", a.quiet, "no progress or summary");
   build->add_flag("--json", a.json, "print the summary as one JSON object");
+  auto p_args = std::make_shared<PrepareArgs>();
+  auto& p = *p_args;
+  auto* prepare = db->add_subcommand(
+      "prepare",
+      "reference views from a mapping flight: select photos (blur, height, overlap), store each with its features and "
+      "georeference in a tile database; resumable");
+  prepare->add_option("config", p.config,
+                      "db prepare config (sections photos, track, camera, ground, selection, views, output; skyfix "
+                      "describe db-prepare); optional: the flags alone make one");
+  prepare->add_option("--images", p.images,
+                      "folder of photos with EXIF/XMP GPS and attitude, or a `skyfix simulate` dataset folder "
+                      "(photos.path)");
+  prepare->add_option("--rig", p.rig, "rig TOML with the camera's intrinsics (camera.rig); without: from EXIF");
+  prepare->add_option("--camera", p.camera, "the rig's camera, when it has several (camera.name)");
+  prepare->add_option("--track", p.track, "GNSS track (CSV, ULog, NMEA) for the exposures (track.path); without: EXIF GPS");
+  prepare->add_option("--out", p.out, "database file to write (output.path; default out/ref.db)");
+  prepare->add_option("--features", p.features, "feature stage, e.g. sift, orb, \"sift rootsift=true\" (views.features)");
+  prepare->add_option("--set", p.sets, "override a key: section.key=value (repeatable)");
+  prepare->add_flag("--force", p.force, "replace a database written with other settings");
+  prepare->add_flag("-q,--quiet", p.quiet, "no progress or summary");
+  prepare->add_flag("--json", p.json, "print the summary as one JSON object");
   auto* info = db->add_subcommand("info", "what a tile database holds");
   info->add_option("file", a.file, "database file")->required();
   auto* query = db->add_subcommand("query", "tiles near a point, from the R*Tree");
@@ -182,6 +259,7 @@ std::function<int()> add_map_commands(CLI::App& app, std::function<void()> load_
 
   return [=]() -> int {
     if (build->parsed()) return db_build(*db_args, load_plugins);
+    if (prepare->parsed()) return db_prepare(*p_args, load_plugins);
     if (info->parsed()) return db_info(*db_args);
     if (query->parsed()) return db_query(*db_args);
     if (queries->parsed()) return make_query_frames(*q_args);

@@ -1,4 +1,4 @@
-// Map commands of the skyfix CLI: `db build|info|query` (tile databases) and `queries`
+// Map commands of the skyfix CLI: `db build|prepare|info|query` (tile databases) and `queries`
 // (rendered test frames with ground truth). Each adds its subcommand to the app and runs it.
 #pragma once
 

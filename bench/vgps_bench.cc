@@ -1,6 +1,7 @@
 // Visual GPS speed on one core: feature extraction and the tile matcher per 640x480 frame,
 // in tracking and global mode (SIFT and ORB; per-frame latency = extract + localize), and
-// global search time against map size.
+// global search time against map size, and one query against 28 reference views (the swarm
+// paper's database).
 //
 //   taskset -c 0 build/bin/vgps_bench --benchmark_counters_tabular=true
 //
@@ -10,9 +11,13 @@
 // SIFT features per tile) and times localize_global alone, on rendered 256 px queries.
 #include <benchmark/benchmark.h>
 #include <opencv2/core/utility.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include <filesystem>
 
 #include <map>
 
+#include "skyfix/estimators/localization/reference_views.h"
 #include "skyfix/estimators/localization/tile_matcher.h"
 #include "skyfix/sensors/camera/camera_model.h"
 #include "skyfix/sensors/sim/query_frames.h"
@@ -155,6 +160,72 @@ void BM_GlobalSearchVsTiles(benchmark::State& state) {
   state.counters["ok_rate"] = ok / n;
 }
 BENCHMARK(BM_GlobalSearchVsTiles)->Arg(5)->Arg(10)->Arg(20)->Arg(40)->Unit(benchmark::kMillisecond)->MinTime(3);
+
+// The swarm paper's query: one frame against a database of 28 reference views (13.4 s single-
+// threaded there). Views: a mapping flight at 250 m over the default world, two lines of 14
+// photos 200 m apart along the benchmark flight's track, rendered, written and read back as
+// `skyfix db prepare` reads photos. Queries: the flight's 60 frames at 100 m, global search
+// every frame (no prior: the kidnapped case) and in tracking.
+std::shared_ptr<const MapDatabase> reference_views_28() {
+  static std::shared_ptr<const MapDatabase> db = [] {
+    const auto dir = std::filesystem::temp_directory_path() / "skyfix_vgps_bench_views";
+    std::filesystem::create_directories(dir);
+    auto cam = PinholeCamera::make(640, 480, 500, 500, 319.5, 239.5, {});
+    const sim::Renderer r(default_world(), cam);
+    PlacedPhotos flight{{}, geo::LocalEnu({47.0, 9.0, 0.0}), flat_ground(0.0)};
+    for (int line = 0; line < 2; ++line)
+      for (int i = 0; i < 14; ++i) {
+        const double off = line == 0 ? -100 : 100;  // across the 45 deg track
+        sim::CameraPose p;
+        p.position = Eigen::Vector3d(-330 + 35.0 * i + off / std::sqrt(2.0), -330 + 35.0 * i - off / std::sqrt(2.0), 250);
+        const double yaw = geo::heading_deg_to_enu_yaw_rad(line == 0 ? 45 : 225);
+        p.q_world_camera = Eigen::Quaterniond(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *
+                                              Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX())) *
+                           sim::downward_camera_mount();
+        PlacedPhoto ph;
+        ph.file = dir / ("view" + std::to_string(line * 14 + i) + ".png");
+        cv::imwrite(ph.file.string(), r.render(p));
+        ph.r.name = ph.file.filename().string();
+        ph.size = {640, 480};
+        ph.camera = cam;
+        ph.pose.p_world = p.position;
+        ph.pose.q_world_camera = p.q_world_camera;
+        ph.footprint = ground_footprint(*cam, ph.pose, flight.ground);
+        ph.r.positioned = true;
+        ph.r.height_m = 250;
+        ph.r.heading_from = "bench";
+        flight.photos.push_back(ph);
+      }
+    MapBuildOptions b;
+    b.keep_images = false;
+    return std::make_shared<const MapDatabase>(build_reference_views(flight, b, ReferenceViewOptions{}));
+  }();
+  return db;
+}
+
+void query_views(benchmark::State& state, const std::string& mode) {
+  cv::setNumThreads(1);
+  auto db = reference_views_28();
+  const auto features = flight_features("sift");
+  TileMatcherOptions o;
+  o.mode = mode;
+  TileMatcher m(db, o);
+  std::size_t i = 0;
+  double ok = 0, n = 0, tiles = 0;
+  for (auto _ : state) {
+    const LocalizeResult r = m.localize(features[i % features.size()], 0.1 * static_cast<double>(i));
+    ok += r.pose.status == msg::FixStatus::kOk;
+    tiles += static_cast<double>(r.candidates.size());
+    ++n, ++i;
+  }
+  state.counters["views"] = static_cast<double>(db->tiles.size());
+  state.counters["ok_rate"] = ok / n;
+  state.counters["tiles_verified"] = tiles / n;
+}
+void BM_QueryAgainst28Views_Global(benchmark::State& s) { query_views(s, "global"); }
+void BM_QueryAgainst28Views_Tracking(benchmark::State& s) { query_views(s, "recovery"); }
+BENCHMARK(BM_QueryAgainst28Views_Global)->Unit(benchmark::kMillisecond)->MinTime(5);
+BENCHMARK(BM_QueryAgainst28Views_Tracking)->Unit(benchmark::kMillisecond)->MinTime(5);
 
 }  // namespace
 

@@ -19,12 +19,14 @@ skyfix_add_test(bench_test SOURCES bench_test.cc LIBS skyfix::sensors LABELS cli
 skyfix_add_test(odometry_plugins_test SOURCES odometry_plugins_test.cc LIBS skyfix_testkit LABELS plugins)
 skyfix_add_test(outputs_test SOURCES outputs_test.cc LIBS skyfix_testkit skyfix::sensors LABELS plugins)
 skyfix_add_test(georef_plugins_test SOURCES georef_plugins_test.cc LIBS skyfix_testkit opencv_imgproc LABELS plugins)
+skyfix_add_test(reference_views_test SOURCES reference_views_test.cc LIBS skyfix::sensors LABELS accuracy)
 skyfix_add_test(odometry_fusion_test SOURCES odometry_fusion_test.cc LIBS skyfix::estimators LABELS accuracy)
 skyfix_add_test(realtime_fusion_test SOURCES realtime_fusion_test.cc LIBS skyfix::estimators LABELS realtime SERIAL
   ONE_PROCESS)
 skyfix_add_test(long_accuracy_test SOURCES long_accuracy_test.cc LIBS skyfix::estimators LABELS long)
 set(pipeline_tests engine_test plugin_loader_test io_plugins_test cli_test configs_test vision_plugins_test vgps_data_test bench_test
-  odometry_fusion_test odometry_plugins_test outputs_test georef_plugins_test realtime_fusion_test long_accuracy_test)
+  odometry_fusion_test odometry_plugins_test outputs_test georef_plugins_test realtime_fusion_test long_accuracy_test
+  reference_views_test)
 foreach(t ${pipeline_tests})
   target_compile_definitions(${t} PRIVATE ${test_defs})
 endforeach()

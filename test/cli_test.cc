@@ -382,14 +382,40 @@ TEST(Cli, GeorefReportsConfigErrorsWithLocations) {
   EXPECT_NE(missing.output.find("nowhere"), std::string::npos) << missing.output;
 }
 
-TEST(Cli, GeorefDocIsGeneratedFromTheSchema) {
-  const Result r = sh(kSkyfix + " describe georef --markdown");
+// The generated section of `doc` (after its marker) is what `skyfix describe TOOL --markdown` prints.
+void expect_generated_doc(const std::string& tool, const std::string& doc_name) {
+  const Result r = sh(kSkyfix + " describe " + tool + " --markdown");
   ASSERT_EQ(r.code, 0);
-  const std::string doc = testing::read_file(std::string(SKYFIX_SOURCE_DIR) + "/docs/georef.md");
-  const std::string marker = "<!-- generated: skyfix describe georef --markdown -->\n";
+  const std::string doc = testing::read_file(std::string(SKYFIX_SOURCE_DIR) + "/docs/" + doc_name);
+  const std::string marker = "<!-- generated: skyfix describe " + tool + " --markdown -->\n";
   const auto at = doc.find(marker);
-  ASSERT_NE(at, std::string::npos) << "docs/georef.md lost its generated section marker";
-  EXPECT_EQ(doc.substr(at + marker.size()), r.output) << "docs/georef.md is stale: run `make docs`";
+  ASSERT_NE(at, std::string::npos) << "docs/" << doc_name << " lost its generated section marker";
+  EXPECT_EQ(doc.substr(at + marker.size()), r.output) << "docs/" << doc_name << " is stale: run `make docs`";
+}
+
+TEST(Cli, GeorefDocIsGeneratedFromTheSchema) { expect_generated_doc("georef", "georef.md"); }
+
+TEST(Cli, DbPrepareDocIsGeneratedFromTheSchema) { expect_generated_doc("db-prepare", "swarm.md"); }
+
+TEST(Cli, DbPrepareReportsConfigErrorsWithTheirLocationAndNeedsPhotos) {
+  testing::TempDir dir("cli_db_prepare");
+  dir.write("bad.toml", "[photos]\npath = \"p\"\n[views]\nview_pix = 512\ngeoreference = \"affine\"\n");
+  const Result bad = sh(kSkyfix + " db prepare " + (dir / "bad.toml").string());
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.output.find("bad.toml:4:12: error: unknown parameter 'view_pix' for [views]; did you mean 'view_px'?"),
+            std::string::npos)
+      << bad.output;
+  EXPECT_NE(bad.output.find("bad.toml:5:16: error: parameter 'georeference' of [views]"), std::string::npos)
+      << bad.output;
+  const Result none = sh(kSkyfix + " db prepare");
+  EXPECT_EQ(none.code, 2);
+  EXPECT_NE(none.output.find("give --images DIR"), std::string::npos) << none.output;
+  std::filesystem::create_directories(dir / "empty");
+  const Result empty = sh(kSkyfix + " db prepare --images " + (dir / "empty").string() + " --out " +
+                          (dir / "ref.db").string());
+  EXPECT_EQ(empty.code, 1);
+  EXPECT_NE(empty.output.find("no photos in"), std::string::npos) << empty.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "ref.db")) << "nothing written";
 }
 
 }  // namespace skyfix

@@ -8,6 +8,7 @@
 #include "skyfix/sensors/io/csv.h"
 #include "skyfix/sensors/sim/simulator.h"
 #include "skyfix/estimators/georef/georef_job.h"
+#include "skyfix/estimators/localization/reference_views.h"
 #include "skyfix/test/kit/data.h"
 #include "skyfix/test/kit/node_runner.h"
 #include "skyfix/test/kit/temp_dir.h"
@@ -37,13 +38,18 @@ bool is_georef_config(const std::filesystem::path& f) {
   return f.stem() == "georef" || f.stem().string().find("-georef") != std::string::npos;
 }
 
+// `skyfix db prepare` job configs (configs/db_prepare.toml, configs/data/*-views.toml).
+bool is_db_prepare_config(const std::filesystem::path& f) {
+  return f.stem() == "db_prepare" || f.stem().string().find("-views") != std::string::npos;
+}
+
 }  // namespace
 
 TEST(Configs, EveryPipelineConfigValidates) {
   int n = 0;
   for (const auto& dir : {kConfigs, kConfigs / "data"})
     for (const auto& f : tomls(dir)) {
-      if (is_georef_config(f)) continue;  // a batch job, not a pipeline: see the test below
+      if (is_georef_config(f) || is_db_prepare_config(f)) continue;  // batch jobs, not pipelines: see below
       Diagnostics d;
       EXPECT_NE(build(f, {}, d), nullptr) << f << "\n" << d.str();
       ++n;
@@ -62,6 +68,19 @@ TEST(Configs, EveryGeorefConfigLoads) {
       ++n;
     }
   EXPECT_GE(n, 3);
+}
+
+TEST(Configs, EveryDbPrepareConfigLoads) {
+  int n = 0;
+  for (const auto& dir : {kConfigs, kConfigs / "data"})
+    for (const auto& f : tomls(dir)) {
+      if (!is_db_prepare_config(f)) continue;
+      Diagnostics d;
+      load_db_prepare(f, {}, d);
+      EXPECT_FALSE(d.has_errors()) << f << "\n" << d.str();
+      ++n;
+    }
+  EXPECT_GE(n, 2);
 }
 
 TEST(Configs, EverySimulationConfigLoads) {

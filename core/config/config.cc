@@ -291,13 +291,13 @@ std::map<std::string, ParamMap> load_sections(const fs::path& file, const std::v
                                               std::map<std::string, SourceLocation>* section_where) {
   std::map<std::string, ParamMap> out;
   const std::string name = file.string();
-  toml::table root;
-  try {
-    root = toml::parse_file(name);
-  } catch (const toml::parse_error& e) {
-    d.error(loc(e.source(), name), std::string("TOML syntax: ") + std::string(e.description()));
-    return out;
-  }
+  toml::table root;  // no file: the overrides alone
+  if (!file.empty()) try {
+      root = toml::parse_file(name);
+    } catch (const toml::parse_error& e) {
+      d.error(loc(e.source(), name), std::string("TOML syntax: ") + std::string(e.description()));
+      return out;
+    }
   for (auto&& [key, value] : root) {
     const std::string k(key.str());
     const SourceLocation where = loc(key.source(), name);

@@ -49,7 +49,8 @@ void apply_overrides(GraphSpec& spec, const std::vector<std::string>& overrides,
 // A TOML file of tables ("sections") of plain values, for tools configured by several options
 // structs (e.g. `skyfix simulate`): section name -> parameters with their locations. Keys
 // outside `allowed` sections are errors with did-you-mean. Applies "section.key=value"
-// overrides. Includes are not supported here.
+// overrides (paths in them relative to the working directory). An empty `file`: the overrides
+// alone (a command whose flags are its whole config). Includes are not supported here.
 std::map<std::string, ParamMap> load_sections(const std::filesystem::path& file, const std::vector<std::string>& allowed,
                                               const std::vector<std::string>& overrides, Diagnostics& diagnostics,
                                               std::map<std::string, SourceLocation>* section_where = nullptr);

@@ -17,26 +17,24 @@
 #include "skyfix/core/geo/frames.h"
 #include "skyfix/core/geo/geodesy.h"
 #include "skyfix/core/msg/message.h"
-#include "skyfix/estimators/georef/blur.h"
-#include "skyfix/estimators/georef/clock_offset.h"
 #include "skyfix/estimators/georef/footprint.h"
-#include "skyfix/estimators/georef/selection.h"
-#include "skyfix/estimators/georef/yaw_check.h"
+#include "skyfix/estimators/georef/photo_placement.h"
 #include "skyfix/sensors/camera/camera_model.h"
-#include "skyfix/sensors/gnss/gnss_track.h"
-#include "skyfix/sensors/gnss/lever_arm.h"
 #include "skyfix/sensors/io/csv.h"
 #include "skyfix/sensors/io/image_folder.h"
 #include "skyfix/sensors/io/photo_metadata.h"
 #include "skyfix/sensors/io/track_files.h"
-#include "skyfix/sensors/map/dem.h"
 #include "skyfix/sensors/map/geo_raster.h"
 
 namespace skyfix {
 namespace fs = std::filesystem;
 
 void GeorefPhotoOptions::declare(Schema<GeorefPhotoOptions>& s) {
-  s.param("path", &GeorefPhotoOptions::path).required().doc("folder of photos (relative to the config file)");
+  s.param("path", &GeorefPhotoOptions::path)
+      .required()
+      .doc(
+          "folder of photos (relative to the config file), or a `skyfix simulate` dataset folder (its frames, "
+          "frames.csv times, truth.csv track, rig.toml camera and ground height, unless set here)");
   s.param("extensions", &GeorefPhotoOptions::extensions).doc("file extensions read, case-insensitive");
   s.param("clock_offset_s", &GeorefPhotoOptions::clock_offset_s)
       .unit("s")
@@ -49,6 +47,11 @@ void GeorefPhotoOptions::declare(Schema<GeorefPhotoOptions>& s) {
       .range(1, 7 * 86400)
       .unit("s")
       .doc("the estimated offset is searched within +- this");
+  s.param("times", &GeorefPhotoOptions::times)
+      .doc(
+          "a CSV of capture times for photos without EXIF ones (video or simulated frames): a column image (or "
+          "file, name) and a time column as [track] reads it (timestamp_ns, ISO 8601, ...); empty: EXIF "
+          "DateTimeOriginal. A `skyfix simulate` dataset as path sets it to frames.csv");
 }
 
 void GeorefTrackOptions::declare(Schema<GeorefTrackOptions>& s) {
@@ -190,84 +193,12 @@ namespace {
 // Empty for a missing (NaN) value, as the CSV convention has it.
 std::string fixed(double v, int decimals) { return std::isfinite(v) ? format_fixed(v, decimals) : ""; }
 
-struct Photo {
-  fs::path file;
-  PhotoMetadata meta;
-  cv::Size size;
-  std::shared_ptr<const CameraModel> camera;
-  std::optional<Timestamp> utc;
-  Eigen::Quaterniond q_world_body = Eigen::Quaterniond::Identity();
-  Eigen::Vector3d antenna = Eigen::Vector3d::Zero(), vel = Eigen::Vector3d::Zero();
-  bool have_vel = false;
-  CameraPose pose;  // the camera centre is the antenna plus the lever arm, see place()
-  Footprint footprint;
-  GeorefPhotoResult r;
 
-  // The camera centre from the antenna, the body attitude and the lever arm, and its WGS84
-  // position in the result.
-  void place(const Eigen::Vector3d& lever, const geo::LocalEnu& frame) {
-    pose.p_world = camera_position(antenna, q_world_body, lever);
-    const geo::LatLonAlt g = frame.reverse(pose.p_world);
-    r.lat_deg = g.lat_deg, r.lon_deg = g.lon_deg, r.alt_m = g.alt_m;
-  }
-};
-
-// The body attitude when the photo's own XMP has flight angles.
-std::optional<Eigen::Quaterniond> photo_body_attitude(const PhotoMetadata& m) {
-  if (m.flight_yaw_deg && m.flight_pitch_deg && m.flight_roll_deg)
-    return geo::attitude_from_ypr_deg(*m.flight_yaw_deg, *m.flight_pitch_deg, *m.flight_roll_deg);
-  return std::nullopt;
-}
-
-Eigen::Quaterniond level_body(double heading_deg) { return geo::attitude_from_ypr_deg(heading_deg, 0, 0); }
-
-struct CameraSource {
-  std::shared_ptr<const CameraModel> rig_camera;
-  Eigen::Quaterniond mount = downward_camera_mount();
-};
-
-CameraSource camera_source(const GeorefCameraOptions& o) {
-  CameraSource c;
-  if (o.rig.empty()) return c;
-  const auto cams = load_rig_cameras(o.rig);
-  const auto mounts = load_rig_mounts(o.rig);
-  std::string name = o.name;
-  if (name.empty()) {
-    if (cams.size() != 1)
-      throw Error(o.rig.string() + ": the rig has " + std::to_string(cams.size()) +
-                  " cameras; name one with [camera] name");
-    name = cams.begin()->first;
-  }
-  if (!cams.count(name)) {
-    std::vector<std::string> names;
-    for (const auto& [n, _] : cams) names.push_back(n);
-    throw Error(o.rig.string() + ": no camera '" + name + "'" + did_you_mean(name, names) + "; it has " +
-                join(names, ", "));
-  }
-  c.rig_camera = cams.at(name);
-  if (mounts.count(name)) c.mount = mounts.at(name);
-  return c;
-}
-
-std::shared_ptr<const CameraModel> photo_camera(const CameraSource& src, const GeorefCameraOptions& o, const Photo& p) {
-  std::shared_ptr<const CameraModel> cam;
-  if (src.rig_camera) {
-    cam = src.rig_camera;
-    if (cam->width() != p.size.width) cam = cam->scaled(double(p.size.width) / cam->width());
-  } else {
-    cam = camera_from_exif(p.meta.optics, p.size.width, p.size.height);
-  }
-  if (o.focal_px > 0)
-    cam = make_camera(cam->model(), cam->width(), cam->height(), o.focal_px, o.focal_px, cam->cx(), cam->cy(),
-                      cam->distortion());
-  return cam;
-}
-
-void write_geo_txt(const fs::path& file, const std::vector<Photo>& photos, const GeorefTrackOptions& t) {
+void write_geo_txt(const fs::path& file, const std::vector<PlacedPhoto>& photos, const GeorefTrackOptions& t) {
   std::ofstream out(file);
   if (!out) throw Error("cannot write '" + file.string() + "'");
   out << "EPSG:4326\n";
-  for (const Photo& p : photos) {
+  for (const PlacedPhoto& p : photos) {
     if (!p.r.dropped.empty() || !p.r.positioned) continue;
     out << p.file.filename().string() << " " << fixed(p.r.lon_deg, 9) << " " << fixed(p.r.lat_deg, 9) << " "
         << fixed(p.r.alt_m, 3) << " " << fixed(p.r.yaw_deg, 3) << " " << fixed(p.r.pitch_deg, 3) << " "
@@ -278,29 +209,31 @@ void write_geo_txt(const fs::path& file, const std::vector<Photo>& photos, const
   }
 }
 
-void write_cameras_csv(const fs::path& file, const std::vector<Photo>& photos) {
+void write_cameras_csv(const fs::path& file, const std::vector<PlacedPhoto>& photos) {
   CsvWriter w;
   w.open(file);
-  w.write({"name", "time_utc", "lat", "lon", "alt_m", "yaw_deg", "pitch_deg", "roll_deg", "angles", "yaw_check_deg",
-           "height_m", "blur", "footprint_area_m2", "kept", "reason"});
-  for (const Photo& p : photos) {
+  w.write({"name", "time_utc", "lat", "lon", "alt_m", "yaw_deg", "pitch_deg", "roll_deg", "angles", "heading_from",
+           "yaw_check_deg", "height_m", "blur", "footprint_area_m2", "kept", "reason"});
+  for (const PlacedPhoto& p : photos) {
     const auto& r = p.r;
     w.write({r.name, p.utc ? iso8601_utc(*p.utc) : "", r.positioned ? fixed(r.lat_deg, 9) : "",
              r.positioned ? fixed(r.lon_deg, 9) : "", r.positioned ? fixed(r.alt_m, 3) : "",
              r.positioned ? fixed(r.yaw_deg, 3) : "", r.positioned ? fixed(r.pitch_deg, 3) : "",
-             r.positioned ? fixed(r.roll_deg, 3) : "", r.positioned ? r.angles : "", fixed(r.yaw_check_deg, 1),
+             r.positioned ? fixed(r.roll_deg, 3) : "", r.positioned ? r.angles : "",
+             r.positioned ? (r.heading_from.empty() ? "unknown (north assumed)" : r.heading_from) : "",
+             fixed(r.yaw_check_deg, 1),
              fixed(r.height_m, 2), fixed(r.blur, 4), fixed(r.footprint_area_m2, 1), r.dropped.empty() ? "1" : "0",
              !r.dropped.empty() ? r.dropped : r.notes});
   }
   w.close();
 }
 
-void write_footprints(const fs::path& file, const std::vector<Photo>& photos, const geo::LocalEnu& frame) {
+void write_footprints(const fs::path& file, const std::vector<PlacedPhoto>& photos, const geo::LocalEnu& frame) {
   std::ofstream out(file);
   if (!out) throw Error("cannot write '" + file.string() + "'");
   out << "{\"type\": \"FeatureCollection\", \"name\": \"footprints\", \"features\": [";
   bool first = true;
-  for (const Photo& p : photos) {
+  for (const PlacedPhoto& p : photos) {
     if (!p.footprint.valid) continue;
     out << (first ? "" : ",") << "\n{\"type\": \"Feature\", \"properties\": {\"name\": \"" << json_escape(p.r.name)
         << "\", \"kept\": " << (p.r.dropped.empty() ? "true" : "false")
@@ -322,7 +255,7 @@ void write_footprints(const fs::path& file, const std::vector<Photo>& photos, co
 }
 
 // The photo resampled onto a north-up UTM grid over its footprint.
-bool write_ortho(const fs::path& file, const Photo& p, const cv::Mat& image, const GroundHeight& ground,
+bool write_ortho(const fs::path& file, const PlacedPhoto& p, const cv::Mat& image, const GroundHeight& ground,
                  const geo::LocalEnu& frame, int zone, bool north, const GeorefOutputOptions& o) {
   double e0 = 1e300, e1 = -1e300, n0 = 1e300, n1 = -1e300;
   for (const auto& x : p.footprint.ring) {
@@ -414,9 +347,9 @@ namespace {
 const char* const kProducts[] = {"geo.txt", "cameras.csv", "footprints.geojson", "summary.json", "images", "ortho"};
 
 // An empty or new folder, or one a previous run wrote (it has summary.json): its products are
-// removed so that none of a previous selection survives. Anything else is refused before any
-// work is done, and so is the photo folder itself.
-void prepare_output(const fs::path& out, const fs::path& photos) {
+// removed (replace_output, once every input is read) so that none of a previous selection
+// survives. Anything else is refused before any work is done, and so is the photo folder itself.
+void check_output(const fs::path& out, const fs::path& photos) {
   std::error_code ec;
   if (fs::exists(out) && !fs::is_directory(out))
     throw Error("output '" + out.string() + "' is a file; [output] path must be a folder");
@@ -426,6 +359,10 @@ void prepare_output(const fs::path& out, const fs::path& photos) {
     throw Error("output folder '" + out.string() +
                 "' holds other files; choose an empty or new folder (a folder of a previous georef run, with its "
                 "summary.json, is replaced)");
+}
+
+void replace_output(const fs::path& out) {
+  std::error_code ec;
   for (const char* p : kProducts) fs::remove_all(out / p, ec);
   fs::create_directories(out);
 }
@@ -433,266 +370,29 @@ void prepare_output(const fs::path& out, const fs::path& photos) {
 }  // namespace
 
 GeorefSummary run_georef(const GeorefOptions& o, const std::function<void(int, int, const std::string&)>& progress) {
-  ensure_gdal_registered();
-  const auto files = list_images(o.photos.path, o.photos.extensions);
-  if (files.empty())
-    throw Error("no photos in '" + o.photos.path.string() + "' with the extensions " + join(o.photos.extensions, ", "));
-  const CameraSource cam_src = camera_source(o.camera);
-  std::optional<GnssTrack> track;
-  std::optional<TrackInterpolator> interp;
-  if (!o.track.path.empty()) {
-    track = read_gnss_track(o.track.path,
-                            {o.track.time_column, o.track.lat_column, o.track.lon_column, o.track.alt_column});
-    interp.emplace(*track, parse_interpolation(o.track.interpolation), o.track.max_gap_s);
-  }
-  const Eigen::Vector3d lever(o.camera.lever_arm_m[0], o.camera.lever_arm_m[1], o.camera.lever_arm_m[2]);
-  std::optional<Dem> dem;
-  if (!o.ground.dem.empty()) dem = Dem::load(o.ground.dem, o.ground.dem_offset_m);
+  check_output(o.output.path, o.photos.path);
+  PlacedPhotos placed = place_photos(o, progress);
   // Every input that can fail the whole job is read: only now is a previous run's output replaced.
-  prepare_output(o.output.path, o.photos.path);
-
-  // 1. Read every photo: metadata, pixels, camera, blur.
-  std::vector<Photo> photos(files.size());
-  const int total = static_cast<int>(files.size());
-  for (std::size_t i = 0; i < files.size(); ++i) {
-    Photo& p = photos[i];
-    p.file = files[i];
-    p.r.name = files[i].filename().string();
-    if (progress) progress(static_cast<int>(i), total, "reading photos");
-    try {
-      p.meta = read_photo_metadata(p.file);
-    } catch (const Error& e) {
-      p.r.dropped = std::string("unreadable metadata: ") + e.what();
-      continue;
-    }
-    const cv::Mat image = cv::imread(p.file.string(), cv::IMREAD_COLOR);  // not kept: jobs have thousands
-    if (image.empty()) {
-      p.r.dropped = "cannot decode the image";
-      continue;
-    }
-    p.size = image.size();
-    try {
-      p.camera = photo_camera(cam_src, o.camera, p);
-    } catch (const Error& e) {
-      p.r.dropped = std::string("no camera: ") + e.what();
-      continue;
-    }
-    if (o.selection.blur) {
-      try {
-        p.r.blur = crete_blur(image);
-      } catch (const Error& e) {
-        p.r.notes = std::string("no blur score: ") + e.what();  // kept: nothing is known against it
-      }
-    }
-    if (p.meta.capture_time) p.utc = *p.meta.capture_time + seconds_to_ns(o.photos.clock_offset_s);
-  }
-  if (progress) progress(total, total, "reading photos");
-
-  // 2. The local frame, and the clock offset when asked for.
-  std::optional<geo::LocalEnu> frame;
-  if (interp) {
-    frame = interp->frame();
-  } else {
-    for (const Photo& p : photos)
-      if (p.meta.lat_deg && p.meta.lon_deg) {
-        frame.emplace(geo::LatLonAlt{*p.meta.lat_deg, *p.meta.lon_deg, p.meta.alt_m.value_or(0)});
-        break;
-      }
-    if (!frame) throw Error("no photo in '" + o.photos.path.string() + "' has EXIF GPS, and [track] path is not set");
-  }
+  replace_output(o.output.path);
+  std::vector<PlacedPhoto>& photos = placed.photos;
+  const geo::LocalEnu& frame = placed.frame;
+  const GroundHeight& ground = placed.ground;
+  const int total = static_cast<int>(photos.size());
   GeorefSummary summary;
   summary.folder = o.output.path;
-  summary.clock_offset_s = o.photos.clock_offset_s;
-  if (o.photos.estimate_clock_offset) {
-    std::vector<Timestamp> t;
-    std::vector<Eigen::Vector3d> x;
-    for (const Photo& p : photos)
-      if (p.r.dropped.empty() && p.meta.capture_time && p.meta.lat_deg && p.meta.lon_deg) {
-        t.push_back(*p.meta.capture_time);
-        x.push_back(frame->forward({*p.meta.lat_deg, *p.meta.lon_deg, p.meta.alt_m.value_or(0)}));
-      }
-    const ClockOffset c = estimate_clock_offset(t, x, *interp, o.photos.clock_search_s);
-    summary.clock_estimated = true;
-    summary.clock_offset_s = c.offset_s;
-    summary.clock_median_distance_m = c.median_distance_m;
-    for (Photo& p : photos)
-      if (p.meta.capture_time) p.utc = *p.meta.capture_time + seconds_to_ns(c.offset_s);
-  }
+  summary.positioned = placed.positioned;
+  summary.clock_estimated = placed.clock_estimated;
+  summary.clock_offset_s = placed.clock_offset_s;
+  summary.clock_median_distance_m = placed.clock_median_distance_m;
 
-  // 3. Positions and attitudes.
-  for (Photo& p : photos) {
-    if (!p.r.dropped.empty()) continue;
-    std::optional<Eigen::Quaterniond> q_body = photo_body_attitude(p.meta);
-    double heading = p.meta.flight_yaw_deg.value_or(p.meta.gimbal_yaw_deg.value_or(0));
-    if (interp) {
-      if (!p.utc) {
-        p.r.dropped = "no capture time (EXIF DateTimeOriginal) to place on the track";
-        continue;
-      }
-      const auto s = interp->state(*p.utc);
-      if (!s) {
-        p.r.dropped = "no position: the exposure at " + iso8601_utc(*p.utc) + " is " + interp->why_not(*p.utc);
-        continue;
-      }
-      p.antenna = s->p_enu;
-      p.vel = s->v_enu;
-      p.have_vel = true;
-      if (s->q_world_body) q_body = s->q_world_body;
-      if (!p.meta.flight_yaw_deg && s->v_enu.head<2>().norm() > 0.5)
-        heading = geo::wrap_360(std::atan2(s->v_enu.x(), s->v_enu.y()) * 180 / M_PI);
-    } else {
-      if (!p.meta.lat_deg || !p.meta.lon_deg) {
-        p.r.dropped = "no position: no EXIF GPS, and [track] path is not set";
-        continue;
-      }
-      p.antenna = frame->forward({*p.meta.lat_deg, *p.meta.lon_deg, p.meta.alt_m.value_or(0)});
-    }
-    const Eigen::Quaterniond body = q_body.value_or(level_body(heading));
-    p.q_world_body = body;
-    std::string mode = o.camera.attitude;
-    if (mode == "auto") mode = p.meta.gimbal_pitch_deg ? "gimbal" : q_body ? "body" : "nadir";
-    if (mode == "gimbal") {
-      if (!p.meta.gimbal_pitch_deg) {
-        p.r.dropped = "no gimbal angles in the XMP ([camera] attitude = \"gimbal\")";
-        continue;
-      }
-      p.pose.q_world_camera = camera_attitude_from_gimbal(p.meta.gimbal_yaw_deg.value_or(heading),
-                                                          *p.meta.gimbal_pitch_deg, p.meta.gimbal_roll_deg.value_or(0));
-    } else if (mode == "body") {
-      p.pose.q_world_camera = camera_attitude_from_body(body, cam_src.mount);
-    } else {
-      p.pose.q_world_camera = camera_attitude_from_body(level_body(heading), downward_camera_mount());
-    }
-    p.place(lever, *frame);
-    p.r.positioned = true;
-    // Angles as the photo's own metadata states them: a gimbal head's (pitch -90 = nadir), copied
-    // rather than recomputed, since at pitch -90 Z-Y-X angles are not unique; else the vehicle's.
-    p.r.angles = mode == "gimbal" ? "gimbal" : "body";
-    const Eigen::Vector3d ypr = mode == "gimbal"
-                                    ? Eigen::Vector3d(geo::wrap_360(p.meta.gimbal_yaw_deg.value_or(heading)),
-                                                      *p.meta.gimbal_pitch_deg, p.meta.gimbal_roll_deg.value_or(0))
-                                    : geo::ypr_deg_from_attitude(body);
-    p.r.yaw_deg = ypr[0], p.r.pitch_deg = ypr[1], p.r.roll_deg = ypr[2];
-    ++summary.positioned;
-  }
-  // Vertical speed without a track: from the neighbouring photos.
-  if (!interp)
-    for (std::size_t i = 0; i < photos.size(); ++i) {
-      if (!photos[i].r.positioned || !photos[i].utc) continue;
-      const std::size_t a = i > 0 && photos[i - 1].r.positioned && photos[i - 1].utc ? i - 1 : i;
-      const std::size_t b = i + 1 < photos.size() && photos[i + 1].r.positioned && photos[i + 1].utc ? i + 1 : i;
-      if (a == b) continue;
-      const double dt = ns_to_seconds(*photos[b].utc - *photos[a].utc);
-      if (dt > 0 && dt < 60) {
-        photos[i].vel.z() = (photos[b].antenna.z() - photos[a].antenna.z()) / dt;
-        photos[i].have_vel = true;
-      }
-    }
-
-  // 4. The ground.
-  GroundHeight ground;
-  if (dem) {
-    ground = [&](double e, double n) -> std::optional<double> {
-      const geo::LatLonAlt g = frame->reverse({e, n, 0});
-      const auto h = dem->height({g.lat_deg, g.lon_deg});
-      if (!h) return std::nullopt;
-      return frame->forward({g.lat_deg, g.lon_deg, *h}).z();
-    };
-  } else {
-    double z = o.ground.height_m;
-    if (!std::isfinite(z)) {
-      std::vector<double> g;
-      for (const Photo& p : photos)
-        if (p.r.positioned && p.meta.relative_alt_m && p.meta.alt_m)
-          g.push_back(*p.meta.alt_m - *p.meta.relative_alt_m);
-      if (g.empty())
-        throw Error(
-            "[ground] height_m is not set, there is no [ground] dem, and the photos carry no height above "
-            "take-off to derive it: set the ground's ellipsoidal height");
-      std::nth_element(g.begin(), g.begin() + g.size() / 2, g.end());
-      z = g[g.size() / 2];
-    }
-    ground = flat_ground(frame->forward({frame->origin().lat_deg, frame->origin().lon_deg, z}).z());
-  }
-
-  // 4b. The stated yaw against the image content, photo by photo (with the next photo, else
-  // the previous one).
-  if (o.camera.yaw_check_deg > 0) {
-    std::vector<std::size_t> placed;
-    for (std::size_t i = 0; i < photos.size(); ++i)
-      if (photos[i].r.positioned && photos[i].r.dropped.empty()) placed.push_back(i);
-    std::map<std::size_t, cv::Mat> cache;  // the two or three photos in use
-    auto image = [&](std::size_t i) -> const cv::Mat& {
-      if (!cache.count(i)) cache[i] = cv::imread(photos[i].file.string(), cv::IMREAD_GRAYSCALE);
-      return cache[i];
-    };
-    for (std::size_t k = 0; k < placed.size(); ++k) {
-      if (progress) progress(static_cast<int>(k), static_cast<int>(placed.size()), "checking yaw");
-      Photo& p = photos[placed[k]];
-      for (const std::size_t j : {k + 1, k - 1}) {
-        if (j >= placed.size()) continue;
-        const Photo& q = photos[placed[j]];
-        const Eigen::Vector3d& qc = q.pose.p_world;
-        const auto g = ground(qc.x(), qc.y());
-        if (!g) continue;
-        const auto c =
-            yaw_from_images(image(placed[k]), image(placed[j]), *p.camera, p.pose, {qc.x(), qc.y(), *g});
-        if (!c) continue;
-        p.r.yaw_check_deg = c->correction_deg;
-        if (std::fabs(c->correction_deg) > o.camera.yaw_check_deg) {
-          // Heading +d: the camera and the body turned clockwise (seen from above) by d.
-          const double d = c->correction_deg;
-          p.pose = rotate_about_optical_axis(p.pose, d);
-          const Eigen::Quaterniond turn(Eigen::AngleAxisd(-d * M_PI / 180, Eigen::Vector3d::UnitZ()));
-          p.q_world_body = (turn * p.q_world_body).normalized();
-          p.place(lever, *frame);  // the lever arm turns with the body
-          p.r.yaw_deg = geo::wrap_360(p.r.yaw_deg + d);
-          p.r.notes += std::string(p.r.notes.empty() ? "" : "; ") + "yaw corrected by " + format_fixed(d, 1) +
-                       " deg: the image content disagrees with the stated attitude (" + std::to_string(c->inliers) +
-                       " ORB inliers with " + q.r.name + ")";
-        }
-        break;  // one neighbour that matched decides
-      }
-      const std::size_t keep_from = k > 0 ? placed[k - 1] : 0;  // the next round uses k - 1 .. k + 2 at most
-      for (auto it = cache.begin(); it != cache.end();) it = it->first < keep_from ? cache.erase(it) : std::next(it);
-    }
-    if (progress && !placed.empty())
-      progress(static_cast<int>(placed.size()), static_cast<int>(placed.size()), "checking yaw");
-  }
-
-  // 5. Footprints, heights, selection.
-  std::vector<SelectionItem> items(photos.size());
-  std::vector<Footprint> fps(photos.size());
-  for (std::size_t i = 0; i < photos.size(); ++i) {
-    Photo& p = photos[i];
-    items[i].name = p.r.name;
-    items[i].blur = p.r.blur;
-    items[i].dropped = p.r.dropped;
-    if (!p.r.positioned) continue;
-    const Eigen::Vector3d& c = p.pose.p_world;
-    if (const auto h = ground(c.x(), c.y())) p.r.height_m = c.z() - *h;
-    items[i].height_m = p.r.height_m;
-    if (p.have_vel) items[i].vertical_speed_mps = p.vel.z();
-    p.footprint = ground_footprint(*p.camera, p.pose, ground);
-    if (p.footprint.valid)
-      p.r.footprint_area_m2 = p.footprint.area_m2;
-    else
-      p.r.notes += (p.r.notes.empty() ? "" : "; ") + std::string("no footprint: ") + p.footprint.problem;
-    fps[i] = p.footprint;
-  }
-  if (o.selection.blur) select_by_blur(items, o.selection.max_blur);
-  if (o.selection.height) select_by_height(items, o.selection.height_tolerance, o.selection.max_vertical_speed_mps);
-  if (o.selection.overlap) select_by_overlap(items, fps, o.selection.target_overlap);
-  for (std::size_t i = 0; i < photos.size(); ++i) photos[i].r.dropped = items[i].dropped;
-
-  // 6. Products.
+  // Products.
   const fs::path out = o.output.path;
   write_geo_txt(out / "geo.txt", photos, o.track);
   write_cameras_csv(out / "cameras.csv", photos);
-  write_footprints(out / "footprints.geojson", photos, *frame);
+  write_footprints(out / "footprints.geojson", photos, frame);
   int zone = 0;
   bool north = true;
-  for (const Photo& p : photos)
+  for (const PlacedPhoto& p : photos)
     if (p.r.positioned) {
       zone = geo::utm_zone({p.r.lat_deg, p.r.lon_deg});
       north = p.r.lat_deg >= 0;
@@ -701,7 +401,7 @@ GeorefSummary run_georef(const GeorefOptions& o, const std::function<void(int, i
   if (o.output.geotag) fs::create_directories(out / "images");
   if (o.output.ortho) fs::create_directories(out / "ortho");
   for (std::size_t i = 0; i < photos.size(); ++i) {
-    Photo& p = photos[i];
+    PlacedPhoto& p = photos[i];
     if (progress) progress(static_cast<int>(i), total, "writing products");
     if (!p.r.dropped.empty() || !p.r.positioned) continue;
     ++summary.kept;
@@ -712,12 +412,12 @@ GeorefSummary run_georef(const GeorefOptions& o, const std::function<void(int, i
     }
     if (o.output.ortho && p.footprint.valid && std::isfinite(p.r.height_m) &&
         write_ortho(out / "ortho" / (p.file.stem().string() + ".tif"), p, cv::imread(p.file.string(), cv::IMREAD_COLOR),
-                    ground, *frame, zone, north, o.output))
+                    ground, frame, zone, north, o.output))
       ++summary.orthos;
   }
   if (progress) progress(total, total, "writing products");
   summary.photos = total;
-  for (const Photo& p : photos) summary.results.push_back(p.r);
+  for (const PlacedPhoto& p : photos) summary.results.push_back(p.r);
   write_summary_json(out / "summary.json", summary);
   return summary;
 }

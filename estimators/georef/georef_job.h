@@ -10,7 +10,8 @@
 //   geo.txt            OpenDroneMap image geolocation file (EPSG:4326: lon lat alt yaw pitch roll
 //                      [horizontal and vertical accuracy]), kept photos only; the angles are the
 //                      gimbal head's when the camera is pointed by gimbal angles, else the vehicle's
-//   cameras.csv        every photo: time, camera position, angles (and whose), height above the
+//   cameras.csv        every photo: time, camera position, angles (and whose, and where the
+//                      heading came from), height above the
 //                      ground, blur, footprint area, kept or the reason it was dropped
 //   footprints.geojson one Polygon per photo with a footprint (WGS84), properties name, kept,
 //                      area_m2, blur
@@ -38,6 +39,7 @@ struct GeorefPhotoOptions {
   double clock_offset_s = 0;           // UTC = EXIF time + this
   bool estimate_clock_offset = false;  // find it from the photos' EXIF GPS against the track
   double clock_search_s = 86400;
+  std::filesystem::path times;  // CSV of image name -> capture time, for photos without EXIF times
   static void declare(Schema<GeorefPhotoOptions>& s);
 };
 
@@ -109,6 +111,10 @@ struct GeorefPhotoResult {
   double lat_deg = 0, lon_deg = 0, alt_m = 0;
   double yaw_deg = 0, pitch_deg = 0, roll_deg = 0;  // aerospace Z-Y-X, yaw a compass heading, of:
   std::string angles;                               // "gimbal" (the head: pitch -90 = nadir) or "body"
+  // Where the heading came from: "xmp flight yaw", "xmp gimbal yaw", "track attitude", "track
+  // course", "images (yaw check with NAME)" (a photo without one of its own); empty: unknown,
+  // north assumed. ", corrected by the images" when the yaw check turned it.
+  std::string heading_from;
   double blur = std::numeric_limits<double>::quiet_NaN();
   double height_m = std::numeric_limits<double>::quiet_NaN();
   double footprint_area_m2 = std::numeric_limits<double>::quiet_NaN();

@@ -19,27 +19,13 @@
 #include "skyfix/estimators/georef/helmert.h"
 #include "skyfix/estimators/georef/selection.h"
 #include "skyfix/estimators/georef/yaw_check.h"
+#include "skyfix/test/kit/images.h"
 #include "skyfix/test/kit/temp_dir.h"
 
 namespace skyfix {
 namespace {
 
-// Texture at every scale from 1 to 32 pixels, as a landscape has (fields, roads, furrows).
-cv::Mat texture(int w, int h, int seed) {
-  cv::RNG rng(seed);
-  cv::Mat sum = cv::Mat::zeros(h, w, CV_32F);
-  for (double scale = 1; scale <= 32; scale *= 2) {
-    cv::Mat noise(h, w, CV_32F), smooth;
-    rng.fill(noise, cv::RNG::UNIFORM, 0.0, 1.0);
-    cv::GaussianBlur(noise, smooth, {0, 0}, scale);
-    cv::normalize(smooth, smooth, 0, 1, cv::NORM_MINMAX);
-    sum += smooth;
-  }
-  cv::Mat img;
-  cv::normalize(sum, sum, 0, 255, cv::NORM_MINMAX);
-  sum.convertTo(img, CV_8U);
-  return img;
-}
+cv::Mat texture(int w, int h, int seed) { return testing::multiscale_texture(w, h, seed); }
 
 TEST(Blur, EqualsTheStepsOfThePaperWrittenOutInTheTest) {
   const cv::Mat img = texture(257, 181, 1);
@@ -372,13 +358,14 @@ TEST(GeorefJob, RefusesAnOutputFolderHoldingOtherFilesBeforeAnyWork) {
   EXPECT_EQ(testing::read_file(dir / "out/notes.txt"), "mine");
   o.output.path = o.photos.path;
   EXPECT_NE(message().find("is the photo folder"), std::string::npos);
-  // A previous run's folder (it has summary.json) is replaced: its products go.
+  // A previous run's folder (it has summary.json) is replaced only once every photo is placed:
+  // a job that fails on its inputs leaves the previous products as they were.
   std::filesystem::remove(dir / "out/notes.txt");
   dir.write("out/summary.json", "{}");
   dir.write("out/geo.txt", "EPSG:4326\nold.jpg 1 2 3\n");
   o.output.path = dir / "out";
   EXPECT_NE(message().find("has EXIF GPS"), std::string::npos);  // this photo cannot be placed
-  EXPECT_FALSE(std::filesystem::exists(dir / "out/geo.txt"));
+  EXPECT_EQ(testing::read_file(dir / "out/geo.txt"), "EPSG:4326\nold.jpg 1 2 3\n");
 }
 
 }  // namespace

@@ -27,6 +27,22 @@ std::vector<int> MapDatabase::tiles_near(const Eigen::Vector2d& utm, double radi
   return out;
 }
 
+Eigen::Matrix2d MapTile::utm_jacobian(const Eigen::Vector2d& tile_px) const {
+  if (!px_to_utm_projective) return px_to_utm.leftCols<2>();
+  const Eigen::Matrix3d& H = *px_to_utm_projective;
+  const Eigen::Vector3d h = H * tile_px.homogeneous();
+  // d(h.xy / h.z) = (H_xy,(0:2) * h.z - h.xy * H_z,(0:2)) / h.z^2
+  return (H.topLeftCorner<2, 2>() * h.z() - h.head<2>() * H.block<1, 2>(2, 0)) / (h.z() * h.z());
+}
+
+void MapTile::set_projective(const Eigen::Matrix3d& H) {
+  px_to_utm_projective = H;
+  const Eigen::Vector2d c((rect.width - 1) / 2.0, (rect.height - 1) / 2.0);
+  const Eigen::Matrix2d J = utm_jacobian(c);
+  px_to_utm.leftCols<2>() = J;
+  px_to_utm.col(2) = utm_of(c) - J * c;
+}
+
 void MapTile::update_bounds() {
   bounds.setEmpty();
   for (double x : {-0.5, rect.width - 0.5})

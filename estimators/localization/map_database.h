@@ -19,6 +19,7 @@
 
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <cmath>
 #include <string>
 #include <utility>
@@ -55,10 +56,36 @@ struct MapTile {
   msg::Features features;      // keypoints in tile pixels
   cv::Mat image;               // tile pixels; empty when not kept
 
-  Eigen::Vector2d utm_of(const Eigen::Vector2d& tile_px) const { return px_to_utm.leftCols<2>() * tile_px + px_to_utm.col(2); }
+  // A projective georeference (a reference view of a tilted photo, reference_views.h): tile px
+  // -> UTM as a homography. When set, utm_of applies it, and px_to_utm is its affine at the
+  // tile centre (set_projective).
+  std::optional<Eigen::Matrix3d> px_to_utm_projective;
+
+  Eigen::Vector2d utm_of(const Eigen::Vector2d& tile_px) const {
+    if (px_to_utm_projective) {
+      const Eigen::Vector3d h = *px_to_utm_projective * tile_px.homogeneous();
+      return h.head<2>() / h.z();
+    }
+    return px_to_utm.leftCols<2>() * tile_px + px_to_utm.col(2);
+  }
+  // d(UTM) / d(tile px) at `tile_px`: metres per tile pixel, east and north.
+  Eigen::Matrix2d utm_jacobian(const Eigen::Vector2d& tile_px) const;
+  // Sets the projective georeference and px_to_utm to its linearisation at the tile centre.
+  void set_projective(const Eigen::Matrix3d& H);
   Eigen::Vector2d center_utm() const { return bounds.center(); }
   // Sets `bounds` from px_to_utm at the tile's outer corners (after a build or a load).
   void update_bounds();
+};
+
+// A reference view's own georeference (MapDatabase::views): the photo of a mapping flight it
+// came from, where its camera was and where it looked (`skyfix db prepare`, reference_views.h).
+struct ReferenceView {
+  std::string name;                         // the photo's file name
+  double lat_deg = 0, lon_deg = 0, alt_m = 0;  // camera centre, WGS84 (ellipsoidal)
+  double heading_deg = 0;                   // compass bearing of the view's up direction
+  double height_m = 0;                      // above the ground
+  double gsd_m = 0;                         // metres per view pixel at the view centre
+  std::string georeference;                 // "ground" or "eq2" (ReferenceViewOptions::georeference)
 };
 
 struct MapSource {
@@ -79,6 +106,10 @@ struct MapDatabase {
   double map_sigma_m = NAN;  // absolute horizontal accuracy, 1-sigma (db build --map-sigma-m); NaN: not stated
   std::vector<MapSource> sources;
   std::vector<MapTile> tiles;
+  // "raster": tiles cut from map rasters (db build); "views": one tile per photo of a mapping
+  // flight (db prepare), each with its ReferenceView in `views` (same index as `tiles`).
+  std::string kind = "raster";
+  std::vector<ReferenceView> views;
 
   // Tiles whose extent comes within `radius_m` of `utm` (E, N), nearest centre first.
   std::vector<int> tiles_near(const Eigen::Vector2d& utm, double radius_m) const;

@@ -92,43 +92,6 @@ class Stmt {
   sqlite3_stmt* s_ = nullptr;
 };
 
-// The settings a resumed build must share with the file, as key = value lines.
-std::map<std::string, std::string> settings_of(const std::vector<NamedRaster>& rasters, const MapBuildOptions& o) {
-  const FeatureOptions& f = o.features;
-  std::map<std::string, std::string> m;
-  auto num = [](double v) {
-    std::ostringstream s;
-    s.precision(10);
-    s << v;
-    return s.str();
-  };
-  m["tile_px"] = std::to_string(o.tile_px);
-  m["overlap"] = num(o.overlap);
-  if (o.stage) {
-    m["features"] = o.stage->type();
-    m["feature_params"] = o.stage->params();
-    m["descriptor_params"] = o.stage->descriptor_params();
-  } else {
-    m["features"] = f.kind;
-    m["n_features"] = std::to_string(f.n_features);
-    m["rootsift"] = f.rootsift ? "1" : "0";
-    m["sift_contrast_threshold"] = num(f.sift_contrast_threshold);
-    m["sift_edge_threshold"] = num(f.sift_edge_threshold);
-    m["orb_fast_threshold"] = std::to_string(f.orb_fast_threshold);
-    m["akaze_threshold"] = num(f.akaze_threshold);
-    m["grid"] = std::to_string(f.grid_cols) + "x" + std::to_string(f.grid_rows);
-    m["oversample"] = num(f.oversample);
-    m["mask_black_borders"] = f.mask_black_borders ? std::to_string(f.black_level) : "off";
-  }
-  std::string src;
-  for (const auto& r : rasters)
-    src += (src.empty() ? "" : ";") + r.name + ":" + std::to_string(r.raster.width()) + "x" +
-           std::to_string(r.raster.height());
-  m["sources"] = src;
-  m["keep_images"] = o.keep_images ? "1" : "0";
-  return m;
-}
-
 std::map<std::string, std::string> read_meta(Db& db) {
   std::map<std::string, std::string> m;
   Stmt s(db, "SELECT key, value FROM meta");
@@ -155,10 +118,12 @@ void create_schema(Db& db) {
       "CREATE TABLE IF NOT EXISTS tiles(id INTEGER PRIMARY KEY, source INTEGER NOT NULL, x INTEGER, y INTEGER,"
       " w INTEGER, h INTEGER, affine BLOB NOT NULL, gsd_m REAL, extractor TEXT, n_features INTEGER,"
       " keypoints BLOB, desc_type INTEGER, desc_cols INTEGER, descriptors BLOB, image BLOB);"
-      "CREATE VIRTUAL TABLE IF NOT EXISTS tile_rtree USING rtree(id, min_e, max_e, min_n, max_n);");
+      "CREATE VIRTUAL TABLE IF NOT EXISTS tile_rtree USING rtree(id, min_e, max_e, min_n, max_n);"
+      "CREATE TABLE IF NOT EXISTS views(id INTEGER PRIMARY KEY, name TEXT NOT NULL, lat_deg REAL, lon_deg REAL,"
+      " alt_m REAL, heading_deg REAL, height_m REAL, gsd_m REAL, georeference TEXT);");
 }
 
-void write_tile(Db& db, const MapTile& t, bool with_image) {
+void write_tile(Db& db, const MapTile& t, bool with_image, const ReferenceView* view) {
   std::vector<unsigned char> kp(t.features.keypoints.size() * 28);
   for (std::size_t i = 0; i < t.features.keypoints.size(); ++i) {
     const auto& k = t.features.keypoints[i];
@@ -170,16 +135,24 @@ void write_tile(Db& db, const MapTile& t, bool with_image) {
   const cv::Mat d = t.features.descriptors.isContinuous() ? t.features.descriptors : t.features.descriptors.clone();
   std::vector<unsigned char> jpg;
   if (with_image && !t.image.empty()) cv::imencode(".jpg", t.image, jpg, {cv::IMWRITE_JPEG_QUALITY, 92});
-  double aff[6];
-  for (int r = 0; r < 2; ++r)
-    for (int c = 0; c < 3; ++c) aff[r * 3 + c] = t.px_to_utm(r, c);
+  // 6 float64 (the affine), or 9 (a projective georeference, row-major 3x3).
+  double aff[9];
+  std::size_t n_aff = 6;
+  if (t.px_to_utm_projective) {
+    n_aff = 9;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) aff[r * 3 + c] = (*t.px_to_utm_projective)(r, c);
+  } else {
+    for (int r = 0; r < 2; ++r)
+      for (int c = 0; c < 3; ++c) aff[r * 3 + c] = t.px_to_utm(r, c);
+  }
   db.exec("BEGIN");
   {
     Stmt s(db,
            "INSERT OR REPLACE INTO tiles(id, source, x, y, w, h, affine, gsd_m, extractor, n_features, keypoints,"
            " desc_type, desc_cols, descriptors, image) VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)");
     s.bind(1, (long long)t.id).bind(2, (long long)t.source).bind(3, (long long)t.rect.x).bind(4, (long long)t.rect.y);
-    s.bind(5, (long long)t.rect.width).bind(6, (long long)t.rect.height).bind_blob(7, aff, sizeof aff);
+    s.bind(5, (long long)t.rect.width).bind(6, (long long)t.rect.height).bind_blob(7, aff, n_aff * sizeof(double));
     s.bind(8, t.gsd_m).bind(9, t.features.extractor).bind(10, (long long)t.features.keypoints.size());
     s.bind_blob(11, kp.data(), kp.size()).bind(12, (long long)d.type()).bind(13, (long long)d.cols);
     s.bind_blob(14, d.data, d.total() * d.elemSize()).bind_blob(15, jpg.data(), jpg.size());
@@ -188,23 +161,91 @@ void write_tile(Db& db, const MapTile& t, bool with_image) {
     r.bind(1, (long long)t.id).bind(2, t.bounds.min().x()).bind(3, t.bounds.max().x());
     r.bind(4, t.bounds.min().y()).bind(5, t.bounds.max().y());
     r.step();
+    if (view) {
+      Stmt v(db,
+             "INSERT OR REPLACE INTO views(id, name, lat_deg, lon_deg, alt_m, heading_deg, height_m, gsd_m,"
+             " georeference) VALUES (?,?,?,?,?,?,?,?,?)");
+      v.bind(1, (long long)t.id).bind(2, view->name).bind(3, view->lat_deg).bind(4, view->lon_deg);
+      v.bind(5, view->alt_m).bind(6, view->heading_deg).bind(7, view->height_m).bind(8, view->gsd_m);
+      v.bind(9, view->georeference);
+      v.step();
+    }
   }
   db.exec("COMMIT");
 }
 
 }  // namespace
 
+std::map<std::string, std::string> feature_settings(const MapBuildOptions& o) {
+  const FeatureOptions& f = o.features;
+  std::map<std::string, std::string> m;
+  auto num = [](double v) {
+    std::ostringstream s;
+    s.precision(10);
+    s << v;
+    return s.str();
+  };
+  if (o.stage) {
+    m["features"] = o.stage->type();
+    m["feature_params"] = o.stage->params();
+    m["descriptor_params"] = o.stage->descriptor_params();
+  } else {
+    m["features"] = f.kind;
+    m["n_features"] = std::to_string(f.n_features);
+    m["rootsift"] = f.rootsift ? "1" : "0";
+    m["sift_contrast_threshold"] = num(f.sift_contrast_threshold);
+    m["sift_edge_threshold"] = num(f.sift_edge_threshold);
+    m["orb_fast_threshold"] = std::to_string(f.orb_fast_threshold);
+    m["akaze_threshold"] = num(f.akaze_threshold);
+    m["grid"] = std::to_string(f.grid_cols) + "x" + std::to_string(f.grid_rows);
+    m["oversample"] = num(f.oversample);
+    m["mask_black_borders"] = f.mask_black_borders ? std::to_string(f.black_level) : "off";
+  }
+  m["keep_images"] = o.keep_images ? "1" : "0";
+  return m;
+}
+
 MapStoreBuildReport build_map_store(const std::vector<NamedRaster>& rasters, const MapBuildOptions& o,
                                     const std::filesystem::path& out, bool force,
                                     const std::function<void(int, int)>& progress) {
   if (rasters.empty()) throw Error("db build: no rasters");
-  const auto want = settings_of(rasters, o);
+  MapStorePlan plan;
+  plan.settings = feature_settings(o);
+  plan.settings["tile_px"] = std::to_string(o.tile_px);
+  std::ostringstream ov;
+  ov.precision(10);
+  ov << o.overlap;
+  plan.settings["overlap"] = ov.str();
+  std::string src;
+  for (const auto& r : rasters) {
+    src += (src.empty() ? "" : ";") + r.name + ":" + std::to_string(r.raster.width()) + "x" +
+           std::to_string(r.raster.height());
+    plan.sources.push_back({r.name, r.raster.width(), r.raster.height()});
+  }
+  plan.settings["sources"] = src;
+  std::tie(plan.utm_zone, plan.north) = map_utm_zone(rasters);
+  const auto layout = std::make_shared<const std::vector<std::pair<int, Tile>>>(map_tile_layout(rasters, o));
+  plan.tiles = static_cast<int>(layout->size());
+  const int zone = plan.utm_zone;
+  const bool keep = o.keep_images;
+  plan.make = [&rasters, layout, zone, keep](int id, const ImageFeaturesFn& ex, double* err, ReferenceView*) {
+    const auto& [s, t] = (*layout)[id];
+    return make_map_tile(rasters[s], s, t, zone, ex, keep, err);
+  };
+  return write_map_store(plan, o, out, force, progress);
+}
+
+MapStoreBuildReport write_map_store(const MapStorePlan& plan, const MapBuildOptions& o, const std::filesystem::path& out,
+                                    bool force, const std::function<void(int, int)>& progress) {
+  std::map<std::string, std::string> want = plan.settings;
+  want["kind"] = plan.kind;
   if (std::filesystem::exists(out)) {
     if (!is_map_database(out))
       throw Error(out.string() + ": exists and is not a tile database; choose another --out (nothing was written)");
     Db probe(out, SQLITE_OPEN_READWRITE);
     const bool ours = has_table(probe, "meta");
     auto have = ours ? read_meta(probe) : std::map<std::string, std::string>{};
+    if (ours && have["kind"].empty()) have["kind"] = "raster";  // files from before reference views
     std::string diff;
     for (const auto& [k, v] : want)
       if (have[k] != v) diff += " " + k + " (file: " + (have[k].empty() ? "none" : have[k]) + ", now: " + v + ")";
@@ -219,20 +260,17 @@ MapStoreBuildReport build_map_store(const std::vector<NamedRaster>& rasters, con
   db.exec("PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL;");
   create_schema(db);
 
-  const std::pair<int, bool> zone_north = map_utm_zone(rasters);
-  const int zone = zone_north.first;  // a plain variable: the tile workers capture it
-  const bool north = zone_north.second;
   db.exec("BEGIN");
   for (const auto& [k, v] : want) put_meta(db, k, v);
   put_meta(db, "format", std::to_string(kFormat));
-  put_meta(db, "utm_zone", std::to_string(zone));
-  put_meta(db, "north", north ? "1" : "0");
+  put_meta(db, "utm_zone", std::to_string(plan.utm_zone));
+  put_meta(db, "north", plan.north ? "1" : "0");
   if (!o.stage) put_meta(db, "extractor", extractor_name(o.features));  // a stage's: from its first tile
   put_meta(db, "complete", "0");
-  for (std::size_t i = 0; i < rasters.size(); ++i) {
+  for (std::size_t i = 0; i < plan.sources.size(); ++i) {
     Stmt s(db, "INSERT OR REPLACE INTO sources(id, name, width, height) VALUES (?,?,?,?)");
-    s.bind(1, (long long)i).bind(2, rasters[i].name).bind(3, (long long)rasters[i].raster.width());
-    s.bind(4, (long long)rasters[i].raster.height());
+    s.bind(1, (long long)i).bind(2, plan.sources[i].name).bind(3, (long long)plan.sources[i].width);
+    s.bind(4, (long long)plan.sources[i].height);
     s.step();
   }
   db.exec("COMMIT");
@@ -242,9 +280,8 @@ MapStoreBuildReport build_map_store(const std::vector<NamedRaster>& rasters, con
     Stmt s(db, "SELECT id FROM tiles");
     while (s.step()) present.insert(static_cast<int>(s.i64(0)));
   }
-  const auto layout = map_tile_layout(rasters, o);
   MapStoreBuildReport rep;
-  rep.tiles = static_cast<int>(layout.size());
+  rep.tiles = plan.tiles;
   std::vector<int> todo;
   for (int i = 0; i < rep.tiles; ++i)
     if (present.count(i)) ++rep.reused;
@@ -263,16 +300,16 @@ MapStoreBuildReport build_map_store(const std::vector<NamedRaster>& rasters, con
     const std::size_t n = std::min(batch, todo.size() - b);
     std::vector<MapTile> tiles(n);
     std::vector<double> err(n, 0);
+    std::vector<ReferenceView> views(n);
     parallel_tiles(static_cast<int>(n), threads, [&](int k) {
       const ImageFeaturesFn ex = map_extractor(o);
       const int id = todo[b + k];
-      const auto& [s, t] = layout[id];
-      tiles[k] = make_map_tile(rasters[s], s, t, zone, ex, o.keep_images, &err[k]);
+      tiles[k] = plan.make(id, ex, &err[k], &views[k]);
       tiles[k].id = id;
     });
     if (o.stage && b == 0 && n > 0) put_meta(db, "extractor", tiles[0].features.extractor);  // once: the stage's tag
     for (std::size_t k = 0; k < n; ++k) {
-      write_tile(db, tiles[k], o.keep_images);
+      write_tile(db, tiles[k], o.keep_images, plan.kind == "views" ? &views[k] : nullptr);
       worst = std::max(worst, err[k]);
       ++done;
       if (progress) progress(done, rep.tiles);
@@ -317,6 +354,12 @@ MapDatabase load_map_store(const std::filesystem::path& file, bool with_images) 
   m.build.keep_images = meta["keep_images"] == "1" && with_images;
   m.max_affine_error_m = meta.count("max_affine_error_m") ? std::stod(meta["max_affine_error_m"]) : 0;
   m.map_sigma_m = meta.count("map_sigma_m") ? std::stod(meta["map_sigma_m"]) : NAN;
+  m.kind = meta.count("kind") ? meta["kind"] : "raster";
+  if (m.kind == "views" && has_table(db, "views")) {
+    Stmt v(db, "SELECT name, lat_deg, lon_deg, alt_m, heading_deg, height_m, gsd_m, georeference FROM views ORDER BY id");
+    while (v.step())
+      m.views.push_back({v.text(0), v.f64(1), v.f64(2), v.f64(3), v.f64(4), v.f64(5), v.f64(6), v.text(7)});
+  }
   {
     Stmt s(db, "SELECT id, name, width, height FROM sources ORDER BY id");
     while (s.step()) m.sources.push_back({s.text(1), static_cast<int>(s.i64(2)), static_cast<int>(s.i64(3))});
@@ -330,11 +373,19 @@ MapDatabase load_map_store(const std::filesystem::path& file, bool with_images) 
     t.source = static_cast<int>(s.i64(1));
     t.rect = cv::Rect(int(s.i64(2)), int(s.i64(3)), int(s.i64(4)), int(s.i64(5)));
     auto [ap, an] = s.blob(6);
-    if (an != 6 * sizeof(double)) throw Error(file.string() + ": tile " + std::to_string(t.id) + " has a bad affine");
-    double aff[6];
-    std::memcpy(aff, ap, sizeof aff);
-    for (int r = 0; r < 2; ++r)
-      for (int c = 0; c < 3; ++c) t.px_to_utm(r, c) = aff[r * 3 + c];
+    if (an != 6 * sizeof(double) && an != 9 * sizeof(double))
+      throw Error(file.string() + ": tile " + std::to_string(t.id) + " has a bad affine");
+    double aff[9];
+    std::memcpy(aff, ap, an);
+    if (an == 9 * sizeof(double)) {
+      Eigen::Matrix3d H;
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) H(r, c) = aff[r * 3 + c];
+      t.set_projective(H);
+    } else {
+      for (int r = 0; r < 2; ++r)
+        for (int c = 0; c < 3; ++c) t.px_to_utm(r, c) = aff[r * 3 + c];
+    }
     t.gsd_m = s.f64(7);
     t.update_bounds();
     t.features.extractor = s.text(8);
@@ -367,7 +418,7 @@ MapDatabase load_map_store(const std::filesystem::path& file, bool with_images) 
   const int expected = meta.count("tiles") ? std::stoi(meta["tiles"]) : -1;
   if (meta["complete"] != "1")
     throw Error(file.string() + ": unfinished build (" + std::to_string(m.tiles.size()) +
-                " tiles so far); run the same `skyfix db build` command again to resume it");
+                " tiles so far); run the same `skyfix db build` (or `db prepare`) command again to resume it");
   if (expected >= 0 && expected != static_cast<int>(m.tiles.size()))
     throw Error(file.string() + ": holds " + std::to_string(m.tiles.size()) + " tiles, its header says " +
                 std::to_string(expected));

@@ -7,11 +7,16 @@
 //   sources(id, name, width, height)
 //   tiles(id, source, x, y, w, h, affine, gsd_m, extractor, n_features, keypoints,
 //         desc_type, desc_cols, descriptors, image)
-//                           affine: 6 float64 (row-major 2x3, tile px -> UTM E, N);
+//                           affine: 6 float64 (row-major 2x3, tile px -> UTM E, N), or 9
+//                           (row-major 3x3 homography: a reference view's projective
+//                           georeference, MapTile::px_to_utm_projective);
 //                           keypoints: per feature 5 float32 (x, y, size, angle, response)
 //                           + 2 int32 (octave, class_id); descriptors: rows x desc_cols of
 //                           desc_type (OpenCV type code); image: JPEG of the tile pixels
 //   tile_rtree              SQLite R*Tree (id, min_e, max_e, min_n, max_n) over tile extents
+//   views(id, name, lat_deg, lon_deg, alt_m, heading_deg, height_m, gsd_m, georeference)
+//                           reference views only (meta kind = "views", `skyfix db prepare`):
+//                           per tile, the photo it came from and that photo's georeference
 //
 // Every tile is committed on its own, so an interrupted build loses at most the tiles in
 // flight; running the same command again resumes (the settings must match, or it is an
@@ -20,6 +25,7 @@
 
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -33,7 +39,29 @@ struct MapStoreBuildReport {
   std::size_t features = 0;
 };
 
-// Builds (or resumes) `out`. `force` replaces a file built with other settings.
+// What a build writes, whatever the tiles come from (map rasters or the photos of a mapping
+// flight, reference_views.h): the sources, the tiles made on demand by id, and the settings a
+// resumed build must share with the file.
+struct MapStorePlan {
+  std::string kind = "raster";  // meta kind: "raster" (db build) or "views" (db prepare)
+  std::vector<MapSource> sources;
+  std::map<std::string, std::string> settings;  // compared key by key on a resume
+  int utm_zone = 0;
+  bool north = true;
+  int tiles = 0;
+  // Tile `id` with its features (extract) and pixels (when kept); `affine_error_m` its worst
+  // georeference residual; `view`, for reference views, the photo's georeference.
+  std::function<MapTile(int id, const ImageFeaturesFn& extract, double* affine_error_m, ReferenceView* view)> make;
+};
+
+// Writes (or resumes) `out` from `plan`, tiles extracted in parallel, each committed on its own.
+MapStoreBuildReport write_map_store(const MapStorePlan& plan, const MapBuildOptions& o, const std::filesystem::path& out,
+                                    bool force = false, const std::function<void(int, int)>& progress = nullptr);
+
+// The settings of `o`'s feature extraction and image keeping, as MapStorePlan::settings.
+std::map<std::string, std::string> feature_settings(const MapBuildOptions& o);
+
+// Builds (or resumes) `out` from map rasters. `force` replaces a file built with other settings.
 // `progress(done, total)` counts reused tiles as done.
 MapStoreBuildReport build_map_store(const std::vector<NamedRaster>& rasters, const MapBuildOptions& o,
                                     const std::filesystem::path& out, bool force = false,

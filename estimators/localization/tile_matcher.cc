@@ -334,7 +334,7 @@ LocalizeResult TileMatcher::verify(const msg::Features& q, const std::vector<std
   const Eigen::Vector2d at = nadir_px.value_or(centre);
   Eigen::Matrix2d JH;
   const Eigen::Vector2d tile_px = apply_homography(c.fit.H, at, &JH);
-  const Eigen::Matrix2d A = t.px_to_utm.leftCols<2>();
+  const Eigen::Matrix2d A = t.utm_jacobian(tile_px);
   const Eigen::Vector2d en = t.utm_of(tile_px);
   const Eigen::Matrix2d J = A * JH;  // metres per frame pixel
   r.pose.east_m = en.x(), r.pose.north_m = en.y();

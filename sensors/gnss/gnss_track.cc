@@ -78,6 +78,8 @@ GnssTrack read_csv_track(const fs::path& file, const TrackCsvColumns& cols) {
   const int cy = find_column(t, "", {"yaw_deg", "heading", "yaw"}),
             cp = find_column(t, "", {"pitch_deg", "pitchangle", "pitch"}),
             cr = find_column(t, "", {"roll_deg", "rollangle", "roll"});
+  const int cqw = find_column(t, "", {"qw"}), cqx = find_column(t, "", {"qx"}), cqy = find_column(t, "", {"qy"}),
+            cqz = find_column(t, "", {"qz"});
   GnssTrack track;
   track.source = file.string();
   std::vector<int> lines;
@@ -98,6 +100,13 @@ GnssTrack read_csv_track(const fs::path& file, const TrackCsvColumns& cols) {
     if (cy >= 0 && cp >= 0 && cr >= 0) {
       const auto y = t.number(r, cy), p = t.number(r, cp), ro = t.number(r, cr);
       if (y && p && ro) s.q_world_body = geo::attitude_from_ypr_deg(*y, *p, *ro);
+    }
+    if (!s.q_world_body && cqw >= 0 && cqx >= 0 && cqy >= 0 && cqz >= 0) {
+      const auto w = t.number(r, cqw), x = t.number(r, cqx), y = t.number(r, cqy), z = t.number(r, cqz);
+      if (w && x && y && z) {
+        const Eigen::Quaterniond q(*w, *x, *y, *z);
+        if (q.norm() > 0.5) s.q_world_body = q.normalized();
+      }
     }
     track.samples.push_back(s);
     lines.push_back(t.line(r));

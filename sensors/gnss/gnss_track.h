@@ -54,7 +54,8 @@ struct GnssTrack {
 //   alt    alt_m, alt, altitude, altitudewgs84, gpsaltitude, height_m (metres, ellipsoidal)
 //   velocity  vel_e, vel_n, vel_u (or ve, vn, vu) in m/s, all three or none
 //   attitude  yaw_deg/heading, pitch_deg/pitchangle, roll_deg/rollangle (degrees, aerospace
-//             Z-Y-X, yaw a compass heading), all three or none
+//             Z-Y-X, yaw a compass heading), all three or none; or qw, qx, qy, qz (q_world_body,
+//             ENU <- FRD, as `skyfix simulate` writes truth.csv)
 struct TrackCsvColumns {
   std::string time, lat, lon, alt;
 };
