@@ -59,6 +59,7 @@ find_package(exiv2 REQUIRED)
 find_package(GDAL REQUIRED)
 find_package(SQLite3 REQUIRED)
 find_package(Ceres REQUIRED)
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)  # link signing (HMAC-SHA256)
 find_library(GEOGRAPHICLIB_LIBRARY GeographicLib REQUIRED)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_SOURCE_DIR}/cmake)

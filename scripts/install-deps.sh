@@ -20,6 +20,8 @@ PACKAGES=(
   libceres-dev
   # sensors: GeoTIFF, EXIF/XMP, tile database
   libgdal-dev gdal-bin libexiv2-dev libsqlite3-dev sqlite3
+  # links: HMAC-SHA256 signing of datagrams (libcrypto)
+  libssl-dev
   # tests and benchmarks (gpsd: the NMEA output's integration test)
   libgtest-dev libgmock-dev libbenchmark-dev gpsd gpsd-clients
   # plots and scripts

@@ -57,17 +57,32 @@ struct Track3D {
   std::string method;  // "triangulation", "svr", ...
 };
 
+// A swarm member's state as it shares it over a link (the packet's timestamp is its time):
+// where its own localization puts it, how fast it goes, where it faces, and how sure it is.
 struct AgentState {
   std::string agent_id;
-  double east_m = 0, north_m = 0, up_m = 0;  // UTM or local ENU
-  double yaw_rad = 0;                        // ENU yaw: counter-clockwise from east
-  double speed_mps = 0;
+  FixStatus status = FixStatus::kLost;                // of its own localization
+  double lat_deg = NAN, lon_deg = NAN, alt_m = NAN;    // WGS84 (alt ellipsoidal)
+  double east_m = NAN, north_m = NAN;                  // UTM (utm_zone) or local ENU (utm_zone 0)
+  int utm_zone = 0;
+  bool north_hemisphere = true;
+  double heading_deg = NAN;                                        // compass, clockwise from north
+  Eigen::Vector3d velocity_enu = Eigen::Vector3d::Constant(NAN);  // m/s
+  Eigen::Matrix3d covariance_enu = Eigen::Matrix3d::Constant(NAN);  // m^2, position
 };
 
+// A command for a vehicle: go to (east, north, up) at velocity, facing heading; or hold where
+// it is (mode "hold", with the reason).
 struct Setpoint {
-  double east_m = 0, north_m = 0, up_m = 0;
-  double yaw_rad = 0;
-  double speed_mps = 0;
+  std::string mode = "follow";  // "follow" | "hold"
+  std::string reason;           // why holding; empty when following
+  double east_m = NAN, north_m = NAN, up_m = NAN;  // same frame as the states it came from
+  int utm_zone = 0;
+  bool north_hemisphere = true;
+  Eigen::Vector3d velocity_enu = Eigen::Vector3d::Constant(NAN);  // m/s
+  double heading_deg = NAN;
+  double separation_m = NAN;  // distance to the leader
+  double along_error_m = NAN;  // how far behind its slot the vehicle is (eq. 4's delta L)
 };
 
 }  // namespace skyfix::msg
@@ -148,58 +163,35 @@ struct MessageTraits<msg::Track3D> {
 template <>
 struct MessageTraits<msg::AgentState> {
   static constexpr const char* kName = "AgentState";
-  static constexpr const char* kDoc = "a swarm member's position, yaw and speed";
+  static constexpr const char* kDoc = "a swarm member's shared state: position, altitude, velocity, heading, fix status, covariance";
   static msg::AgentState interpolate(const msg::AgentState& a, const msg::AgentState& b, double t) {
     msg::AgentState o = t < 0.5 ? a : b;
     o.east_m = a.east_m + t * (b.east_m - a.east_m);
     o.north_m = a.north_m + t * (b.north_m - a.north_m);
-    o.up_m = a.up_m + t * (b.up_m - a.up_m);
-    o.speed_mps = a.speed_mps + t * (b.speed_mps - a.speed_mps);
+    o.alt_m = a.alt_m + t * (b.alt_m - a.alt_m);
+    o.velocity_enu = a.velocity_enu + t * (b.velocity_enu - a.velocity_enu);
     return o;
   }
   static void csv_header(std::vector<std::string>& c) {
-    c.insert(c.end(), {"agent_id", "east_m", "north_m", "up_m", "yaw_rad", "speed_mps"});
+    c.insert(c.end(), {"agent_id", "status", "lat", "lon", "alt_m", "east_m", "north_m", "utm_zone", "heading_deg",
+                       "ve_mps", "vn_mps", "vu_mps", "std_east_m", "std_north_m", "std_up_m"});
   }
-  static void csv_row(const msg::AgentState& m, std::vector<std::string>& c) {
-    c.push_back(m.agent_id);
-    push_cells(c, {m.east_m, m.north_m, m.up_m, m.yaw_rad, m.speed_mps});
-  }
-  static void serialize(const msg::AgentState& m, WireWriter& w) {
-    w.put_string(m.agent_id);
-    const double v[] = {m.east_m, m.north_m, m.up_m, m.yaw_rad, m.speed_mps};
-    w.put_doubles(v, 5);
-  }
-  static msg::AgentState deserialize(WireReader& r) {
-    msg::AgentState m;
-    m.agent_id = r.get_string();
-    double v[5];
-    r.get_doubles(v, 5);
-    m.east_m = v[0], m.north_m = v[1], m.up_m = v[2], m.yaw_rad = v[3], m.speed_mps = v[4];
-    return m;
-  }
+  static void csv_row(const msg::AgentState& m, std::vector<std::string>& c);
+  static void serialize(const msg::AgentState& m, WireWriter& w);
+  static msg::AgentState deserialize(WireReader& r);
 };
 
 template <>
 struct MessageTraits<msg::Setpoint> {
   static constexpr const char* kName = "Setpoint";
-  static constexpr const char* kDoc = "a position, yaw and speed command for a vehicle";
+  static constexpr const char* kDoc = "a position, velocity and heading command for a vehicle, or hold (with the reason)";
   static void csv_header(std::vector<std::string>& c) {
-    c.insert(c.end(), {"east_m", "north_m", "up_m", "yaw_rad", "speed_mps"});
+    c.insert(c.end(), {"mode", "east_m", "north_m", "up_m", "utm_zone", "ve_mps", "vn_mps", "vu_mps", "heading_deg",
+                       "separation_m", "along_error_m", "reason"});
   }
-  static void csv_row(const msg::Setpoint& m, std::vector<std::string>& c) {
-    push_cells(c, {m.east_m, m.north_m, m.up_m, m.yaw_rad, m.speed_mps});
-  }
-  static void serialize(const msg::Setpoint& m, WireWriter& w) {
-    const double v[] = {m.east_m, m.north_m, m.up_m, m.yaw_rad, m.speed_mps};
-    w.put_doubles(v, 5);
-  }
-  static msg::Setpoint deserialize(WireReader& r) {
-    msg::Setpoint m;
-    double v[5];
-    r.get_doubles(v, 5);
-    m.east_m = v[0], m.north_m = v[1], m.up_m = v[2], m.yaw_rad = v[3], m.speed_mps = v[4];
-    return m;
-  }
+  static void csv_row(const msg::Setpoint& m, std::vector<std::string>& c);
+  static void serialize(const msg::Setpoint& m, WireWriter& w);
+  static msg::Setpoint deserialize(WireReader& r);
 };
 
 }  // namespace skyfix

@@ -1,27 +1,40 @@
 // Links between graphs: udp_sink sends packets, udp_source receives them. Several graphs —
 // in one process (`skyfix run a.toml b.toml`) or on several vehicles — become one system.
 //
-// One datagram per packet: "SKYF", version (1 byte), kind (0 data, 1 end of stream),
-// sequence number (u32), type name, timestamp (i64 ns), payload (the type's wire form).
-// The receiver checks sequence numbers and counts lost datagrams.
+// One datagram per packet: "SKYF", version (1 byte, 2), flags (bit 0: signed), kind (0 data,
+// 1 end of stream), sequence number (u32), type name, timestamp (i64 ns), payload (the
+// type's wire form), and with a key the signature trailer (sensors/io/link_auth.h: stream id,
+// sequence, send time, HMAC-SHA256 over everything before it). The receiver counts lost
+// datagrams, and drops and counts every datagram it cannot trust or read: forged (bad HMAC),
+// replayed, stale, unsigned (when it has a key), malformed, of another message type.
 #include <chrono>
+#include <map>
+#include <optional>
 
 #include "skyfix/core/base/log.h"
 #include "skyfix/core/msg/packet.h"
 #include "skyfix/plugins/io/io_nodes.h"
+#include "skyfix/sensors/io/link_auth.h"
 #include "skyfix/sensors/io/udp.h"
 
 namespace skyfix::io {
 namespace {
 
 constexpr char kMagic[4] = {'S', 'K', 'Y', 'F'};
-constexpr std::uint8_t kVersion = 1;
+constexpr std::uint8_t kVersion = 2;
+constexpr std::uint8_t kSigned = 1;
 enum Kind : std::uint8_t { kData = 0, kEnd = 1 };
 
-std::string header(Kind kind, std::uint32_t seq, const std::string& type, Timestamp t) {
+std::int64_t wall_clock_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+std::string header(bool sign, Kind kind, std::uint32_t seq, const std::string& type, Timestamp t) {
   std::string d(kMagic, 4);
   WireWriter w(d);
   w.put(kVersion);
+  w.put(sign ? kSigned : std::uint8_t{0});
   w.put(static_cast<std::uint8_t>(kind));
   w.put(seq);
   w.put_string(type);
@@ -35,12 +48,16 @@ class UdpSink final : public Node {
     std::string host = "127.0.0.1";
     int port = 14600;
     int end_repeats = 3;
+    std::filesystem::path key_file;
     static void declare(Schema<Options>& s) {
       s.param("host", &Options::host).doc("IPv4 address of the receiving udp_source");
       s.param("port", &Options::port).range(1, 65535).doc("UDP port of the receiving udp_source");
       s.param("end_repeats", &Options::end_repeats)
           .range(1, 100)
           .doc("end-of-stream datagrams sent at close (UDP may lose one)");
+      s.param("key_file", &Options::key_file)
+          .doc("shared link key (>= 16 bytes; the receivers' key_file): every datagram is signed with HMAC-SHA256, "
+               "a sequence number and the send time (docs/swarm.md); empty: unsigned");
     }
   };
   static constexpr const char* kType = "udp_sink";
@@ -48,23 +65,33 @@ class UdpSink final : public Node {
     c.doc("sends every packet to a udp_source in another graph (one datagram per packet)")
         .input_any("in", InputPolicy::kAny, "packets of a type with a wire form (`skyfix describe --messages`)");
   }
-  UdpSink(const Options& o, const NodeContext&) : o_(o) {}
+  UdpSink(const Options& o, const NodeContext&) : o_(o) {
+    if (!o.key_file.empty()) signer_.emplace(LinkKey::read(o.key_file));
+  }
   void open() override { socket_.connect(o_.host, o_.port); }
   void process(const InputSet& in, Outputs&) override {
     const Packet& p = in[0];
     if (!p.type()->serialize)
       throw Error("udp_sink cannot send " + p.type_name() + ": that message type has no wire form");
-    std::string d = header(kData, seq_++, p.type_name(), p.timestamp());
+    std::string d = header(signer_.has_value(), kData, seq_++, p.type_name(), p.timestamp());
     p.type()->serialize(p.data(), d);
-    socket_.send(d);
+    send(d);
   }
   void close(Outputs&) override {
-    for (int i = 0; i < o_.end_repeats; ++i) socket_.send(header(kEnd, seq_, "", 0));
+    for (int i = 0; i < o_.end_repeats; ++i) {
+      std::string d = header(signer_.has_value(), kEnd, seq_, "", 0);
+      send(d);
+    }
   }
 
  private:
+  void send(std::string& d) {
+    if (signer_) signer_->sign(d, wall_clock_ns());
+    socket_.send(d);
+  }
   Options o_;
   UdpSocket socket_;
+  std::optional<LinkSigner> signer_;
   std::uint32_t seq_ = 0;
 };
 
@@ -75,14 +102,25 @@ class UdpSource final : public Node {
     int port = 14600;
     std::string message = "AgentState";
     double idle_timeout_s = 10;
+    std::filesystem::path key_file;
+    double window_s = 5;
     static void declare(Schema<Options>& s) {
       s.param("bind", &Options::bind).doc("IPv4 address to listen on (0.0.0.0: every interface)");
       s.param("port", &Options::port).range(1, 65535).doc("UDP port to listen on");
-      s.param("message", &Options::message).doc("the message type expected (packets of another type are refused)");
+      s.param("message", &Options::message).doc("the message type expected (packets of another type are dropped)");
       s.param("idle_timeout_s", &Options::idle_timeout_s)
           .range(0.01, 86400)
           .unit("s")
           .doc("end the stream when nothing arrives for this long (the sender's end-of-stream ends it sooner)");
+      s.param("key_file", &Options::key_file)
+          .doc("shared link key (the senders' key_file): only datagrams with a valid HMAC-SHA256, a new sequence "
+               "number and a send time within window_s are accepted; others are dropped and counted. Empty: "
+               "unsigned datagrams are accepted");
+      s.param("window_s", &Options::window_s)
+          .range(0.01, 3600)
+          .unit("s")
+          .doc("a signed datagram sent further than this from the receiver's clock is dropped as stale (an old "
+               "one replayed); the vehicles' clocks must agree within it");
     }
     void validate(std::vector<std::string>& problems) const {
       if (!find_message_type(message))
@@ -94,10 +132,14 @@ class UdpSource final : public Node {
     c.doc("receives packets sent by a udp_sink in another graph or process")
         .output_typed_by("out", "message", "the packets, with the sender's timestamps");
     c.description("Start the receiving graph first when graphs run in separate processes; in one process "
-                  "(`skyfix run receiver.toml sender.toml`) every graph is opened before any runs.");
+                  "(`skyfix run receiver.toml sender.toml`) every graph is opened before any runs. A datagram "
+                  "that cannot be trusted or read is dropped and counted, never acted on; the counts are logged "
+                  "at the end.");
   }
   UdpSource(const Options& o, const NodeContext& ctx)
-      : o_(o), name_(ctx.name), ctx_(ctx), type_(find_message_type(o.message)) {}
+      : o_(o), name_(ctx.name), ctx_(ctx), type_(find_message_type(o.message)) {
+    if (!o.key_file.empty()) verifier_.emplace(LinkKey::read(o.key_file), o.window_s);
+  }
   void open() override { socket_.bind(o_.bind, o_.port); }
   bool produce(Outputs& out) override {
     using Clock = std::chrono::steady_clock;
@@ -105,25 +147,15 @@ class UdpSource final : public Node {
     while (Clock::now() < deadline && !ctx_.stop_requested()) {
       auto d = socket_.receive(50);
       if (!d) continue;
-      if (d->size() < 4 || d->compare(0, 4, kMagic, 4) != 0) {
-        SKYFIX_LOG_WARN("{}: ignored a datagram that is not a skyfix packet", name_);
-        continue;
+      try {
+        switch (accept(*d, out)) {
+          case Accept::kPacket: return true;
+          case Accept::kEnd: return false;
+          case Accept::kDropped: continue;
+        }
+      } catch (const Error& e) {  // a truncated or garbled body
+        drop("malformed", e.what());
       }
-      WireReader r(d->data() + 4, d->size() - 4);
-      if (r.get<std::uint8_t>() != kVersion) throw Error("udp_source: the sender speaks another link version");
-      const auto kind = r.get<std::uint8_t>();
-      const auto seq = r.get<std::uint32_t>();
-      if (seq > expected_) lost_ += seq - expected_;
-      expected_ = seq + 1;
-      if (kind == kEnd) return false;
-      const std::string type = r.get_string();
-      const auto t = r.get<Timestamp>();
-      if (type != type_->name)
-        throw Error("udp_source '" + name_ + "' expects " + type_->name + " but received " + type +
-                    "; set message = \"" + type + "\"");
-      const std::size_t offset = d->size() - r.remaining();
-      out.emit(0, Packet(t, type_, type_->deserialize(d->data() + offset, r.remaining())));
-      return true;
     }
     if (!ctx_.stop_requested())
       SKYFIX_LOG_WARN("{}: nothing received for {} s; ending the stream", name_, o_.idle_timeout_s);
@@ -131,16 +163,82 @@ class UdpSource final : public Node {
   }
   void close(Outputs&) override {
     if (lost_) SKYFIX_LOG_WARN("{}: {} datagrams were lost on the link", name_, lost_);
+    if (!dropped_.empty()) {
+      std::string s;
+      for (const auto& [why, n] : dropped_) s += (s.empty() ? "" : ", ") + std::to_string(n) + " " + why;
+      SKYFIX_LOG_WARN("{}: dropped {} (never acted on)", name_, s);
+    }
   }
 
  private:
+  enum class Accept { kPacket, kEnd, kDropped };
+
+  void drop(const std::string& why, const std::string& detail) {
+    if (dropped_[why]++ < 3) SKYFIX_LOG_WARN("{}: dropped a {} datagram: {}", name_, why, detail);
+  }
+
+  Accept accept(std::string& d, Outputs& out) {
+    if (d.size() < 7 || d.compare(0, 4, kMagic, 4) != 0) {
+      drop("malformed", "not a skyfix packet");
+      return Accept::kDropped;
+    }
+    if (static_cast<std::uint8_t>(d[4]) != kVersion) {
+      drop("malformed", "link version " + std::to_string(static_cast<unsigned>(static_cast<std::uint8_t>(d[4]))) +
+                            ", this skyfix speaks " + std::to_string(kVersion));
+      return Accept::kDropped;
+    }
+    const bool is_signed = (static_cast<std::uint8_t>(d[5]) & kSigned) != 0;
+    if (verifier_) {
+      if (!is_signed) {
+        drop("unsigned", "the sender has no key_file, this udp_source requires one");
+        return Accept::kDropped;
+      }
+      const LinkCheck c = verifier_->verify(d, wall_clock_ns());
+      if (c != LinkCheck::kOk) {
+        drop(to_string(c), c == LinkCheck::kForged ? "its HMAC does not verify under this key"
+                           : c == LinkCheck::kReplayed ? "its sequence number was seen before"
+                           : c == LinkCheck::kStale ? "its send time is outside window_s of this clock"
+                                                    : "too short for a signature");
+        return Accept::kDropped;
+      }
+    } else if (is_signed) {
+      if (!warned_unverified_) {
+        SKYFIX_LOG_WARN("{}: the sender signs its datagrams but this udp_source has no key_file: not verified", name_);
+        warned_unverified_ = true;
+      }
+      if (d.size() < 7 + kLinkTrailerBytes) {
+        drop("malformed", "too short for its signature");
+        return Accept::kDropped;
+      }
+      d.resize(d.size() - kLinkTrailerBytes);
+    }
+    WireReader r(d.data() + 7, d.size() - 7);
+    const auto kind = static_cast<std::uint8_t>(d[6]);
+    const auto seq = r.get<std::uint32_t>();
+    if (seq > expected_) lost_ += seq - expected_;
+    expected_ = std::max(expected_, seq + 1);
+    if (kind == kEnd) return Accept::kEnd;
+    const std::string type = r.get_string();
+    const auto t = r.get<Timestamp>();
+    if (type != type_->name) {
+      drop("wrong-type", "expected " + type_->name + " but received " + type + " (set message = \"" + type + "\")");
+      return Accept::kDropped;
+    }
+    const std::size_t offset = d.size() - r.remaining();
+    out.emit(0, Packet(t, type_, type_->deserialize(d.data() + offset, r.remaining())));
+    return Accept::kPacket;
+  }
+
   Options o_;
   std::string name_;
   NodeContext ctx_;
   const MessageType* type_;
   UdpSocket socket_;
+  std::optional<LinkVerifier> verifier_;
+  bool warned_unverified_ = false;
   std::uint32_t expected_ = 0;
   std::uint64_t lost_ = 0;
+  std::map<std::string, std::uint64_t> dropped_;
 };
 
 }  // namespace

@@ -1,0 +1,1 @@
+skyfix_plugin(swarm SOURCES swarm.cc LIBS skyfix::estimators)
