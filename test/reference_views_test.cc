@@ -170,5 +170,42 @@ TEST(ReferenceViewsData, SenecaNorthEastLinesLocalizeTheSouthWestLines) {
   EXPECT_LT(e.metres.back(), 50.0) << "within half a footprint (100 m across)";
 }
 
+// brighton-beach (DJI, gimbal nadir, 40 m): views from the even-numbered photos, the
+// odd-numbered ones localized against them, EXIF GPS as truth. Every odd photo's neighbours
+// are views on its own line; the south-west line's XMP yaw, wrong by 180 deg, is corrected by
+// the yaw check before its photos become views.
+TEST(ReferenceViewsData, BrightonBeachEvenPhotosLocalizeTheOddOnes) {
+  SKYFIX_REQUIRE_DATA(dir, "brighton-beach");
+  testing::TempDir tmp("views_brighton");
+  std::filesystem::create_directories(tmp / "even");
+  std::filesystem::create_directories(tmp / "odd");
+  const CsvTable exif = CsvTable::read(dir / "exif_xmp.csv");
+  std::map<std::string, Eigen::Vector2d> truth;
+  for (std::size_t r = 0; r < exif.rows(); ++r) {
+    const std::string name = exif.cell(r, exif.require_column("FileName"));  // DJI_00NN.JPG
+    const bool even = std::stoi(name.substr(4, 4)) % 2 == 0;
+    std::filesystem::create_symlink(dir / "images" / name, tmp / (even ? "even" : "odd") / name);
+    const geo::UtmCoord u = geo::to_utm({*exif.number(r, exif.require_column("GPSLatitude")),
+                                         *exif.number(r, exif.require_column("GPSLongitude"))});
+    truth[name] = {u.easting_m, u.northing_m};
+  }
+  std::string out;
+  ASSERT_EQ(sh(kSkyfix + "db prepare -q --images " + (tmp / "even").string() + " --out " + (tmp / "even.db").string(),
+               out),
+            0)
+      << out;
+  ASSERT_EQ(sh(kSkyfix + "locate --map " + (tmp / "even.db").string() + " --images " + (tmp / "odd").string() +
+                   " --out " + (tmp / "fixes.csv").string(),
+               out),
+            0)
+      << out;
+  const Errors e = score(tmp / "fixes.csv", truth);
+  std::printf("brighton-beach, odd photos against views of the even ones: %s\n", e.str().c_str());
+  EXPECT_EQ(e.frames, 9);
+  EXPECT_GE(e.ok, 7);
+  EXPECT_LT(e.pct(0.5), 2.0);
+  EXPECT_LT(e.metres.back(), 10.0) << "no false fix";
+}
+
 }  // namespace
 }  // namespace skyfix
