@@ -237,7 +237,10 @@ PlacedPhotos place_photos(const GeorefOptions& options,
       p.antenna = s->p_enu;
       p.vel = s->v_enu;
       p.have_vel = true;
-      if (s->q_world_body) q_body = s->q_world_body, heading_from = "track attitude";
+      if (s->q_world_body) {
+        q_body = s->q_world_body;
+        heading_from = "track attitude";
+      }
       if (!p.meta.flight_yaw_deg && s->v_enu.head<2>().norm() > 0.5) {
         heading = geo::wrap_360(std::atan2(s->v_enu.x(), s->v_enu.y()) * 180 / M_PI);
         if (heading_from.empty()) heading_from = "track course";

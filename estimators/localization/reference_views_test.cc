@@ -68,7 +68,7 @@ TEST(ReferenceViews, GroundGeoreferenceIsWhereEachViewPixelsRayMeetsTheGround) {
   EXPECT_EQ(t.rect.size(), cv::Size(400, 300));
   EXPECT_EQ(t.image.size(), cv::Size(400, 300));
   EXPECT_LT(err, 1e-3) << "a homography is exact for flat ground and a pinhole";
-  for (const Eigen::Vector2d q : {Eigen::Vector2d(17, 250), Eigen::Vector2d(199.5, 149.5), Eigen::Vector2d(390, 3)}) {
+  for (const Eigen::Vector2d& q : {Eigen::Vector2d(17, 250), Eigen::Vector2d(199.5, 149.5), Eigen::Vector2d(390, 3)}) {
     const auto g = ground_point(*f.photos[0].camera, f.photos[0].pose, f.ground, 2 * q + Eigen::Vector2d(0.5, 0.5));
     ASSERT_TRUE(g);
     EXPECT_LT((t.utm_of(q) - utm_of_world(f, *g, zone)).norm(), 1e-3) << q.transpose();
@@ -162,7 +162,7 @@ TEST(ReferenceViews, TheDatabaseKeepsTheProjectiveGeoreferenceResumesAndLocalize
   EXPECT_NEAR(db.views[0].height_m, 100, 1e-9);
   ASSERT_TRUE(db.tiles[0].px_to_utm_projective);
   const MapDatabase mem = build_reference_views(f, o, v);
-  for (const Eigen::Vector2d q : {Eigen::Vector2d(0, 0), Eigen::Vector2d(700, 500)})
+  for (const Eigen::Vector2d& q : {Eigen::Vector2d(0, 0), Eigen::Vector2d(700, 500)})
     EXPECT_LT((db.tiles[0].utm_of(q) - mem.tiles[0].utm_of(q)).norm(), 1e-6);
   // Other settings: refused without --force, with the difference named.
   v.georeference = "eq2";
