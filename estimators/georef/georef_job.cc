@@ -159,16 +159,13 @@ namespace {
 const std::vector<std::string> kSections = {"photos", "track", "camera", "ground", "selection", "output"};
 }
 
-GeorefOptions load_georef(const fs::path& file, const std::vector<std::string>& overrides, Diagnostics& d) {
-  GeorefOptions o;
-  std::map<std::string, SourceLocation> where;
-  const auto all = load_sections(file, kSections, overrides, d, &where);
+void bind_placement_sections(const std::map<std::string, ParamMap>& all,
+                             const std::map<std::string, SourceLocation>& where, GeorefOptions& o, Diagnostics& d) {
   bind_section(all, where, "photos", o.photos, d);
   bind_section(all, where, "track", o.track, d);
   bind_section(all, where, "camera", o.camera, d);
   bind_section(all, where, "ground", o.ground, d);
   bind_section(all, where, "selection", o.selection, d);
-  bind_section(all, where, "output", o.output, d);
   if (o.camera.lever_arm_m.size() != 3)
     d.error(where.count("camera") ? where.at("camera") : SourceLocation{},
             "[camera] lever_arm_m: 3 values (x forward, y right, z down), not " +
@@ -176,16 +173,29 @@ GeorefOptions load_georef(const fs::path& file, const std::vector<std::string>& 
   if (o.photos.estimate_clock_offset && o.track.path.empty())
     d.error(where.count("photos") ? where.at("photos") : SourceLocation{},
             "[photos] estimate_clock_offset needs a track: set [track] path");
+}
+
+GeorefOptions load_georef(const fs::path& file, const std::vector<std::string>& overrides, Diagnostics& d) {
+  GeorefOptions o;
+  std::map<std::string, SourceLocation> where;
+  const auto all = load_sections(file, kSections, overrides, d, &where);
+  bind_placement_sections(all, where, o, d);
+  bind_section(all, where, "output", o.output, d);
   return o;
 }
 
-std::vector<std::pair<std::string, std::vector<ParamSpec>>> georef_schema() {
+std::vector<std::pair<std::string, std::vector<ParamSpec>>> placement_schema() {
   return {{"photos", Schema<GeorefPhotoOptions>::get().specs()},
           {"track", Schema<GeorefTrackOptions>::get().specs()},
           {"camera", Schema<GeorefCameraOptions>::get().specs()},
           {"ground", Schema<GeorefGroundOptions>::get().specs()},
-          {"selection", Schema<GeorefSelectionOptions>::get().specs()},
-          {"output", Schema<GeorefOutputOptions>::get().specs()}};
+          {"selection", Schema<GeorefSelectionOptions>::get().specs()}};
+}
+
+std::vector<std::pair<std::string, std::vector<ParamSpec>>> georef_schema() {
+  auto s = placement_schema();
+  s.push_back({"output", Schema<GeorefOutputOptions>::get().specs()});
+  return s;
 }
 
 namespace {

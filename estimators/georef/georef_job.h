@@ -24,6 +24,7 @@
 
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <limits>
 #include <string>
 #include <vector>
@@ -103,6 +104,14 @@ struct GeorefOptions {
 GeorefOptions load_georef(const std::filesystem::path& file, const std::vector<std::string>& overrides,
                           Diagnostics& diagnostics);
 std::vector<std::pair<std::string, std::vector<ParamSpec>>> georef_schema();
+
+// The sections that place photos (photos, track, camera, ground, selection) of a sectioned
+// config (load_sections), bound into `o` with their cross-checks: the georef job's and
+// `skyfix db prepare`'s (reference_views.h). `placement_schema` lists those sections' keys.
+void bind_placement_sections(const std::map<std::string, ParamMap>& all,
+                             const std::map<std::string, SourceLocation>& where, GeorefOptions& o,
+                             Diagnostics& diagnostics);
+std::vector<std::pair<std::string, std::vector<ParamSpec>>> placement_schema();
 
 struct GeorefPhotoResult {
   std::string name;

@@ -257,34 +257,21 @@ DbPrepareOptions load_db_prepare(const std::filesystem::path& file, const std::v
   auto all = load_sections(file, kDbPrepareSections, overrides, d, &where);
   if (!all["selection"].count("target_overlap"))
     all["selection"]["target_overlap"] = ConfiguredParam{kReferenceViewOverlap, {"db prepare default"}, {}};
-  bind_section(all, where, "photos", o.placement.photos, d);
-  bind_section(all, where, "track", o.placement.track, d);
-  bind_section(all, where, "camera", o.placement.camera, d);
-  bind_section(all, where, "ground", o.placement.ground, d);
-  bind_section(all, where, "selection", o.placement.selection, d);
+  bind_placement_sections(all, where, o.placement, d);
   bind_section(all, where, "views", o.views, d);
   bind_section(all, where, "output", o.output, d);
-  if (o.placement.camera.lever_arm_m.size() != 3)
-    d.error(where.count("camera") ? where.at("camera") : SourceLocation{},
-            "[camera] lever_arm_m: 3 values (x forward, y right, z down), not " +
-                std::to_string(o.placement.camera.lever_arm_m.size()));
-  if (o.placement.photos.estimate_clock_offset && o.placement.track.path.empty())
-    d.error(where.count("photos") ? where.at("photos") : SourceLocation{},
-            "[photos] estimate_clock_offset needs a track: set [track] path");
   return o;
 }
 
 std::vector<std::pair<std::string, std::vector<ParamSpec>>> db_prepare_schema() {
-  auto selection = Schema<GeorefSelectionOptions>::get().specs();
-  for (ParamSpec& p : selection)
-    if (p.name == "target_overlap") p.default_value = kReferenceViewOverlap;
-  return {{"photos", Schema<GeorefPhotoOptions>::get().specs()},
-          {"track", Schema<GeorefTrackOptions>::get().specs()},
-          {"camera", Schema<GeorefCameraOptions>::get().specs()},
-          {"ground", Schema<GeorefGroundOptions>::get().specs()},
-          {"selection", selection},
-          {"views", Schema<ReferenceViewOptions>::get().specs()},
-          {"output", Schema<DbPrepareOutputOptions>::get().specs()}};
+  auto s = placement_schema();
+  for (auto& [section, specs] : s)
+    if (section == "selection")
+      for (ParamSpec& p : specs)
+        if (p.name == "target_overlap") p.default_value = kReferenceViewOverlap;
+  s.push_back({"views", Schema<ReferenceViewOptions>::get().specs()});
+  s.push_back({"output", Schema<DbPrepareOutputOptions>::get().specs()});
+  return s;
 }
 
 std::string DbPrepareReport::json() const {
