@@ -57,6 +57,19 @@ Errors score(const std::filesystem::path& fixes, const std::map<std::string, Eig
   return e;
 }
 
+// `skyfix db prepare` of `views` into `db`, then `skyfix locate` of `frames` against it into
+// `fixes`, as a user runs them (`prepare_flags`: more db prepare flags).
+void prepare_and_locate(const std::filesystem::path& views, const std::filesystem::path& frames,
+                        const std::filesystem::path& db, const std::filesystem::path& fixes,
+                        const std::string& prepare_flags = "") {
+  std::string out;
+  ASSERT_EQ(sh(kSkyfix + "db prepare -q --images " + views.string() + " --out " + db.string() + prepare_flags, out), 0)
+      << out;
+  ASSERT_EQ(
+      sh(kSkyfix + "locate --map " + db.string() + " --images " + frames.string() + " --out " + fixes.string(), out), 0)
+      << out;
+}
+
 // Where each frame's principal ray meets the flat ground of a simulated dataset (truth.csv at
 // every frame; the world is the UTM grid about the map centre, ground at up = 0), in UTM.
 std::map<std::string, Eigen::Vector2d> frame_centres(const std::filesystem::path& dir) {
@@ -101,17 +114,9 @@ TEST(ReferenceViewsPipeline, ASimulatedMappingFlightLocalizesAnotherFlightsFrame
   std::map<std::string, Errors> by;
   for (const std::string g : {"ground", "eq2"}) {
     const auto db = tmp / ("views-" + g + ".db");
-    ASSERT_EQ(sh(kSkyfix + "db prepare -q --images " + (tmp / "mapping").string() + " --out " + db.string() +
-                     " --set views.georeference=" + g,
-                 out),
-              0)
-        << out;
     const auto fixes = tmp / ("fixes-" + g + ".csv");
-    ASSERT_EQ(sh(kSkyfix + "locate --map " + db.string() + " --images " + (tmp / "survey" / "frames").string() +
-                     " --out " + fixes.string(),
-                 out),
-              0)
-        << out;
+    ASSERT_NO_FATAL_FAILURE(
+        prepare_and_locate(tmp / "mapping", tmp / "survey" / "frames", db, fixes, " --set views.georeference=" + g));
     by[g] = score(fixes, truth);
     std::printf("views (%s georeference): %s\n", g.c_str(), by[g].str().c_str());
   }
@@ -151,17 +156,8 @@ TEST(ReferenceViewsData, SenecaNorthEastLinesLocalizeTheSouthWestLines) {
         {*exif.number(r, exif.require_column("Latitude")), *exif.number(r, exif.require_column("Longitude"))}, 17);
     truth[name] = {u.easting_m, u.northing_m};
   }
-  std::string out;
-  ASSERT_EQ(sh(kSkyfix + "db prepare -q --images " + (tmp / "ne").string() + " --rig " + SKYFIX_SOURCE_DIR +
-                   "/configs/rigs/seneca.toml --out " + (tmp / "ne.db").string(),
-               out),
-            0)
-      << out;
-  ASSERT_EQ(sh(kSkyfix + "locate --map " + (tmp / "ne.db").string() + " --images " + (tmp / "sw").string() + " --out " +
-                   (tmp / "fixes.csv").string(),
-               out),
-            0)
-      << out;
+  ASSERT_NO_FATAL_FAILURE(prepare_and_locate(tmp / "ne", tmp / "sw", tmp / "ne.db", tmp / "fixes.csv",
+                                             std::string(" --rig ") + SKYFIX_SOURCE_DIR + "/configs/rigs/seneca.toml"));
   const Errors e = score(tmp / "fixes.csv", truth);
   std::printf("seneca, south-west lines against north-east-line views: %s\n", e.str().c_str());
   EXPECT_EQ(e.frames, 14);
@@ -185,20 +181,11 @@ TEST(ReferenceViewsData, BrightonBeachEvenPhotosLocalizeTheOddOnes) {
     const std::string name = exif.cell(r, exif.require_column("FileName"));  // DJI_00NN.JPG
     const bool even = std::stoi(name.substr(4, 4)) % 2 == 0;
     std::filesystem::create_symlink(dir / "images" / name, tmp / (even ? "even" : "odd") / name);
-    const geo::UtmCoord u = geo::to_utm({*exif.number(r, exif.require_column("GPSLatitude")),
-                                         *exif.number(r, exif.require_column("GPSLongitude"))});
+    const geo::UtmCoord u = geo::to_utm(
+        {*exif.number(r, exif.require_column("GPSLatitude")), *exif.number(r, exif.require_column("GPSLongitude"))});
     truth[name] = {u.easting_m, u.northing_m};
   }
-  std::string out;
-  ASSERT_EQ(sh(kSkyfix + "db prepare -q --images " + (tmp / "even").string() + " --out " + (tmp / "even.db").string(),
-               out),
-            0)
-      << out;
-  ASSERT_EQ(sh(kSkyfix + "locate --map " + (tmp / "even.db").string() + " --images " + (tmp / "odd").string() +
-                   " --out " + (tmp / "fixes.csv").string(),
-               out),
-            0)
-      << out;
+  ASSERT_NO_FATAL_FAILURE(prepare_and_locate(tmp / "even", tmp / "odd", tmp / "even.db", tmp / "fixes.csv"));
   const Errors e = score(tmp / "fixes.csv", truth);
   std::printf("brighton-beach, odd photos against views of the even ones: %s\n", e.str().c_str());
   EXPECT_EQ(e.frames, 9);
