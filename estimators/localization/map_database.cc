@@ -192,29 +192,87 @@ void parallel_tiles(int n, int threads, const std::function<void(int)>& fn) {
   if (error) std::rethrow_exception(error);
 }
 
-MapDatabase build_map(const std::vector<NamedRaster>& rasters, const MapBuildOptions& o,
+std::map<std::string, std::string> feature_settings(const MapBuildOptions& o) {
+  const FeatureOptions& f = o.features;
+  std::map<std::string, std::string> m;
+  auto num = [](double v) {
+    std::ostringstream s;
+    s.precision(10);
+    s << v;
+    return s.str();
+  };
+  if (o.stage) {
+    m["features"] = o.stage->type();
+    m["feature_params"] = o.stage->params();
+    m["descriptor_params"] = o.stage->descriptor_params();
+  } else {
+    m["features"] = f.kind;
+    m["n_features"] = std::to_string(f.n_features);
+    m["rootsift"] = f.rootsift ? "1" : "0";
+    m["sift_contrast_threshold"] = num(f.sift_contrast_threshold);
+    m["sift_edge_threshold"] = num(f.sift_edge_threshold);
+    m["orb_fast_threshold"] = std::to_string(f.orb_fast_threshold);
+    m["akaze_threshold"] = num(f.akaze_threshold);
+    m["grid"] = std::to_string(f.grid_cols) + "x" + std::to_string(f.grid_rows);
+    m["oversample"] = num(f.oversample);
+    m["mask_black_borders"] = f.mask_black_borders ? std::to_string(f.black_level) : "off";
+  }
+  m["keep_images"] = o.keep_images ? "1" : "0";
+  return m;
+}
+
+MapBuildPlan raster_build_plan(const std::vector<NamedRaster>& rasters, const MapBuildOptions& o) {
+  if (rasters.empty()) throw Error("map: no rasters");
+  MapBuildPlan plan;
+  plan.settings = feature_settings(o);
+  plan.settings["tile_px"] = std::to_string(o.tile_px);
+  std::ostringstream ov;
+  ov.precision(10);
+  ov << o.overlap;
+  plan.settings["overlap"] = ov.str();
+  std::string src;
+  for (const auto& r : rasters) {
+    src += (src.empty() ? "" : ";") + r.name + ":" + std::to_string(r.raster.width()) + "x" +
+           std::to_string(r.raster.height());
+    plan.sources.push_back({r.name, r.raster.width(), r.raster.height()});
+  }
+  plan.settings["sources"] = src;
+  std::tie(plan.utm_zone, plan.north) = map_utm_zone(rasters);
+  const auto layout = std::make_shared<const std::vector<std::pair<int, Tile>>>(map_tile_layout(rasters, o));
+  plan.tiles = static_cast<int>(layout->size());
+  const int zone = plan.utm_zone;
+  const bool keep = o.keep_images;
+  plan.make = [&rasters, layout, zone, keep](int id, const ImageFeaturesFn& ex, double* err, ReferenceView*) {
+    const auto& [s, t] = (*layout)[id];
+    return make_map_tile(rasters[s], s, t, zone, ex, keep, err);
+  };
+  return plan;
+}
+
+MapDatabase build_map(const MapBuildPlan& plan, const MapBuildOptions& o,
                       const std::function<void(int, int)>& progress) {
-  if (rasters.empty()) throw Error("build_map: no rasters");
   MapDatabase db;
+  db.kind = plan.kind;
   db.build = o;
   db.map_sigma_m = o.map_sigma_m;
-  std::tie(db.utm_zone, db.north) = map_utm_zone(rasters);
-  for (const auto& r : rasters) db.sources.push_back({r.name, r.raster.width(), r.raster.height()});
-  const auto layout = map_tile_layout(rasters, o);
-  db.tiles.resize(layout.size());
-  std::vector<double> err(layout.size(), 0);
+  db.utm_zone = plan.utm_zone;
+  db.north = plan.north;
+  db.sources = plan.sources;
+  db.tiles.resize(plan.tiles);
+  if (plan.kind == "views") db.views.resize(plan.tiles);
+  std::vector<double> err(plan.tiles, 0);
   std::atomic<int> done{0};
   std::mutex progress_mutex;
   // One extractor per tile: detectors keep scratch state, and making one is cheap.
-  parallel_tiles(static_cast<int>(layout.size()), o.threads, [&](int i) {
-    const ImageFeaturesFn ex = map_extractor(o);
-    const auto& [s, t] = layout[i];
-    db.tiles[i] = make_map_tile(rasters[s], s, t, db.utm_zone, ex, o.keep_images, &err[i]);
+  parallel_tiles(plan.tiles, o.threads, [&](int i) {
+    ReferenceView view;
+    db.tiles[i] = plan.make(i, map_extractor(o), &err[i], &view);
     db.tiles[i].id = i;
+    if (plan.kind == "views") db.views[i] = view;
     const int d = ++done;
     if (progress) {
       std::lock_guard<std::mutex> lock(progress_mutex);
-      progress(d, static_cast<int>(layout.size()));
+      progress(d, plan.tiles);
     }
   });
   db.max_affine_error_m = err.empty() ? 0 : *std::max_element(err.begin(), err.end());
@@ -226,6 +284,12 @@ MapDatabase build_map(const std::vector<NamedRaster>& rasters, const MapBuildOpt
     db.descriptor_params = o.stage->descriptor_params();
   }
   return db;
+}
+
+MapDatabase build_map(const std::vector<NamedRaster>& rasters, const MapBuildOptions& o,
+                      const std::function<void(int, int)>& progress) {
+  if (rasters.empty()) throw Error("build_map: no rasters");
+  return build_map(raster_build_plan(rasters, o), o, progress);
 }
 
 }  // namespace skyfix

@@ -19,6 +19,7 @@
 
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <optional>
 #include <cmath>
 #include <string>
@@ -150,7 +151,32 @@ std::string feature_mismatch(const MapDatabase& db, const std::string& type, con
 // The extractor of a build: its stage's, or the built-in one of `features`. One per thread.
 ImageFeaturesFn map_extractor(const MapBuildOptions& o);
 
-// Builds every tile in memory; `progress(done, total)` as tiles finish.
+// What a build makes, whatever the tiles come from (map rasters, or the photos of a mapping
+// flight: reference_views.h): the sources, the tiles made on demand by id, and the settings a
+// resumed file build must share with its file (map_store.h).
+struct MapBuildPlan {
+  std::string kind = "raster";  // meta kind: "raster" (db build) or "views" (db prepare)
+  std::vector<MapSource> sources;
+  std::map<std::string, std::string> settings;  // compared key by key on a resume
+  int utm_zone = 0;
+  bool north = true;
+  int tiles = 0;
+  // Tile `id` with its features (extract) and pixels (when kept); `affine_error_m` its worst
+  // georeference residual; `view`, for reference views, the photo's georeference.
+  std::function<MapTile(int id, const ImageFeaturesFn& extract, double* affine_error_m, ReferenceView* view)> make;
+};
+
+// The settings of `o`'s feature extraction and image keeping, as MapBuildPlan::settings.
+std::map<std::string, std::string> feature_settings(const MapBuildOptions& o);
+
+// The plan of tiling map rasters (o.tile_px at o.overlap). It refers to `rasters`, which must
+// outlive it.
+MapBuildPlan raster_build_plan(const std::vector<NamedRaster>& rasters, const MapBuildOptions& o);
+
+// Every tile of a plan in memory, extracted in parallel; `progress(done, total)` as tiles finish.
+MapDatabase build_map(const MapBuildPlan& plan, const MapBuildOptions& o,
+                      const std::function<void(int, int)>& progress = nullptr);
+// build_map of raster_build_plan.
 MapDatabase build_map(const std::vector<NamedRaster>& rasters, const MapBuildOptions& o,
                       const std::function<void(int, int)>& progress = nullptr);
 

@@ -176,66 +176,14 @@ void write_tile(Db& db, const MapTile& t, bool with_image, const ReferenceView* 
 
 }  // namespace
 
-std::map<std::string, std::string> feature_settings(const MapBuildOptions& o) {
-  const FeatureOptions& f = o.features;
-  std::map<std::string, std::string> m;
-  auto num = [](double v) {
-    std::ostringstream s;
-    s.precision(10);
-    s << v;
-    return s.str();
-  };
-  if (o.stage) {
-    m["features"] = o.stage->type();
-    m["feature_params"] = o.stage->params();
-    m["descriptor_params"] = o.stage->descriptor_params();
-  } else {
-    m["features"] = f.kind;
-    m["n_features"] = std::to_string(f.n_features);
-    m["rootsift"] = f.rootsift ? "1" : "0";
-    m["sift_contrast_threshold"] = num(f.sift_contrast_threshold);
-    m["sift_edge_threshold"] = num(f.sift_edge_threshold);
-    m["orb_fast_threshold"] = std::to_string(f.orb_fast_threshold);
-    m["akaze_threshold"] = num(f.akaze_threshold);
-    m["grid"] = std::to_string(f.grid_cols) + "x" + std::to_string(f.grid_rows);
-    m["oversample"] = num(f.oversample);
-    m["mask_black_borders"] = f.mask_black_borders ? std::to_string(f.black_level) : "off";
-  }
-  m["keep_images"] = o.keep_images ? "1" : "0";
-  return m;
-}
-
 MapStoreBuildReport build_map_store(const std::vector<NamedRaster>& rasters, const MapBuildOptions& o,
                                     const std::filesystem::path& out, bool force,
                                     const std::function<void(int, int)>& progress) {
   if (rasters.empty()) throw Error("db build: no rasters");
-  MapStorePlan plan;
-  plan.settings = feature_settings(o);
-  plan.settings["tile_px"] = std::to_string(o.tile_px);
-  std::ostringstream ov;
-  ov.precision(10);
-  ov << o.overlap;
-  plan.settings["overlap"] = ov.str();
-  std::string src;
-  for (const auto& r : rasters) {
-    src += (src.empty() ? "" : ";") + r.name + ":" + std::to_string(r.raster.width()) + "x" +
-           std::to_string(r.raster.height());
-    plan.sources.push_back({r.name, r.raster.width(), r.raster.height()});
-  }
-  plan.settings["sources"] = src;
-  std::tie(plan.utm_zone, plan.north) = map_utm_zone(rasters);
-  const auto layout = std::make_shared<const std::vector<std::pair<int, Tile>>>(map_tile_layout(rasters, o));
-  plan.tiles = static_cast<int>(layout->size());
-  const int zone = plan.utm_zone;
-  const bool keep = o.keep_images;
-  plan.make = [&rasters, layout, zone, keep](int id, const ImageFeaturesFn& ex, double* err, ReferenceView*) {
-    const auto& [s, t] = (*layout)[id];
-    return make_map_tile(rasters[s], s, t, zone, ex, keep, err);
-  };
-  return write_map_store(plan, o, out, force, progress);
+  return write_map_store(raster_build_plan(rasters, o), o, out, force, progress);
 }
 
-MapStoreBuildReport write_map_store(const MapStorePlan& plan, const MapBuildOptions& o, const std::filesystem::path& out,
+MapStoreBuildReport write_map_store(const MapBuildPlan& plan, const MapBuildOptions& o, const std::filesystem::path& out,
                                     bool force, const std::function<void(int, int)>& progress) {
   std::map<std::string, std::string> want = plan.settings;
   want["kind"] = plan.kind;

@@ -39,27 +39,9 @@ struct MapStoreBuildReport {
   std::size_t features = 0;
 };
 
-// What a build writes, whatever the tiles come from (map rasters or the photos of a mapping
-// flight, reference_views.h): the sources, the tiles made on demand by id, and the settings a
-// resumed build must share with the file.
-struct MapStorePlan {
-  std::string kind = "raster";  // meta kind: "raster" (db build) or "views" (db prepare)
-  std::vector<MapSource> sources;
-  std::map<std::string, std::string> settings;  // compared key by key on a resume
-  int utm_zone = 0;
-  bool north = true;
-  int tiles = 0;
-  // Tile `id` with its features (extract) and pixels (when kept); `affine_error_m` its worst
-  // georeference residual; `view`, for reference views, the photo's georeference.
-  std::function<MapTile(int id, const ImageFeaturesFn& extract, double* affine_error_m, ReferenceView* view)> make;
-};
-
 // Writes (or resumes) `out` from `plan`, tiles extracted in parallel, each committed on its own.
-MapStoreBuildReport write_map_store(const MapStorePlan& plan, const MapBuildOptions& o, const std::filesystem::path& out,
+MapStoreBuildReport write_map_store(const MapBuildPlan& plan, const MapBuildOptions& o, const std::filesystem::path& out,
                                     bool force = false, const std::function<void(int, int)>& progress = nullptr);
-
-// The settings of `o`'s feature extraction and image keeping, as MapStorePlan::settings.
-std::map<std::string, std::string> feature_settings(const MapBuildOptions& o);
 
 // Builds (or resumes) `out` from map rasters. `force` replaces a file built with other settings.
 // `progress(done, total)` counts reused tiles as done.

@@ -167,51 +167,11 @@ MapTile make_reference_view(const PlacedPhoto& p, const PlacedPhotos& flight, in
   return m;
 }
 
-MapDatabase build_reference_views(const PlacedPhotos& flight, const MapBuildOptions& o, const ReferenceViewOptions& v,
-                                  const std::function<void(int, int)>& progress) {
-  const ReferenceViewPlan plan = plan_reference_views(flight);
-  require_views(plan);
-  MapDatabase db;
-  db.kind = "views";
-  db.utm_zone = plan.utm_zone;
-  db.north = plan.north;
-  db.build = o;
-  db.map_sigma_m = o.map_sigma_m;
-  const int n = static_cast<int>(plan.photos.size());
-  db.tiles.resize(n);
-  db.views.resize(n);
-  std::vector<double> err(n, 0);
-  std::atomic<int> done{0};
-  std::mutex progress_mutex;
-  parallel_tiles(n, o.threads, [&](int i) {
-    const PlacedPhoto& p = flight.photos[plan.photos[i]];
-    db.tiles[i] =
-        make_reference_view(p, flight, plan.utm_zone, v, map_extractor(o), o.keep_images, &err[i], &db.views[i]);
-    db.tiles[i].id = i;
-    db.tiles[i].source = i;
-    const int d = ++done;
-    if (progress) {
-      std::lock_guard<std::mutex> lock(progress_mutex);
-      progress(d, n);
-    }
-  });
-  for (int i = 0; i < n; ++i) db.sources.push_back({db.views[i].name, db.tiles[i].rect.width, db.tiles[i].rect.height});
-  db.max_affine_error_m = *std::max_element(err.begin(), err.end());
-  db.extractor = o.stage ? db.tiles.front().features.extractor : extractor_name(o.features);
-  if (o.stage) {
-    db.feature_type = o.stage->type();
-    db.feature_params = o.stage->params();
-    db.descriptor_params = o.stage->descriptor_params();
-  }
-  return db;
-}
-
-MapStoreBuildReport build_reference_view_store(const PlacedPhotos& flight, const MapBuildOptions& o,
-                                               const ReferenceViewOptions& v, const std::filesystem::path& out,
-                                               bool force, const std::function<void(int, int)>& progress) {
+MapBuildPlan reference_view_build_plan(const PlacedPhotos& flight, const MapBuildOptions& o,
+                                      const ReferenceViewOptions& v) {
   const auto plan = std::make_shared<const ReferenceViewPlan>(plan_reference_views(flight));
   require_views(*plan);
-  MapStorePlan store;
+  MapBuildPlan store;
   store.kind = "views";
   store.settings = feature_settings(o);
   store.settings["tile_px"] = std::to_string(v.view_px);
@@ -236,7 +196,18 @@ MapStoreBuildReport build_reference_view_store(const PlacedPhotos& flight, const
     t.source = id;
     return t;
   };
-  return write_map_store(store, o, out, force, progress);
+  return store;
+}
+
+MapDatabase build_reference_views(const PlacedPhotos& flight, const MapBuildOptions& o, const ReferenceViewOptions& v,
+                                  const std::function<void(int, int)>& progress) {
+  return build_map(reference_view_build_plan(flight, o, v), o, progress);
+}
+
+MapStoreBuildReport build_reference_view_store(const PlacedPhotos& flight, const MapBuildOptions& o,
+                                               const ReferenceViewOptions& v, const std::filesystem::path& out,
+                                               bool force, const std::function<void(int, int)>& progress) {
+  return write_map_store(reference_view_build_plan(flight, o, v), o, out, force, progress);
 }
 
 void DbPrepareOutputOptions::declare(Schema<DbPrepareOutputOptions>& s) {

@@ -63,6 +63,11 @@ MapTile make_reference_view(const PlacedPhoto& p, const PlacedPhotos& flight, in
                             const ImageFeaturesFn& extract, bool keep_image, double* affine_error_m = nullptr,
                             ReferenceView* view = nullptr);
 
+// The build plan of the views (map_database.h), refers to `flight`, which must outlive it.
+// Throws Error when no photo can be a view.
+MapBuildPlan reference_view_build_plan(const PlacedPhotos& flight, const MapBuildOptions& o,
+                                      const ReferenceViewOptions& v);
+
 // Every view in memory (tests, small flights). Throws Error when no photo can be a view.
 MapDatabase build_reference_views(const PlacedPhotos& flight, const MapBuildOptions& o, const ReferenceViewOptions& v,
                                   const std::function<void(int, int)>& progress = nullptr);
