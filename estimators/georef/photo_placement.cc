@@ -90,7 +90,7 @@ std::shared_ptr<const CameraModel> photo_camera(const CameraSource& src, const G
 std::map<std::string, Timestamp> read_capture_times(const fs::path& file) {
   const CsvTable t = CsvTable::read(file);
   const int ci = t.column_of_any({"image", "file", "filename", "name", "photo"});
-  const int ct = t.column_of_any({"timestamp_ns", "t_ns", "time_ns", "utctime", "time_utc", "time", "timestamp"});
+  const int ct = t.column_of_any(time_column_names());
   if (ci < 0 || ct < 0)
     throw Error(file.string() +
                 ": [photos] times needs an image column (image, file, filename, name) and a time "

@@ -168,7 +168,7 @@ MapTile make_reference_view(const PlacedPhoto& p, const PlacedPhotos& flight, in
 }
 
 MapBuildPlan reference_view_build_plan(const PlacedPhotos& flight, const MapBuildOptions& o,
-                                      const ReferenceViewOptions& v) {
+                                       const ReferenceViewOptions& v) {
   const auto plan = std::make_shared<const ReferenceViewPlan>(plan_reference_views(flight));
   require_views(*plan);
   MapBuildPlan store;

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "skyfix/core/base/log.h"
+#include "skyfix/core/base/strings.h"
 #include "skyfix/core/geo/geodesy.h"
 #include "skyfix/core/msg/estimates.h"
 #include "skyfix/core/plugin/plugin_abi.h"
@@ -147,11 +148,7 @@ class SwarmFollower final : public Node {
   }
 
  private:
-  static std::string format_age(double s) {
-    char b[32];
-    std::snprintf(b, sizeof b, "%.1f s", s);
-    return b;
-  }
+  static std::string format_age(double s) { return format_fixed(s, 1) + " s"; }
   // The reason without its numbers: a hold that goes on is logged once.
   static std::string hold_kind(const std::string& r) { return r.substr(0, r.find_first_of("0123456789(")); }
 

@@ -65,11 +65,15 @@ std::optional<Timestamp> parse_time_cell(const std::string& raw) {
   return integral ? static_cast<Timestamp>(std::stoll(cell)) : static_cast<Timestamp>(std::llround(v));
 }
 
+const std::vector<std::string>& time_column_names() {
+  static const std::vector<std::string> names = {"timestamp_ns", "t_ns", "time_ns",   "utctime",
+                                                 "time_utc",     "time", "timestamp", "datetime"};
+  return names;
+}
+
 GnssTrack read_csv_track(const fs::path& file, const TrackCsvColumns& cols) {
   const CsvTable t = CsvTable::read(file);
-  const int ct =
-      need_column(t, cols.time,
-                  {"timestamp_ns", "t_ns", "time_ns", "utctime", "time_utc", "time", "timestamp", "datetime"}, "time");
+  const int ct = need_column(t, cols.time, time_column_names(), "time");
   const int clat = need_column(t, cols.lat, {"lat", "latitude", "gpslatitude", "lat_deg"}, "latitude");
   const int clon = need_column(t, cols.lon, {"lon", "lng", "longitude", "gpslongitude", "lon_deg"}, "longitude");
   const int calt = find_column(t, cols.alt, {"alt_m", "alt", "altitude", "altitudewgs84", "gpsaltitude", "height_m"});

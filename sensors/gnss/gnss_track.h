@@ -74,6 +74,9 @@ GnssTrack read_ulog_track(const std::filesystem::path& file);
 // latest RMC (and its speed and course as velocity). Bad checksums are skipped.
 GnssTrack read_nmea_track(const std::filesystem::path& file);
 
+// The header names a time column is found by (TrackCsvColumns::time), in order of preference.
+const std::vector<std::string>& time_column_names();
+
 // A time cell as UTC nanoseconds: see TrackCsvColumns. nullopt when it is none of the forms.
 std::optional<Timestamp> parse_time_cell(const std::string& cell);
 
