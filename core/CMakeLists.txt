@@ -21,7 +21,7 @@ set_source_files_properties(plugin/plugin_loader.cc PROPERTIES COMPILE_DEFINITIO
 if(SKYFIX_BUILD_TESTS)
   skyfix_add_test(core_test
     SOURCES base/strings_test.cc base/time_test.cc params/params_test.cc config/config_test.cc graph/input_state_test.cc
-            graph/graph_test.cc geo/geodesy_test.cc geo/frames_test.cc
+            graph/graph_test.cc graph/feedback_test.cc geo/geodesy_test.cc geo/frames_test.cc
     LIBS skyfix::core
     LABELS unit)
 endif()

@@ -215,6 +215,18 @@ class Loader {
         if (k == "name") n.where = w;
       } else if (k == "inputs") {
         parse_inputs(v, w, file, n);
+      } else if (k == "back_edges") {
+        const auto* a = v.as_array();
+        bool ok = a != nullptr;
+        if (a)
+          for (const auto& e : *a) {
+            if (!e.is_string()) {
+              ok = false;
+              break;
+            }
+            n.back_edges.emplace_back(e.as_string()->get(), loc(e.source(), file));
+          }
+        if (!ok) d_.error(w, "back_edges must list input ports of this node: back_edges = [\"port\"]");
       } else if (auto pv = to_param_value(v, w, "parameter '" + k + "'", d_)) {
         n.params[k] = ConfiguredParam{*pv, w, base_dir};
       }

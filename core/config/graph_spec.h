@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "skyfix/core/base/diagnostics.h"
@@ -25,6 +26,9 @@ struct NodeSpec {
   SourceLocation type_where;  // the type = "..." value
   ParamMap params;
   std::vector<InputRef> inputs;
+  // back_edges = ["port", ...]: the input ports of this node that close a loop (feedback
+  // ports); each name with where it was written.
+  std::vector<std::pair<std::string, SourceLocation>> back_edges;
   std::filesystem::path base_dir;  // directory of the file that declared the node
 };
 

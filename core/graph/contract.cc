@@ -8,6 +8,7 @@ const char* to_string(InputPolicy p) {
     case InputPolicy::kSync: return "sync";
     case InputPolicy::kLatest: return "latest";
     case InputPolicy::kInterpolate: return "interpolate";
+    case InputPolicy::kFeedback: return "feedback";
   }
   return "?";
 }
@@ -22,6 +23,12 @@ std::string PortSpec::type_str() const {
   if (!same_as.empty()) return "same as input '" + same_as + "'";
   if (!type_param.empty()) return "named by '" + type_param + "'";
   return "any";
+}
+
+bool NodeContract::is_source() const {
+  for (const auto& p : inputs)
+    if (p.policy != InputPolicy::kFeedback) return false;
+  return true;
 }
 
 static int index_of(const std::vector<PortSpec>& ports, std::string_view name) {

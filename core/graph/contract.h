@@ -10,6 +10,12 @@
 //   interpolate  not a trigger: the value at the trigger's timestamp, interpolated between
 //                the samples either side (the port's type must be interpolable). The engine
 //                waits for the sample after the trigger, or for the stream to end.
+//   feedback     not a trigger and not in InputSet: the port closes a loop (a follower's
+//                setpoints back into the vehicle that feeds its camera). The config lists it
+//                in the node's back_edges; each packet is handed to Node::feedback() before
+//                the node's next step (its next produce() or process() call), in arrival order,
+//                and never holds the node back: the port has no bound. A node whose inputs are
+//                all feedback ports is a source. See docs/architecture.md, "Feedback edges".
 // latest and interpolate slots may be empty (no sample yet): check InputSet::has().
 //
 // Lossless inputs (`.lossless()` after declaring the input): the realtime executor never drops
@@ -26,7 +32,7 @@
 
 namespace skyfix {
 
-enum class InputPolicy { kAny, kSync, kLatest, kInterpolate };
+enum class InputPolicy { kAny, kSync, kLatest, kInterpolate, kFeedback };
 const char* to_string(InputPolicy p);
 inline bool is_trigger(InputPolicy p) { return p == InputPolicy::kAny || p == InputPolicy::kSync; }
 
@@ -50,7 +56,8 @@ struct NodeContract {
   std::vector<PortSpec> inputs, outputs;
   std::vector<ParamSpec> params;
 
-  bool is_source() const { return inputs.empty(); }
+  // No input but feedback ports: it runs by produce(), not by its inputs.
+  bool is_source() const;
   int input_index(std::string_view name) const;   // -1 when absent
   int output_index(std::string_view name) const;  // -1 when absent
   std::vector<std::string> input_names() const;

@@ -196,8 +196,35 @@ std::unique_ptr<Graph> Graph::build(const GraphSpec& spec, const NodeRegistry& r
         d.error(ref.where, "input '" + ref.port + "' of node '" + n.spec.name + "' is connected twice");
         continue;
       }
-      n.input_from[in] = Endpoint{up_it->second, out};
-      up.consumers[out].push_back(Endpoint{static_cast<int>(i), in});
+      const bool back = std::any_of(n.spec.back_edges.begin(), n.spec.back_edges.end(),
+                                    [&](const auto& b) { return b.first == ref.port; });
+      if (c.inputs[in].policy == InputPolicy::kFeedback && !back) {
+        d.error(ref.where, "input '" + ref.port + "' of node '" + n.spec.name + "' (" + n.spec.type +
+                               ") is a feedback port: it closes a loop, so declare it as one: back_edges = [\"" +
+                               ref.port + "\"]");
+        continue;
+      }
+      n.input_from[in] = Endpoint{up_it->second, out, back};
+      up.consumers[out].push_back(Endpoint{static_cast<int>(i), in, back});
+    }
+    for (const auto& [port, where] : n.spec.back_edges) {
+      const int in = c.input_index(port);
+      std::vector<std::string> feedback_ports;
+      for (const auto& p : c.inputs)
+        if (p.policy == InputPolicy::kFeedback) feedback_ports.push_back(p.name);
+      const std::string which = feedback_ports.empty()
+                                    ? " (" + n.spec.type + " has no feedback port, so it cannot close a loop)"
+                                    : " (its feedback ports: " + join(feedback_ports, ", ") + ")";
+      if (in < 0)
+        d.error(where, "back_edges of node '" + n.spec.name + "' names '" + port + "', which is not an input port" +
+                           did_you_mean(port, c.input_names()) + which);
+      else if (c.inputs[in].policy != InputPolicy::kFeedback)
+        d.error(where, "back_edges of node '" + n.spec.name + "': input '" + port + "' (" +
+                           to_string(c.inputs[in].policy) + ") is not a feedback port; only a feedback port closes a loop" +
+                           which);
+      else if (n.input_from[in].node < 0)
+        d.error(where, "back_edges of node '" + n.spec.name + "' names '" + port +
+                           "', but nothing is connected to it; add inputs = { " + port + " = \"NODE.PORT\" }");
     }
     // A bad reference was reported already; "not connected" on top of it would be noise.
     const bool bad_reference = d.error_count() > errors_before;
@@ -224,7 +251,7 @@ std::unique_ptr<Graph> Graph::build(const GraphSpec& spec, const NodeRegistry& r
   std::vector<int> indegree(nodes.size(), 0);
   for (const auto& n : nodes)
     for (const auto& e : n.input_from)
-      if (e.node >= 0) ++indegree[&n - nodes.data()];
+      if (e.node >= 0 && !e.back) ++indegree[&n - nodes.data()];
   std::vector<int> ready, order;
   for (std::size_t i = 0; i < nodes.size(); ++i)
     if (indegree[i] == 0) ready.push_back(static_cast<int>(i));
@@ -236,7 +263,7 @@ std::unique_ptr<Graph> Graph::build(const GraphSpec& spec, const NodeRegistry& r
     order.push_back(i);
     for (const auto& outs : nodes[i].consumers)
       for (const auto& e : outs)
-        if (--indegree[e.node] == 0) ready.push_back(e.node);
+        if (!e.back && --indegree[e.node] == 0) ready.push_back(e.node);
   }
   if (order.size() < nodes.size()) {
     // Walk upstream from a remaining node until a node repeats: that is a cycle.
@@ -252,7 +279,7 @@ std::unique_ptr<Graph> Graph::build(const GraphSpec& spec, const NodeRegistry& r
       path.push_back(cur);
       int next = -1;
       for (const auto& e : nodes[cur].input_from)
-        if (e.node >= 0 && !in_order[e.node]) { next = e.node; break; }
+        if (e.node >= 0 && !e.back && !in_order[e.node]) { next = e.node; break; }
       if (next < 0) break;
       cur = next;
     }
@@ -262,7 +289,9 @@ std::unique_ptr<Graph> Graph::build(const GraphSpec& spec, const NodeRegistry& r
     std::reverse(names.begin(), names.end());
     if (!names.empty()) names.push_back(names.front());
     d.error(nodes[cur].spec.where, "cycle: " + join(names, " -> ") +
-                                       "; graphs must be acyclic (keep feedback state inside one node, e.g. a filter)");
+                                       "; a loop must be closed by a declared back edge: list the input that closes "
+                                       "it in that node's back_edges (it must be a feedback port, delivered at the "
+                                       "node's next step), or keep the state inside one node");
     for (std::size_t i = 0; i < nodes.size(); ++i)
       if (!in_order[i]) order.push_back(static_cast<int>(i));
   }
@@ -315,7 +344,7 @@ std::string Graph::to_dot() const {
       const MessageType* t = up.output_types[e.port];
       o << "  \"" << up.spec.name << "\" -> \"" << n.spec.name << "\" [label=\"" << up.contract().outputs[e.port].name
         << " → " << c.inputs[in].name << "\\n" << (t ? t->name : std::string("any")) << " ("
-        << to_string(c.inputs[in].policy) << ")\"];\n";
+        << to_string(c.inputs[in].policy) << ")\"" << (e.back ? ", style=dashed, constraint=false" : "") << "];\n";
     }
   }
   o << "}\n";

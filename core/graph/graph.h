@@ -3,7 +3,8 @@
 // Graph::build() checks a GraphSpec against the node contracts in a registry, collecting
 // every problem in one pass: unknown types and parameters (with did-you-mean), wrong value
 // types, out-of-range values, missing required parameters, unknown ports, port type
-// mismatches, unconnected required inputs, duplicate node names and cycles. No node is
+// mismatches, unconnected required inputs, duplicate node names, cycles not closed by a
+// declared back edge, and back edges that are not feedback ports. No node is
 // created: that happens when an executor runs the graph.
 #pragma once
 
@@ -32,6 +33,7 @@ class Graph {
   struct Endpoint {
     int node = -1;  // index into nodes()
     int port = -1;
+    bool back = false;  // a back edge (into a feedback port): delivered at the receiver's next step
   };
   struct Node {
     NodeSpec spec;                        // as written (params checked and converted)
@@ -49,14 +51,15 @@ class Graph {
                                       const UnknownTypeMessage& unknown_type = {});
 
   const std::vector<Node>& nodes() const { return nodes_; }
-  // Node indices such that every edge goes from an earlier to a later position.
+  // Node indices such that every edge but the back edges goes from an earlier to a later position.
   const std::vector<int>& topological_order() const { return topo_; }
   const ExecutorOptions& executor() const { return executor_; }
   const std::filesystem::path& file() const { return file_; }
   const NodeRegistry& registry() const { return *registry_; }  // the one it was built from; must outlive it
   int find(std::string_view name) const;
 
-  // Graphviz DOT: one box per node (type, name), one edge per connection labelled with ports and type.
+  // Graphviz DOT: one box per node (type, name), one edge per connection labelled with ports and
+  // type; back edges dashed.
   std::string to_dot() const;
 
  private:

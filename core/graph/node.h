@@ -8,7 +8,8 @@
 //                             not on the first packet, where a realtime run would queue and
 //                             drop live data behind it;
 //   produce() | process()     sources: produce() until it returns false; others: process()
-//                             once per ready input set, in timestamp order;
+//                             once per ready input set, in timestamp order; before each of
+//                             these, feedback() for each packet that came on a back edge;
 //   close()                   once, after the last input (end of data, or a stop request);
 //                             may emit final packets; release resources here.
 // Threading: the calls on one node never overlap. The replay executor makes all of them from
@@ -124,6 +125,9 @@ class Node {
   virtual bool produce(Outputs& out) { return false; }
   // Non-sources: handle one ready input set.
   virtual void process(const InputSet& in, Outputs& out) {}
+  // A packet on a feedback input (a declared back edge), handed over before the node's next
+  // produce() or process() call, in arrival order. Store what it says; do not emit here.
+  virtual void feedback(std::size_t port, const Packet& packet) {}
   virtual void close(Outputs& out) {}
 };
 

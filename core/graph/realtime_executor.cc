@@ -6,7 +6,9 @@
 // the outputs and publishes the node's bound under the lock again.
 //
 // Sources produce their next batch ahead of time, so their bound is known while they sleep
-// until the batch is due (wall clock x speed). Drop policies, when a queue is at queue_size:
+// until the batch is due (wall clock x speed). Feedback (back edges) is handed to a node
+// before its next step: a source's next produce(), a worker's next batch; in a live loop a
+// source's batch is made ahead, so feedback takes effect one batch later than in replay. Drop policies, when a queue is at queue_size:
 //   drop_oldest  the oldest packet of that queue is discarded and counted; sampled inputs
 //                (latest, interpolate) first shed the samples no trigger can use, and
 //                lossless inputs never drop (InputState::make_room);
@@ -108,6 +110,8 @@ RunStats run_realtime(Runtime& rt, const ExecutorOptions& opt) {
       running[i] = 1;
       rerun[i] = 0;
       batch.clear();
+      auto mail = std::move(n.mailbox);
+      n.mailbox.clear();
       bool done = false;
       try {
         while (static_cast<int>(batch.size()) < kBatch) {
@@ -127,6 +131,7 @@ RunStats run_realtime(Runtime& rt, const ExecutorOptions& opt) {
       lock.unlock();
       std::vector<std::pair<std::size_t, Packet>> close_emitted;
       try {
+        rt.deliver_feedback(n, mail, thread);
         for (auto& s : batch) {
           n.slots = std::move(s.slots);
           n.in->reset(s.t, s.trigger);
@@ -224,6 +229,12 @@ RunStats run_realtime(Runtime& rt, const ExecutorOptions& opt) {
             rt.route(n, n.next_ts, push);
           }
         }
+        std::vector<std::pair<std::size_t, Packet>> mail;
+        {
+          std::lock_guard<std::mutex> lock(m);
+          mail.swap(n.mailbox);
+        }
+        rt.deliver_feedback(n, mail, 0);
         rt.refill(n);
         std::lock_guard<std::mutex> lock(m);
         if (n.next_ts != kTimestampDone) publish_bound(n, n.next_ts);

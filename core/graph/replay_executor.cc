@@ -4,6 +4,8 @@
 // each source batch one forward sweep over the dirty nodes runs every set that became ready,
 // routes its outputs and publishes the node's new bound. The next batch comes from the source
 // with the earliest pending timestamp (ties: the earlier source in topological order).
+// A source that a back edge feeds has its batch propagated before it produces the next one,
+// so the loop closes within one step and replay stays deterministic.
 #include <algorithm>
 #include <chrono>
 
@@ -52,6 +54,11 @@ RunStats run_replay(Runtime& rt) {
         try {
           status = n.inputs.next(n.slots, t, trigger);
           if (status == InputState::Status::kReady) {
+            if (!n.mailbox.empty()) {
+              auto mail = std::move(n.mailbox);
+              n.mailbox.clear();
+              rt.deliver_feedback(n, mail, 0);
+            }
             n.in->reset(t, trigger);
             rt.timed(n, 0, [&] { n.node->process(*n.in, *n.out); });
           }
@@ -97,6 +104,15 @@ RunStats run_replay(Runtime& rt) {
     if (!next) break;
     next->out->pending().swap(next->lookahead);
     rt.route(*next, next->next_ts, push);
+    if (next->has_feedback) {
+      // Close the loop within the step: what this batch causes downstream comes back on the
+      // back edges before the source produces its next batch (always later than this one).
+      publish_bound(*next, next->next_ts + 1);
+      propagate();
+      auto mail = std::move(next->mailbox);
+      next->mailbox.clear();
+      rt.deliver_feedback(*next, mail, 0);
+    }
     advance_source(*next);
     propagate();
   }

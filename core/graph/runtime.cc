@@ -55,15 +55,19 @@ Runtime::Runtime(const Graph& graph, const RunOptions& options) : graph_(graph),
     n.index = static_cast<int>(k);
     const auto& c = g.contract();
     n.is_source = c.is_source();
-    std::vector<bool> connected;
-    for (const auto& e : g.input_from) connected.push_back(e.node >= 0);
+    std::vector<bool> connected;  // for the input queues: back edges have none
+    for (const auto& e : g.input_from) {
+      connected.push_back(e.node >= 0 && !e.back);
+      n.has_feedback |= e.node >= 0 && e.back;
+    }
     n.inputs = InputState(c, connected);
     n.in = std::make_unique<InputSet>(&c, &n.slots);
     n.out = std::make_unique<Outputs>(&c);
     n.last_out.assign(c.outputs.size(), kTimestampMin);
     n.consumers.resize(c.outputs.size());
+    n.feedback_to.resize(c.outputs.size());
     for (std::size_t o = 0; o < c.outputs.size(); ++o)
-      for (const auto& e : g.consumers[o]) n.consumers[o].push_back({position[e.node], e.port});
+      for (const auto& e : g.consumers[o]) (e.back ? n.feedback_to : n.consumers)[o].push_back({position[e.node], e.port});
     NodeContext ctx;
     ctx.name = g.spec.name;
     ctx.config_dir = g.spec.base_dir;
@@ -105,6 +109,21 @@ void Runtime::open_all() {
   }
 }
 
+void Runtime::deliver_feedback(RtNode& n, std::vector<std::pair<std::size_t, Packet>>& mail, int thread) {
+  if (mail.empty()) return;
+  try {
+    timed(
+        n, thread,
+        [&] {
+          for (const auto& [port, p] : mail) n.node->feedback(port, p);
+        },
+        false);
+  } catch (const std::exception& e) {
+    rethrow(n, "feedback", e);
+  }
+  mail.clear();
+}
+
 void Runtime::refill(RtNode& n) {
   n.lookahead.clear();
   while (!n.source_ended && n.lookahead.empty()) {
@@ -126,7 +145,8 @@ void Runtime::refill(RtNode& n) {
       if (!same)
         throw Error("source '" + n.info->spec.name + "' (" + n.info->spec.type +
                     ") emitted packets of different timestamps in one produce() call; emit one timestamp per call");
-      if (t < n.last_batch_ts) {
+      // A source on a loop publishes its bound past each batch, so its batches must strictly increase.
+      if (t < n.last_batch_ts || (n.has_feedback && t == n.last_batch_ts)) {
         drop(n, "source timestamp went backwards", pending.size(),
              std::to_string(t) + " ns after " + std::to_string(n.last_batch_ts) + " ns");
         pending.clear();

@@ -42,6 +42,10 @@ struct RtNode {
   std::unique_ptr<Outputs> out;
   std::vector<Timestamp> last_out;          // per output port
   std::vector<std::vector<std::pair<int, int>>> consumers;  // per output: (runtime index, port)
+  std::vector<std::vector<std::pair<int, int>>> feedback_to;  // per output: back edges (runtime index, port)
+  // Packets that arrived on back edges, for Node::feedback() before the node's next step.
+  std::vector<std::pair<std::size_t, Packet>> mailbox;
+  bool has_feedback = false;  // a back edge ends at one of its inputs
   Timestamp out_bound = kTimestampMin;
   bool is_source = false, closed = false;
   // Sources: the next batch, produced ahead so that its timestamp is known.
@@ -75,6 +79,10 @@ class Runtime {
   // input bound moved.
   template <class Mark>
   void publish_bound(RtNode& n, Timestamp b, Mark&& mark);
+
+  // Hands `mail` (taken from n.mailbox) to Node::feedback() in arrival order, then clears it.
+  // The realtime executor takes the mailbox under its lock and delivers outside it.
+  void deliver_feedback(RtNode& n, std::vector<std::pair<std::size_t, Packet>>& mail, int thread);
 
   // Calls produce() until it emits or ends; fills n.lookahead and n.next_ts.
   void refill(RtNode& n);
@@ -126,6 +134,14 @@ void Runtime::route(RtNode& n, Timestamp t, Push&& push) {
                     nodes_[c].info->contract().inputs[cport].name + "' expects " + in_type->name + ", got " +
                     p.type_name() + " from node '" + n.info->spec.name + "'");
       push(c, cport, p);
+    }
+    for (const auto& [c, cport] : n.feedback_to[port]) {
+      const MessageType* in_type = nodes_[c].info->contract().inputs[cport].type;
+      if (in_type && p.type() != in_type)
+        throw Error("node '" + nodes_[c].info->spec.name + "' feedback input '" +
+                    nodes_[c].info->contract().inputs[cport].name + "' expects " + in_type->name + ", got " +
+                    p.type_name() + " from node '" + n.info->spec.name + "'");
+      if (!nodes_[c].closed) nodes_[c].mailbox.emplace_back(cport, p);
     }
   }
   pending.clear();

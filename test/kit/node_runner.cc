@@ -98,6 +98,10 @@ const RunStats& NodeRunner::run(const RunOptions& options) {
     registry_->add(t, "<NodeRunner>");
     spec.nodes.push_back(internal_node(t.contract.type));
     spec.nodes[0].inputs.push_back({port, t.contract.type, "out", {"<NodeRunner>"}});
+    // A feedback port is fed as the back edge it is in a loop: each packet reaches the node
+    // before its next step.
+    if (in >= 0 && tc.inputs[in].policy == InputPolicy::kFeedback)
+      spec.nodes[0].back_edges.emplace_back(port, SourceLocation{"<NodeRunner>"});
   }
   outputs_.clear();
   for (const auto& out : tc.outputs) {
