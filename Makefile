@@ -15,7 +15,7 @@ JOBS ?= $(shell nproc)
 BUILD_TYPE ?= RelWithDebInfo
 CMAKE_FLAGS ?=
 
-.PHONY: all deps configure build test test-long test-asan demo bench install docs clean
+.PHONY: all deps configure build test test-long test-asan demo bench install docs clean swarm-trial
 
 all: build
 
@@ -50,6 +50,14 @@ demo: build
 	$(BUILD)/bin/skyfix simulate configs/sim/default.toml
 	$(BUILD)/bin/skyfix run configs/demo.toml --stats
 
+# The swarm paper's trial, simulated, and three followers over lossy links (docs/swarm.md,
+# figures in docs/results.md): about 6 minutes.
+swarm-trial: build
+	$(BUILD)/bin/skyfix simulate configs/swarm/mapping.toml
+	$(BUILD)/bin/skyfix db prepare --force configs/swarm/db_prepare.toml
+	$(BUILD)/bin/skyfix swarm configs/swarm/zpath.toml
+	$(BUILD)/bin/skyfix swarm configs/swarm/three.toml
+
 bench: build
 	$(BUILD)/bin/engine_bench --benchmark_counters_tabular=true
 
@@ -66,6 +74,8 @@ docs: build
 	$(BUILD)/bin/skyfix describe georef --markdown >> docs/georef.md
 	sed -i '/^<!-- generated: skyfix describe db-prepare --markdown -->$$/q' docs/swarm.md
 	$(BUILD)/bin/skyfix describe db-prepare --markdown >> docs/swarm.md
+	printf '## `skyfix swarm` configuration\n\nEvery key, from the code (`skyfix describe swarm`):\n\n<!-- generated: skyfix describe swarm --markdown -->\n' >> docs/swarm.md
+	$(BUILD)/bin/skyfix describe swarm --markdown >> docs/swarm.md
 
 clean:
 	rm -rf $(BUILD) $(ASAN_BUILD)

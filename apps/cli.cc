@@ -21,6 +21,7 @@
 #include "skyfix/sensors/sim/simulator.h"
 #include "skyfix/apps/cli_bench.h"
 #include "skyfix/apps/cli_eval.h"
+#include "skyfix/apps/cli_swarm.h"
 #include "skyfix/apps/cli_georef.h"
 #include "skyfix/estimators/georef/georef_job.h"
 #include "skyfix/estimators/localization/reference_views.h"
@@ -157,8 +158,9 @@ int cmd_describe(Session& s, const std::string& type, bool all, bool markdown, b
     std::cerr << "skyfix describe: name a node type (or `executor`), or pass --all; `skyfix plugins` lists them\n";
     return kInvalid;
   }
-  if (type == "simulate" || type == "bench" || type == "georef" || type == "db-prepare") {
+  if (type == "simulate" || type == "bench" || type == "georef" || type == "db-prepare" || type == "swarm") {
     for (const auto& [section, specs] : type == "bench"        ? bench_schema()
+                                        : type == "swarm"      ? swarm_schema()
                                         : type == "georef"     ? georef_schema()
                                         : type == "db-prepare" ? db_prepare_schema()
                                                                : sim::simulation_schema())
@@ -299,7 +301,7 @@ int run_cli(int argc, char** argv, const Setup& setup) {
   auto* plugins = app.add_subcommand("plugins", "list node types: name, library, one-line doc");
 
   auto* describe = app.add_subcommand("describe", "show a node type's ports and parameters (as gst-inspect)");
-  describe->add_option("type", type, "node type, or `executor`, `simulate`, `bench`, `georef` or `db-prepare` (their config sections)");
+  describe->add_option("type", type, "node type, or `executor`, `simulate`, `bench`, `georef`, `db-prepare` or `swarm` (their config sections)");
   describe->add_flag("--all", all, "every node type");
   describe->add_flag("--markdown", markdown, "Markdown (docs/plugins.md is `describe --all --markdown`)");
   describe->add_flag("--messages", messages, "list message types instead");
@@ -330,6 +332,7 @@ int run_cli(int argc, char** argv, const Setup& setup) {
   auto load_plugins = [&] { session_ptr->load_plugins({}); };
   auto run_map_command = add_map_commands(app, load_plugins);
   auto run_eval_command = add_eval_command(app);
+  auto run_swarm_command = add_swarm_command(app, [&] { session_ptr->load_plugins({}); });
   auto run_georef_command = add_georef_commands(app);
   auto run_bench_command =
       add_bench_command(app, [&](const std::vector<std::filesystem::path>& paths) { session_ptr->load_plugins(paths); });
@@ -358,6 +361,7 @@ int run_cli(int argc, char** argv, const Setup& setup) {
   if (*locate) return cmd_locate(session, loc);
   if (const int rc = run_map_command(); rc >= 0) return rc;
   if (const int rc = run_eval_command(); rc >= 0) return rc;
+  if (const int rc = run_swarm_command(); rc >= 0) return rc;
   if (const int rc = run_georef_command(); rc >= 0) return rc;
   if (const int rc = run_bench_command(); rc >= 0) return rc;
   return kInvalid;

@@ -390,12 +390,19 @@ void expect_generated_doc(const std::string& tool, const std::string& doc_name) 
   const std::string marker = "<!-- generated: skyfix describe " + tool + " --markdown -->\n";
   const auto at = doc.find(marker);
   ASSERT_NE(at, std::string::npos) << "docs/" << doc_name << " lost its generated section marker";
-  EXPECT_EQ(doc.substr(at + marker.size()), r.output) << "docs/" << doc_name << " is stale: run `make docs`";
+  // The section runs to the heading of the next generated section, or to the end.
+  const auto start = at + marker.size();
+  const auto later = doc.find("<!-- generated: ", start);
+  const auto end = later == std::string::npos ? std::string::npos : doc.rfind("\n## ", later) + 1;
+  EXPECT_EQ(doc.substr(start, end == std::string::npos ? std::string::npos : end - start), r.output)
+      << "docs/" << doc_name << " is stale: run `make docs`";
 }
 
 TEST(Cli, GeorefDocIsGeneratedFromTheSchema) { expect_generated_doc("georef", "georef.md"); }
 
 TEST(Cli, DbPrepareDocIsGeneratedFromTheSchema) { expect_generated_doc("db-prepare", "swarm.md"); }
+
+TEST(Cli, SwarmDocIsGeneratedFromTheSchema) { expect_generated_doc("swarm", "swarm.md"); }
 
 TEST(Cli, DbPrepareReportsConfigErrorsWithTheirLocationAndNeedsPhotos) {
   testing::TempDir dir("cli_db_prepare");

@@ -11,6 +11,7 @@
 #include "skyfix/estimators/localization/reference_views.h"
 #include "skyfix/test/kit/data.h"
 #include "skyfix/test/kit/node_runner.h"
+#include "skyfix/test/kit/shell.h"
 #include "skyfix/test/kit/temp_dir.h"
 
 namespace skyfix {
@@ -92,6 +93,27 @@ TEST(Configs, EverySimulationConfigLoads) {
     ++n;
   }
   EXPECT_GE(n, 5);
+}
+
+// configs/swarm: the agents' pipelines, the world's simulation, its views, and the swarms,
+// each checked as `skyfix swarm --validate` checks it (every agent's graph as it would run).
+TEST(Configs, EverySwarmConfigLoads) {
+  const auto dir = kConfigs / "swarm";
+  for (const char* agent : {"leader.toml", "follower.toml"}) {
+    Diagnostics d;
+    EXPECT_NE(build(dir / agent, {}, d), nullptr) << agent << "\n" << d.str();
+  }
+  Diagnostics ds;
+  sim::load_simulation(dir / "mapping.toml", {}, ds);
+  EXPECT_FALSE(ds.has_errors()) << ds.str();
+  Diagnostics dp;
+  load_db_prepare(dir / "db_prepare.toml", {}, dp);
+  EXPECT_FALSE(dp.has_errors()) << dp.str();
+  for (const char* swarm : {"zpath.toml", "three.toml"}) {
+    const testing::ShellResult r =
+        testing::run_shell(std::string(SKYFIX_BIN_DIR) + "/skyfix swarm --validate " + (dir / swarm).string());
+    EXPECT_EQ(r.code, 0) << swarm << "\n" << r.output;
+  }
 }
 
 // One data set, its config, and the rows each output must have (from the data set's README).

@@ -7,13 +7,17 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <fstream>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "skyfix/core/msg/estimates.h"
+#include "skyfix/core/msg/image.h"
+#include "skyfix/core/msg/sensors.h"
 #include "skyfix/sensors/io/csv.h"
 #include "skyfix/sensors/io/udp.h"
+#include "skyfix/sensors/sim/world.h"
 #include "skyfix/test/kit/node_runner.h"
 #include "skyfix/test/kit/shell.h"
 #include "skyfix/test/kit/temp_dir.h"
@@ -200,4 +204,88 @@ inputs = { in = "src" }
 }
 
 }  // namespace
+}  // namespace skyfix
+
+namespace skyfix {
+namespace {
+
+// A small world and a rig for vehicle_sim: 51 m at 0.1 m, a 160 x 120 camera.
+void write_world(const std::filesystem::path& dir) {
+  sim::WorldOptions w;
+  w.size_px = 512, w.gsd_m = 0.1, w.center_lat_deg = 47, w.center_lon_deg = 9;
+  sim::generate_world(w).save_geotiff(dir / "world.tif");
+  std::ofstream(dir / "rig.toml") << "[camera.down]\nmodel = \"pinhole\"\nwidth = 160\nheight = 120\nfx = 100\n"
+                                     "fy = 100\ncx = 79.5\ncy = 59.5\n";
+}
+
+msg::Setpoint go_to(double east, double north, double up_m) {
+  msg::Setpoint s;
+  s.east_m = east, s.north_m = north, s.up_m = up_m;  // local ENU about the world's centre (utm_zone 0)
+  s.velocity_enu.setZero();
+  s.heading_deg = 90;
+  return s;
+}
+
+}  // namespace
+
+// vehicle_sim in isolation: the setpoints come in on its feedback port (as a back edge); it
+// flies there within its limits, renders a frame at camera_rate_hz, and reports the truth in
+// UTM. A hold stops it where it is.
+TEST(VehicleSim, FliesTheSetpointsFedBackToItAndRendersItsSensors) {
+  testing::TempDir tmp("vehicle_sim");
+  write_world(tmp.path());
+  testing::NodeRunner r("type = \"vehicle_sim\"\nworld = \"" + (tmp / "world.tif").string() + "\"\nrig = \"" +
+                        (tmp / "rig.toml").string() +
+                        "\"\nduration_s = 20\naltitude_m = 10\nstep_hz = 20\ncamera_rate_hz = 2\ngnss_rate_hz = 5\n"
+                        "max_speed_mps = 2\nstart_utc = \"2026-06-01T10:00:00Z\"");
+  const Timestamp epoch = 1780308000LL * kSecond;
+  r.feed("setpoint", epoch + kSecond, go_to(10, 0, 400 + 12));  // ground at 400 m: 12 m up
+  msg::Setpoint hold;
+  hold.mode = "hold";
+  r.feed("setpoint", epoch + 15 * kSecond, hold);
+  r.run();
+  const auto& truth = r.outputs("truth");
+  ASSERT_EQ(truth.size(), 401u);  // 20 s at 20 Hz, both ends
+  EXPECT_EQ(r.outputs("image").size(), 41u);
+  EXPECT_EQ(r.outputs("gnss").size(), 101u);
+  EXPECT_EQ(r.outputs("image")[0].get<msg::Image>().pixels.cols, 160);
+  EXPECT_EQ(r.outputs("image")[0].get<msg::Image>().focal_px, 100);
+  const auto& start = truth.front().get<msg::PoseEstimate>();
+  const auto& at14 = truth[280].get<msg::PoseEstimate>();
+  const auto& end = truth.back().get<msg::PoseEstimate>();
+  EXPECT_EQ(start.utm_zone, 32);
+  EXPECT_NEAR(at14.east_m - start.east_m, 10, 0.1) << "reached the setpoint's east";
+  EXPECT_NEAR(at14.alt_m, 412, 0.1);
+  EXPECT_NEAR(at14.heading_deg, 90, 0.5);
+  EXPECT_NEAR(end.east_m, at14.east_m, 0.05) << "held where it was";
+  double top = 0;
+  for (const auto& p : truth) top = std::max(top, p.get<msg::PoseEstimate>().velocity_enu.head<2>().norm());
+  EXPECT_LE(top, 2 + 1e-9);
+  // Its barometer says the height above the ground.
+  EXPECT_NEAR(r.outputs("baro").back().get<msg::BaroSample>().altitude_m, 12, 0.5);
+}
+
+// The start handshake: hold, naming who is missing, until every follower has a fix; then go.
+TEST(SwarmStart, HoldsUntilEveryFollowerHasConfirmedThenGoes) {
+  testing::NodeRunner r("type = \"swarm_start\"\nfollowers = [\"f1\", \"f2\"]");
+  auto state = [](const char* id, msg::FixStatus st) {
+    msg::AgentState s;
+    s.agent_id = id, s.status = st;
+    return s;
+  };
+  r.feed("states", 1, state("f1", msg::FixStatus::kOk));
+  r.feed("states", 2, state("f2", msg::FixStatus::kLost));  // no fix yet: not confirmed
+  r.feed("states", 3, state("intruder", msg::FixStatus::kOk));
+  r.feed("states", 4, state("f2", msg::FixStatus::kOk));
+  r.feed("states", 5, state("f1", msg::FixStatus::kOk));
+  r.run();
+  const auto& out = r.outputs("setpoint");
+  ASSERT_EQ(out.size(), 4u);  // the stranger is ignored
+  EXPECT_EQ(out[0].get<msg::Setpoint>().mode, "hold");
+  EXPECT_EQ(out[0].get<msg::Setpoint>().reason, "waiting for f2 (1 of 2 confirmed)");
+  EXPECT_EQ(out[1].get<msg::Setpoint>().mode, "hold");
+  EXPECT_EQ(out[2].get<msg::Setpoint>().mode, "follow");
+  EXPECT_EQ(out[3].get<msg::Setpoint>().mode, "follow");
+}
+
 }  // namespace skyfix

@@ -2,7 +2,9 @@
 // it; each packet on it reaches the node before its next step; replay stays deterministic.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
+#include <thread>
 
 #include "skyfix/core/config/config.h"
 #include "skyfix/core/graph/executor.h"
@@ -11,6 +13,8 @@
 
 namespace skyfix {
 namespace {
+
+std::atomic<int> g_processed{0};  // Consumer's process() calls
 
 // A plant: x_{k+1} = x_k + u, where u is the last command that came back on `command`.
 struct Plant : Node {
@@ -33,6 +37,7 @@ struct Plant : Node {
     if (k_ > 0) x_ += u_;
     out.emit("state", Timestamp(k_) * 10'000'000, msg::Scalar{x_});
     u_ = 0;  // a command acts for one step
+    if (k_ + 1 == o_.steps) consumed_at_end = g_processed.load();
     return ++k_ < o_.steps;
   }
   void feedback(std::size_t port, const Packet& p) override {
@@ -44,6 +49,7 @@ struct Plant : Node {
   double x_, u_ = 0;
   int k_ = 0;
   static inline std::atomic<int> feedbacks{0};
+  static inline int consumed_at_end = 0;
 };
 
 // u = -gain x, at the state's own timestamp.
@@ -75,12 +81,47 @@ struct Recorder : Node {
   static inline std::vector<double> seen;
 };
 
+// A live link that stays silent: no packet ever, but (with promise = true) a promise every
+// 5 ms that nothing earlier than the wall clock's sensor time will come. Ends on a stop.
+struct Silent : Node {
+  struct Options {
+    bool promise = true;
+    static void declare(Schema<Options>& s) { s.param("promise", &Options::promise).doc("promise bounds"); }
+  };
+  static constexpr const char* kType = "silent";
+  static void declare(ContractBuilder& c) { c.doc("a silent link").output<msg::Scalar>("out", "nothing"); }
+  Silent(const Options& o, const NodeContext& ctx) : o_(o), ctx_(ctx) {}
+  bool produce(Outputs& out) override {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    if (o_.promise) out.promise((std::chrono::steady_clock::now() - t0_).count());
+    return !ctx_.stop_requested() && std::chrono::steady_clock::now() - t0_ < std::chrono::seconds(3);
+  }
+  Options o_;
+  NodeContext ctx_;
+  std::chrono::steady_clock::time_point t0_ = std::chrono::steady_clock::now();
+};
+
+// Counts the states it has processed (its `link` input sampled, never waited for past its bound).
+struct Consumer : Node {
+  using Options = NoOptions;
+  static constexpr const char* kType = "consumer";
+  static void declare(ContractBuilder& c) {
+    c.doc("consumes")
+        .input<msg::Scalar>("state", InputPolicy::kAny, "x")
+        .input<msg::Scalar>("link", InputPolicy::kLatest, "a link", true);
+  }
+  Consumer(const Options&, const NodeContext&) {}
+  void process(const InputSet&, Outputs&) override { ++g_processed; }
+};
+
 const NodeRegistry& registry() {
   static NodeRegistry r = [] {
     NodeRegistry reg;
     reg.add(make_node_type<Plant>(), "test");
     reg.add(make_node_type<Controller>(), "test");
     reg.add(make_node_type<Recorder>(), "test");
+    reg.add(make_node_type<Silent>(), "test");
+    reg.add(make_node_type<Consumer>(), "test");
     return reg;
   }();
   return r;
@@ -187,6 +228,52 @@ TEST(Feedback, RealtimeClosesTheLoopWithoutDeadlock) {
   // replay; the loop still converges.
   EXPECT_GT(Plant::feedbacks, 20);
   EXPECT_LT(std::abs(Recorder::seen.back()), 0.5);
+}
+
+}  // namespace skyfix
+
+namespace skyfix {
+
+// A live link that promises bounds lets its consumers run at the pace of the data (without
+// promises they would wait for it to end). end_with ends the run with the plant, though the
+// link would go on for 3 s; the run is not "stopped" (no Ctrl-C).
+TEST(SourcePromise, ASilentLinkThatPromisesDoesNotHoldItsConsumersBack) {
+  Diagnostics d;
+  auto g = build(R"([[node]]
+name = "plant"
+type = "plant"
+steps = 30
+[[node]]
+name = "link"
+type = "silent"
+[[node]]
+name = "use"
+type = "consumer"
+inputs = { state = "plant.state", link = "link.out" }
+[executor]
+type = "realtime"
+speed = 1
+end_with = "plant"
+)",
+                 d);
+  ASSERT_NE(g, nullptr) << d.str();
+  g_processed = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  const RunStats s = run_graph(*g);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_FALSE(s.stopped);
+  EXPECT_LT(wall, 2.0) << "end_with ended the run with the plant, not with the link's own 3 s";
+  EXPECT_EQ(g_processed, 30);
+  EXPECT_GE(Plant::consumed_at_end, 20) << "the consumer kept pace with the plant";
+}
+
+TEST(SourcePromise, EndWithMustNameASource) {
+  Diagnostics d;
+  EXPECT_EQ(build(std::string(kLoop) + "[executor]\nend_with = \"ctl\"\n", d), nullptr);
+  EXPECT_NE(d.str().find("end_with names 'ctl' (controller), which is not a source"), std::string::npos) << d.str();
+  Diagnostics d2;
+  EXPECT_EQ(build(std::string(kLoop) + "[executor]\nend_with = \"plnt\"\n", d2), nullptr);
+  EXPECT_NE(d2.str().find("did you mean 'plant'?"), std::string::npos) << d2.str();
 }
 
 }  // namespace skyfix

@@ -25,6 +25,15 @@ void ExecutorOptions::declare(Schema<ExecutorOptions>& s) {
       .choices({"drop_oldest", "block"})
       .doc("realtime, when a queue is full: drop_oldest discards its oldest packet (counted per port, keeps "
            "latency low for live sensors); block makes sources wait (lossless replay of recorded data)");
+  s.param("clock", &ExecutorOptions::clock)
+      .choices({"run", "utc"})
+      .doc("realtime: run paces sources from the run's start (the first timestamp is due at once); utc makes a "
+           "batch due when the system clock reads its timestamp (nanoseconds since the Unix epoch, speed 1), so "
+           "that processes on synchronized clocks (one machine, NTP, PTP) share one time base: a swarm");
+  s.param("end_with", &ExecutorOptions::end_with)
+      .doc("the name of a source whose end ends the run: the other sources (a live link, a device) end at their "
+           "next batch and everything drains and closes as at the end of data. Empty: the run ends when every "
+           "source has ended");
 }
 
 void check_params(const std::vector<ParamSpec>& specs, ParamMap& values, const std::string& what,
@@ -323,6 +332,15 @@ std::unique_ptr<Graph> Graph::build(const GraphSpec& spec, const NodeRegistry& r
         d.error(where, "input '" + c.inputs[in].name + "' of node '" + n.spec.name + "' interpolates, but " +
                            produced->name + " (from '" + up.spec.name + "') cannot be interpolated");
     }
+  }
+
+  if (const auto& e = g->executor_.end_with; !e.empty()) {
+    const int i = g->find(e);
+    if (i < 0)
+      d.error(spec.executor_where, "[executor] end_with names '" + e + "', which is not a node" + did_you_mean(e, node_names));
+    else if (nodes[i].entry && !nodes[i].contract().is_source())
+      d.error(spec.executor_where, "[executor] end_with names '" + e + "' (" + nodes[i].spec.type +
+                                       "), which is not a source; name the source whose end should end the run");
   }
 
   if (d.has_errors()) return nullptr;

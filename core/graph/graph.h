@@ -25,6 +25,8 @@ struct ExecutorOptions {
   int threads = 2;
   int queue_size = 64;
   std::string drop_policy = "drop_oldest";
+  std::string clock = "run";
+  std::string end_with;
   static void declare(Schema<ExecutorOptions>& s);
 };
 

@@ -22,6 +22,7 @@
 // Packets that break these rules are dropped and counted (see --stats).
 #pragma once
 
+#include <algorithm>
 #include <atomic>
 #include <filesystem>
 #include <string>
@@ -79,14 +80,26 @@ class Outputs {
     emit(index(port), Packet::make(t, std::move(value)));
   }
 
+  // Sources: a promise that nothing earlier than `t` will follow on any output, made by a
+  // produce() call that emits nothing (after MediaPipe's SetNextTimestampBound). A live link
+  // that stays silent makes it, so that its consumers are not held back; a later packet
+  // earlier than the promise is dropped and counted.
+  void promise(Timestamp t) { promised_ = std::max(promised_, t); }
+
   // Executor side.
   std::vector<std::pair<std::size_t, Packet>>& pending() { return pending_; }
+  Timestamp take_promise() {
+    const Timestamp t = promised_;
+    promised_ = kTimestampMin;
+    return t;
+  }
 
  private:
   std::size_t index(std::string_view port) const;
 
   const NodeContract* contract_;
   std::vector<std::pair<std::size_t, Packet>> pending_;
+  Timestamp promised_ = kTimestampMin;
 };
 
 class NodeRegistry;

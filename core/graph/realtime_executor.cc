@@ -68,6 +68,7 @@ RunStats run_realtime(Runtime& rt, const ExecutorOptions& opt) {
   auto publish_bound = [&](RtNode& n, Timestamp b) { rt.publish_bound(n, b, mark); };
   auto mark_closed = [&](RtNode& n) {
     n.closed = true;
+    rt.closed(n);
     publish_bound(n, kTimestampDone);
     if (++closed == count) {
       cv_work.notify_all();
@@ -178,22 +179,41 @@ RunStats run_realtime(Runtime& rt, const ExecutorOptions& opt) {
     }
   };
 
-  // Sources produce their first batch before any thread starts, which fixes sensor time zero.
+  // clock "run": sources produce their first batch before any thread starts, which fixes
+  // sensor time zero. clock "utc": a batch is due when the system clock reads its timestamp,
+  // and each source makes its first batch on its own thread (a link may wait for its first
+  // datagram without holding the others back).
+  const bool utc = opt.clock == "utc";
+  if (utc && opt.speed != 1)
+    throw Error("[executor] clock = \"utc\" paces sources by the system clock: speed must be 1 (it is " +
+                format_number(opt.speed) + ")");
   Timestamp sensor0 = kTimestampDone;
-  for (auto& n : nodes)
-    if (n.is_source) {
-      rt.refill(n);
-      sensor0 = std::min(sensor0, n.next_ts);
-    }
-  {
+  if (!utc) {
+    for (auto& n : nodes)
+      if (n.is_source) {
+        rt.refill(n);
+        sensor0 = std::min(sensor0, n.next_ts);
+      }
     std::lock_guard<std::mutex> lock(m);
     for (auto& n : nodes)
       if (n.is_source && n.next_ts != kTimestampDone) publish_bound(n, n.next_ts);
   }
   const auto start = Clock::now();
+  const Timestamp utc_at_start = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                     std::chrono::system_clock::now().time_since_epoch())
+                                     .count();
+  auto due_at = [&](Timestamp ts) {
+    const double since = utc ? double(ts - utc_at_start) : double(ts - sensor0) / opt.speed;
+    return start + std::chrono::nanoseconds(static_cast<std::int64_t>(since));
+  };
 
   auto source = [&](RtNode& n) {
     try {
+      if (utc) {
+        rt.refill(n);
+        std::lock_guard<std::mutex> lock(m);
+        if (n.next_ts != kTimestampDone) publish_bound(n, n.next_ts);
+      }
       while (true) {
         if (n.next_ts == kTimestampDone) {
           try {
@@ -207,9 +227,8 @@ RunStats run_realtime(Runtime& rt, const ExecutorOptions& opt) {
           return;
         }
         if (opt.speed > 0) {
-          const auto due = start + std::chrono::nanoseconds(static_cast<std::int64_t>(
-                                       double(n.next_ts - sensor0) / opt.speed));
-          while (Clock::now() < due && !rt.stop_requested()) {
+          const auto due = due_at(n.next_ts);
+          while (Clock::now() < due && !rt.ending()) {
             std::this_thread::sleep_until(std::min(due, Clock::now() + std::chrono::milliseconds(20)));
             std::lock_guard<std::mutex> lock(m);
             if (abort) return;
@@ -218,10 +237,10 @@ RunStats run_realtime(Runtime& rt, const ExecutorOptions& opt) {
         {
           std::unique_lock<std::mutex> lock(m);
           if (block)
-            while (!abort && !rt.stop_requested() && congested())
+            while (!abort && !rt.ending() && congested())
               cv_space.wait_for(lock, std::chrono::milliseconds(20));
           if (abort) return;
-          if (rt.stop_requested()) {
+          if (rt.ending()) {
             n.lookahead.clear();
             n.source_ended = true;
           } else {

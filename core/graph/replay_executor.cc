@@ -37,6 +37,7 @@ RunStats run_replay(Runtime& rt) {
     }
     rt.route(n, kTimestampMin, push);
     n.closed = true;
+    rt.closed(n);
     publish_bound(n, kTimestampDone);
   };
   auto propagate = [&] {
@@ -88,8 +89,8 @@ RunStats run_replay(Runtime& rt) {
 
   bool stopped = false;
   while (true) {
-    if (rt.stop_requested()) {
-      stopped = true;
+    if (rt.ending()) {
+      stopped = rt.stop_requested();
       for (auto& n : nodes)
         if (n.is_source && !n.closed) {
           n.lookahead.clear();

@@ -78,12 +78,19 @@ Runtime::Runtime(const Graph& graph, const RunOptions& options) : graph_(graph),
         const auto& up = graph.nodes()[g.input_from[p].node].spec;
         ctx.upstream.push_back({c.inputs[p].name, up.name, up.type, &up.params});
       }
+    if (!graph.executor().end_with.empty() && g.spec.name == graph.executor().end_with) end_with_ = n.index;
     try {
       n.node = g.entry->type.create(g.spec.params, ctx);
     } catch (const std::exception& e) {
       rethrow(n, "configure", e);
     }
   }
+}
+
+void Runtime::closed(const RtNode& n) {
+  if (n.index != end_with_ || ended_) return;
+  SKYFIX_LOG_INFO("'{}' has ended ([executor] end_with): ending the other sources", n.info->spec.name);
+  ended_ = true;
 }
 
 void Runtime::rethrow(const RtNode& n, const char* phase, const std::exception& e) const {
@@ -127,7 +134,7 @@ void Runtime::deliver_feedback(RtNode& n, std::vector<std::pair<std::size_t, Pac
 void Runtime::refill(RtNode& n) {
   n.lookahead.clear();
   while (!n.source_ended && n.lookahead.empty()) {
-    if (stop_requested()) {
+    if (ending()) {
       n.source_ended = true;
       break;
     }
@@ -138,6 +145,13 @@ void Runtime::refill(RtNode& n) {
       rethrow(n, "produce", e);
     }
     auto& pending = n.out->pending();
+    const Timestamp promised = n.out->take_promise();
+    if (pending.empty() && promised > n.last_batch_ts && promised != kTimestampDone) {
+      // A bound without a packet: published like a batch's timestamp, with nothing to route.
+      n.last_batch_ts = n.next_ts = promised;
+      if (!more) n.source_ended = true;
+      return;
+    }
     if (!pending.empty()) {
       const Timestamp t = pending.front().second.timestamp();
       bool same = true;
@@ -147,7 +161,7 @@ void Runtime::refill(RtNode& n) {
                     ") emitted packets of different timestamps in one produce() call; emit one timestamp per call");
       // A source on a loop publishes its bound past each batch, so its batches must strictly increase.
       if (t < n.last_batch_ts || (n.has_feedback && t == n.last_batch_ts)) {
-        drop(n, "source timestamp went backwards", pending.size(),
+        drop(n, "source timestamp went backwards (or before its promise)", pending.size(),
              std::to_string(t) + " ns after " + std::to_string(n.last_batch_ts) + " ns");
         pending.clear();
       } else {

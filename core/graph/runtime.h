@@ -2,6 +2,7 @@
 // delivering what they emit. Not part of the public API.
 #pragma once
 
+#include <atomic>
 #include <chrono>
 #include <map>
 #include <memory>
@@ -65,6 +66,10 @@ class Runtime {
   std::vector<RtNode>& nodes() { return nodes_; }
   const RunOptions& options() const { return options_; }
   bool stop_requested() const { return options_.stop && options_.stop->load(std::memory_order_relaxed); }
+  // Sources should end: a stop request, or the [executor] end_with source has ended.
+  bool ending() const { return stop_requested() || ended_.load(std::memory_order_relaxed); }
+  // Called when node n has closed: ends the run when n is the end_with source.
+  void closed(const RtNode& n);
 
   // Checks and routes what `n` emitted while handling timestamp `t` (kTimestampMin: close()).
   // `push` is called as push(consumer, port, packet) for every delivery.
@@ -100,6 +105,8 @@ class Runtime {
   RunOptions options_;
   std::vector<RtNode> nodes_;
   std::vector<TraceEvent> trace_;
+  int end_with_ = -1;  // runtime index of the [executor] end_with source
+  std::atomic<bool> ended_{false};
   std::chrono::steady_clock::time_point t0_ = std::chrono::steady_clock::now();
   std::mutex trace_mutex_;
 };

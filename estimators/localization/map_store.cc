@@ -195,8 +195,11 @@ MapStoreBuildReport write_map_store(const MapBuildPlan& plan, const MapBuildOpti
     auto have = ours ? read_meta(probe) : std::map<std::string, std::string>{};
     if (ours && have["kind"].empty()) have["kind"] = "raster";  // files from before reference views
     std::string diff;
+    // A long value (the list of sources) is shortened: the key names what changed.
+    auto shown = [](const std::string& v) { return v.size() <= 80 ? v : v.substr(0, 60) + "... (" + std::to_string(v.size()) + " characters)"; };
     for (const auto& [k, v] : want)
-      if (have[k] != v) diff += " " + k + " (file: " + (have[k].empty() ? "none" : have[k]) + ", now: " + v + ")";
+      if (have[k] != v)
+        diff += " " + k + " (file: " + (have[k].empty() ? "none" : shown(have[k])) + ", now: " + shown(v) + ")";
     if (!diff.empty()) {
       if (!force)
         throw Error(out.string() + ": was built with other settings:" + diff +

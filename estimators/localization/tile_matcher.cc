@@ -354,6 +354,28 @@ LocalizeResult TileMatcher::verify(const msg::Features& q, const std::vector<std
   // Plus the map's own absolute error: a fix is no better than the map it is read from.
   r.pose.covariance_enu.topLeftCorner<2, 2>() =
       A * cov_px * A.transpose() + Eigen::Matrix2d::Identity() * map_sigma_m_ * map_sigma_m_;
+  {
+    // Heading variance: two frame points a quarter-frame above and below the reported one,
+    // mapped to metres with their fit covariances; the spread across the line that joins them,
+    // over its length (their correlation left out: an upper bound).
+    const Eigen::Vector2d off(0, q.image_size.height / 4.0);
+    Eigen::Vector2d en_of[2];
+    Eigen::Matrix2d cov_of[2];
+    for (int k = 0; k < 2; ++k) {
+      const Eigen::Vector2d f = at + (k == 0 ? -1.0 : 1.0) * off;
+      const Eigen::Vector2d tp = apply_homography(c.fit.H, f);
+      const Eigen::Matrix2d Ak = t.utm_jacobian(tp);
+      en_of[k] = t.utm_of(tp);
+      cov_of[k] = Ak * mapped_point_covariance(c.fit.H, a, b, c.fit.inliers, cv::Point2d(f.x(), f.y())) * Ak.transpose();
+    }
+    const Eigen::Vector2d d = en_of[1] - en_of[0];
+    const double len = d.norm();
+    if (len > 0 && cov_of[0].allFinite() && cov_of[1].allFinite()) {
+      const Eigen::Vector2d n(-d.y() / len, d.x() / len);
+      const double var_rad = n.dot((cov_of[0] + cov_of[1]) * n) / (len * len);
+      r.pose.heading_var_deg2 = var_rad * std::pow(180 / M_PI, 2);
+    }
+  }
   if (focal_px > 0) {
     r.pose.alt_m = o_.ground_alt_m + agl_m;
     r.pose.covariance_enu(2, 2) = std::pow(o_.altitude_sigma_rel * agl_m, 2);

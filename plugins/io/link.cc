@@ -10,6 +10,7 @@
 #include <chrono>
 #include <map>
 #include <optional>
+#include <random>
 
 #include "skyfix/core/base/log.h"
 #include "skyfix/core/msg/packet.h"
@@ -49,9 +50,22 @@ class UdpSink final : public Node {
     int port = 14600;
     int end_repeats = 3;
     std::filesystem::path key_file;
+    std::vector<int> also_ports;
+    double loss = 0;
+    std::vector<double> outages;
+    int seed = 1;
     static void declare(Schema<Options>& s) {
       s.param("host", &Options::host).doc("IPv4 address of the receiving udp_source");
       s.param("port", &Options::port).range(1, 65535).doc("UDP port of the receiving udp_source");
+      s.param("also_ports", &Options::also_ports)
+          .doc("more receivers on the same host, one port each (a leader's state to every follower)");
+      s.param("loss", &Options::loss)
+          .range(0, 1)
+          .doc("fault injection (tests, trials): the fraction of datagrams not sent, drawn at random (seed)");
+      s.param("outages", &Options::outages)
+          .doc("fault injection: start_s, end_s pairs, seconds after the first packet's timestamp, in which "
+               "nothing is sent (a link outage)");
+      s.param("seed", &Options::seed).min(0).doc("seed of the loss draws");
       s.param("end_repeats", &Options::end_repeats)
           .range(1, 100)
           .doc("end-of-stream datagrams sent at close (UDP may lose one)");
@@ -59,22 +73,35 @@ class UdpSink final : public Node {
           .doc("shared link key (>= 16 bytes; the receivers' key_file): every datagram is signed with HMAC-SHA256, "
                "a sequence number and the send time (docs/swarm.md); empty: unsigned");
     }
+    void validate(std::vector<std::string>& problems) const {
+      if (outages.size() % 2 != 0) problems.push_back("outages takes start_s, end_s pairs");
+      for (int p : also_ports)
+        if (p < 1 || p > 65535) problems.push_back("also_ports: " + std::to_string(p) + " is not a UDP port");
+    }
   };
   static constexpr const char* kType = "udp_sink";
   static void declare(ContractBuilder& c) {
     c.doc("sends every packet to a udp_source in another graph (one datagram per packet)")
         .input_any("in", InputPolicy::kAny, "packets of a type with a wire form (`skyfix describe --messages`)");
   }
-  UdpSink(const Options& o, const NodeContext&) : o_(o) {
+  UdpSink(const Options& o, const NodeContext& ctx) : o_(o), name_(ctx.name), rng_(std::uint64_t(o.seed) * 7919 + 1) {
     if (!o.key_file.empty()) signer_.emplace(LinkKey::read(o.key_file));
   }
-  void open() override { socket_.connect(o_.host, o_.port); }
+  void open() override {
+    std::vector<int> ports{o_.port};
+    ports.insert(ports.end(), o_.also_ports.begin(), o_.also_ports.end());
+    for (int port : ports) {
+      sockets_.push_back(std::make_unique<UdpSocket>());
+      sockets_.back()->connect(o_.host, port);
+    }
+  }
   void process(const InputSet& in, Outputs&) override {
     const Packet& p = in[0];
     if (!p.type()->serialize)
       throw Error("udp_sink cannot send " + p.type_name() + ": that message type has no wire form");
     std::string d = header(signer_.has_value(), kData, seq_++, p.type_name(), p.timestamp());
     p.type()->serialize(p.data(), d);
+    if (injected_fault(p.timestamp())) return;
     send(d);
   }
   void close(Outputs&) override {
@@ -85,14 +112,32 @@ class UdpSink final : public Node {
   }
 
  private:
+  // Fault injection: a datagram lost at random, or inside an outage window.
+  bool injected_fault(Timestamp t) {
+    if (first_ == kTimestampMin) first_ = t;
+    const double s = ns_to_seconds(t - first_);
+    for (std::size_t i = 0; i + 1 < o_.outages.size(); i += 2)
+      if (s >= o_.outages[i] && s < o_.outages[i + 1]) {
+        if (!in_outage_) SKYFIX_LOG_WARN("{}: injected link outage from {} s to {} s", name_, o_.outages[i], o_.outages[i + 1]);
+        in_outage_ = true;
+        return true;
+      }
+    in_outage_ = false;
+    const double u = double(rng_() >> 11) * 0x1.0p-53;
+    return o_.loss > 0 && u < o_.loss;
+  }
   void send(std::string& d) {
     if (signer_) signer_->sign(d, wall_clock_ns());
-    socket_.send(d);
+    for (auto& s : sockets_) s->send(d);
   }
   Options o_;
-  UdpSocket socket_;
+  std::string name_;
+  std::vector<std::unique_ptr<UdpSocket>> sockets_;
   std::optional<LinkSigner> signer_;
   std::uint32_t seq_ = 0;
+  std::mt19937_64 rng_;
+  Timestamp first_ = kTimestampMin;
+  bool in_outage_ = false;
 };
 
 class UdpSource final : public Node {
@@ -104,6 +149,7 @@ class UdpSource final : public Node {
     double idle_timeout_s = 10;
     std::filesystem::path key_file;
     double window_s = 5;
+    double max_delay_s = 0;
     static void declare(Schema<Options>& s) {
       s.param("bind", &Options::bind).doc("IPv4 address to listen on (0.0.0.0: every interface)");
       s.param("port", &Options::port).range(1, 65535).doc("UDP port to listen on");
@@ -121,6 +167,13 @@ class UdpSource final : public Node {
           .unit("s")
           .doc("a signed datagram sent further than this from the receiver's clock is dropped as stale (an old "
                "one replayed); the vehicles' clocks must agree within it");
+      s.param("max_delay_s", &Options::max_delay_s)
+          .range(0, 3600)
+          .unit("s")
+          .doc("a live link (the senders' timestamps are UTC, [executor] clock = \"utc\"): while nothing arrives, "
+               "promise that no packet stamped more than this before the system clock will come, so consumers "
+               "go on without it (a follower holds on a silent leader); a later, older packet is dropped and "
+               "counted. 0: no promise (a consumer waits for the link)");
     }
     void validate(std::vector<std::string>& problems) const {
       if (!find_message_type(message))
@@ -143,10 +196,18 @@ class UdpSource final : public Node {
   void open() override { socket_.bind(o_.bind, o_.port); }
   bool produce(Outputs& out) override {
     using Clock = std::chrono::steady_clock;
-    const auto deadline = Clock::now() + std::chrono::duration<double>(o_.idle_timeout_s);
+    if (last_rx_ == Clock::time_point{}) last_rx_ = Clock::now();
+    const auto deadline = last_rx_ + std::chrono::duration<double>(o_.idle_timeout_s);
     while (Clock::now() < deadline && !ctx_.stop_requested()) {
       auto d = socket_.receive(50);
-      if (!d) continue;
+      if (!d) {
+        if (o_.max_delay_s > 0) {
+          out.promise(wall_clock_ns() - static_cast<Timestamp>(o_.max_delay_s * 1e9));
+          return true;
+        }
+        continue;
+      }
+      last_rx_ = Clock::now();
       try {
         switch (accept(*d, out)) {
           case Accept::kPacket: return true;
@@ -238,6 +299,7 @@ class UdpSource final : public Node {
   bool warned_unverified_ = false;
   std::uint32_t expected_ = 0;
   std::uint64_t lost_ = 0;
+  std::chrono::steady_clock::time_point last_rx_{};
   std::map<std::string, std::uint64_t> dropped_;
 };
 

@@ -3,6 +3,8 @@
 // for the slot, eq. 4 for the speed; hold on a stale or lost leader). See docs/swarm.md.
 
 #include <cmath>
+#include <map>
+#include <set>
 
 #include "skyfix/core/base/log.h"
 #include "skyfix/core/base/strings.h"
@@ -159,9 +161,72 @@ class SwarmFollower final : public Node {
   std::string mode_, reason_;
 };
 
+// The start handshake: the leader takes off only after every follower has confirmed, by a
+// state with a fix over the link.
+class SwarmStart final : public Node {
+ public:
+  struct Options {
+    std::vector<std::string> followers;
+    static void declare(Schema<Options>& s) {
+      s.param("followers", &Options::followers)
+          .required()
+          .doc("the agent ids that must confirm (a state with a fix) before the leader goes");
+    }
+    void validate(std::vector<std::string>& problems) const {
+      if (followers.empty()) problems.push_back("followers lists no agent");
+    }
+  };
+  static constexpr const char* kType = "swarm_start";
+  static void declare(ContractBuilder& c) {
+    c.doc("the start handshake: hold until every follower has confirmed, then go")
+        .description("Each follower's AgentState with a fix (status ok) confirms it. Until all have, every "
+                     "state that arrives yields a hold Setpoint naming who is missing; from then on, a follow "
+                     "Setpoint (go). Feed it to the leader's vehicle (vehicle_sim wait_for_go = true) or "
+                     "autopilot bridge. States of agents not listed are ignored (and named once in the log).")
+        .input<msg::AgentState>("states", InputPolicy::kAny, "the followers' shared states (udp_source)")
+        .output<msg::Setpoint>("setpoint", "hold (with who is missing) or go (mode follow)");
+  }
+  SwarmStart(const Options& o, const NodeContext& ctx) : name_(ctx.name) {
+    for (const auto& f : o.followers) confirmed_[f] = false;
+  }
+  void process(const InputSet& in, Outputs& out) override {
+    const auto& s = in.get<msg::AgentState>(0);
+    auto it = confirmed_.find(s.agent_id);
+    if (it == confirmed_.end()) {
+      if (strangers_.insert(s.agent_id).second)
+        SKYFIX_LOG_WARN("{}: a state from '{}', who is not in followers: ignored", name_, s.agent_id);
+      return;
+    }
+    if (s.status == msg::FixStatus::kOk && !it->second) {
+      it->second = true;
+      SKYFIX_LOG_INFO("{}: '{}' confirmed at t = {:.2f} s", name_, s.agent_id, ns_to_seconds(in.timestamp()));
+    }
+    std::vector<std::string> missing;
+    for (const auto& [id, ok] : confirmed_)
+      if (!ok) missing.push_back(id);
+    msg::Setpoint sp;
+    if (missing.empty()) {
+      if (!go_) SKYFIX_LOG_INFO("{}: every follower confirmed: go", name_);
+      go_ = true;
+    } else {
+      sp.mode = "hold";
+      sp.reason = "waiting for " + join(missing, ", ") + " (" + std::to_string(confirmed_.size() - missing.size()) +
+                  " of " + std::to_string(confirmed_.size()) + " confirmed)";
+    }
+    out.emit("setpoint", in.timestamp(), sp);
+  }
+
+ private:
+  std::string name_;
+  std::map<std::string, bool> confirmed_;
+  std::set<std::string> strangers_;
+  bool go_ = false;
+};
+
 }  // namespace
 }  // namespace skyfix::swarm
 
 SKYFIX_PLUGIN(swarm, "0.1.0", "MIT", "swarm navigation: shared agent states and the leader-follower formation",
               skyfix::make_node_type<skyfix::swarm::AgentStateNode>(),
-              skyfix::make_node_type<skyfix::swarm::SwarmFollower>())
+              skyfix::make_node_type<skyfix::swarm::SwarmFollower>(),
+              skyfix::make_node_type<skyfix::swarm::SwarmStart>())

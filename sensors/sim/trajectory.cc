@@ -14,7 +14,8 @@ double cdf(double x, double s) { return 0.5 * std::erfc(-x / (s * std::sqrt(2.0)
 double psi(double x, double s) { return x * cdf(x, s) + s * s * pdf(x, s); }
 double dpdf(double x, double s) { return -x / (s * s) * pdf(x, s); }
 
-// R_world_body of a multirotor: body -z along thrust (a - g), body x toward yaw.
+}  // namespace
+
 Eigen::Matrix3d multirotor_attitude(const Eigen::Vector3d& a, double yaw) {
   const Eigen::Vector3d thrust = a + Eigen::Vector3d(0, 0, kGravity);  // a - g, g = (0, 0, -9.81)
   const Eigen::Vector3d z_body = -thrust.normalized();                 // FRD z: "down" of the vehicle
@@ -28,7 +29,6 @@ Eigen::Matrix3d multirotor_attitude(const Eigen::Vector3d& a, double yaw) {
   return r;
 }
 
-}  // namespace
 
 Eigen::Quaterniond Trajectory::attitude(double t) const {
   Eigen::Vector3d p, v, a;

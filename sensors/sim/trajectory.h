@@ -38,6 +38,10 @@ struct TrajectoryState {
   double yaw_enu = 0;                                                // rad
 };
 
+// R_world_body of a multirotor accelerating at `a` (ENU) and facing `yaw_enu`: body -z along
+// the thrust a - g, body x toward the yaw.
+Eigen::Matrix3d multirotor_attitude(const Eigen::Vector3d& a, double yaw_enu);
+
 class Trajectory {
  public:
   virtual ~Trajectory() = default;

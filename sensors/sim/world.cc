@@ -11,7 +11,7 @@ namespace skyfix::sim {
 void WorldOptions::declare(Schema<WorldOptions>& s) {
   s.param("seed", &WorldOptions::seed).min(0).doc("names the world: the same seed gives the same raster");
   s.param("size_px", &WorldOptions::size_px).range(256, 16384).unit("px").doc("width and height of the raster");
-  s.param("gsd_m", &WorldOptions::gsd_m).range(0.05, 10).unit("m").doc("ground size of one pixel");
+  s.param("gsd_m", &WorldOptions::gsd_m).range(0.01, 10).unit("m").doc("ground size of one pixel");
   s.param("center_lat_deg", &WorldOptions::center_lat_deg).range(-80, 84).unit("deg").doc("latitude of the centre");
   s.param("center_lon_deg", &WorldOptions::center_lon_deg).range(-180, 180).unit("deg").doc("longitude of the centre");
   s.param("fields", &WorldOptions::fields).range(0, 10000).doc("number of field parcels");
@@ -19,6 +19,11 @@ void WorldOptions::declare(Schema<WorldOptions>& s) {
   s.param("villages", &WorldOptions::villages).range(0, 1000).doc("number of clusters of buildings");
   s.param("lakes", &WorldOptions::lakes).range(0, 100).doc("number of lakes");
   s.param("trees", &WorldOptions::trees).range(0, 1000000).doc("number of tree crowns");
+  s.param("clutter_per_m2", &WorldOptions::clutter_per_m2)
+      .range(0, 1000)
+      .unit("1/m^2")
+      .doc("small stones, leaves and tufts (3-30 cm) per square metre, for flights a few metres up, where "
+           "parcels, roads and trees are larger than the camera's view; 0: none (use a gsd_m of 2 cm or less)");
 }
 
 namespace {
@@ -153,6 +158,24 @@ GeoRaster generate_world(const WorldOptions& o) {
     cv::circle(img, c + cv::Point(r / 2, r / 2), r, cv::Scalar(25, 45, 30), -1, cv::LINE_AA);
     cv::circle(img, c, r, jitter(rt, {40, 95, 55}, 15), -1, cv::LINE_AA);
     cv::circle(img, c - cv::Point(r / 3, r / 3), std::max(1, r / 2), jitter(rt, {70, 140, 90}, 15), -1, cv::LINE_AA);
+  }
+
+  // Ground clutter: small ellipses, lighter or darker than the ground, with a shadow.
+  Rng rc = rng.fork(7);
+  const double area_m2 = double(n) * n * o.gsd_m * o.gsd_m;
+  const long clutter = std::lround(o.clutter_per_m2 * area_m2);
+  for (long i = 0; i < clutter; ++i) {
+    const cv::Point2f c(static_cast<float>(rc.uniform(0, n)), static_cast<float>(rc.uniform(0, n)));
+    const double len = rc.uniform(0.03, 0.3) * px_per_m;
+    const cv::Size2f sz(static_cast<float>(len), static_cast<float>(len * rc.uniform(0.3, 1.0)));
+    const float angle = static_cast<float>(rc.uniform(0, 180));
+    const cv::Vec3b under = img.at<cv::Vec3b>(std::min(n - 1, int(c.y)), std::min(n - 1, int(c.x)));
+    const double k = rc.uniform() < 0.5 ? rc.uniform(0.35, 0.7) : rc.uniform(1.3, 1.9);
+    const cv::Scalar colour = jitter(rc, cv::Scalar(under[0] * k, under[1] * k, under[2] * k), 12);
+    const float shift = static_cast<float>(std::max(1.0, 0.15 * len));
+    cv::ellipse(img, cv::RotatedRect(c + cv::Point2f(shift, shift), sz, angle), cv::Scalar(under) * 0.5, -1,
+                cv::LINE_AA);
+    cv::ellipse(img, cv::RotatedRect(c, sz, angle), colour, -1, cv::LINE_AA);
   }
 
   // Texture at every scale: multi-octave brightness noise and fine grain.

@@ -28,6 +28,7 @@ struct WorldOptions {
   int villages = 6;
   int lakes = 3;
   int trees = 9000;
+  double clutter_per_m2 = 0;
   static void declare(Schema<WorldOptions>& s);
 };
 

@@ -1,0 +1,214 @@
+#include "skyfix/estimators/evaluation/formation.h"
+
+#include <fmt/format.h>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+
+#include "skyfix/core/base/diagnostics.h"
+#include "skyfix/sensors/io/csv.h"
+#include "skyfix/sensors/map/geo_raster.h"
+
+namespace skyfix {
+namespace {
+
+// The sample of `track` at t, interpolated (headings along the shorter arc); false outside it.
+bool sample_at(const std::vector<AgentSample>& track, Timestamp t, AgentSample& out) {
+  if (track.empty() || t < track.front().t || t > track.back().t) return false;
+  auto it = std::lower_bound(track.begin(), track.end(), t, [](const AgentSample& s, Timestamp v) { return s.t < v; });
+  if (it->t == t || it == track.begin()) {
+    out = *it;
+    return true;
+  }
+  const AgentSample& b = *it;
+  const AgentSample& a = *(it - 1);
+  const double u = double(t - a.t) / double(b.t - a.t);
+  out.t = t;
+  out.en = a.en + u * (b.en - a.en);
+  const double dh = std::remainder(b.heading_deg - a.heading_deg, 360.0);
+  out.heading_deg = a.heading_deg + u * dh;
+  return true;
+}
+
+double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return NAN;
+  const std::size_t k = std::min(v.size() - 1, static_cast<std::size_t>(q * double(v.size() - 1) + 0.5));
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
+  return v[k];
+}
+
+double rms(const std::vector<double>& v) {
+  if (v.empty()) return NAN;
+  double s = 0;
+  for (double x : v) s += x * x;
+  return std::sqrt(s / double(v.size()));
+}
+
+// Errors of an agent's own estimate against its truth, at the estimate's times.
+std::vector<double> fix_errors(const AgentTracks& a, Timestamp from) {
+  std::vector<double> e;
+  for (const auto& s : a.estimate) {
+    AgentSample t;
+    if (s.t >= from && sample_at(a.truth, s.t, t)) e.push_back((s.en - t.en).norm());
+  }
+  return e;
+}
+
+std::string json_number(double v) { return std::isfinite(v) ? fmt::format("{:.3f}", v) : "null"; }
+
+}  // namespace
+
+std::vector<AgentSample> read_agent_track(const std::filesystem::path& file) {
+  const CsvTable t = CsvTable::read(file);
+  const int ct = t.require_column("timestamp_ns"), ce = t.require_column("east_m"), cn = t.require_column("north_m");
+  const int ch = t.column("heading_deg"), cs = t.column("status");
+  std::vector<AgentSample> out;
+  for (std::size_t r = 0; r < t.rows(); ++r) {
+    if (cs >= 0 && t.cell(r, cs) != "ok") continue;
+    const auto ts = t.number(r, ct), e = t.number(r, ce), n = t.number(r, cn);
+    if (!ts || !e || !n) continue;
+    AgentSample s;
+    s.t = static_cast<Timestamp>(*ts);
+    s.en = Eigen::Vector2d(*e, *n);
+    if (ch >= 0)
+      if (const auto h = t.number(r, ch)) s.heading_deg = *h;
+    if (!out.empty() && s.t <= out.back().t) continue;
+    out.push_back(s);
+  }
+  return out;
+}
+
+FormationReport evaluate_formation(const AgentTracks& leader, const std::vector<AgentTracks>& followers,
+                                   Timestamp from) {
+  FormationReport r;
+  r.from = from;
+  const auto le = fix_errors(leader, from);
+  r.leader_fix_p50_m = percentile(le, 0.5), r.leader_fix_p90_m = percentile(le, 0.9);
+  r.min_separation_m = INFINITY;
+  auto separation = [&](double d, const std::string& a, const std::string& b) {
+    if (d < r.min_separation_m) {
+      r.min_separation_m = d;
+      r.min_separation_between = a + " and " + b;
+    }
+  };
+  for (std::size_t i = 0; i < followers.size(); ++i) {
+    const AgentTracks& f = followers[i];
+    FollowerFormation m;
+    m.name = f.name;
+    std::vector<double> dist, slot;
+    for (const auto& s : f.truth) {
+      AgentSample l;
+      if (s.t < from || !sample_at(leader.truth, s.t, l) || !std::isfinite(l.heading_deg)) continue;
+      const Eigen::Vector2d offset = formation_offset(f.slot, l.heading_deg);
+      const double sep = (s.en - l.en).norm();
+      dist.push_back(std::abs(sep - offset.norm()));
+      slot.push_back((s.en - (l.en + offset)).norm());
+      separation(sep, f.name, leader.name);
+      for (std::size_t j = i + 1; j < followers.size(); ++j) {
+        AgentSample o;
+        if (sample_at(followers[j].truth, s.t, o)) separation((s.en - o.en).norm(), f.name, followers[j].name);
+      }
+    }
+    m.samples = static_cast<int>(dist.size());
+    m.distance_rms_m = rms(dist);
+    m.distance_max_m = dist.empty() ? NAN : *std::max_element(dist.begin(), dist.end());
+    m.slot_rms_m = rms(slot);
+    m.slot_p50_m = percentile(slot, 0.5);
+    m.slot_max_m = slot.empty() ? NAN : *std::max_element(slot.begin(), slot.end());
+    const auto fe = fix_errors(f, from);
+    m.fix_p50_m = percentile(fe, 0.5), m.fix_p90_m = percentile(fe, 0.9);
+    r.followers.push_back(m);
+  }
+  if (!std::isfinite(r.min_separation_m)) r.min_separation_m = NAN;
+  return r;
+}
+
+std::string FormationReport::to_json() const {
+  std::string o = "{\n  \"leader\": {\"fix_p50_m\": " + json_number(leader_fix_p50_m) +
+                  ", \"fix_p90_m\": " + json_number(leader_fix_p90_m) + "},\n";
+  o += "  \"min_separation_m\": " + json_number(min_separation_m) + ",\n  \"min_separation_between\": \"" +
+       min_separation_between + "\",\n  \"followers\": [";
+  for (std::size_t i = 0; i < followers.size(); ++i) {
+    const auto& f = followers[i];
+    o += fmt::format(
+        "{}\n    {{\"name\": \"{}\", \"samples\": {}, \"distance_error_rms_m\": {}, \"distance_error_max_m\": {}, "
+        "\"slot_error_rms_m\": {}, \"slot_error_p50_m\": {}, \"slot_error_max_m\": {}, \"fix_p50_m\": {}, "
+        "\"fix_p90_m\": {}}}",
+        i ? "," : "", f.name, f.samples, json_number(f.distance_rms_m), json_number(f.distance_max_m),
+        json_number(f.slot_rms_m), json_number(f.slot_p50_m), json_number(f.slot_max_m), json_number(f.fix_p50_m),
+        json_number(f.fix_p90_m));
+  }
+  return o + "\n  ]\n}\n";
+}
+
+std::string FormationReport::to_text() const {
+  std::string o = fmt::format("leader: own fix error p50 {:.2f} m, p90 {:.2f} m\n", leader_fix_p50_m, leader_fix_p90_m);
+  for (const auto& f : followers)
+    o += fmt::format(
+        "{}: formation distance error RMS {:.2f} m (max {:.2f}); slot error RMS {:.2f} m (p50 {:.2f}, max {:.2f}); "
+        "own fix error p50 {:.2f} m, p90 {:.2f} m\n",
+        f.name, f.distance_rms_m, f.distance_max_m, f.slot_rms_m, f.slot_p50_m, f.slot_max_m, f.fix_p50_m,
+        f.fix_p90_m);
+  o += fmt::format("minimum separation {:.2f} m ({})\n", min_separation_m, min_separation_between);
+  return o;
+}
+
+cv::Mat plot_formation(const AgentTracks& leader, const std::vector<AgentTracks>& followers,
+                       const FormationReport& report, const GeoRaster* map, int size_px) {
+  std::vector<const AgentTracks*> all{&leader};
+  for (const auto& f : followers) all.push_back(&f);
+  Eigen::Vector2d lo = Eigen::Vector2d::Constant(1e300), hi = -lo;
+  for (const auto* a : all)
+    for (const auto* v : {&a->truth, &a->estimate})
+      for (const auto& s : *v) lo = lo.cwiseMin(s.en), hi = hi.cwiseMax(s.en);
+  if (lo.x() > hi.x()) throw Error("plot_formation: no samples");
+  const double margin = std::max(3.0, 0.06 * (hi - lo).maxCoeff());
+  lo.array() -= margin;
+  hi.array() += margin;
+  const double scale = size_px / std::max(1.0, (hi - lo).maxCoeff());
+  const cv::Size size(std::max(64, int((hi.x() - lo.x()) * scale)), std::max(64, int((hi.y() - lo.y()) * scale)));
+  auto to_px = [&](const Eigen::Vector2d& p) { return cv::Point2d((p.x() - lo.x()) * scale, (hi.y() - p.y()) * scale); };
+  cv::Mat img(size, CV_8UC3, cv::Scalar(255, 255, 255));
+  if (map) {
+    cv::Mat mx(size, CV_32F), my(size, CV_32F);
+    for (int y = 0; y < size.height; ++y)
+      for (int x = 0; x < size.width; ++x) {
+        const Eigen::Vector2d px = map->crs_to_pixel({lo.x() + x / scale, hi.y() - y / scale});
+        mx.at<float>(y, x) = static_cast<float>(px.x());
+        my.at<float>(y, x) = static_cast<float>(px.y());
+      }
+    cv::Mat src = map->image();
+    if (src.channels() == 1) cv::cvtColor(src, src, cv::COLOR_GRAY2BGR);
+    cv::remap(src, img, mx, my, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(255, 255, 255));
+    img = img * 0.45 + cv::Scalar(140, 140, 140);
+  }
+  const cv::Scalar colours[] = {{30, 30, 200}, {200, 90, 20}, {20, 150, 20}, {160, 40, 160}, {0, 140, 200}};
+  const double fs = std::clamp(size.width / 900.0, 0.4, 0.8);
+  const int lh = static_cast<int>(36 * fs);
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    const cv::Scalar c = colours[i % 5];
+    auto line = [&](const std::vector<AgentSample>& v, int w) {
+      std::vector<cv::Point> pts;
+      for (const auto& s : v) pts.push_back(to_px(s.en));
+      if (pts.size() > 1) cv::polylines(img, pts, false, c, w, cv::LINE_AA);
+    };
+    line(all[i]->truth, 3);
+    line(all[i]->estimate, 1);
+    if (!all[i]->truth.empty()) cv::circle(img, to_px(all[i]->truth.front().en), 6, c, 2, cv::LINE_AA);
+    std::string label = all[i]->name;
+    if (i > 0 && i - 1 < report.followers.size())
+      label += fmt::format(": distance error RMS {:.2f} m", report.followers[i - 1].distance_rms_m);
+    cv::putText(img, label, {10, int(i + 1) * lh}, cv::FONT_HERSHEY_SIMPLEX, fs, c, 2, cv::LINE_AA);
+  }
+  cv::putText(img, "thick: truth, thin: own visual fixes, circle: start", {10, int(all.size() + 1) * lh},
+              cv::FONT_HERSHEY_SIMPLEX, fs * 0.8, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  const double bar = std::pow(10, std::floor(std::log10((hi.x() - lo.x()) / 4)));
+  const cv::Point b0(20, size.height - 20), b1(20 + int(bar * scale), size.height - 20);
+  cv::line(img, b0, b1, cv::Scalar(0, 0, 0), 3);
+  cv::putText(img, fmt::format("{:.0f} m", bar), b0 + cv::Point(0, -8), cv::FONT_HERSHEY_SIMPLEX, 0.6,
+              cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  return img;
+}
+
+}  // namespace skyfix

@@ -1,0 +1,1 @@
+skyfix_plugin(sim SOURCES vehicle_sim.cc LIBS skyfix::sensors)
