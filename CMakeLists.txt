@@ -5,7 +5,7 @@
 #   skyfix_plugin_*     one loadable module per plugin library, in build/lib/skyfix/plugins
 #   skyfix              the command line, in build/bin
 cmake_minimum_required(VERSION 3.22)
-project(skyfix VERSION 0.1.0 LANGUAGES CXX)
+project(skyfix VERSION 0.1.0 LANGUAGES C CXX)  # C: the DDS types idlc generates
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -60,6 +60,7 @@ find_package(GDAL REQUIRED)
 find_package(SQLite3 REQUIRED)
 find_package(Ceres REQUIRED)
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)  # link signing (HMAC-SHA256)
+find_package(CycloneDDS REQUIRED)                 # ROS 2 pose topics (dds_sink, dds_source)
 find_library(GEOGRAPHICLIB_LIBRARY GeographicLib REQUIRED)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_SOURCE_DIR}/cmake)

@@ -239,7 +239,7 @@ int run_swarm(const std::string& config, const std::vector<std::string>& sets, b
       s.index = i;
       slots.push_back(s);
       const Eigen::Vector2d at = leader_start + formation_offset(s, heading);
-      f.sets = {"state.agent_id=" + f.name, "follower.index=" + std::to_string(i),
+      f.sets = {"state.agent_id=" + f.name, "ros2_pose.topic=/" + f.name + "/pose", "follower.index=" + std::to_string(i),
                 "from_leader.port=" + std::to_string(o.follower_port + i), "to_leader.port=" +
                 std::to_string(o.leader_port), "vehicle.start_east_m=" + format_number(at.x()),
                 "vehicle.start_north_m=" + format_number(at.y()), "vehicle.heading_deg=" + format_number(heading),

@@ -20,8 +20,8 @@ PACKAGES=(
   libceres-dev
   # sensors: GeoTIFF, EXIF/XMP, tile database
   libgdal-dev gdal-bin libexiv2-dev libsqlite3-dev sqlite3
-  # links: HMAC-SHA256 signing of datagrams (libcrypto)
-  libssl-dev
+  # links: HMAC-SHA256 signing of datagrams (libcrypto); ROS 2 pose topics over DDS (idlc)
+  libssl-dev cyclonedds-dev cyclonedds-tools
   # tests and benchmarks (gpsd: the NMEA output's integration test)
   libgtest-dev libgmock-dev libbenchmark-dev gpsd gpsd-clients
   # plots and scripts

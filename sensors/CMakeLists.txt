@@ -14,3 +14,13 @@ if(SKYFIX_BUILD_TESTS)
     LABELS unit)
   target_compile_definitions(sensors_test PRIVATE SKYFIX_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 endif()
+
+# ROS 2 pose topics over Cyclone DDS (sensors/io/dds_pose.h): a library of its own, so that only
+# the dds plugin and its test link DDS. The ROS 2 types are compiled from IDL by idlc.
+idlc_generate(TARGET skyfix_ros2_types FILES io/ros2/PoseStamped.idl WARNINGS no-implicit-extensibility)
+add_library(skyfix_dds SHARED io/dds_pose.cc)
+add_library(skyfix::dds ALIAS skyfix_dds)
+target_include_directories(skyfix_dds PUBLIC $<BUILD_INTERFACE:${SKYFIX_INCLUDE_ROOT}>)
+target_link_libraries(skyfix_dds PUBLIC skyfix::core PRIVATE skyfix_ros2_types CycloneDDS::ddsc)
+set_target_properties(skyfix_dds PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
+install(TARGETS skyfix_dds LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <regex>
 #include <sstream>
@@ -36,6 +37,12 @@ double json_number(const std::string& json, const std::string& key) {
 }  // namespace
 
 TEST(SwarmTrial, AFollowerHoldsFormationBehindAVisuallyLocalizedLeaderInTheLoop) {
+  // The agents publish their poses on DDS too: loopback only, no multicast.
+  setenv("CYCLONEDDS_URI",
+         "<CycloneDDS><Domain id=\"any\"><General><Interfaces><NetworkInterface address=\"127.0.0.1\"/>"
+         "</Interfaces><AllowMulticast>false</AllowMulticast></General><Discovery><Peers><Peer "
+         "address=\"127.0.0.1\"/></Peers></Discovery></Domain></CycloneDDS>",
+         1);
   testing::TempDir tmp("swarm_trial");
   std::string out;
   const auto mapping = tmp / "mapping";

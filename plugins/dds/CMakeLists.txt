@@ -1,0 +1,1 @@
+skyfix_plugin(dds SOURCES dds.cc LIBS skyfix::dds)
