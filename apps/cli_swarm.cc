@@ -137,27 +137,29 @@ void relocate_outputs(const GraphSpec& spec, Agent& a) {
 }
 
 pid_t spawn(const Agent& a) {
-  // This very binary, by its real path (ps shows it), named skyfix.
+  // This very binary, by its real path (ps shows it), named skyfix. Everything the child needs
+  // is made before fork(): between fork() and exec() only async-signal-safe calls.
   const fs::path self = fs::read_symlink("/proc/self/exe");
   std::vector<std::string> args{"skyfix", "run", a.config.string()};
   for (const auto& s : a.sets) args.insert(args.end(), {"--set", s});
+  std::vector<char*> argv;
+  for (auto& s : args) argv.push_back(const_cast<char*>(s.c_str()));
+  argv.push_back(nullptr);
+  const int fd = ::open(a.log.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) throw Error("cannot write the log " + a.log.string() + " of agent '" + a.name + "'");
   const pid_t pid = ::fork();
-  if (pid < 0) throw Error("cannot start agent '" + a.name + "': fork failed");
+  if (pid < 0) {
+    ::close(fd);
+    throw Error("cannot start agent '" + a.name + "': fork failed");
+  }
   if (pid == 0) {
-    const int fd = ::open(a.log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (fd >= 0) {
-      ::dup2(fd, 1);
-      ::dup2(fd, 2);
-      ::close(fd);
-    }
+    ::dup2(fd, 1);
+    ::dup2(fd, 2);
     ::setpgid(0, 0);  // the terminal's Ctrl-C reaches skyfix swarm, which stops the agents itself
-    std::vector<char*> argv;
-    for (auto& s : args) argv.push_back(const_cast<char*>(s.c_str()));
-    argv.push_back(nullptr);
     ::execv(self.c_str(), argv.data());
-    std::perror("execv");
     ::_exit(127);
   }
+  ::close(fd);
   return pid;
 }
 

@@ -24,7 +24,10 @@ skyfix_add_test(reference_views_test SOURCES reference_views_test.cc LIBS skyfix
 skyfix_add_test(odometry_fusion_test SOURCES odometry_fusion_test.cc LIBS skyfix::estimators LABELS accuracy)
 skyfix_add_test(realtime_fusion_test SOURCES realtime_fusion_test.cc LIBS skyfix::estimators LABELS realtime SERIAL
   ONE_PROCESS)
-skyfix_add_test(dds_test SOURCES dds_test.cc LIBS skyfix_testkit skyfix::dds skyfix_ros2_types CycloneDDS::ddsc LABELS plugins)
+skyfix_add_test(dds_test SOURCES dds_test.cc LIBS skyfix_testkit skyfix::dds CycloneDDS::ddsc LABELS plugins)
+# The ROS 2 type's header only: its descriptor comes from libskyfix_dds (one definition, as ASan's
+# ODR check wants).
+target_include_directories(dds_test PRIVATE $<TARGET_PROPERTY:skyfix_ros2_types,INTERFACE_INCLUDE_DIRECTORIES>)
 skyfix_add_test(swarm_trial_test SOURCES swarm_trial_test.cc LIBS skyfix::sensors LABELS realtime SERIAL ONE_PROCESS)
 skyfix_add_test(long_accuracy_test SOURCES long_accuracy_test.cc LIBS skyfix::estimators LABELS long)
 set(pipeline_tests engine_test plugin_loader_test io_plugins_test cli_test configs_test vision_plugins_test vgps_data_test bench_test
