@@ -73,8 +73,9 @@ TEST(Dds, AReaderWithTheCApiAndTheRos2TypeReceivesTheLeadersPoses) {
         auto m = *static_cast<geometry_msgs_msg_dds__PoseStamped_*>(samples[k]);
         m.header.frame_id = nullptr;  // owned by the loan
         got.push_back(m);
-        if (got.size() == 1)
+        if (got.size() == 1) {
           EXPECT_STREQ(static_cast<geometry_msgs_msg_dds__PoseStamped_*>(samples[k])->header.frame_id, "utm_32N");
+        }
       }
     if (n > 0) dds_return_loan(reader, samples, n);
     if (got.size() < 20) std::this_thread::sleep_for(std::chrono::milliseconds(20));
