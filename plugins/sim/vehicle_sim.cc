@@ -166,10 +166,11 @@ class VehicleSim final : public Node {
   void feedback(std::size_t, const Packet& p) override {
     const auto& sp = p.get<msg::Setpoint>();
     const bool hold = sp.mode == "hold";
-    if (hold != holding_)
+    if (hold != holding_ || !commanded_)  // every change, and the first command
       SKYFIX_LOG_INFO("{}: {} at t = {:.2f} s{}", name_, hold ? "holding" : (plan_ ? "flying the plan" : "following"),
                       k_ / o_.step_hz, hold && !sp.reason.empty() ? ": " + sp.reason : "");
     holding_ = hold;
+    commanded_ = true;
     if (plan_) {
       going_ = going_ || !hold;
       return;
@@ -273,7 +274,7 @@ class VehicleSim final : public Node {
   bool north_ = true;
   Timestamp epoch_ = 0;
   double end_s_ = 0, plan_t_ = 0;
-  bool going_ = true, holding_ = false;
+  bool going_ = true, holding_ = false, commanded_ = false;
   std::int64_t k_ = 0, frame_ = 0;
   int camera_every_ = 1, gnss_every_ = 0;
 };
