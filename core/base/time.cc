@@ -1,6 +1,7 @@
 #include "skyfix/core/base/time.h"
 
 #include <cctype>
+#include <chrono>
 #include <cstdio>
 
 namespace skyfix {
@@ -36,6 +37,11 @@ std::optional<Timestamp> parse_iso8601_utc(const std::string& text) {
   const std::string zone = text.substr(i);
   if (zone != "Z" && zone != "+00:00") return std::nullopt;
   return utc_ns(Y, M, D, h, m, s) + frac;
+}
+
+Timestamp utc_now_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
+      .count();
 }
 
 }  // namespace skyfix

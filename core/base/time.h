@@ -26,5 +26,8 @@ std::int64_t utc_ns(int year, int month, int day, int hour = 0, int minute = 0, 
 // An ISO 8601 UTC time, "2026-06-01T10:00:00Z" or with fractions "...:00.250Z" (the Z, or
 // +00:00, is required: a local time is refused): nanoseconds since the epoch, or nullopt.
 std::optional<Timestamp> parse_iso8601_utc(const std::string& text);
+// The system clock now: nanoseconds since the Unix epoch (UTC), the time base of live links and
+// of `[executor] clock = "utc"`.
+Timestamp utc_now_ns();
 
 }  // namespace skyfix

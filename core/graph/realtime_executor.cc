@@ -111,8 +111,7 @@ RunStats run_realtime(Runtime& rt, const ExecutorOptions& opt) {
       running[i] = 1;
       rerun[i] = 0;
       batch.clear();
-      auto mail = std::move(n.mailbox);
-      n.mailbox.clear();
+      const auto mail = rt.take_mail(n);
       bool done = false;
       try {
         while (static_cast<int>(batch.size()) < kBatch) {
@@ -199,9 +198,7 @@ RunStats run_realtime(Runtime& rt, const ExecutorOptions& opt) {
       if (n.is_source && n.next_ts != kTimestampDone) publish_bound(n, n.next_ts);
   }
   const auto start = Clock::now();
-  const Timestamp utc_at_start = std::chrono::duration_cast<std::chrono::nanoseconds>(
-                                     std::chrono::system_clock::now().time_since_epoch())
-                                     .count();
+  const Timestamp utc_at_start = utc_now_ns();
   auto due_at = [&](Timestamp ts) {
     const double since = utc ? double(ts - utc_at_start) : double(ts - sensor0) / opt.speed;
     return start + std::chrono::nanoseconds(static_cast<std::int64_t>(since));
@@ -248,10 +245,10 @@ RunStats run_realtime(Runtime& rt, const ExecutorOptions& opt) {
             rt.route(n, n.next_ts, push);
           }
         }
-        std::vector<std::pair<std::size_t, Packet>> mail;
+        Runtime::Mail mail;
         {
           std::lock_guard<std::mutex> lock(m);
-          mail.swap(n.mailbox);
+          mail = rt.take_mail(n);
         }
         rt.deliver_feedback(n, mail, 0);
         rt.refill(n);

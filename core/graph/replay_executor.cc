@@ -55,11 +55,7 @@ RunStats run_replay(Runtime& rt) {
         try {
           status = n.inputs.next(n.slots, t, trigger);
           if (status == InputState::Status::kReady) {
-            if (!n.mailbox.empty()) {
-              auto mail = std::move(n.mailbox);
-              n.mailbox.clear();
-              rt.deliver_feedback(n, mail, 0);
-            }
+            rt.deliver_feedback(n, rt.take_mail(n), 0);
             n.in->reset(t, trigger);
             rt.timed(n, 0, [&] { n.node->process(*n.in, *n.out); });
           }
@@ -110,9 +106,7 @@ RunStats run_replay(Runtime& rt) {
       // back edges before the source produces its next batch (always later than this one).
       publish_bound(*next, next->next_ts + 1);
       propagate();
-      auto mail = std::move(next->mailbox);
-      next->mailbox.clear();
-      rt.deliver_feedback(*next, mail, 0);
+      rt.deliver_feedback(*next, rt.take_mail(*next), 0);
     }
     advance_source(*next);
     propagate();

@@ -116,7 +116,7 @@ void Runtime::open_all() {
   }
 }
 
-void Runtime::deliver_feedback(RtNode& n, std::vector<std::pair<std::size_t, Packet>>& mail, int thread) {
+void Runtime::deliver_feedback(RtNode& n, const Mail& mail, int thread) {
   if (mail.empty()) return;
   try {
     timed(
@@ -128,7 +128,6 @@ void Runtime::deliver_feedback(RtNode& n, std::vector<std::pair<std::size_t, Pac
   } catch (const std::exception& e) {
     rethrow(n, "feedback", e);
   }
-  mail.clear();
 }
 
 void Runtime::refill(RtNode& n) {

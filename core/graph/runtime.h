@@ -8,6 +8,7 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "skyfix/core/graph/executor.h"
@@ -85,9 +86,11 @@ class Runtime {
   template <class Mark>
   void publish_bound(RtNode& n, Timestamp b, Mark&& mark);
 
-  // Hands `mail` (taken from n.mailbox) to Node::feedback() in arrival order, then clears it.
-  // The realtime executor takes the mailbox under its lock and delivers outside it.
-  void deliver_feedback(RtNode& n, std::vector<std::pair<std::size_t, Packet>>& mail, int thread);
+  // Hands `mail` (what take_mail(n) took) to Node::feedback() in arrival order. The realtime
+  // executor takes the mailbox under its lock and delivers outside it.
+  using Mail = std::vector<std::pair<std::size_t, Packet>>;
+  static Mail take_mail(RtNode& n) { return std::exchange(n.mailbox, {}); }
+  void deliver_feedback(RtNode& n, const Mail& mail, int thread);
 
   // Calls produce() until it emits or ends; fills n.lookahead and n.next_ts.
   void refill(RtNode& n);

@@ -112,9 +112,7 @@ class DdsSource final : public Node {
       const auto p = reader_->take(50);
       if (!p) {
         if (o_.max_delay_s > 0) {
-          const auto now = std::chrono::system_clock::now().time_since_epoch();
-          out.promise(std::chrono::duration_cast<std::chrono::nanoseconds>(now).count() -
-                      static_cast<Timestamp>(o_.max_delay_s * 1e9));
+          out.promise(utc_now_ns() - seconds_to_ns(o_.max_delay_s));
           return true;
         }
         continue;

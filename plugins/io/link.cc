@@ -26,11 +26,6 @@ constexpr std::uint8_t kVersion = 2;
 constexpr std::uint8_t kSigned = 1;
 enum Kind : std::uint8_t { kData = 0, kEnd = 1 };
 
-std::int64_t wall_clock_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
-
 std::string header(bool sign, Kind kind, std::uint32_t seq, const std::string& type, Timestamp t) {
   std::string d(kMagic, 4);
   WireWriter w(d);
@@ -127,7 +122,7 @@ class UdpSink final : public Node {
     return o_.loss > 0 && u < o_.loss;
   }
   void send(std::string& d) {
-    if (signer_) signer_->sign(d, wall_clock_ns());
+    if (signer_) signer_->sign(d, utc_now_ns());
     for (auto& s : sockets_) s->send(d);
   }
   Options o_;
@@ -202,7 +197,7 @@ class UdpSource final : public Node {
       auto d = socket_.receive(50);
       if (!d) {
         if (o_.max_delay_s > 0) {
-          out.promise(wall_clock_ns() - static_cast<Timestamp>(o_.max_delay_s * 1e9));
+          out.promise(utc_now_ns() - seconds_to_ns(o_.max_delay_s));
           return true;
         }
         continue;
@@ -254,7 +249,7 @@ class UdpSource final : public Node {
         drop("unsigned", "the sender has no key_file, this udp_source requires one");
         return Accept::kDropped;
       }
-      const LinkCheck c = verifier_->verify(d, wall_clock_ns());
+      const LinkCheck c = verifier_->verify(d, utc_now_ns());
       if (c != LinkCheck::kOk) {
         drop(to_string(c), c == LinkCheck::kForged ? "its HMAC does not verify under this key"
                            : c == LinkCheck::kReplayed ? "its sequence number was seen before"

@@ -3,7 +3,6 @@
 // as it flies: the downward camera from the world raster, attitude, barometer, GNSS and the
 // truth. The dynamics are sensors/sim/vehicle.h; the camera is sensors/sim/renderer.h.
 
-#include <chrono>
 #include <cmath>
 
 #include "skyfix/core/base/log.h"
@@ -193,8 +192,7 @@ class VehicleSim final : public Node {
 
   bool produce(Outputs& out) override {
     if (k_ == 0 && o_.start_utc == "now") {  // when the run starts, not when the maps were loading
-      const auto now = std::chrono::system_clock::now().time_since_epoch();
-      epoch_ = std::chrono::duration_cast<std::chrono::milliseconds>(now).count() * 1'000'000;
+      epoch_ = utc_now_ns() / 1'000'000 * 1'000'000;  // whole milliseconds
     }
     const double dt = 1.0 / o_.step_hz;
     const double t_s = k_ * dt;
