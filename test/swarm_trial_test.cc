@@ -73,7 +73,12 @@ TEST(SwarmTrial, AFollowerHoldsFormationBehindAVisuallyLocalizedLeaderInTheLoop)
   std::printf("%s", r.output.c_str());
   EXPECT_LT(rms, 1.0) << report;           // the paper's trial: formation distance error RMS < 1 m
   EXPECT_GT(min_sep, 15.0 / 2) << report;  // never closer than D/2
-  EXPECT_LT(json_number(report, "fix_p90_m"), 0.5) << report;  // the follower's own visual fixes
+  // Each agent's own visual fixes, position and the pitch and roll from the homography.
+  const std::string follower_report = report.substr(report.find("\"followers\""));
+  for (const std::string* agent : {&report, &follower_report}) {  // the leader's comes first
+    EXPECT_LT(json_number(*agent, "fix_p90_m"), 0.5) << report;
+    EXPECT_LT(json_number(*agent, "tilt_p90_deg"), 0.5) << report;
+  }
   EXPECT_TRUE(std::filesystem::exists(tmp / "run" / "formation.png"));
   // The handshake, and links that accepted every agent: nothing forged or unsigned.
   const std::string leader_log = read(tmp / "run" / "leader.log"), follower_log = read(tmp / "run" / "f1.log");

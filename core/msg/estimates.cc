@@ -32,7 +32,8 @@ void MessageTraits<msg::PoseEstimate>::csv_row(const msg::PoseEstimate& m, std::
                  ok ? m.north_m : nan, double(m.utm_zone), ok ? m.heading_deg : nan, double(m.inliers),
                  std::sqrt(m.covariance_enu(0, 0)), std::sqrt(m.covariance_enu(1, 1)),
                  ok ? std::sqrt(m.covariance_enu(2, 2)) : nan, ok ? m.velocity_enu.x() : nan,
-                 ok ? m.velocity_enu.y() : nan, ok ? m.velocity_enu.z() : nan});
+                 ok ? m.velocity_enu.y() : nan, ok ? m.velocity_enu.z() : nan, ok ? m.pitch_deg : nan,
+                 ok ? m.roll_deg : nan});
   c.push_back(m.source);
   c.push_back(m.reason);
 }
@@ -42,8 +43,9 @@ void MessageTraits<msg::PoseEstimate>::serialize(const msg::PoseEstimate& m, Wir
   w.put_string(m.reason);
   w.put_string(m.source);
   w.put_string(m.image);
-  const double v[] = {m.lat_deg, m.lon_deg, m.alt_m, m.east_m, m.north_m, m.heading_deg, m.heading_var_deg2};
-  w.put_doubles(v, 7);
+  const double v[] = {m.lat_deg, m.lon_deg, m.alt_m,  m.east_m,  m.north_m,
+                      m.heading_deg, m.heading_var_deg2, m.pitch_deg, m.roll_deg};
+  w.put_doubles(v, 9);
   w.put<std::int32_t>(m.utm_zone);
   w.put<std::uint8_t>(m.north_hemisphere ? 1 : 0);
   w.put<std::int32_t>(m.inliers);
@@ -57,10 +59,10 @@ msg::PoseEstimate MessageTraits<msg::PoseEstimate>::deserialize(WireReader& r) {
   m.reason = r.get_string();
   m.source = r.get_string();
   m.image = r.get_string();
-  double v[7];
-  r.get_doubles(v, 7);
+  double v[9];
+  r.get_doubles(v, 9);
   m.lat_deg = v[0], m.lon_deg = v[1], m.alt_m = v[2], m.east_m = v[3], m.north_m = v[4], m.heading_deg = v[5],
-  m.heading_var_deg2 = v[6];
+  m.heading_var_deg2 = v[6], m.pitch_deg = v[7], m.roll_deg = v[8];
   m.utm_zone = r.get<std::int32_t>();
   m.north_hemisphere = r.get<std::uint8_t>() != 0;
   m.inliers = r.get<std::int32_t>();

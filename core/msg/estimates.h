@@ -25,6 +25,9 @@ struct PoseEstimate {
   int utm_zone = 0;                                  // 0: east/north are local ENU
   bool north_hemisphere = true;
   double heading_deg = NAN;      // compass heading, clockwise from north
+  // The vehicle's pitch and roll (aerospace, degrees) seen by a downward camera (image up =
+  // forward), when the estimator measures them (tile_matcher: from the homography); else NaN.
+  double pitch_deg = NAN, roll_deg = NAN;
   int inliers = 0;
   Eigen::Matrix3d covariance_enu = Eigen::Matrix3d::Constant(NAN);  // m^2, east/north/up
   double heading_var_deg2 = NAN;
@@ -95,7 +98,7 @@ struct MessageTraits<msg::PoseEstimate> {
   static constexpr const char* kDoc = "position and heading with covariance, status and source";
   static void csv_header(std::vector<std::string>& c) {
     c.insert(c.end(), {"image", "status", "lat", "lon", "alt_m", "east_m", "north_m", "utm_zone", "heading_deg",
-                       "inliers", "std_east_m", "std_north_m", "std_up_m", "ve_mps", "vn_mps", "vu_mps", "source",
+                       "inliers", "std_east_m", "std_north_m", "std_up_m", "ve_mps", "vn_mps", "vu_mps", "pitch_deg", "roll_deg", "source",
                        "reason"});
   }
   static void csv_row(const msg::PoseEstimate& m, std::vector<std::string>& c);

@@ -28,6 +28,8 @@ bool sample_at(const std::vector<AgentSample>& track, Timestamp t, AgentSample& 
   out.en = a.en + u * (b.en - a.en);
   const double dh = std::remainder(b.heading_deg - a.heading_deg, 360.0);
   out.heading_deg = a.heading_deg + u * dh;
+  out.pitch_deg = a.pitch_deg + u * (b.pitch_deg - a.pitch_deg);
+  out.roll_deg = a.roll_deg + u * (b.roll_deg - a.roll_deg);
   return true;
 }
 
@@ -45,14 +47,19 @@ double rms(const std::vector<double>& v) {
   return std::sqrt(s / double(v.size()));
 }
 
-// Errors of an agent's own estimate against its truth, at the estimate's times.
-std::vector<double> fix_errors(const AgentTracks& a, Timestamp from) {
-  std::vector<double> e;
+OwnFixError fix_errors(const AgentTracks& a, Timestamp from) {
+  std::vector<double> e, tilt;
   for (const auto& s : a.estimate) {
     AgentSample t;
-    if (s.t >= from && sample_at(a.truth, s.t, t)) e.push_back((s.en - t.en).norm());
+    if (s.t < from || !sample_at(a.truth, s.t, t)) continue;
+    e.push_back((s.en - t.en).norm());
+    const double d = std::hypot(s.pitch_deg - t.pitch_deg, s.roll_deg - t.roll_deg);
+    if (std::isfinite(d)) tilt.push_back(d);
   }
-  return e;
+  OwnFixError r;
+  r.p50_m = percentile(e, 0.5), r.p90_m = percentile(e, 0.9);
+  r.tilt_p50_deg = percentile(tilt, 0.5), r.tilt_p90_deg = percentile(tilt, 0.9);
+  return r;
 }
 
 std::string json_number(double v) { return std::isfinite(v) ? fmt::format("{:.3f}", v) : "null"; }
@@ -63,6 +70,7 @@ std::vector<AgentSample> read_agent_track(const std::filesystem::path& file) {
   const CsvTable t = CsvTable::read(file);
   const int ct = t.require_column("timestamp_ns"), ce = t.require_column("east_m"), cn = t.require_column("north_m");
   const int ch = t.column("heading_deg"), cs = t.column("status");
+  const int cp = t.column("pitch_deg"), cr = t.column("roll_deg");
   std::vector<AgentSample> out;
   for (std::size_t r = 0; r < t.rows(); ++r) {
     if (cs >= 0 && t.cell(r, cs) != "ok") continue;
@@ -73,6 +81,8 @@ std::vector<AgentSample> read_agent_track(const std::filesystem::path& file) {
     s.en = Eigen::Vector2d(*e, *n);
     if (ch >= 0)
       if (const auto h = t.number(r, ch)) s.heading_deg = *h;
+    if (cp >= 0 && cr >= 0)
+      if (const auto p = t.number(r, cp), q = t.number(r, cr); p && q) s.pitch_deg = *p, s.roll_deg = *q;
     if (!out.empty() && s.t <= out.back().t) continue;
     out.push_back(s);
   }
@@ -83,8 +93,7 @@ FormationReport evaluate_formation(const AgentTracks& leader, const std::vector<
                                    Timestamp from) {
   FormationReport r;
   r.from = from;
-  const auto le = fix_errors(leader, from);
-  r.leader_fix_p50_m = percentile(le, 0.5), r.leader_fix_p90_m = percentile(le, 0.9);
+  r.leader_fix = fix_errors(leader, from);
   r.min_separation_m = INFINITY;
   auto separation = [&](double d, const std::string& a, const std::string& b) {
     if (d < r.min_separation_m) {
@@ -116,40 +125,47 @@ FormationReport evaluate_formation(const AgentTracks& leader, const std::vector<
     m.slot_rms_m = rms(slot);
     m.slot_p50_m = percentile(slot, 0.5);
     m.slot_max_m = slot.empty() ? NAN : *std::max_element(slot.begin(), slot.end());
-    const auto fe = fix_errors(f, from);
-    m.fix_p50_m = percentile(fe, 0.5), m.fix_p90_m = percentile(fe, 0.9);
+    m.fix = fix_errors(f, from);
     r.followers.push_back(m);
   }
   if (!std::isfinite(r.min_separation_m)) r.min_separation_m = NAN;
   return r;
 }
 
+std::string OwnFixError::json() const {
+  return fmt::format("\"fix_p50_m\": {}, \"fix_p90_m\": {}, \"tilt_p50_deg\": {}, \"tilt_p90_deg\": {}",
+                     json_number(p50_m), json_number(p90_m), json_number(tilt_p50_deg), json_number(tilt_p90_deg));
+}
+
+std::string OwnFixError::text() const {
+  std::string o = fmt::format("own fix error p50 {:.2f} m, p90 {:.2f} m", p50_m, p90_m);
+  if (std::isfinite(tilt_p50_deg))
+    o += fmt::format("; pitch/roll error p50 {:.2f} deg, p90 {:.2f} deg", tilt_p50_deg, tilt_p90_deg);
+  return o;
+}
+
 std::string FormationReport::to_json() const {
-  std::string o = "{\n  \"leader\": {\"fix_p50_m\": " + json_number(leader_fix_p50_m) +
-                  ", \"fix_p90_m\": " + json_number(leader_fix_p90_m) + "},\n";
+  std::string o = "{\n  \"leader\": {" + leader_fix.json() + "},\n";
   o += "  \"min_separation_m\": " + json_number(min_separation_m) + ",\n  \"min_separation_between\": \"" +
        min_separation_between + "\",\n  \"followers\": [";
   for (std::size_t i = 0; i < followers.size(); ++i) {
     const auto& f = followers[i];
     o += fmt::format(
         "{}\n    {{\"name\": \"{}\", \"samples\": {}, \"distance_error_rms_m\": {}, \"distance_error_max_m\": {}, "
-        "\"slot_error_rms_m\": {}, \"slot_error_p50_m\": {}, \"slot_error_max_m\": {}, \"fix_p50_m\": {}, "
-        "\"fix_p90_m\": {}}}",
+        "\"slot_error_rms_m\": {}, \"slot_error_p50_m\": {}, \"slot_error_max_m\": {}, {}}}",
         i ? "," : "", f.name, f.samples, json_number(f.distance_rms_m), json_number(f.distance_max_m),
-        json_number(f.slot_rms_m), json_number(f.slot_p50_m), json_number(f.slot_max_m), json_number(f.fix_p50_m),
-        json_number(f.fix_p90_m));
+        json_number(f.slot_rms_m), json_number(f.slot_p50_m), json_number(f.slot_max_m), f.fix.json());
   }
   return o + "\n  ]\n}\n";
 }
 
 std::string FormationReport::to_text() const {
-  std::string o = fmt::format("leader: own fix error p50 {:.2f} m, p90 {:.2f} m\n", leader_fix_p50_m, leader_fix_p90_m);
+  std::string o = "leader: " + leader_fix.text() + "\n";
   for (const auto& f : followers)
     o += fmt::format(
         "{}: formation distance error RMS {:.2f} m (max {:.2f}); slot error RMS {:.2f} m (p50 {:.2f}, max {:.2f}); "
-        "own fix error p50 {:.2f} m, p90 {:.2f} m\n",
-        f.name, f.distance_rms_m, f.distance_max_m, f.slot_rms_m, f.slot_p50_m, f.slot_max_m, f.fix_p50_m,
-        f.fix_p90_m);
+        "{}\n",
+        f.name, f.distance_rms_m, f.distance_max_m, f.slot_rms_m, f.slot_p50_m, f.slot_max_m, f.fix.text());
   o += fmt::format("minimum separation {:.2f} m ({})\n", min_separation_m, min_separation_between);
   return o;
 }

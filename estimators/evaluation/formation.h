@@ -29,10 +29,11 @@ struct AgentSample {
   Timestamp t = 0;
   Eigen::Vector2d en = Eigen::Vector2d::Zero();  // UTM east, north
   double heading_deg = NAN;
+  double pitch_deg = NAN, roll_deg = NAN;
 };
 
-// Reads timestamp_ns, east_m, north_m and (when present) heading_deg; rows whose status is not
-// "ok" are skipped. Throws Error naming the file.
+// Reads timestamp_ns, east_m, north_m and (when present) heading_deg, pitch_deg, roll_deg; rows
+// whose status is not "ok" are skipped. Throws Error naming the file.
 std::vector<AgentSample> read_agent_track(const std::filesystem::path& file);
 
 struct AgentTracks {
@@ -41,17 +42,26 @@ struct AgentTracks {
   FormationOptions slot;                     // followers: their place in the formation
 };
 
+// An agent's own estimate against its truth, at the estimate's times: the position error and
+// the tilt error (the hypotenuse of the pitch and roll errors, where both carry them).
+struct OwnFixError {
+  double p50_m = NAN, p90_m = NAN;
+  double tilt_p50_deg = NAN, tilt_p90_deg = NAN;
+  std::string json() const;
+  std::string text() const;
+};
+
 struct FollowerFormation {
   std::string name;
   int samples = 0;
   double distance_rms_m = NAN, distance_max_m = NAN;
   double slot_rms_m = NAN, slot_p50_m = NAN, slot_max_m = NAN;
-  double fix_p50_m = NAN, fix_p90_m = NAN;  // its own estimate against its truth
+  OwnFixError fix;
 };
 
 struct FormationReport {
   Timestamp from = 0;
-  double leader_fix_p50_m = NAN, leader_fix_p90_m = NAN;
+  OwnFixError leader_fix;
   double min_separation_m = NAN;
   std::string min_separation_between;
   std::vector<FollowerFormation> followers;

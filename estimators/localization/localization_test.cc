@@ -5,8 +5,10 @@
 #include <Eigen/Dense>
 #include <opencv2/calib3d.hpp>
 
+#include <cstdio>
 #include <random>
 
+#include "skyfix/core/geo/frames.h"
 #include "skyfix/estimators/localization/map_store.h"
 #include "skyfix/estimators/localization/tile_matcher.h"
 #include "skyfix/sensors/camera/camera_model.h"
@@ -217,18 +219,15 @@ struct Rendered {
 };
 
 // A frame of the small world from a downward pinhole camera at `pos` (ENU about the map
-// centre) with compass heading `heading_deg`.
+// centre) on a vehicle with attitude (yaw = compass heading, pitch, roll).
 Rendered render(const Eigen::Vector3d& pos, double heading_deg, int features = 1500, double pitch_deg = 0,
-               Eigen::Quaterniond* q_world_camera = nullptr) {
+               Eigen::Quaterniond* q_world_camera = nullptr, double roll_deg = 0) {
   static auto map = std::make_shared<const GeoRaster>(small_world());
   static auto cam = PinholeCamera::make(640, 480, 500, 500, 319.5, 239.5, {});
   const sim::Renderer r(map, cam);
   sim::CameraPose pose;
   pose.position = pos;
-  const Eigen::Quaterniond q_world_body(Eigen::AngleAxisd(geo::heading_deg_to_enu_yaw_rad(heading_deg), Eigen::Vector3d::UnitZ()) *
-                                        Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()) *  // FRD body, level
-                                        Eigen::AngleAxisd(pitch_deg * M_PI / 180, Eigen::Vector3d::UnitY()));
-  pose.q_world_camera = q_world_body * sim::downward_camera_mount();
+  pose.q_world_camera = geo::attitude_from_ypr_deg(heading_deg, pitch_deg, roll_deg) * sim::downward_camera_mount();
   if (q_world_camera) *q_world_camera = pose.q_world_camera;
   FeatureOptions fo;
   fo.n_features = features;
@@ -296,6 +295,49 @@ TEST(TileMatcher, ReportsTheNadirWhenTheAttitudeIsKnown) {
   EXPECT_NEAR(below.pose.north_m, c.northing_m + pos.y(), 0.5);
   // The frame centre lies 100 tan(10 deg) = 17.6 m ahead (north) of the nadir.
   EXPECT_NEAR(centre.pose.north_m - below.pose.north_m, 100 * std::tan(10 * M_PI / 180), 0.5);
+}
+
+// The camera's tilt from the frame -> ground homography (plane_pose.h): pitch and roll of the
+// vehicle, against the attitude the frame was rendered with.
+TEST(TileMatcher, PitchAndRollFromTheHomographyOfATiltedFrame) {
+  auto db = std::make_shared<const MapDatabase>(build_map({{"world", small_world()}}, small_build(512, 2000)));
+  TileMatcherOptions o;
+  o.mode = "global";
+  o.focal_px = 500;
+  o.max_perspective = 0.5;
+  o.max_anisotropy = 2;
+  TileMatcher m(db, o);
+  struct Case {
+    double heading, pitch, roll;
+  };
+  // Four attitudes at three places each: the error is the texture's (0.0-0.6 degrees).
+  double sum2 = 0;
+  int n = 0;
+  for (const Case& k : {Case{35, 0, 0}, Case{0, 10, 0}, Case{120, -6, 8}, Case{300, 4, -12}})
+    for (double dx : {-40.0, 0.0, 30.0}) {
+      Eigen::Quaterniond q;
+      const Rendered f = render({10 + dx, -20 + dx / 2, 100 - dx / 2}, k.heading, 1500, k.pitch, &q, k.roll);
+      const LocalizeResult r = m.localize(f.features, 0);
+      ASSERT_EQ(r.pose.status, msg::FixStatus::kOk) << r.pose.reason;
+      EXPECT_NEAR(r.pose.pitch_deg, k.pitch, 0.75) << k.heading << " " << k.pitch << " " << k.roll << " " << dx;
+      EXPECT_NEAR(r.pose.roll_deg, k.roll, 0.75) << k.heading << " " << k.pitch << " " << k.roll << " " << dx;
+      sum2 += std::pow(r.pose.pitch_deg - k.pitch, 2) + std::pow(r.pose.roll_deg - k.roll, 2);
+      n += 2;
+      ASSERT_TRUE(r.q_world_camera);
+      // The camera's yaw is the reported heading (grid against true north: under 1 degree here).
+      const double yaw = geo::ypr_deg_from_attitude(*r.q_world_camera * sim::downward_camera_mount().conjugate()).x();
+      EXPECT_NEAR(std::remainder(yaw - k.heading, 360.0), 0, 1.0);
+    }
+  const double rms = std::sqrt(sum2 / n);
+  std::printf("pitch and roll from the homography: RMS error %.3f deg over %d angles\n", rms, n);
+  EXPECT_LT(rms, 0.3);
+  // Without a focal length there is no pose to decompose.
+  TileMatcherOptions no_focal = o;
+  no_focal.focal_px = 0;
+  const LocalizeResult r = TileMatcher(db, no_focal).localize(render({0, 0, 100}, 0).features, 0);
+  ASSERT_EQ(r.pose.status, msg::FixStatus::kOk) << r.pose.reason;
+  EXPECT_TRUE(std::isnan(r.pose.pitch_deg));
+  EXPECT_FALSE(r.q_world_camera);
 }
 
 TEST(TileMatcher, TracksNearThePriorAndRecoversWithGlobalSearch) {

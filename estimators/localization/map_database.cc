@@ -35,6 +35,13 @@ Eigen::Matrix2d MapTile::utm_jacobian(const Eigen::Vector2d& tile_px) const {
   return (H.topLeftCorner<2, 2>() * h.z() - h.head<2>() * H.block<1, 2>(2, 0)) / (h.z() * h.z());
 }
 
+Eigen::Matrix3d MapTile::px_to_utm_homography() const {
+  if (px_to_utm_projective) return *px_to_utm_projective;
+  Eigen::Matrix3d H = Eigen::Matrix3d::Identity();
+  H.topRows<2>() = px_to_utm;
+  return H;
+}
+
 void MapTile::set_projective(const Eigen::Matrix3d& H) {
   px_to_utm_projective = H;
   const Eigen::Vector2d c((rect.width - 1) / 2.0, (rect.height - 1) / 2.0);

@@ -71,6 +71,8 @@ struct MapTile {
   }
   // d(UTM) / d(tile px) at `tile_px`: metres per tile pixel, east and north.
   Eigen::Matrix2d utm_jacobian(const Eigen::Vector2d& tile_px) const;
+  // Tile px -> UTM as one homogeneous 3 x 3 matrix (the projective georeference, or the affine).
+  Eigen::Matrix3d px_to_utm_homography() const;
   // Sets the projective georeference and px_to_utm to its linearisation at the tile centre.
   void set_projective(const Eigen::Matrix3d& H);
   Eigen::Vector2d center_utm() const { return bounds.center(); }

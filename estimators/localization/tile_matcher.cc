@@ -9,7 +9,10 @@
 
 #include "skyfix/core/base/diagnostics.h"
 #include "skyfix/core/geo/geodesy.h"
+#include "skyfix/core/geo/frames.h"
 #include "skyfix/estimators/geometry/a_contrario.h"
+#include "skyfix/estimators/geometry/plane_pose.h"
+#include "skyfix/sensors/camera/camera_model.h"
 
 namespace skyfix {
 
@@ -379,6 +382,20 @@ LocalizeResult TileMatcher::verify(const msg::Features& q, const std::vector<std
   if (focal_px > 0) {
     r.pose.alt_m = o_.ground_alt_m + agl_m;
     r.pose.covariance_enu(2, 2) = std::pow(o_.altitude_sigma_rel * agl_m, 2);
+    // The camera's attitude from the frame px -> ground homography (plane_pose.h), in UTM grid
+    // axes centred on the reported point; pitch and roll do not depend on the grid's rotation.
+    Eigen::Matrix3d Hq;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) Hq(i, j) = c.fit.H(i, j);
+    Eigen::Matrix3d local = Eigen::Matrix3d::Identity();
+    local.topRightCorner<2, 1>() = -en;
+    if (const auto p = pose_from_plane_homography(local * t.px_to_utm_homography() * Hq, focal_px, focal_px,
+                                                  centre.x(), centre.y())) {
+      r.q_world_camera = p->q_world_camera;
+      const Eigen::Vector3d ypr = geo::ypr_deg_from_attitude(p->q_world_camera * downward_camera_mount().conjugate());
+      r.pose.pitch_deg = ypr.y();
+      r.pose.roll_deg = ypr.z();
+    }
   }
 
   // Gates.

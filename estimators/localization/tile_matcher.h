@@ -24,7 +24,9 @@
 // The pose is that of the frame centre (or of `nadir_px` when the caller knows where the
 // nadir is in the frame): UTM and lat/lon; heading = the compass bearing of the frame's up
 // direction (true north: the grid bearing plus the meridian convergence); altitude above
-// ground = focal_px x metres per frame pixel (when focal_px is set); covariance = the
+// ground = focal_px x metres per frame pixel (when focal_px is set); pitch and roll of a
+// vehicle whose camera looks down with image up = forward, from the camera pose that the
+// frame -> ground homography implies (plane_pose.h; when focal_px is set); covariance = the
 // homography fit's covariance at that point (mapped_point_covariance), in metres.
 #pragma once
 
@@ -126,6 +128,10 @@ struct LocalizeResult {
   std::vector<CandidateResult> candidates;  // every tile verified, in search order
   double scale = 1;                         // the pyramid level matched (its px per frame px)
   double log10_nfa = INFINITY;              // a contrario NFA of the fix, over every test of the frame
+  // The camera's orientation from the homography (UTM grid ENU <- camera; geometry/plane_pose.h),
+  // when the focal length is known. pose.pitch_deg/roll_deg are the vehicle's under
+  // downward_camera_mount().
+  std::optional<Eigen::Quaterniond> q_world_camera;
 };
 
 // Stages in place of the built-in descriptor matcher and outlier filter (estimators/matching/

@@ -7,6 +7,7 @@
 #include <tuple>
 
 #include "skyfix/core/base/log.h"
+#include "skyfix/core/geo/frames.h"
 #include "skyfix/core/geo/geodesy.h"
 #include "skyfix/core/msg/estimates.h"
 #include "skyfix/core/msg/image.h"
@@ -40,7 +41,7 @@ class DatasetSource final : public Node {
         .output<msg::BaroSample>("baro", "barometric height above the ground plane")
         .output<msg::GnssFix>("gnss", "GNSS fixes (none during outages; offset during spoofing)")
         .output<msg::Attitude>("attitude", "the autopilot's attitude estimate (q_world_body, with its errors; see [ahrs])")
-        .output<msg::PoseEstimate>("truth", "true position (UTM and WGS84) and heading, at IMU and frame times")
+        .output<msg::PoseEstimate>("truth", "true position (UTM and WGS84), heading, pitch and roll, at IMU and frame times")
         .output<msg::Attitude>("truth_attitude", "true body attitude, q_world_body");
     c.description("Streams stop with the last frame when max_frames is set.");
   }
@@ -145,6 +146,9 @@ class DatasetSource final : public Node {
       p.utm_zone = m_.utm_zone;
       p.north_hemisphere = north_;
       p.heading_deg = v("heading_deg");
+      const Eigen::Vector3d ypr =
+          geo::ypr_deg_from_attitude(Eigen::Quaterniond(v("qw"), v("qx"), v("qy"), v("qz")).normalized());
+      p.pitch_deg = ypr.y(), p.roll_deg = ypr.z();
       p.covariance_enu.setZero();
       p.heading_var_deg2 = 0;
       out.emit("truth", e.t, p);

@@ -22,7 +22,8 @@ namespace skyfix::io {
 namespace {
 
 constexpr char kMagic[4] = {'S', 'K', 'Y', 'F'};
-constexpr std::uint8_t kVersion = 2;
+// 2: signed datagrams; 3: PoseEstimate carries pitch and roll.
+constexpr std::uint8_t kVersion = 3;
 constexpr std::uint8_t kSigned = 1;
 enum Kind : std::uint8_t { kData = 0, kEnd = 1 };
 

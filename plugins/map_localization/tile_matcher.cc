@@ -66,8 +66,9 @@ class TileMatcherNode final : public Node {
   static void declare(ContractBuilder& c) {
     c.doc("localizes frames on a georeferenced map: global search, tracking, recovery")
         .description("Matches each frame's features against map tiles and reports the frame centre (or the nadir, "
-                     "with attitude) in WGS84 and UTM, heading, altitude from scale (with focal_px), inliers, a "
-                     "covariance, and ok/rejected/lost with the reason. See estimators/localization/tile_matcher.h.")
+                     "with attitude) in WGS84 and UTM, heading, altitude from scale and pitch and roll from the "
+                     "homography (with focal_px), inliers, a covariance, and ok/rejected/lost with the reason. See "
+                     "estimators/localization/tile_matcher.h.")
         .input<msg::Features>("features", InputPolicy::kAny, "features of each frame (the frame attached, for pictures)")
         .input<msg::PoseEstimate>("prior", InputPolicy::kLatest, "a position prior for tracking (fusion, GNSS)", true)
         .input<msg::Attitude>("attitude", InputPolicy::kInterpolate,

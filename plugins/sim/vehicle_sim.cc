@@ -7,6 +7,7 @@
 
 #include "skyfix/core/base/log.h"
 #include "skyfix/core/base/time.h"
+#include "skyfix/core/geo/frames.h"
 #include "skyfix/core/geo/geodesy.h"
 #include "skyfix/core/msg/estimates.h"
 #include "skyfix/core/msg/image.h"
@@ -126,7 +127,7 @@ class VehicleSim final : public Node {
         .output<msg::Attitude>("attitude", "the autopilot's attitude, with attitude_sigma_deg of error")
         .output<msg::BaroSample>("baro", "height above the ground plane, with baro_sigma_m of noise")
         .output<msg::GnssFix>("gnss", "GNSS position (none when gnss_rate_hz = 0)")
-        .output<msg::PoseEstimate>("truth", "the true position, heading and velocity (UTM), for evaluation");
+        .output<msg::PoseEstimate>("truth", "the true position, heading, pitch, roll and velocity (UTM), for evaluation");
   }
 
   VehicleSim(const Options& o, const NodeContext& ctx) : o_(o), name_(ctx.name), rng_(std::uint64_t(o.seed) + 101) {
@@ -242,6 +243,8 @@ class VehicleSim final : public Node {
     truth.east_m = center_.x() + s.p.x(), truth.north_m = center_.y() + s.p.y();
     truth.utm_zone = zone_, truth.north_hemisphere = north_;
     truth.heading_deg = geo::enu_yaw_rad_to_heading_deg(s.yaw_enu);
+    const Eigen::Vector3d ypr = geo::ypr_deg_from_attitude(s.q_world_body);
+    truth.pitch_deg = ypr.y(), truth.roll_deg = ypr.z();
     truth.velocity_enu = s.v;
     truth.covariance_enu.setZero();
     truth.heading_var_deg2 = 0;
