@@ -8,6 +8,8 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -91,6 +93,24 @@ std::map<std::string, Eigen::Vector2d> frame_centres(const std::filesystem::path
   return out;
 }
 
+// Links each photo listed in `dir`/`table` into tmp/<group(table, row)>/ and returns its EXIF
+// GPS position (columns `lat`, `lon`) in UTM zone `zone` (-1: its own), by name.
+std::map<std::string, Eigen::Vector2d> split_photos(
+    const std::filesystem::path& dir, const std::string& table, const char* lat, const char* lon, int zone,
+    const std::filesystem::path& tmp, const std::function<std::string(const CsvTable&, std::size_t)>& group) {
+  const CsvTable exif = CsvTable::read(dir / table);
+  std::map<std::string, Eigen::Vector2d> truth;
+  for (std::size_t r = 0; r < exif.rows(); ++r) {
+    const std::string name = exif.cell(r, exif.require_column("FileName"));
+    std::filesystem::create_directories(tmp / group(exif, r));
+    std::filesystem::create_symlink(dir / "images" / name, tmp / group(exif, r) / name);
+    const geo::UtmCoord u =
+        geo::to_utm({*exif.number(r, exif.require_column(lat)), *exif.number(r, exif.require_column(lon))}, zone);
+    truth[name] = {u.easting_m, u.northing_m};
+  }
+  return truth;
+}
+
 // A mapping flight at 250 m (frames at the world's 0.5 m) becomes views; a survey at 100 m over
 // the same ground, another seed, is localized against them with `skyfix locate`'s defaults. A
 // fix is the frame centre (no attitude input), scored against where the frame's principal
@@ -135,6 +155,34 @@ TEST(ReferenceViewsPipeline, ASimulatedMappingFlightLocalizesAnotherFlightsFrame
   EXPECT_NE(r.output.find("sift"), std::string::npos) << r.output;
 }
 
+// `ground.flying_height = "images"` on a simulated flight at 100 m whose track (the truth) has
+// the attitude: every photo's height from its images chained to the track, against the 100 m.
+TEST(ReferenceViewsPipeline, FlyingHeightFromTheImagesOfASimulatedFlightMatchesItsTruth) {
+  testing::TempDir tmp("views_height");
+  std::string out;
+  ASSERT_EQ(sh(kSkyfix + "simulate " + SKYFIX_SOURCE_DIR +
+                   "/configs/sim/default.toml -q --set imu.rate_hz=50 --set camera.rate_hz=0.5 --set output.path=" +
+                   (tmp / "flight").string(),
+               out),
+            0)
+      << out;
+  std::ofstream(tmp / "georef.toml") << "[photos]\npath = \"" << (tmp / "flight").string()
+                                     << "\"\n[ground]\nflying_height = \"images\"\n[output]\npath = \""
+                                     << (tmp / "georef").string() << "\"\northo = false\ngeotag = false\n";
+  ASSERT_EQ(sh(kSkyfix + "georef -q " + (tmp / "georef.toml").string(), out), 0) << out;
+  const CsvTable c = CsvTable::read(tmp / "georef" / "cameras.csv");
+  std::vector<double> err;
+  for (std::size_t r = 0; r < c.rows(); ++r)
+    if (const auto h = c.number(r, c.require_column("height_m"))) err.push_back(std::abs(*h - 100) / 100);
+  std::sort(err.begin(), err.end());
+  ASSERT_GT(err.size(), 60u);
+  std::printf("flying height from the images: %zu photos, relative error median %.4f, max %.4f\n", err.size(),
+              err[err.size() / 2], err.back());
+  EXPECT_EQ(err.size(), c.rows()) << "every photo has a height";
+  EXPECT_LT(err[err.size() / 2], 0.01);
+  EXPECT_LT(err.back(), 0.03);
+}
+
 // seneca (senseFly, fixed camera, NIR fields): views from the north-east-bound lines, the
 // frames of the south-west-bound lines localized against them, EXIF GPS as truth. The
 // metadata limits this set: `Heading` is the GNSS course, not the airframe's yaw (a crab of
@@ -143,19 +191,10 @@ TEST(ReferenceViewsPipeline, ASimulatedMappingFlightLocalizesAnotherFlightsFrame
 TEST(ReferenceViewsData, SenecaNorthEastLinesLocalizeTheSouthWestLines) {
   SKYFIX_REQUIRE_DATA(dir, "seneca");
   testing::TempDir tmp("views_seneca");
-  std::filesystem::create_directories(tmp / "ne");
-  std::filesystem::create_directories(tmp / "sw");
-  const CsvTable exif = CsvTable::read(dir / "exif_xmp.csv");
-  std::map<std::string, Eigen::Vector2d> truth;
-  for (std::size_t r = 0; r < exif.rows(); ++r) {
-    const std::string name = exif.cell(r, exif.require_column("FileName"));
-    const double heading = *exif.number(r, exif.require_column("Heading"));
-    const bool sw = heading > 180;
-    std::filesystem::create_symlink(dir / "images" / name, tmp / (sw ? "sw" : "ne") / name);
-    const geo::UtmCoord u = geo::to_utm(
-        {*exif.number(r, exif.require_column("Latitude")), *exif.number(r, exif.require_column("Longitude"))}, 17);
-    truth[name] = {u.easting_m, u.northing_m};
-  }
+  const auto truth =
+      split_photos(dir, "exif_xmp.csv", "Latitude", "Longitude", 17, tmp.path(), [](const CsvTable& t, std::size_t r) {
+        return *t.number(r, t.require_column("Heading")) > 180 ? "sw" : "ne";
+      });
   ASSERT_NO_FATAL_FAILURE(prepare_and_locate(tmp / "ne", tmp / "sw", tmp / "ne.db", tmp / "fixes.csv",
                                              std::string(" --rig ") + SKYFIX_SOURCE_DIR + "/configs/rigs/seneca.toml"));
   const Errors e = score(tmp / "fixes.csv", truth);
@@ -173,18 +212,12 @@ TEST(ReferenceViewsData, SenecaNorthEastLinesLocalizeTheSouthWestLines) {
 TEST(ReferenceViewsData, BrightonBeachEvenPhotosLocalizeTheOddOnes) {
   SKYFIX_REQUIRE_DATA(dir, "brighton-beach");
   testing::TempDir tmp("views_brighton");
-  std::filesystem::create_directories(tmp / "even");
-  std::filesystem::create_directories(tmp / "odd");
-  const CsvTable exif = CsvTable::read(dir / "exif_xmp.csv");
-  std::map<std::string, Eigen::Vector2d> truth;
-  for (std::size_t r = 0; r < exif.rows(); ++r) {
-    const std::string name = exif.cell(r, exif.require_column("FileName"));  // DJI_00NN.JPG
-    const bool even = std::stoi(name.substr(4, 4)) % 2 == 0;
-    std::filesystem::create_symlink(dir / "images" / name, tmp / (even ? "even" : "odd") / name);
-    const geo::UtmCoord u = geo::to_utm(
-        {*exif.number(r, exif.require_column("GPSLatitude")), *exif.number(r, exif.require_column("GPSLongitude"))});
-    truth[name] = {u.easting_m, u.northing_m};
-  }
+  const auto truth = split_photos(dir, "exif_xmp.csv", "GPSLatitude", "GPSLongitude", -1, tmp.path(),
+                                  [](const CsvTable& t, std::size_t r) {  // DJI_00NN.JPG
+                                    return std::stoi(t.cell(r, t.require_column("FileName")).substr(4, 4)) % 2 == 0
+                                               ? "even"
+                                               : "odd";
+                                  });
   ASSERT_NO_FATAL_FAILURE(prepare_and_locate(tmp / "even", tmp / "odd", tmp / "even.db", tmp / "fixes.csv"));
   const Errors e = score(tmp / "fixes.csv", truth);
   std::printf("brighton-beach, odd photos against views of the even ones: %s\n", e.str().c_str());
@@ -192,6 +225,41 @@ TEST(ReferenceViewsData, BrightonBeachEvenPhotosLocalizeTheOddOnes) {
   EXPECT_GE(e.ok, 7);
   EXPECT_LT(e.pct(0.5), 2.0);
   EXPECT_LT(e.metres.back(), 10.0) << "no false fix";
+}
+
+// caliterra (a Canon's built-in GPS, no attitude, an altitude that climbs 114 m over flat
+// ground): views from the first 34 photos (the first loop, 70 s), each photo's height and
+// heading from the images chained to the GPS (configs/data/caliterra-views.toml); the 41 later
+// photos, which revisit the ground, localized against them with `skyfix locate`'s defaults,
+// scored against their EXIF GPS. The truth is weak: the camera's GPS repeats fixes (IMG_9370
+// and IMG_9371 share one) and consecutive photos' GPS displacements against their image
+// displacements imply heights from 19 m to 172 m (docs/results.md). So the bounds on the error
+// are fractions of the site's extent (140 m x 100 m), not metre-level ones; the matches
+// themselves are genuine (`skyfix locate --draw`).
+TEST(ReferenceViewsData, CaliterraFirstLoopViewsLocalizeTheLaterFrames) {
+  SKYFIX_REQUIRE_DATA(dir, "caliterra");
+  testing::TempDir tmp("views_caliterra");
+  const auto truth = split_photos(dir, "exif.csv", "GPSLatitude", "GPSLongitude", 14, tmp.path(),
+                                  [](const CsvTable&, std::size_t r) { return r < 34 ? "first" : "later"; });
+  std::string out;
+  ASSERT_EQ(sh(kSkyfix + "db prepare -q " + SKYFIX_SOURCE_DIR +
+                   "/configs/data/caliterra-views.toml --set photos.path=" + (tmp / "first").string() +
+                   " --set output.path=" + (tmp / "first.db").string() + " --json",
+               out),
+            0)
+      << out;
+  EXPECT_NE(out.find("\"views\": 9"), std::string::npos) << out;
+  ASSERT_EQ(sh(kSkyfix + "locate --map " + (tmp / "first.db").string() + " --images " + (tmp / "later").string() +
+                   " --out " + (tmp / "fixes.csv").string(),
+               out),
+            0)
+      << out;
+  const Errors e = score(tmp / "fixes.csv", truth);
+  std::printf("caliterra, later photos against views of the first loop: %s\n", e.str().c_str());
+  EXPECT_EQ(e.frames, 41);
+  EXPECT_GE(e.ok, 35);
+  EXPECT_LT(e.pct(0.5), 60.0);
+  EXPECT_LT(e.pct(0.9), 100.0);
 }
 
 }  // namespace

@@ -117,6 +117,15 @@ void GeorefGroundOptions::declare(Schema<GeorefGroundOptions>& s) {
       .doc(
           "added to the DEM's heights to reach the track's vertical datum (the geoid undulation for an orthometric "
           "DEM)");
+  s.param("flying_height", &GeorefGroundOptions::flying_height)
+      .choices({"gnss", "images"})
+      .doc(
+          "where each photo's height above the ground comes from: gnss, its altitude minus the ground's; images, "
+          "for photos whose altitude is unusable (a camera's built-in GPS): consecutive photos matched and "
+          "chained, each photo's neighbours fitted to their GNSS positions by a similarity (metres per pixel x "
+          "focal length; through the photo's attitude when it has one, else a nadir camera assumed), and photos "
+          "without a stated heading take the chain's (docs/swarm.md); without height_m or dem the ground is the "
+          "median of altitude minus that height");
 }
 
 void GeorefSelectionOptions::declare(Schema<GeorefSelectionOptions>& s) {

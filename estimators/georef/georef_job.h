@@ -67,6 +67,7 @@ struct GeorefGroundOptions {
   double height_m = std::numeric_limits<double>::quiet_NaN();  // flat ground, ellipsoidal
   std::filesystem::path dem;
   double dem_offset_m = 0;
+  std::string flying_height = "gnss";  // gnss | images (image_chain.h)
   static void declare(Schema<GeorefGroundOptions>& s);
 };
 

@@ -11,6 +11,7 @@
 #include "skyfix/core/geo/frames.h"
 #include "skyfix/estimators/georef/blur.h"
 #include "skyfix/estimators/georef/clock_offset.h"
+#include "skyfix/estimators/georef/image_chain.h"
 #include "skyfix/estimators/georef/selection.h"
 #include "skyfix/estimators/georef/yaw_check.h"
 #include "skyfix/sensors/camera/camera_model.h"
@@ -295,6 +296,56 @@ PlacedPhotos place_photos(const GeorefOptions& options,
       }
     }
 
+  // 3b. Heights (and missing headings) from the images chained to the GNSS positions.
+  std::vector<double> chain_height(photos.size(), NAN);
+  std::optional<double> chain_ground_z;
+  if (o.ground.flying_height == "images") {
+    std::vector<std::size_t> idx;
+    std::vector<ChainPhoto> in;
+    for (std::size_t i = 0; i < photos.size(); ++i) {
+      const PlacedPhoto& p = photos[i];
+      if (!p.r.positioned || !p.r.dropped.empty()) continue;
+      idx.push_back(i);
+      ChainPhoto c;
+      c.image = [f = p.file] { return cv::imread(f.string(), cv::IMREAD_GRAYSCALE); };
+      c.en = p.pose.p_world.head<2>();
+      c.focal_px = p.camera->fx(), c.cx = p.camera->cx(), c.cy = p.camera->cy();
+      if (!p.r.heading_from.empty()) c.q_world_camera = p.pose.q_world_camera;  // a stated attitude
+      in.push_back(std::move(c));
+    }
+    const int total = static_cast<int>(in.size());
+    const ImageChain chain = chain_photos_to_track(in, {}, [&](int done, int) {
+      if (progress) progress(done, total, "chaining images");
+    });
+    std::vector<double> ground_z;
+    for (std::size_t k = 0; k < idx.size(); ++k) {
+      PlacedPhoto& p = photos[idx[k]];
+      const ChainedPhoto& c = chain.photos[k];
+      if (!c.ok) {
+        p.r.dropped = "no flying height from the images: " + c.why;
+        continue;
+      }
+      chain_height[idx[k]] = c.height_m;
+      ground_z.push_back(p.pose.p_world.z() - c.height_m);
+      p.r.notes += std::string(p.r.notes.empty() ? "" : "; ") + "height " + format_fixed(c.height_m, 1) +
+                   " m from " + std::to_string(c.fitted) + " chained photos over " +
+                   std::to_string(static_cast<int>(c.extent_m)) + " m (GNSS residual RMS " +
+                   format_fixed(c.residual_rms_m, 1) + " m)";
+      p.have_vel = false;  // the GNSS altitude's rate means nothing here
+      if (p.r.heading_from.empty() && o.camera.attitude != "gimbal") {
+        p.q_world_body = level_body(c.heading_deg);
+        p.pose.q_world_camera = camera_attitude_from_body(p.q_world_body, downward_camera_mount());
+        p.place(lever, *frame);
+        p.r.yaw_deg = geo::wrap_360(c.heading_deg);
+        p.r.heading_from = "images (chained to the GNSS track)";
+      }
+    }
+    if (!ground_z.empty() && !dem && !std::isfinite(o.ground.height_m)) {
+      std::nth_element(ground_z.begin(), ground_z.begin() + ground_z.size() / 2, ground_z.end());
+      chain_ground_z = ground_z[ground_z.size() / 2];
+    }
+  }
+
   // 4. The ground.
   GroundHeight ground;
   if (dem) {
@@ -304,6 +355,8 @@ PlacedPhotos place_photos(const GeorefOptions& options,
       if (!h) return std::nullopt;
       return frame.forward({g.lat_deg, g.lon_deg, *h}).z();
     };
+  } else if (chain_ground_z) {
+    ground = flat_ground(*chain_ground_z);
   } else {
     double z = o.ground.height_m;
     if (!std::isfinite(z)) {
@@ -321,6 +374,16 @@ PlacedPhotos place_photos(const GeorefOptions& options,
     ground = flat_ground(frame->forward({frame->origin().lat_deg, frame->origin().lon_deg, z}).z());
   }
 
+  // The chained heights above that ground: each camera moved up or down to its height.
+  for (std::size_t i = 0; i < photos.size(); ++i) {
+    PlacedPhoto& p = photos[i];
+    if (!std::isfinite(chain_height[i])) continue;
+    const auto g = ground(p.pose.p_world.x(), p.pose.p_world.y());
+    if (!g) continue;
+    p.antenna.z() += *g + chain_height[i] - p.pose.p_world.z();
+    p.place(lever, *frame);
+  }
+
   // 4b. The stated yaw against the image content, photo by photo (with the next photo, else
   // the previous one).
   if (o.camera.yaw_check_deg > 0) {
@@ -335,6 +398,8 @@ PlacedPhotos place_photos(const GeorefOptions& options,
     for (std::size_t k = 0; k < placed.size(); ++k) {
       if (progress) progress(static_cast<int>(k), static_cast<int>(placed.size()), "checking yaw");
       PlacedPhoto& p = photos[placed[k]];
+      // A heading from the chained images already is the image content's, from more photos.
+      if (std::isfinite(chain_height[placed[k]]) && p.r.heading_from.rfind("images", 0) == 0) continue;
       for (const std::size_t j : {k + 1, k - 1}) {
         if (j >= placed.size()) continue;
         const PlacedPhoto& q = photos[placed[j]];

@@ -5,7 +5,7 @@
 //   if (c && std::fabs(c->correction_deg) > 60) ... the stated yaw is off by about that much
 //
 // The ground point under camera j (`target_world`) projects into photo i, under i's stated
-// pose, at pixel p. Matching the two photos (ORB, then a RANSAC similarity between them) finds
+// pose, at pixel p. Matching the two photos (photo_pair.h: ORB, a RANSAC similarity) finds
 // where j's image centre really is in photo i: m. The angle from p to m about i's principal
 // point is the error of i's rotation about its optical axis: nothing of j's attitude enters,
 // only its position. For a nadir camera that is the yaw error. DJI's XMP states
