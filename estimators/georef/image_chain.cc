@@ -9,9 +9,6 @@
 #include "skyfix/estimators/georef/photo_pair.h"
 
 namespace skyfix {
-namespace {
-
-}  // namespace
 
 ImageChain chain_photos_to_track(const std::vector<ChainPhoto>& photos, const ImageChainOptions& o,
                                  const std::function<void(int, int)>& progress) {
@@ -72,7 +69,7 @@ ImageChain chain_photos_to_track(const std::vector<ChainPhoto>& photos, const Im
       return Eigen::Vector2d(ray.x() / -ray.z(), ray.y() / -ray.z());
     };
     auto fit = [&](int lo, int hi, Eigen::Matrix3d& A, double& extent, double& rms) {
-      Eigen::Matrix2Xd src(2, hi - lo), dst(2, hi - lo);
+      Eigen::MatrixXd src(2, hi - lo), dst(2, hi - lo);
       int count = 0;
       for (int j = lo; j < hi; ++j)
         if (const auto g = rectify((from_first * to_first[j] * centre[j].homogeneous()).hnormalized())) {

@@ -40,9 +40,9 @@ struct ChainPhoto {
   double cx = NAN, cy = NAN;  // principal point (NaN: the frame centre)
   // The camera's attitude (ENU <- camera: x right, y down, z forward), when it is known. Then
   // the point below the camera stands for each photo (a tilted camera's frame centre is
-  // height x tan(tilt) away from it), and the photo's own window is rectified through it, so
-  // that a tilted photo's pixels -> ground is a similarity again. Without it: the frame
-  // centre, and a nadir camera assumed.
+  // height x tan(tilt) away from it), and the photo's own window is rectified through it (as
+  // pinhole rays: lens distortion left out), so that a tilted photo's pixels -> ground is a
+  // similarity again. Without it: the frame centre, and a nadir camera assumed.
   std::optional<Eigen::Quaterniond> q_world_camera;
 };
 

@@ -8,8 +8,8 @@
 #include <sstream>
 
 #include "skyfix/core/base/diagnostics.h"
-#include "skyfix/core/geo/geodesy.h"
 #include "skyfix/core/geo/frames.h"
+#include "skyfix/core/geo/geodesy.h"
 #include "skyfix/estimators/geometry/a_contrario.h"
 #include "skyfix/estimators/geometry/plane_pose.h"
 #include "skyfix/sensors/camera/camera_model.h"
