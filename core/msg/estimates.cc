@@ -43,7 +43,7 @@ void MessageTraits<msg::PoseEstimate>::serialize(const msg::PoseEstimate& m, Wir
   w.put_string(m.reason);
   w.put_string(m.source);
   w.put_string(m.image);
-  const double v[] = {m.lat_deg, m.lon_deg, m.alt_m,  m.east_m,  m.north_m,
+  const double v[] = {m.lat_deg,     m.lon_deg,          m.alt_m,     m.east_m,  m.north_m,
                       m.heading_deg, m.heading_var_deg2, m.pitch_deg, m.roll_deg};
   w.put_doubles(v, 9);
   w.put<std::int32_t>(m.utm_zone);

@@ -98,8 +98,8 @@ struct MessageTraits<msg::PoseEstimate> {
   static constexpr const char* kDoc = "position and heading with covariance, status and source";
   static void csv_header(std::vector<std::string>& c) {
     c.insert(c.end(), {"image", "status", "lat", "lon", "alt_m", "east_m", "north_m", "utm_zone", "heading_deg",
-                       "inliers", "std_east_m", "std_north_m", "std_up_m", "ve_mps", "vn_mps", "vu_mps", "pitch_deg", "roll_deg", "source",
-                       "reason"});
+                       "inliers", "std_east_m", "std_north_m", "std_up_m", "ve_mps", "vn_mps", "vu_mps", "pitch_deg",
+                       "roll_deg", "source", "reason"});
   }
   static void csv_row(const msg::PoseEstimate& m, std::vector<std::string>& c);
   static void serialize(const msg::PoseEstimate& m, WireWriter& w);

@@ -13,22 +13,6 @@ Eigen::Matrix3d intrinsics(double fx, double fy, double cx, double cy) {
   K << fx, 0, cx, 0, fy, cy, 0, 0, 1;
   return K;
 }
-
-std::optional<PlanePose> pose_of(const Eigen::Vector3d& r1, const Eigen::Vector3d& r2, const Eigen::Vector3d& t,
-                                 double n1, double n2, const Eigen::Matrix3d& B) {
-  Eigen::Matrix3d R;
-  R << r1, r2, r1.cross(r2);
-  Eigen::JacobiSVD<Eigen::Matrix3d> svd(R, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  R = svd.matrixU() * svd.matrixV().transpose();
-  if (R.determinant() < 0) return std::nullopt;
-  PlanePose p;
-  p.q_world_camera = Eigen::Quaterniond(R.transpose()).normalized();
-  p.centre = -R.transpose() * t;
-  p.column_ratio = n1 / n2;
-  p.orthogonality = std::abs(B.col(0).dot(B.col(1))) / (n1 * n2);
-  return p;
-}
-
 }  // namespace
 
 std::optional<PlanePose> pose_from_plane_homography(const Eigen::Matrix3d& image_to_plane, double fx, double fy,
@@ -45,7 +29,17 @@ std::optional<PlanePose> pose_from_plane_homography(const Eigen::Matrix3d& image
   const Eigen::Vector3d r1 = lambda * B.col(0), r2 = lambda * B.col(1), t = lambda * B.col(2);
   // centre z = -(R^T t).z = -(r1 x r2) . t for R = [r1 r2 r1 x r2]
   const double s = r1.cross(r2).dot(t) > 0 ? -1 : 1;
-  return pose_of(s * r1, s * r2, s * t, n1, n2, B);
+  Eigen::Matrix3d R;
+  R << s * r1, s * r2, r1.cross(r2);  // (s r1) x (s r2) = r1 x r2
+  Eigen::JacobiSVD<Eigen::Matrix3d> svd(R, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  R = svd.matrixU() * svd.matrixV().transpose();
+  if (R.determinant() < 0) return std::nullopt;
+  PlanePose p;
+  p.q_world_camera = Eigen::Quaterniond(R.transpose()).normalized();
+  p.centre = -R.transpose() * (s * t);
+  p.column_ratio = n1 / n2;
+  p.orthogonality = std::abs(B.col(0).dot(B.col(1))) / (n1 * n2);
+  return p;
 }
 
 Eigen::Matrix3d plane_homography_of_pose(const Eigen::Quaterniond& q_world_camera, const Eigen::Vector3d& centre,

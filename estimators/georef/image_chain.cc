@@ -80,7 +80,6 @@ ImageChain chain_photos_to_track(const std::vector<ChainPhoto>& photos, const Im
       extent = 0, rms = 0;
       if (count < 3) return;
       const Eigen::Vector2d mean = dst.rowwise().mean();
-      extent = 0;
       for (int k = 0; k < count; ++k) extent = std::max(extent, (dst.col(k) - mean).norm() * 2);
       A = Eigen::umeyama(src, dst, true);
       double sum2 = 0;

@@ -1,6 +1,8 @@
 #include "skyfix/estimators/georef/photo_pair.h"
 
+#include <Eigen/Core>
 #include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -86,8 +88,7 @@ std::optional<PhotoHomography> photo_homography(const cv::Mat& image_a, const cv
   r.inliers = cv::countNonZero(inliers);
   if (r.inliers < min_inliers) return std::nullopt;
   Eigen::Matrix3d H;
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) H(i, j) = h.at<double>(i, j);
+  cv::cv2eigen(h, H);
   const Eigen::Matrix3d Sa = Eigen::Vector3d(1 / m->sa, 1 / m->sa, 1).asDiagonal();
   const Eigen::Matrix3d Sb = Eigen::Vector3d(m->sb, m->sb, 1).asDiagonal();
   r.b_to_a = Sa * H * Sb;

@@ -1,6 +1,7 @@
 #include "skyfix/estimators/localization/tile_matcher.h"
 
 #include <Eigen/Dense>
+#include <opencv2/core/eigen.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -385,8 +386,7 @@ LocalizeResult TileMatcher::verify(const msg::Features& q, const std::vector<std
     // The camera's attitude from the frame px -> ground homography (plane_pose.h), in UTM grid
     // axes centred on the reported point; pitch and roll do not depend on the grid's rotation.
     Eigen::Matrix3d Hq;
-    for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) Hq(i, j) = c.fit.H(i, j);
+    cv::cv2eigen(c.fit.H, Hq);
     Eigen::Matrix3d local = Eigen::Matrix3d::Identity();
     local.topRightCorner<2, 1>() = -en;
     if (const auto p = pose_from_plane_homography(local * t.px_to_utm_homography() * Hq, focal_px, focal_px,
