@@ -322,7 +322,9 @@ PlacedPhotos place_photos(const GeorefOptions& options,
       PlacedPhoto& p = photos[idx[k]];
       const ChainedPhoto& c = chain.photos[k];
       if (!c.ok) {
-        p.r.dropped = "no flying height from the images: " + c.why;
+        p.r.dropped = "no flying height from the images: " + c.why +
+                      " (it needs consecutive photos that overlap, over a GNSS baseline; or set [ground] "
+                      "flying_height = \"gnss\")";
         continue;
       }
       chain_height[idx[k]] = c.height_m;
