@@ -1,0 +1,79 @@
+// Multi-camera reconstruction on drone-tracking dataset 3 (../shared/data/drone-tracking):
+// six unsynchronized consumer cameras with unknown poses, manual 2D labels, an RTK track with no
+// time stamps. From the labels and intrinsics only; the survey of the camera centres used in one
+// run and not in the other. Figures in docs/results.md ("Ground stereo tracker").
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cstdio>
+
+#include "skyfix/estimators/ground/multiview_job.h"
+#include "skyfix/test/kit/data.h"
+
+namespace skyfix {
+namespace {
+
+MultiviewJobResult run(const MultiviewDataset& d, const std::string& surveyed, const std::vector<SyncEstimate>& sync) {
+  MultiviewJobOptions o;
+  o.surveyed = surveyed;
+  o.given_sync = sync;
+  static const auto t0 = std::chrono::steady_clock::now();
+  o.reconstruction.progress = [](const std::string& s) {
+    std::printf("  %6.1f s  %s\n", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), s.c_str());
+  };
+  MultiviewJobResult r = run_multiview_job(d, o);
+  std::printf("%s", multiview_report_json(d, r).c_str());
+  return r;
+}
+
+TEST(MultiviewData, Dataset3FromTheLabelsAloneWithAndWithoutTheSurvey) {
+  SKYFIX_REQUIRE_DATA(root, "drone-tracking");
+  const MultiviewDataset d = read_multiview_dataset(root / "dataset3");
+  ASSERT_EQ(d.cameras.size(), 6u);
+  ASSERT_FALSE(d.sync_beta.empty());
+
+  const MultiviewJobResult with = run(d, "on", {});
+  const auto& m = with.reconstruction;
+  std::vector<SyncEstimate> searched;
+  for (std::size_t c = 0; c < d.cameras.size(); ++c) {
+    const auto& cam = m.cameras[c];
+    ASSERT_TRUE(cam.sync.ok) << cam.id << ": " << cam.sync.why;
+    EXPECT_TRUE(cam.posed) << cam.id << ": " << cam.why;
+    searched.push_back(cam.sync);
+    if (static_cast<int>(c) == m.reference) continue;
+    searched.back().alpha = cam.searched_alpha, searched.back().beta = cam.searched_beta;
+    // Compared at the middle of the frames where the camera sees the drone: the tables give
+    // alpha to 4 decimals, which alone is up to a frame at the ends of a 20000-frame video.
+    // The pairwise search, from two views: within a frame for every camera that follows one
+    // linear time map (its reprojection error after the adjustment says so). The Mate 7, which
+    // recorded at a variable frame rate (upstream's warning), comes out about 2 frames off.
+    const SyncTableError s = sync_table_error(d.cameras[c], searched.back(), d.sync_alpha[m.reference][c],
+                                              d.sync_beta[m.reference][c]);
+    if (cam.reprojection_rms_px < 5) {
+      EXPECT_LT(std::abs(s.middle), 1.0) << cam.id;
+    }
+    // Refined against the trajectory of all six: within one frame, every camera.
+    const SyncTableError e = sync_table_error(d.cameras[c], cam.sync, d.sync_alpha[m.reference][c],
+                                              d.sync_beta[m.reference][c]);
+    EXPECT_LT(std::abs(e.middle), 1.0) << cam.id;
+    std::printf("%s: sync against the table at the middle: search %+.2f, refined %+.2f frames\n", cam.id.c_str(),
+                s.middle, e.middle);
+  }
+  // The survey's rows are not in cameras.txt order: the fit finds which row is which camera.
+  ASSERT_TRUE(m.metric);
+  for (std::size_t c = 0; c < d.cameras.size(); ++c) EXPECT_LT(with.surveyed_error_m[c], 1.0) << m.cameras[c].id;
+  ASSERT_TRUE(with.aligned);
+  EXPECT_LT(with.alignment.median_m, 0.5);
+  EXPECT_LT(with.alignment.p90_m, 1.0);
+  EXPECT_NEAR(with.alignment.scale, 1.0, 0.02);  // metric already: the alignment hardly scales
+  EXPECT_GT(with.points.size(), 15000u);
+
+  const MultiviewJobResult without = run(d, "off", searched);
+  ASSERT_FALSE(without.reconstruction.metric);
+  ASSERT_TRUE(without.aligned);
+  EXPECT_LT(without.alignment.median_m, 0.5);
+  EXPECT_LT(without.alignment.p90_m, 1.0);
+}
+
+}  // namespace
+}  // namespace skyfix

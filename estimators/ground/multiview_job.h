@@ -1,0 +1,54 @@
+// The multi-camera reconstruction of a data set in the upstream layout (multiview_dataset.h),
+// end to end: sync, poses and trajectory (multiview.h), with the surveyed camera centres or
+// without, aligned to the reference track when there is one (curve_alignment.h), and written
+// as a trajectory CSV and a JSON report beside it. What `multiview_reconstruction` runs.
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+#include "skyfix/estimators/evaluation/curve_alignment.h"
+#include "skyfix/estimators/ground/multiview.h"
+#include "skyfix/sensors/io/multiview_dataset.h"
+
+namespace skyfix {
+
+struct MultiviewJobOptions {
+  MultiviewOptions reconstruction;   // its surveyed_centres are set from `surveyed`
+  std::string surveyed = "auto";     // auto: campos.txt when present; on: required; off: never
+  std::string reference;             // camera id; "": the one with the most detections
+  bool align = true;                 // to the data set's reference track, when it has one
+  std::vector<SyncEstimate> given_sync;  // from an earlier run (MultiviewOptions::given_sync)
+};
+
+struct MultiviewJobResult {
+  MultiviewResult reconstruction;
+  bool surveyed = false;        // the surveyed centres were used
+  bool aligned = false;         // the points are in the reference track's frame
+  CurveAlignment alignment;
+  std::vector<Eigen::Vector3d> points;  // in the reference track's frame when aligned
+  std::vector<double> surveyed_error_m;  // per camera: |centre - its survey row| after adjustment (NaN: none)
+  double seconds = 0;
+};
+
+// Throws Error when `surveyed = "on"` and the data set has no campos.txt, or when the
+// reconstruction fails (multiview.h).
+MultiviewJobResult run_multiview_job(const MultiviewDataset& d, const MultiviewJobOptions& o);
+
+// How far an estimated sync is from a table's, in frames of the camera: at the middle of the
+// frames where it sees the object, and the larger of the two ends (a rate difference grows;
+// dataset 3's tables round alpha to 4 decimals, up to a frame at the ends of a long video).
+struct SyncTableError {
+  double middle = NAN, max = NAN;
+};
+SyncTableError sync_table_error(const MultiviewCamera& c, const SyncEstimate& s, double table_alpha, double table_beta);
+
+// frame, time_s, east_m, north_m, up_m, distance_m (to the reference track; empty when not aligned).
+void write_multiview_trajectory(const std::filesystem::path& csv, const MultiviewJobResult& r);
+// A top view: the reference track, the reconstruction coloured by its distance to it, the cameras.
+void write_multiview_picture(const std::filesystem::path& png, const MultiviewDataset& d, const MultiviewJobResult& r);
+// Sync per camera (with the data set's tables and the error in frames when it has them), poses,
+// reprojection errors, and the distance to the reference track: median, mean, p90, max.
+std::string multiview_report_json(const MultiviewDataset& d, const MultiviewJobResult& r);
+
+}  // namespace skyfix
