@@ -48,7 +48,7 @@ bool is_db_prepare_config(const std::filesystem::path& f) {
 
 TEST(Configs, EveryPipelineConfigValidates) {
   int n = 0;
-  for (const auto& dir : {kConfigs, kConfigs / "data"})
+  for (const auto& dir : {kConfigs, kConfigs / "data", kConfigs / "ground"})
     for (const auto& f : tomls(dir)) {
       if (is_georef_config(f) || is_db_prepare_config(f)) continue;  // batch jobs, not pipelines: see below
       Diagnostics d;

@@ -3,6 +3,7 @@
 
 #include <Eigen/Core>
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -49,6 +50,7 @@ struct Displacement {
 
 struct Detection2D {
   std::string camera_id;
+  std::int64_t frame = -1;  // the camera's frame number, when the source knows it
   double x_px = NAN, y_px = NAN;  // centre of the detection
   double width_px = 0, height_px = 0;
   double score = 0;
@@ -127,10 +129,11 @@ struct MessageTraits<msg::Detection2D> {
   static constexpr const char* kName = "Detection2D";
   static constexpr const char* kDoc = "an object detected in one camera's image";
   static void csv_header(std::vector<std::string>& c) {
-    c.insert(c.end(), {"camera_id", "x_px", "y_px", "width_px", "height_px", "score"});
+    c.insert(c.end(), {"camera_id", "frame", "x_px", "y_px", "width_px", "height_px", "score"});
   }
   static void csv_row(const msg::Detection2D& m, std::vector<std::string>& c) {
     c.push_back(m.camera_id);
+    c.push_back(std::to_string(m.frame));
     push_cells(c, {m.x_px, m.y_px, m.width_px, m.height_px, m.score});
   }
 };

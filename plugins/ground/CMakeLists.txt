@@ -1,0 +1,1 @@
+skyfix_plugin(ground SOURCES ground.cc LIBS skyfix::estimators)

@@ -1,0 +1,249 @@
+// The ground stereo tracker's nodes (issue 13): multi-camera labels and their reconstruction.
+// Thin adapters over sensors/io/multiview_dataset.h and estimators/ground/.
+
+#include <cmath>
+#include <fstream>
+
+#include "skyfix/core/base/log.h"
+#include "skyfix/core/msg/estimates.h"
+#include "skyfix/core/plugin/plugin_abi.h"
+#include "skyfix/estimators/ground/multiview_job.h"
+#include "skyfix/sensors/io/multiview_dataset.h"
+
+namespace skyfix::ground {
+namespace {
+
+// A camera's frame on its own clock: (frame - 1) / fps, plus the camera's index in ns so that
+// frames of several cameras at one instant keep one order on the single output.
+Timestamp frame_time(const MultiviewCamera& c, int frame, std::size_t index) {
+  const double fps = c.fps > 0 ? c.fps : 30.0;
+  return seconds_to_ns((frame - 1) / fps) + static_cast<Timestamp>(index);
+}
+
+class MultiviewLabels final : public Node {
+ public:
+  struct Options {
+    std::filesystem::path path;
+    std::filesystem::path calibration;
+    static void declare(Schema<Options>& s) {
+      s.param("path", &Options::path)
+          .required()
+          .doc("data set folder in the drone-tracking-datasets layout: cameras.txt, detections/<id>.txt, optional "
+               "trajectory/rtk.txt, camera-locations/campos.txt, sync_alpha/beta.csv (sensors/io/multiview_dataset.h)");
+      s.param("calibration", &Options::calibration)
+          .doc("folder of <device>/<device>*.json intrinsics; \"\": path/calibration, then path/../calibration");
+    }
+  };
+  static constexpr const char* kType = "multiview_labels";
+  static void declare(ContractBuilder& c) {
+    c.doc("reads the 2D labels of a multi-camera drone-tracking data set, one detection per camera frame")
+        .description(
+            "Every camera's labels in time order on its own clock, (frame - 1) / fps from the calibration: the "
+            "cameras are not synchronized, so times of different cameras do not correspond (the reconstruction "
+            "estimates how they do). Frames labelled \"0 0\" (not seen) emit nothing. Detection2D.frame is the "
+            "camera's frame number.")
+        .output<msg::Detection2D>("detections", "one per labelled frame of each camera");
+  }
+  MultiviewLabels(const Options& o, const NodeContext& ctx) : o_(o), name_(ctx.name) {}
+
+  void open() override {
+    d_ = read_multiview_dataset(o_.path, o_.calibration);
+    next_.assign(d_.cameras.size(), 0);
+    for (const auto& c : d_.cameras)
+      SKYFIX_LOG_INFO("{}: {} ({}, {} fps): {} labelled frames, calibration {}", name_, c.id, c.device, c.fps, c.seen(),
+                      c.calibration_file.string());
+    for (const auto& c : d_.cameras)
+      if (c.repeated_rows)
+        SKYFIX_LOG_WARN("{}: {}: {} label rows repeat an earlier frame; the first label of each frame is kept", name_,
+                        c.id, c.repeated_rows);
+  }
+
+  bool produce(Outputs& out) override {
+    // The camera whose next seen frame comes first on the (unsynchronized) clocks.
+    int best = -1;
+    Timestamp t_best = 0;
+    for (std::size_t c = 0; c < d_.cameras.size(); ++c) {
+      const auto& cam = d_.cameras[c];
+      while (next_[c] < cam.pixels.size() && !std::isfinite(cam.pixels[next_[c]].x())) ++next_[c];
+      if (next_[c] >= cam.pixels.size()) continue;
+      const Timestamp t = frame_time(cam, cam.first_frame + static_cast<int>(next_[c]), c);
+      if (best < 0 || t < t_best) best = static_cast<int>(c), t_best = t;
+    }
+    if (best < 0) return false;
+    const auto& cam = d_.cameras[best];
+    const auto k = next_[best]++;
+    msg::Detection2D det;
+    det.camera_id = cam.id;
+    det.frame = cam.first_frame + static_cast<std::int64_t>(k);
+    det.x_px = cam.pixels[k].x();
+    det.y_px = cam.pixels[k].y();
+    det.score = 1;
+    out.emit("detections", t_best, det);
+    return true;
+  }
+
+ private:
+  Options o_;
+  std::string name_;
+  MultiviewDataset d_;
+  std::vector<std::size_t> next_;
+};
+
+class MultiviewReconstruction final : public Node {
+ public:
+  struct Options {
+    std::filesystem::path path;
+    std::filesystem::path dataset;
+    std::filesystem::path calibration;
+    std::string reference;
+    std::string surveyed = "auto";
+    bool align = true;
+    int knot_step = 2;
+    double accel_sigma = 0.05;
+    double detection_sigma_px = 2;
+    double huber_px = 3;
+    double sync_max_offset_s = 0;
+    double sync_threshold_px = 4;
+    static void declare(Schema<Options>& s) {
+      s.param("path", &Options::path)
+          .required()
+          .doc("trajectory CSV (frame, time_s, east_m, north_m, up_m, distance_m); beside it the JSON report (.json) and "
+               "a top view (.png)");
+      s.param("dataset", &Options::dataset)
+          .doc("data set folder for the intrinsics, survey and reference track; \"\": the `path` of the "
+               "multiview_labels node feeding `detections`");
+      s.param("calibration", &Options::calibration).doc("intrinsics folder (as multiview_labels); \"\": found beside the data set");
+      s.param("reference", &Options::reference).doc("reference camera id (its clock is the time line); \"\": most detections");
+      s.param("surveyed", &Options::surveyed)
+          .choices({"auto", "on", "off"})
+          .doc("surveyed camera centres (camera-locations/campos.txt): auto uses them when present; off reconstructs "
+               "from the labels alone (scale and frame then come from the alignment)");
+      s.param("align", &Options::align).doc("align to the data set's reference track (trajectory/rtk.txt) and report the distance");
+      s.param("knot_step", &Options::knot_step).range(1, 100).doc("reference frames between trajectory knots");
+      s.param("accel_sigma", &Options::accel_sigma)
+          .range(1e-4, 10)
+          .doc("motion prior: 1-sigma acceleration in camera-layout sizes per s^2 (0.05: about 2-3 m/s^2 over 100 m)");
+      s.param("detection_sigma_px", &Options::detection_sigma_px).range(0.01, 100).unit("px").doc("1-sigma of a label");
+      s.param("huber_px", &Options::huber_px).range(0.1, 1000).unit("px").doc("robust loss of the detections");
+      s.param("sync_max_offset_s", &Options::sync_max_offset_s)
+          .min(0)
+          .unit("s")
+          .doc("largest start offset between two cameras searched; 0: the whole overlap");
+      s.param("sync_threshold_px", &Options::sync_threshold_px)
+          .range(0.1, 100)
+          .unit("px")
+          .doc("epipolar threshold of the sync search and the first pair");
+    }
+  };
+  static constexpr const char* kType = "multiview_reconstruction";
+  static void declare(ContractBuilder& c) {
+    c.doc("reconstructs a drone's 3D trajectory from unsynchronized cameras with unknown poses")
+        .description(
+            "Collects the detections and, at the end of the run, estimates each camera's sync (j = alpha i + beta), "
+            "the camera poses (essential matrix, PnP) and the trajectory (Ceres bundle adjustment with a motion "
+            "prior), with the surveyed camera centres when present; then aligns it to the reference track by a "
+            "similarity and writes the trajectory and a JSON report. See estimators/ground/multiview.h and "
+            "docs/ground-tracker.md.")
+        .input<msg::Detection2D>("detections", InputPolicy::kAny, "labels or detections of every camera (frame set)")
+        .output<msg::Track3D>("track", "the trajectory at the end of the run, on the reference camera's clock");
+  }
+
+  MultiviewReconstruction(const Options& o, const NodeContext& ctx) : o_(o), name_(ctx.name) {
+    if (o_.dataset.empty()) {
+      const auto* up = ctx.upstream_of("detections");
+      if (up && up->type == "multiview_labels" && up->params) {
+        auto it = up->params->find("path");
+        if (it != up->params->end()) {
+          std::filesystem::path p = std::get<std::string>(it->second.value);
+          o_.dataset = p.is_absolute() ? p : it->second.base_dir / p;
+        }
+        it = up->params->find("calibration");
+        if (o_.calibration.empty() && it != up->params->end()) {
+          std::filesystem::path p = std::get<std::string>(it->second.value);
+          if (!p.empty()) o_.calibration = p.is_absolute() ? p : it->second.base_dir / p;
+        }
+      }
+    }
+    if (o_.dataset.empty())
+      throw Error(name_ + ": set `dataset` (the data set folder), or feed `detections` from a multiview_labels node");
+  }
+
+  void open() override {
+    d_ = read_multiview_dataset(o_.dataset, o_.calibration);
+    for (auto& c : d_.cameras) {
+      index_[c.id] = &c;
+      std::fill(c.pixels.begin(), c.pixels.end(), Eigen::Vector2d::Constant(NAN));  // what comes in counts
+    }
+  }
+
+  void process(const InputSet& in, Outputs&) override {
+    const auto& det = in.get<msg::Detection2D>(0);
+    const auto it = index_.find(det.camera_id);
+    if (it == index_.end() || det.frame < 0) {
+      ++ignored_;
+      return;
+    }
+    MultiviewCamera& c = *it->second;
+    const long k = static_cast<long>(det.frame) - c.first_frame;
+    if (k < 0) {
+      ++ignored_;
+      return;
+    }
+    if (k >= static_cast<long>(c.pixels.size())) c.pixels.resize(k + 1, Eigen::Vector2d::Constant(NAN));
+    c.pixels[k] = {det.x_px, det.y_px};
+    ++received_;
+  }
+
+  void close(Outputs& out) override {
+    if (ignored_) SKYFIX_LOG_WARN("{}: {} detections of unknown cameras or without a frame number ignored", name_, ignored_);
+    MultiviewJobOptions jo;
+    jo.surveyed = o_.surveyed;
+    jo.reference = o_.reference;
+    jo.align = o_.align;
+    auto& r = jo.reconstruction;
+    r.knot_step = o_.knot_step;
+    r.accel_sigma = o_.accel_sigma;
+    r.detection_sigma_px = o_.detection_sigma_px;
+    r.huber_px = o_.huber_px;
+    r.sync.max_offset_s = o_.sync_max_offset_s;
+    r.sync.threshold_px = o_.sync_threshold_px;
+    r.progress = [this](const std::string& s) { SKYFIX_LOG_INFO("{}: {}", name_, s); };
+    SKYFIX_LOG_INFO("{}: reconstructing from {} detections of {} cameras", name_, received_, d_.cameras.size());
+    const MultiviewJobResult res = run_multiview_job(d_, jo);
+    write_multiview_trajectory(o_.path, res);
+    std::filesystem::path json = o_.path;
+    json.replace_extension(".json");
+    std::ofstream(json) << multiview_report_json(d_, res);
+    std::filesystem::path png = o_.path;
+    write_multiview_picture(png.replace_extension(".png"), d_, res);
+    if (res.aligned)
+      SKYFIX_LOG_INFO("{}: {} points, distance to the reference track median {:.3f} m, p90 {:.3f} m; {}, {} and {}",
+                      name_, res.points.size(), res.alignment.median_m, res.alignment.p90_m, o_.path.string(), json.string(),
+                      png.string());
+    else
+      SKYFIX_LOG_INFO("{}: {} points (not aligned: no reference track); {}, {} and {}", name_, res.points.size(),
+                      o_.path.string(), json.string(), png.string());
+    const auto& m = res.reconstruction;
+    for (std::size_t k = 0; k < res.points.size(); ++k) {
+      if (!std::isfinite(m.times_s[k])) continue;
+      msg::Track3D t;
+      t.position_m = res.points[k];
+      t.method = "multiview";
+      out.emit("track", seconds_to_ns(m.times_s[k]), t);
+    }
+  }
+
+ private:
+  Options o_;
+  std::string name_;
+  MultiviewDataset d_;
+  std::map<std::string, MultiviewCamera*> index_;
+  long received_ = 0, ignored_ = 0;
+};
+
+}  // namespace
+}  // namespace skyfix::ground
+
+SKYFIX_PLUGIN(ground, "0.1.0", "MIT", "the ground stereo tracker: multi-camera labels and reconstruction",
+              skyfix::make_node_type<skyfix::ground::MultiviewLabels>(),
+              skyfix::make_node_type<skyfix::ground::MultiviewReconstruction>())
