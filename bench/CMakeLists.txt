@@ -14,3 +14,6 @@ target_link_libraries(vgps_bench PRIVATE skyfix::estimators benchmark::benchmark
 
 add_executable(odometry_bench odometry_bench.cc)
 target_link_libraries(odometry_bench PRIVATE skyfix::estimators benchmark::benchmark)
+
+add_executable(ground_bench ground_bench.cc)
+target_link_libraries(ground_bench PRIVATE skyfix::estimators benchmark::benchmark)
