@@ -23,6 +23,7 @@
 #include "skyfix/apps/cli_eval.h"
 #include "skyfix/apps/cli_swarm.h"
 #include "skyfix/apps/cli_georef.h"
+#include "skyfix/apps/cli_ground.h"
 #include "skyfix/estimators/georef/georef_job.h"
 #include "skyfix/estimators/localization/reference_views.h"
 #include "skyfix/apps/cli_map.h"
@@ -334,6 +335,7 @@ int run_cli(int argc, char** argv, const Setup& setup) {
   auto run_eval_command = add_eval_command(app);
   auto run_swarm_command = add_swarm_command(app, [&] { session_ptr->load_plugins({}); });
   auto run_georef_command = add_georef_commands(app);
+  auto run_ground_command = add_ground_commands(app);
   auto run_bench_command =
       add_bench_command(app, [&](const std::vector<std::filesystem::path>& paths) { session_ptr->load_plugins(paths); });
 
@@ -363,6 +365,7 @@ int run_cli(int argc, char** argv, const Setup& setup) {
   if (const int rc = run_eval_command(); rc >= 0) return rc;
   if (const int rc = run_swarm_command(); rc >= 0) return rc;
   if (const int rc = run_georef_command(); rc >= 0) return rc;
+  if (const int rc = run_ground_command(); rc >= 0) return rc;
   if (const int rc = run_bench_command(); rc >= 0) return rc;
   return kInvalid;
 }

@@ -5,6 +5,7 @@
 #include <fstream>
 
 #include "skyfix/core/base/strings.h"
+#include "skyfix/sensors/sim/cage.h"
 #include "skyfix/test/kit/ground_scene.h"
 #include "skyfix/test/kit/shell.h"
 #include "skyfix/test/kit/temp_dir.h"
@@ -99,6 +100,53 @@ TEST(GroundPlugins, MultiviewLabelsNamesAMissingCalibration) {
                                                     (dir / "t.csv").string());
   EXPECT_NE(r.code, 0);
   EXPECT_NE(r.output.find("cameras.txt:2: no calibration for device 'sim_b'"), std::string::npos) << r.output;
+}
+
+// `skyfix train-mapper` on the simulated cage's synchronized pixels and its motion capture,
+// written as a user's logs would be: one row per synced pair, mocap at 120 Hz.
+TEST(GroundPlugins, TrainMapperLearnsTheCageFromCsvLogs) {
+  testing::TempDir dir("train_mapper");
+  sim::CageOptions o;
+  o.duration_s = 30;
+  o.clock_offset_s = {0, 0};
+  const sim::CageSim s = sim::simulate_cage(o);
+  std::ofstream px(dir / "pixels.csv");
+  px << "time_s,cam0_x,cam0_y,cam1_x,cam1_y\n";
+  const std::size_t n = s.frames.size() / 2;
+  std::vector<const sim::CageFrame*> c0, c1;
+  for (const auto& f : s.frames) (f.camera == 0 ? c0 : c1).push_back(&f);
+  std::sort(c0.begin(), c0.end(), [](auto a, auto b) { return a->t_s < b->t_s; });
+  std::sort(c1.begin(), c1.end(), [](auto a, auto b) { return a->t_s < b->t_s; });
+  for (std::size_t k = 0; k < n; ++k) {
+    auto cell = [](double v) { return std::isfinite(v) ? format_fixed(v, 3) : std::string(); };
+    px << format_fixed(c0[k]->t_s, 6) << ',' << cell(c0[k]->pixel.x()) << ',' << cell(c0[k]->pixel.y()) << ','
+       << cell(c1[k]->pixel.x()) << ',' << cell(c1[k]->pixel.y()) << "\n";
+  }
+  px.close();
+  std::ofstream mc(dir / "mocap.csv");
+  mc << "time_s,x,y,z\n";
+  for (std::size_t k = 0; k < s.mocap_t.size(); ++k)
+    mc << format_fixed(s.mocap_t[k], 6) << ',' << s.mocap_p[k].x() << ',' << s.mocap_p[k].y() << ',' << s.mocap_p[k].z()
+       << "\n";
+  mc.close();
+  const std::string cmd = std::string(SKYFIX_BIN_DIR) + "/skyfix train-mapper --pixels " + (dir / "pixels.csv").string() +
+                          " --mocap " + (dir / "mocap.csv").string() + " --out " + (dir / "m" / "mapper.yml").string();
+  const testing::ShellResult r = testing::run_shell(cmd);
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(std::filesystem::exists(dir / "m" / "mapper.yml"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "m" / "mapper.json"));
+  EXPECT_NE(r.output.find("(cam0, cam1)"), std::string::npos) << r.output;
+  const auto at = r.output.find("test RMSE    ");
+  ASSERT_NE(at, std::string::npos) << r.output;
+  EXPECT_LT(std::stod(r.output.substr(at + 13)), 20.0) << r.output;  // mm, 1 px noise, 720 training pairs
+
+  // A motion-capture log without z: the error names the file and the columns it has.
+  std::ofstream(dir / "bad.csv") << "time_s,x,y\n0,1,2\n";
+  const testing::ShellResult b = testing::run_shell(std::string(SKYFIX_BIN_DIR) + "/skyfix train-mapper --pixels " +
+                                                    (dir / "pixels.csv").string() + " --mocap " +
+                                                    (dir / "bad.csv").string() + " --out " + (dir / "x.yml").string());
+  EXPECT_EQ(b.code, 1);
+  EXPECT_NE(b.output.find("bad.csv: no 'z' (or z_m) column; it has time_s, x, y"), std::string::npos) << b.output;
 }
 
 }  // namespace

@@ -8,6 +8,8 @@
 #include <random>
 
 #include "skyfix/core/base/diagnostics.h"
+#include "skyfix/core/base/strings.h"
+#include "skyfix/sensors/io/csv.h"
 
 namespace skyfix {
 namespace {
@@ -183,6 +185,81 @@ MapperEvaluation evaluate_80_20(const std::vector<Eigen::VectorXd>& X, const std
   if (!test.empty()) e.rmse_axis_m = (se / static_cast<double>(test.size())).cwiseSqrt();
   if (model) *model = m;
   return e;
+}
+
+MapperSamples read_mapper_samples(const std::filesystem::path& pixels_csv, const std::filesystem::path& mocap_csv,
+                                  double max_gap_s) {
+  const CsvTable px = CsvTable::read(pixels_csv), mc = CsvTable::read(mocap_csv);
+  auto time_column = [](const CsvTable& t) {
+    const int c = t.column_of_any({"time_s", "t", "timestamp_s", "time"});
+    if (c < 0) throw Error(t.name() + ": no time column (time_s, t, timestamp_s or time); it has " + join(t.header(), ", "));
+    return c;
+  };
+  MapperSamples out;
+  const int tp = time_column(px), tm = time_column(mc);
+  std::vector<int> cols;
+  for (std::size_t c = 0; c + 1 < px.header().size(); ++c) {
+    const std::string a = to_lower(trim(px.header()[c])), b = to_lower(trim(px.header()[c + 1]));
+    if (a.size() > 2 && a.substr(a.size() - 2) == "_x" && b == a.substr(0, a.size() - 2) + "_y") {
+      out.cameras.push_back(a.substr(0, a.size() - 2));
+      cols.push_back(static_cast<int>(c));
+      cols.push_back(static_cast<int>(c + 1));
+    }
+  }
+  if (cols.empty())
+    throw Error(px.name() + ": no pixel columns: each camera needs a NAME_x, NAME_y pair (cam0_x, cam0_y); it has " +
+                join(px.header(), ", "));
+  int xyz[3];
+  const char* axes[] = {"x", "y", "z"};
+  for (int k = 0; k < 3; ++k) {
+    xyz[k] = mc.column_of_any({axes[k], std::string(axes[k]) + "_m"});
+    if (xyz[k] < 0) throw Error(mc.name() + ": no '" + axes[k] + "' (or " + axes[k] + "_m) column; it has " + join(mc.header(), ", "));
+  }
+  std::vector<double> mt;
+  std::vector<Eigen::Vector3d> mp;
+  for (std::size_t r = 0; r < mc.rows(); ++r) {
+    const auto t = mc.number(r, tm);
+    Eigen::Vector3d p;
+    bool ok = t && std::isfinite(*t);
+    for (int k = 0; k < 3 && ok; ++k) {
+      const auto v = mc.number(r, xyz[k]);
+      ok = v && std::isfinite(*v);
+      if (ok) p[k] = *v;
+    }
+    if (!ok) continue;
+    if (!mt.empty() && *t <= mt.back()) throw Error(mc.name() + ":" + std::to_string(mc.line(r)) + ": time goes backwards");
+    mt.push_back(*t);
+    mp.push_back(p);
+  }
+  for (std::size_t r = 0; r < px.rows(); ++r) {
+    const auto t = px.number(r, tp);
+    Eigen::VectorXd x(static_cast<int>(cols.size()));
+    bool ok = t && std::isfinite(*t);
+    for (std::size_t k = 0; k < cols.size() && ok; ++k) {
+      const auto v = px.number(r, cols[k]);
+      ok = v && std::isfinite(*v);
+      if (ok) x[static_cast<int>(k)] = *v;
+    }
+    if (!ok) {
+      ++out.skipped_pixels;
+      continue;
+    }
+    const auto it = std::lower_bound(mt.begin(), mt.end(), *t);
+    if (it == mt.end() || it == mt.begin() ? (it == mt.end() || *it != *t) : (*it - *(it - 1) > max_gap_s)) {
+      ++out.skipped_mocap;
+      continue;
+    }
+    const auto k = static_cast<std::size_t>(it - mt.begin());
+    Eigen::Vector3d p = mp[k];
+    if (*it != *t) {
+      const double w = (*t - mt[k - 1]) / (mt[k] - mt[k - 1]);
+      p = (1 - w) * mp[k - 1] + w * mp[k];
+    }
+    out.times_s.push_back(*t);
+    out.pixels.push_back(x);
+    out.positions.push_back(p);
+  }
+  return out;
 }
 
 }  // namespace skyfix

@@ -19,6 +19,7 @@
 
 #include <filesystem>
 #include <memory>
+#include <string>
 #include <vector>
 
 namespace cv::ml {
@@ -68,5 +69,22 @@ struct MapperEvaluation {
 // The seed's protocol: the samples shuffled with `seed`, the first 80 % train, the rest test.
 MapperEvaluation evaluate_80_20(const std::vector<Eigen::VectorXd>& pixels, const std::vector<Eigen::Vector3d>& positions,
                                 const SvrMapperOptions& o = {}, unsigned seed = 1, SvrMapper* model = nullptr);
+
+// Training samples from two CSV files (what `skyfix train-mapper` reads):
+//   pixels: a time column (time_s, t, timestamp_s) and, per camera, a pair of columns NAME_x,
+//           NAME_y in header order (cam0_x, cam0_y, cam1_x, cam1_y); one row per synchronized set.
+//   mocap:  time (as above) and x, y, z (or x_m, y_m, z_m), metres, at any rate.
+// Each pixel row is paired with the motion capture interpolated at its time (linear, between
+// samples at most `max_gap_s` apart). A row with an empty or non-finite pixel, or outside the
+// motion capture, is skipped and counted. Throws Error "file: ..." for a missing column.
+struct MapperSamples {
+  std::vector<std::string> cameras;
+  std::vector<double> times_s;
+  std::vector<Eigen::VectorXd> pixels;
+  std::vector<Eigen::Vector3d> positions;
+  int skipped_pixels = 0, skipped_mocap = 0;
+};
+MapperSamples read_mapper_samples(const std::filesystem::path& pixels_csv, const std::filesystem::path& mocap_csv,
+                                  double max_gap_s = 0.05);
 
 }  // namespace skyfix
