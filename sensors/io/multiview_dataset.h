@@ -58,7 +58,7 @@ MultiviewDataset read_multiview_dataset(const std::filesystem::path& dir,
 
 // One labels file: "frame x y" rows after a header; frames not listed and "0 0" become NaN.
 // Returns the pixels from frame `first_frame` on. A row whose frame was already given (dataset
-// 3's cam2 repeats some) is skipped and counted in `repeated`; a seen label fills an unseen one.
+// 3's cam2 repeats frame 12770) is skipped and counted in `repeated`; a seen label fills an unseen one.
 std::vector<Eigen::Vector2d> read_frame_labels(const std::filesystem::path& file, int* first_frame,
                                                int* repeated = nullptr);
 
