@@ -34,17 +34,17 @@ int run_train(const TrainArgs& a) {
     std::cout << "split        " << e.train << " train, " << e.test << " test (80/20, seed " << a.seed << ")\n"
               << "model        epsilon-SVR per axis, RBF, C " << e.chosen.C << ", gamma " << e.chosen.gamma
               << ", epsilon " << e.chosen.epsilon << "\n"
-              << "test RMSE    " << format_fixed(1e3 * e.rmse_m, 1) << " mm 3D (x " << format_fixed(1e3 * e.rmse_axis_m.x(), 1)
-              << ", y " << format_fixed(1e3 * e.rmse_axis_m.y(), 1) << ", z " << format_fixed(1e3 * e.rmse_axis_m.z(), 1)
-              << " mm)\n";
+              << "test RMSE    " << format_fixed(1e3 * e.rmse_m, 1) << " mm 3D (x "
+              << format_fixed(1e3 * e.rmse_axis_m.x(), 1) << ", y " << format_fixed(1e3 * e.rmse_axis_m.y(), 1)
+              << ", z " << format_fixed(1e3 * e.rmse_axis_m.z(), 1) << " mm)\n";
     std::filesystem::path out = a.out;
     if (out.has_parent_path()) std::filesystem::create_directories(out.parent_path());
     model.save(out);
     std::filesystem::path json = out;
     json.replace_extension(".json");
     std::ofstream(json) << "{\"samples\": " << s.pixels.size() << ", \"train\": " << e.train << ", \"test\": " << e.test
-                        << ", \"C\": " << e.chosen.C << ", \"gamma\": " << e.chosen.gamma << ", \"epsilon\": "
-                        << e.chosen.epsilon << ", \"test_rmse_m\": " << format_fixed(e.rmse_m, 5)
+                        << ", \"C\": " << e.chosen.C << ", \"gamma\": " << e.chosen.gamma
+                        << ", \"epsilon\": " << e.chosen.epsilon << ", \"test_rmse_m\": " << format_fixed(e.rmse_m, 5)
                         << ", \"test_rmse_axis_m\": [" << format_fixed(e.rmse_axis_m.x(), 5) << ", "
                         << format_fixed(e.rmse_axis_m.y(), 5) << ", " << format_fixed(e.rmse_axis_m.z(), 5) << "]}\n";
     std::cout << "wrote        " << out.string() << " (trained on the 80 %) and " << json.string() << "\n";

@@ -56,9 +56,10 @@ TEST(GroundPlugins, MultiviewConfigReconstructsADataSetFolderAndReportsTheSync) 
   const auto views = testing::render(cams, 120, 1.0, 11);
   write_dataset(dir / "data", cams, views, {2, 0, 3, 1});
   const auto out = dir / "out" / "trajectory.csv";
-  const testing::ShellResult r = testing::run_shell(std::string(SKYFIX_BIN_DIR) + "/skyfix run " + SKYFIX_SOURCE_DIR +
-                                                    "/configs/ground/multiview.toml --set labels.path=" +
-                                                    (dir / "data").string() + " --set trajectory.path=" + out.string());
+  const testing::ShellResult r =
+      testing::run_shell(std::string(SKYFIX_BIN_DIR) + "/skyfix run " + SKYFIX_SOURCE_DIR +
+                         "/configs/ground/multiview.toml --set labels.path=" + (dir / "data").string() +
+                         " --set trajectory.path=" + out.string());
   ASSERT_EQ(r.code, 0) << r.output;
   // The trajectory, its report and its picture, where the log says.
   for (const char* ext : {".csv", ".json", ".png"}) {
@@ -94,10 +95,10 @@ TEST(GroundPlugins, MultiviewLabelsNamesAMissingCalibration) {
   const auto views = testing::render(cams, 20, 1.0, 12);
   write_dataset(dir / "data", cams, views, {0, 1, 2, 3});
   std::filesystem::remove_all(dir / "data" / "calibration" / "sim_b");
-  const testing::ShellResult r = testing::run_shell(std::string(SKYFIX_BIN_DIR) + "/skyfix run " + SKYFIX_SOURCE_DIR +
-                                                    "/configs/ground/multiview.toml --set labels.path=" +
-                                                    (dir / "data").string() + " --set trajectory.path=" +
-                                                    (dir / "t.csv").string());
+  const testing::ShellResult r =
+      testing::run_shell(std::string(SKYFIX_BIN_DIR) + "/skyfix run " + SKYFIX_SOURCE_DIR +
+                         "/configs/ground/multiview.toml --set labels.path=" + (dir / "data").string() +
+                         " --set trajectory.path=" + (dir / "t.csv").string());
   EXPECT_NE(r.code, 0);
   EXPECT_NE(r.output.find("cameras.txt:2: no calibration for device 'sim_b'"), std::string::npos) << r.output;
 }
@@ -129,8 +130,9 @@ TEST(GroundPlugins, TrainMapperLearnsTheCageFromCsvLogs) {
     mc << format_fixed(s.mocap_t[k], 6) << ',' << s.mocap_p[k].x() << ',' << s.mocap_p[k].y() << ',' << s.mocap_p[k].z()
        << "\n";
   mc.close();
-  const std::string cmd = std::string(SKYFIX_BIN_DIR) + "/skyfix train-mapper --pixels " + (dir / "pixels.csv").string() +
-                          " --mocap " + (dir / "mocap.csv").string() + " --out " + (dir / "m" / "mapper.yml").string();
+  const std::string cmd = std::string(SKYFIX_BIN_DIR) + "/skyfix train-mapper --pixels " +
+                          (dir / "pixels.csv").string() + " --mocap " + (dir / "mocap.csv").string() + " --out " +
+                          (dir / "m" / "mapper.yml").string();
   const testing::ShellResult r = testing::run_shell(cmd);
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_TRUE(std::filesystem::exists(dir / "m" / "mapper.yml"));

@@ -132,7 +132,8 @@ CurveAlignment align_to_curve(const std::vector<Eigen::Vector3d>& points, const 
   for (std::size_t k = 0; k < points.size(); k += step) sample.push_back(points[k]);
 
   // Level: the points' up onto +z.
-  const Eigen::Matrix3d level = Eigen::Quaterniond::FromTwoVectors(up.normalized(), Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Eigen::Matrix3d level =
+      Eigen::Quaterniond::FromTwoVectors(up.normalized(), Eigen::Vector3d::UnitZ()).toRotationMatrix();
   auto spread = [](const std::vector<Eigen::Vector3d>& v, const Eigen::Matrix3d& R, Eigen::Vector3d* mean) {
     Eigen::Vector3d m = Eigen::Vector3d::Zero();
     for (const auto& p : v) m += R * p;
@@ -148,12 +149,14 @@ CurveAlignment align_to_curve(const std::vector<Eigen::Vector3d>& points, const 
 
   // Every start briefly, on a few points; the three best to convergence on the sample.
   std::vector<Eigen::Vector3d> few;
-  for (std::size_t k = 0; k < sample.size(); k += std::max<std::size_t>(1, sample.size() / 300)) few.push_back(sample[k]);
+  for (std::size_t k = 0; k < sample.size(); k += std::max<std::size_t>(1, sample.size() / 300))
+    few.push_back(sample[k]);
   CurveAlignmentOptions brief = o;
   brief.iterations = 15;
   std::vector<std::pair<double, Eigen::Matrix4d>> starts;
   for (int y = 0; y < o.yaw_starts; ++y) {
-    const Eigen::Matrix3d R = Eigen::AngleAxisd(2 * M_PI * y / o.yaw_starts, Eigen::Vector3d::UnitZ()).toRotationMatrix() * level;
+    const Eigen::Matrix3d R =
+        Eigen::AngleAxisd(2 * M_PI * y / o.yaw_starts, Eigen::Vector3d::UnitZ()).toRotationMatrix() * level;
     for (double f : o.scale ? std::vector<double>{0.8, 1.0, 1.25} : std::vector<double>{1.0}) {
       const double s = s0 * f;
       Eigen::Vector3d m = Eigen::Vector3d::Zero();

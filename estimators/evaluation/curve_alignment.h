@@ -24,10 +24,10 @@ namespace skyfix {
 
 struct CurveAlignmentOptions {
   int yaw_starts = 24;
-  double trim = 0.9;       // fraction of the points that drive each ICP step
+  double trim = 0.9;  // fraction of the points that drive each ICP step
   int iterations = 60;
-  int sample = 1500;       // points used while searching (all in the last fit)
-  bool scale = true;       // similarity (else rigid)
+  int sample = 1500;  // points used while searching (all in the last fit)
+  bool scale = true;  // similarity (else rigid)
 };
 
 struct CurveAlignment {

@@ -247,8 +247,7 @@ SyncEstimate estimate_sync(const FrameTrack& a, const FrameTrack& b, const SyncO
   }
   e.alpha = best.alpha;
   e.beta = subframe_beta(a, b, best, o);
-  const Score s = score_pairs(plane_pairs(a, b, a_frames, e.alpha, e.beta), o.threshold_px, 1000,
-                              o.min_pairs);
+  const Score s = score_pairs(plane_pairs(a, b, a_frames, e.alpha, e.beta), o.threshold_px, 1000, o.min_pairs);
   e.pairs = s.pairs;
   e.inliers = s.inliers;
   e.sampson_rms_px = s.sampson_rms_px;

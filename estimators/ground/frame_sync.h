@@ -36,8 +36,8 @@ namespace skyfix {
 // One camera's detections of the object, one per frame, as pixels and as unit rays.
 struct FrameTrack {
   int first_frame = 1;
-  double fps = 0;        // nominal frame rate; 0: unknown (then it cannot be synced)
-  double focal_px = 1;   // to state thresholds in pixels
+  double fps = 0;                       // nominal frame rate; 0: unknown (then it cannot be synced)
+  double focal_px = 1;                  // to state thresholds in pixels
   std::vector<Eigen::Vector2d> pixels;  // NaN where not seen
   std::vector<Eigen::Vector3d> rays;    // unit rays, camera frame (NaN where not seen)
 
@@ -54,20 +54,20 @@ FrameTrack make_frame_track(const CameraModel& camera, int first_frame, const st
                             double fps);
 
 struct SyncOptions {
-  double max_offset_s = 0;           // |offset between the cameras' starts| to search; 0: the whole overlap
-  double coarse_step_s = 0.5;        // stage 1 step
-  double coarse_threshold_px = 25;   // stage 1 RANSAC threshold (the motion of half a step)
-  double threshold_px = 4;           // stages 2 and 3
-  int samples = 600;                 // frames of the first camera, evenly spread, scored at each candidate
-  int min_pairs = 60;                // fewer pairs at a candidate: not scored
-  int peaks = 3;                     // stage 1 maxima refined
+  double max_offset_s = 0;          // |offset between the cameras' starts| to search; 0: the whole overlap
+  double coarse_step_s = 0.5;       // stage 1 step
+  double coarse_threshold_px = 25;  // stage 1 RANSAC threshold (the motion of half a step)
+  double threshold_px = 4;          // stages 2 and 3
+  int samples = 600;                // frames of the first camera, evenly spread, scored at each candidate
+  int min_pairs = 60;               // fewer pairs at a candidate: not scored
+  int peaks = 3;                    // stage 1 maxima refined
 };
 
 struct SyncEstimate {
   bool ok = false;
-  std::string why;        // when not ok
+  std::string why;  // when not ok
   double alpha = NAN, beta = NAN;
-  int pairs = 0, inliers = 0;  // at the estimate, of the sampled pairs
+  int pairs = 0, inliers = 0;   // at the estimate, of the sampled pairs
   double sampson_rms_px = NAN;  // of the inliers at the estimate
 };
 

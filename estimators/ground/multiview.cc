@@ -248,9 +248,10 @@ class Reconstruction {
     }
     const double f = 0.5 * (tracks_[ref_].focal_px + tracks_[second].focal_px);
     cv::Mat mask;
-    const cv::Mat E = cv::findEssentialMat(a, b, cv::Mat::eye(3, 3, CV_64F), cv::RANSAC, 0.999,
-                                           o_.sync.threshold_px / f, mask);
-    if (E.rows != 3) throw Error("no essential matrix between '" + views_[ref_].id + "' and '" + views_[second].id + "'");
+    const cv::Mat E =
+        cv::findEssentialMat(a, b, cv::Mat::eye(3, 3, CV_64F), cv::RANSAC, 0.999, o_.sync.threshold_px / f, mask);
+    if (E.rows != 3)
+      throw Error("no essential matrix between '" + views_[ref_].id + "' and '" + views_[second].id + "'");
     cv::Mat R, t;
     const int good = cv::recoverPose(E, a, b, cv::Mat::eye(3, 3, CV_64F), R, t, mask);
     Eigen::Matrix3d Re;
@@ -316,9 +317,9 @@ class Reconstruction {
         continue;
       }
       cv::Mat rvec, tvec, inliers;
-      const bool ok = cv::solvePnPRansac(best_obj, best_img, cv::Mat::eye(3, 3, CV_64F), cv::noArray(), rvec, tvec,
-                                         false, 1000, o_.sync.threshold_px / tracks_[next].focal_px, 0.999, inliers,
-                                         cv::SOLVEPNP_EPNP);
+      const bool ok =
+          cv::solvePnPRansac(best_obj, best_img, cv::Mat::eye(3, 3, CV_64F), cv::noArray(), rvec, tvec, false, 1000,
+                             o_.sync.threshold_px / tracks_[next].focal_px, 0.999, inliers, cv::SOLVEPNP_EPNP);
       if (!ok || inliers.rows < 30) {
         cr.why = "no pose from " + std::to_string(best) + " points (" + std::to_string(inliers.rows) + " inliers)";
         say("camera " + views_[next].id + ": " + cr.why);
@@ -453,7 +454,8 @@ class Reconstruction {
     }
     const Eigen::Matrix4d T = Eigen::umeyama(from, to, true);
     if (T_out) *T_out = T;
-    return std::sqrt(((T.block<3, 3>(0, 0) * from).colwise() + T.block<3, 1>(0, 3) - to).colwise().squaredNorm().mean());
+    return std::sqrt(
+        ((T.block<3, 3>(0, 0) * from).colwise() + T.block<3, 1>(0, 3) - to).colwise().squaredNorm().mean());
   }
 
   // Onto the surveyed centres: a similarity from the posed cameras (three or more), then the
@@ -484,8 +486,8 @@ class Reconstruction {
       std::string map;
       for (std::size_t c = 0; c < views_.size(); ++c)
         map += (c ? ", " : "") + views_[c].id + " = row " + std::to_string(best_rows[c] + 1);
-      say("surveyed centres: the rows do not follow the camera order (" + format_fixed(as_given, 2) + " m RMS as given, " +
-          format_fixed(best, 2) + " m reassigned); using " + map);
+      say("surveyed centres: the rows do not follow the camera order (" + format_fixed(as_given, 2) +
+          " m RMS as given, " + format_fixed(best, 2) + " m reassigned); using " + map);
     }
     result_.survey_rows = best_rows;
     std::vector<Eigen::Vector3d> survey(views_.size());

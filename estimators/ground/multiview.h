@@ -48,16 +48,16 @@ struct MultiviewView {
 };
 
 struct MultiviewOptions {
-  int reference = -1;              // camera index; -1: the one with the most detections
+  int reference = -1;  // camera index; -1: the one with the most detections
   SyncOptions sync;
-  int knot_step = 2;               // reference frames between trajectory knots
-  double huber_px = 3;             // robust loss of the detections
-  double detection_sigma_px = 2;   // 1-sigma of a detection (labels, a detector's centre)
+  int knot_step = 2;              // reference frames between trajectory knots
+  double huber_px = 3;            // robust loss of the detections
+  double detection_sigma_px = 2;  // 1-sigma of a detection (labels, a detector's centre)
   // The motion prior: 1-sigma of the drone's acceleration, in units of the camera layout's
   // size (RMS distance of the camera centres from their centroid) per s^2. 0.05 is about
   // 2-3 m/s^2 for cameras spread over 100 m.
   double accel_sigma = 0.05;
-  double min_ray_angle_deg = 2;    // a knot needs two rays this far apart
+  double min_ray_angle_deg = 2;  // a knot needs two rays this far apart
   int ba_iterations = 60;
   // After the adjustment, each camera's (alpha, beta) again, against the whole trajectory
   // (+-2 frames, +-2e-4 in rate), then the adjustment once more.
@@ -75,25 +75,25 @@ struct MultiviewOptions {
 
 struct MultiviewCameraResult {
   std::string id;
-  SyncEstimate sync;   // against the reference (the reference: alpha 1, beta 0); refined when refine_time
+  SyncEstimate sync;  // against the reference (the reference: alpha 1, beta 0); refined when refine_time
   double searched_alpha = NAN, searched_beta = NAN;  // the pairwise search's, before refinement
   bool posed = false;
-  std::string why;     // when not posed
+  std::string why;  // when not posed
   Eigen::Quaterniond q_world_camera = Eigen::Quaterniond::Identity();
   Eigen::Vector3d centre = Eigen::Vector3d::Constant(NAN);
-  int observations = 0;           // detections in the adjustment
+  int observations = 0;  // detections in the adjustment
   double reprojection_rms_px = NAN;
 };
 
 struct MultiviewResult {
   int reference = -1;
   std::vector<MultiviewCameraResult> cameras;
-  std::vector<double> frames;            // reference-camera frame of each point
-  std::vector<double> times_s;           // the same on the reference camera's clock, (frame - 1) / fps
-  std::vector<Eigen::Vector3d> points;   // trajectory knots
-  bool metric = false;                   // in the surveyed frame (metres)
-  std::vector<int> survey_rows;          // per camera, the surveyed row used for it (when metric)
-  double reprojection_rms_px = NAN;      // all detections in the final adjustment
+  std::vector<double> frames;           // reference-camera frame of each point
+  std::vector<double> times_s;          // the same on the reference camera's clock, (frame - 1) / fps
+  std::vector<Eigen::Vector3d> points;  // trajectory knots
+  bool metric = false;                  // in the surveyed frame (metres)
+  std::vector<int> survey_rows;         // per camera, the surveyed row used for it (when metric)
+  double reprojection_rms_px = NAN;     // all detections in the final adjustment
   int observations = 0;
 };
 

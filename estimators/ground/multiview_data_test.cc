@@ -19,7 +19,8 @@ MultiviewJobResult run(const MultiviewDataset& d, const std::string& surveyed, c
   o.given_sync = sync;
   static const auto t0 = std::chrono::steady_clock::now();
   o.reconstruction.progress = [](const std::string& s) {
-    std::printf("  %6.1f s  %s\n", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), s.c_str());
+    std::printf("  %6.1f s  %s\n", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
+                s.c_str());
   };
   MultiviewJobResult r = run_multiview_job(d, o);
   std::printf("%s", multiview_report_json(d, r).c_str());
@@ -47,14 +48,14 @@ TEST(MultiviewData, Dataset3FromTheLabelsAloneWithAndWithoutTheSurvey) {
     // The pairwise search, from two views: within a frame for every camera that follows one
     // linear time map (its reprojection error after the adjustment says so). The Mate 7, which
     // recorded at a variable frame rate (upstream's warning), comes out about 2 frames off.
-    const SyncTableError s = sync_table_error(d.cameras[c], searched.back(), d.sync_alpha[m.reference][c],
-                                              d.sync_beta[m.reference][c]);
+    const SyncTableError s =
+        sync_table_error(d.cameras[c], searched.back(), d.sync_alpha[m.reference][c], d.sync_beta[m.reference][c]);
     if (cam.reprojection_rms_px < 5) {
       EXPECT_LT(std::abs(s.middle), 1.0) << cam.id;
     }
     // Refined against the trajectory of all six: within one frame, every camera.
-    const SyncTableError e = sync_table_error(d.cameras[c], cam.sync, d.sync_alpha[m.reference][c],
-                                              d.sync_beta[m.reference][c]);
+    const SyncTableError e =
+        sync_table_error(d.cameras[c], cam.sync, d.sync_alpha[m.reference][c], d.sync_beta[m.reference][c]);
     EXPECT_LT(std::abs(e.middle), 1.0) << cam.id;
     std::printf("%s: sync against the table at the middle: search %+.2f, refined %+.2f frames\n", cam.id.c_str(),
                 s.middle, e.middle);

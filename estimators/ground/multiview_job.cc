@@ -39,7 +39,8 @@ Eigen::Vector3d up_of(const MultiviewResult& r) {
 
 }  // namespace
 
-SyncTableError sync_table_error(const MultiviewCamera& c, const SyncEstimate& s, double table_alpha, double table_beta) {
+SyncTableError sync_table_error(const MultiviewCamera& c, const SyncEstimate& s, double table_alpha,
+                                double table_beta) {
   SyncTableError e;
   int first = -1, last = -1;
   for (std::size_t k = 0; k < c.pixels.size(); ++k)
@@ -70,7 +71,8 @@ MultiviewJobResult run_multiview_job(const MultiviewDataset& d, const MultiviewJ
     ro.reference = -1;
     for (std::size_t c = 0; c < d.cameras.size(); ++c)
       if (d.cameras[c].id == o.reference) ro.reference = static_cast<int>(c);
-    if (ro.reference < 0) throw Error("reference camera '" + o.reference + "' is not in " + d.dir.string() + "/cameras.txt");
+    if (ro.reference < 0)
+      throw Error("reference camera '" + o.reference + "' is not in " + d.dir.string() + "/cameras.txt");
   }
   if (!o.given_sync.empty()) ro.given_sync = o.given_sync;
   std::vector<MultiviewView> views;
@@ -127,8 +129,11 @@ void write_multiview_picture(const std::filesystem::path& png, const MultiviewDa
   const double margin = 0.06 * (hi - lo).maxCoeff();
   lo.array() -= margin, hi.array() += margin;
   const double scale = 1100 / std::max(1e-9, (hi - lo).maxCoeff());
-  const cv::Size size(std::max(200, int((hi.x() - lo.x()) * scale)), std::max(200, int((hi.y() - lo.y()) * scale)) + 60);
-  auto px = [&](const Eigen::Vector3d& p) { return cv::Point(int((p.x() - lo.x()) * scale), int((hi.y() - p.y()) * scale) + 60); };
+  const cv::Size size(std::max(200, int((hi.x() - lo.x()) * scale)),
+                      std::max(200, int((hi.y() - lo.y()) * scale)) + 60);
+  auto px = [&](const Eigen::Vector3d& p) {
+    return cv::Point(int((p.x() - lo.x()) * scale), int((hi.y() - p.y()) * scale) + 60);
+  };
   cv::Mat img(size, CV_8UC3, cv::Scalar(255, 255, 255));
   if (r.aligned) {
     std::vector<cv::Point> line;
@@ -161,8 +166,8 @@ void write_multiview_picture(const std::filesystem::path& png, const MultiviewDa
                 {10, 44}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
   const double bar = std::pow(10, std::floor(std::log10((hi.x() - lo.x()) / 4)));
   cv::line(img, {20, size.height - 20}, {20 + int(bar * scale), size.height - 20}, cv::Scalar(0, 0, 0), 3);
-  cv::putText(img, format_fixed(bar, 0) + " m", {20, size.height - 28}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1,
-              cv::LINE_AA);
+  cv::putText(img, format_fixed(bar, 0) + " m", {20, size.height - 28}, cv::FONT_HERSHEY_SIMPLEX, 0.5,
+              cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
   if (png.has_parent_path()) std::filesystem::create_directories(png.parent_path());
   if (!cv::imwrite(png.string(), img)) throw Error("cannot write '" + png.string() + "'");
 }
@@ -180,11 +185,12 @@ std::string multiview_report_json(const MultiviewDataset& d, const MultiviewJobR
     const auto& cam = d.cameras[c];
     const auto& cr = m.cameras[c];
     j << "    {\"id\": \"" << json_escape(cam.id) << "\", \"device\": \"" << json_escape(cam.device)
-      << "\", \"calibration\": \"" << json_escape(cam.calibration_file.filename().string()) << "\", \"fps\": "
-      << num(cam.fps) << ", \"detections\": " << cam.seen() << ",\n     \"sync\": {\"ok\": "
-      << (cr.sync.ok ? "true" : "false") << ", \"alpha\": " << num(cr.sync.alpha, 6) << ", \"beta\": "
-      << num(cr.sync.beta, 3) << ", \"searched_alpha\": " << num(cr.searched_alpha, 6)
-      << ", \"searched_beta\": " << num(cr.searched_beta, 3) << ", \"pairs\": " << cr.sync.pairs << ", \"inliers\": " << cr.sync.inliers;
+      << "\", \"calibration\": \"" << json_escape(cam.calibration_file.filename().string())
+      << "\", \"fps\": " << num(cam.fps) << ", \"detections\": " << cam.seen()
+      << ",\n     \"sync\": {\"ok\": " << (cr.sync.ok ? "true" : "false") << ", \"alpha\": " << num(cr.sync.alpha, 6)
+      << ", \"beta\": " << num(cr.sync.beta, 3) << ", \"searched_alpha\": " << num(cr.searched_alpha, 6)
+      << ", \"searched_beta\": " << num(cr.searched_beta, 3) << ", \"pairs\": " << cr.sync.pairs
+      << ", \"inliers\": " << cr.sync.inliers;
     if (tables) {
       const double ta = d.sync_alpha[m.reference][c], tb = d.sync_beta[m.reference][c];
       const SyncTableError e = sync_table_error(cam, cr.sync, ta, tb);

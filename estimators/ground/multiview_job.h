@@ -14,19 +14,19 @@
 namespace skyfix {
 
 struct MultiviewJobOptions {
-  MultiviewOptions reconstruction;   // its surveyed_centres are set from `surveyed`
-  std::string surveyed = "auto";     // auto: campos.txt when present; on: required; off: never
-  std::string reference;             // camera id; "": the one with the most detections
-  bool align = true;                 // to the data set's reference track, when it has one
+  MultiviewOptions reconstruction;       // its surveyed_centres are set from `surveyed`
+  std::string surveyed = "auto";         // auto: campos.txt when present; on: required; off: never
+  std::string reference;                 // camera id; "": the one with the most detections
+  bool align = true;                     // to the data set's reference track, when it has one
   std::vector<SyncEstimate> given_sync;  // from an earlier run (MultiviewOptions::given_sync)
 };
 
 struct MultiviewJobResult {
   MultiviewResult reconstruction;
-  bool surveyed = false;        // the surveyed centres were used
-  bool aligned = false;         // the points are in the reference track's frame
+  bool surveyed = false;  // the surveyed centres were used
+  bool aligned = false;   // the points are in the reference track's frame
   CurveAlignment alignment;
-  std::vector<Eigen::Vector3d> points;  // in the reference track's frame when aligned
+  std::vector<Eigen::Vector3d> points;   // in the reference track's frame when aligned
   std::vector<double> surveyed_error_m;  // per camera: |centre - its survey row| after adjustment (NaN: none)
   double seconds = 0;
 };

@@ -92,7 +92,8 @@ TEST(Multiview, WithoutSurveyedCentresTheShapeIsRightUpToASimilarity) {
   for (std::size_t k = 0; k < truth.size(); ++k) a.col(k) = r.points[k], b.col(k) = truth[k];
   const Eigen::Matrix4d T = Eigen::umeyama(a, b, true);
   std::vector<double> err;
-  for (std::size_t k = 0; k < truth.size(); ++k) err.push_back(((T * r.points[k].homogeneous()).head<3>() - truth[k]).norm());
+  for (std::size_t k = 0; k < truth.size(); ++k)
+    err.push_back(((T * r.points[k].homogeneous()).head<3>() - truth[k]).norm());
   std::sort(err.begin(), err.end());
   EXPECT_LT(err[err.size() / 2], 0.10);
 }

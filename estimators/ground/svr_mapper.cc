@@ -67,7 +67,8 @@ SvrMapper SvrMapper::train(const std::vector<Eigen::VectorXd>& X, const std::vec
     for (int j = 0; j < d; ++j) samples.at<float>(i, j) = static_cast<float>((X[i][j] - m.x_mean_[j]) / m.x_sd_[j]);
   for (int axis = 0; axis < 3; ++axis) {
     cv::Mat target(n, 1, CV_32F);
-    for (int i = 0; i < n; ++i) target.at<float>(i) = static_cast<float>((Y[i][axis] - m.y_mean_[axis]) / m.y_sd_[axis]);
+    for (int i = 0; i < n; ++i)
+      target.at<float>(i) = static_cast<float>((Y[i][axis] - m.y_mean_[axis]) / m.y_sd_[axis]);
     auto s = make_svr(o);
     s->train(cv::ml::TrainData::create(samples, cv::ml::ROW_SAMPLE, target));
     m.svr_[axis] = s;
@@ -92,7 +93,9 @@ void SvrMapper::save(const std::filesystem::path& file) const {
     for (int j = 0; j < v.size(); ++j) m.at<double>(j) = v[j];
     return m;
   };
-  fs << "kind" << "skyfix_svr_mapper" << "version" << 1;
+  fs << "kind"
+     << "skyfix_svr_mapper"
+     << "version" << 1;
   fs << "C" << o_.C << "gamma" << o_.gamma << "epsilon" << o_.epsilon;
   fs << "x_mean" << mat(x_mean_) << "x_sd" << mat(x_sd_) << "y_mean" << mat(y_mean_) << "y_sd" << mat(y_sd_);
   const char* names[] = {"svr_x", "svr_y", "svr_z"};
@@ -192,7 +195,8 @@ MapperSamples read_mapper_samples(const std::filesystem::path& pixels_csv, const
   const CsvTable px = CsvTable::read(pixels_csv), mc = CsvTable::read(mocap_csv);
   auto time_column = [](const CsvTable& t) {
     const int c = t.column_of_any({"time_s", "t", "timestamp_s", "time"});
-    if (c < 0) throw Error(t.name() + ": no time column (time_s, t, timestamp_s or time); it has " + join(t.header(), ", "));
+    if (c < 0)
+      throw Error(t.name() + ": no time column (time_s, t, timestamp_s or time); it has " + join(t.header(), ", "));
     return c;
   };
   MapperSamples out;
@@ -213,7 +217,9 @@ MapperSamples read_mapper_samples(const std::filesystem::path& pixels_csv, const
   const char* axes[] = {"x", "y", "z"};
   for (int k = 0; k < 3; ++k) {
     xyz[k] = mc.column_of_any({axes[k], std::string(axes[k]) + "_m"});
-    if (xyz[k] < 0) throw Error(mc.name() + ": no '" + axes[k] + "' (or " + axes[k] + "_m) column; it has " + join(mc.header(), ", "));
+    if (xyz[k] < 0)
+      throw Error(mc.name() + ": no '" + axes[k] + "' (or " + axes[k] + "_m) column; it has " +
+                  join(mc.header(), ", "));
   }
   std::vector<double> mt;
   std::vector<Eigen::Vector3d> mp;
@@ -227,7 +233,8 @@ MapperSamples read_mapper_samples(const std::filesystem::path& pixels_csv, const
       if (ok) p[k] = *v;
     }
     if (!ok) continue;
-    if (!mt.empty() && *t <= mt.back()) throw Error(mc.name() + ":" + std::to_string(mc.line(r)) + ": time goes backwards");
+    if (!mt.empty() && *t <= mt.back())
+      throw Error(mc.name() + ":" + std::to_string(mc.line(r)) + ": time goes backwards");
     mt.push_back(*t);
     mp.push_back(p);
   }

@@ -59,16 +59,17 @@ class SvrMapper {
 
 struct MapperEvaluation {
   int train = 0, test = 0;
-  double rmse_m = NAN;                                  // 3D, on the test split
+  double rmse_m = NAN;  // 3D, on the test split
   Eigen::Vector3d rmse_axis_m = Eigen::Vector3d::Constant(NAN);
-  std::vector<std::size_t> test_indices;                // into the samples
-  std::vector<Eigen::Vector3d> predictions;             // of the test samples
-  SvrMapperOptions chosen;                              // after the grid search, when asked
+  std::vector<std::size_t> test_indices;     // into the samples
+  std::vector<Eigen::Vector3d> predictions;  // of the test samples
+  SvrMapperOptions chosen;                   // after the grid search, when asked
 };
 
 // The seed's protocol: the samples shuffled with `seed`, the first 80 % train, the rest test.
-MapperEvaluation evaluate_80_20(const std::vector<Eigen::VectorXd>& pixels, const std::vector<Eigen::Vector3d>& positions,
-                                const SvrMapperOptions& o = {}, unsigned seed = 1, SvrMapper* model = nullptr);
+MapperEvaluation evaluate_80_20(const std::vector<Eigen::VectorXd>& pixels,
+                                const std::vector<Eigen::Vector3d>& positions, const SvrMapperOptions& o = {},
+                                unsigned seed = 1, SvrMapper* model = nullptr);
 
 // Training samples from two CSV files (what `skyfix train-mapper` reads):
 //   pixels: a time column (time_s, t, timestamp_s) and, per camera, a pair of columns NAME_x,

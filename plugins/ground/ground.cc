@@ -28,8 +28,9 @@ class MultiviewLabels final : public Node {
     static void declare(Schema<Options>& s) {
       s.param("path", &Options::path)
           .required()
-          .doc("data set folder in the drone-tracking-datasets layout: cameras.txt, detections/<id>.txt, optional "
-               "trajectory/rtk.txt, camera-locations/campos.txt, sync_alpha/beta.csv (sensors/io/multiview_dataset.h)");
+          .doc(
+              "data set folder in the drone-tracking-datasets layout: cameras.txt, detections/<id>.txt, optional "
+              "trajectory/rtk.txt, camera-locations/campos.txt, sync_alpha/beta.csv (sensors/io/multiview_dataset.h)");
       s.param("calibration", &Options::calibration)
           .doc("folder of <device>/<device>*.json intrinsics; \"\": path/calibration, then path/../calibration");
     }
@@ -107,18 +108,25 @@ class MultiviewReconstruction final : public Node {
     static void declare(Schema<Options>& s) {
       s.param("path", &Options::path)
           .required()
-          .doc("trajectory CSV (frame, time_s, east_m, north_m, up_m, distance_m); beside it the JSON report (.json) and "
-               "a top view (.png)");
+          .doc(
+              "trajectory CSV (frame, time_s, east_m, north_m, up_m, distance_m); beside it the JSON report (.json) "
+              "and "
+              "a top view (.png)");
       s.param("dataset", &Options::dataset)
-          .doc("data set folder for the intrinsics, survey and reference track; \"\": the `path` of the "
-               "multiview_labels node feeding `detections`");
-      s.param("calibration", &Options::calibration).doc("intrinsics folder (as multiview_labels); \"\": found beside the data set");
-      s.param("reference", &Options::reference).doc("reference camera id (its clock is the time line); \"\": most detections");
+          .doc(
+              "data set folder for the intrinsics, survey and reference track; \"\": the `path` of the "
+              "multiview_labels node feeding `detections`");
+      s.param("calibration", &Options::calibration)
+          .doc("intrinsics folder (as multiview_labels); \"\": found beside the data set");
+      s.param("reference", &Options::reference)
+          .doc("reference camera id (its clock is the time line); \"\": most detections");
       s.param("surveyed", &Options::surveyed)
           .choices({"auto", "on", "off"})
-          .doc("surveyed camera centres (camera-locations/campos.txt): auto uses them when present; off reconstructs "
-               "from the labels alone (scale and frame then come from the alignment)");
-      s.param("align", &Options::align).doc("align to the data set's reference track (trajectory/rtk.txt) and report the distance");
+          .doc(
+              "surveyed camera centres (camera-locations/campos.txt): auto uses them when present; off reconstructs "
+              "from the labels alone (scale and frame then come from the alignment)");
+      s.param("align", &Options::align)
+          .doc("align to the data set's reference track (trajectory/rtk.txt) and report the distance");
       s.param("knot_step", &Options::knot_step).range(1, 100).doc("reference frames between trajectory knots");
       s.param("accel_sigma", &Options::accel_sigma)
           .range(1e-4, 10)
@@ -195,7 +203,8 @@ class MultiviewReconstruction final : public Node {
   }
 
   void close(Outputs& out) override {
-    if (ignored_) SKYFIX_LOG_WARN("{}: {} detections of unknown cameras or without a frame number ignored", name_, ignored_);
+    if (ignored_)
+      SKYFIX_LOG_WARN("{}: {} detections of unknown cameras or without a frame number ignored", name_, ignored_);
     MultiviewJobOptions jo;
     jo.surveyed = o_.surveyed;
     jo.reference = o_.reference;
@@ -218,8 +227,8 @@ class MultiviewReconstruction final : public Node {
     write_multiview_picture(png.replace_extension(".png"), d_, res);
     if (res.aligned)
       SKYFIX_LOG_INFO("{}: {} points, distance to the reference track median {:.3f} m, p90 {:.3f} m; {}, {} and {}",
-                      name_, res.points.size(), res.alignment.median_m, res.alignment.p90_m, o_.path.string(), json.string(),
-                      png.string());
+                      name_, res.points.size(), res.alignment.median_m, res.alignment.p90_m, o_.path.string(),
+                      json.string(), png.string());
     else
       SKYFIX_LOG_INFO("{}: {} points (not aligned: no reference track); {}, {} and {}", name_, res.points.size(),
                       o_.path.string(), json.string(), png.string());

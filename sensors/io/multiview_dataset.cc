@@ -98,7 +98,8 @@ double read_fps(const fs::path& file) {
 }  // namespace
 
 int MultiviewCamera::seen() const {
-  return static_cast<int>(std::count_if(pixels.begin(), pixels.end(), [](const auto& p) { return std::isfinite(p.x()); }));
+  return static_cast<int>(
+      std::count_if(pixels.begin(), pixels.end(), [](const auto& p) { return std::isfinite(p.x()); }));
 }
 
 std::vector<Eigen::Vector2d> read_frame_labels(const fs::path& file, int* first_frame, int* skipped) {
@@ -132,7 +133,8 @@ MultiviewDataset read_multiview_dataset(const fs::path& dir, const fs::path& cal
   const fs::path list = dir / "cameras.txt";
   std::ifstream in(list);
   if (!in)
-    throw Error("'" + list.string() + "' does not exist: a multi-camera data set lists its cameras there, one "
+    throw Error("'" + list.string() +
+                "' does not exist: a multi-camera data set lists its cameras there, one "
                 "'ID - DEVICE' per line (see sensors/io/multiview_dataset.h)");
   std::vector<fs::path> roots;
   if (!calibration_dir.empty()) roots.push_back(calibration_dir);
@@ -148,7 +150,8 @@ MultiviewDataset read_multiview_dataset(const fs::path& dir, const fs::path& cal
     c.device = dash == std::string::npos ? c.id : trim(t.substr(dash + 3));
     if (c.id.empty() || c.device.empty()) throw Error(where(list, n) + "expected 'ID - DEVICE', got '" + t + "'");
     const fs::path labels = dir / "detections" / (c.id + ".txt");
-    if (!fs::exists(labels)) throw Error(where(list, n) + "camera '" + c.id + "' has no labels '" + labels.string() + "'");
+    if (!fs::exists(labels))
+      throw Error(where(list, n) + "camera '" + c.id + "' has no labels '" + labels.string() + "'");
     c.pixels = read_frame_labels(labels, &c.first_frame, &c.repeated_rows);
     double max_x = 0, max_y = 0;
     for (const auto& p : c.pixels)
@@ -168,14 +171,16 @@ MultiviewDataset read_multiview_dataset(const fs::path& dir, const fs::path& cal
       searched.push_back((root / c.device).string());
     }
     if (!c.camera)
-      throw Error(where(list, n) + "no calibration for device '" + c.device + "' whose resolution holds its labels (up to " +
-                  std::to_string(static_cast<int>(max_x)) + " x " + std::to_string(static_cast<int>(max_y)) +
-                  " px); looked in " + join(searched, ", ") + "; set the calibration folder");
+      throw Error(where(list, n) + "no calibration for device '" + c.device +
+                  "' whose resolution holds its labels (up to " + std::to_string(static_cast<int>(max_x)) + " x " +
+                  std::to_string(static_cast<int>(max_y)) + " px); looked in " + join(searched, ", ") +
+                  "; set the calibration folder");
     d.cameras.push_back(std::move(c));
   }
   if (d.cameras.empty()) throw Error(list.string() + ": no cameras");
   if (fs::exists(dir / "trajectory" / "rtk.txt"))
-    for (const auto& r : read_numbers(dir / "trajectory" / "rtk.txt", 3)) d.reference_track.emplace_back(r[0], r[1], r[2]);
+    for (const auto& r : read_numbers(dir / "trajectory" / "rtk.txt", 3))
+      d.reference_track.emplace_back(r[0], r[1], r[2]);
   const fs::path campos = dir / "camera-locations" / "campos.txt";
   if (fs::exists(campos)) {
     for (const auto& r : read_numbers(campos, 3)) d.surveyed_centres.emplace_back(r[0], r[1], r[2]);

@@ -45,7 +45,7 @@ struct MultiviewCamera {
 struct MultiviewDataset {
   std::filesystem::path dir;
   std::vector<MultiviewCamera> cameras;
-  std::vector<Eigen::Vector3d> reference_track;  // rtk.txt, empty when absent
+  std::vector<Eigen::Vector3d> reference_track;   // rtk.txt, empty when absent
   std::vector<Eigen::Vector3d> surveyed_centres;  // campos.txt, empty when absent
   // sync_alpha/beta.csv as [reference camera][camera], by index into `cameras`; empty when absent.
   std::vector<std::vector<double>> sync_alpha, sync_beta;

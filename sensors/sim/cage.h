@@ -34,10 +34,10 @@ struct CageOptions {
   double duration_s = 120;
   double mocap_hz = 120;
   double camera_hz = 30;
-  double baseline_m = 0.72;                         // cameras at x = -b/2, +b/2 (two), or spread on x
+  double baseline_m = 0.72;  // cameras at x = -b/2, +b/2 (two), or spread on x
   int cameras = 2;
   int width = 1280, height = 960;
-  double focal_px = 360;                            // Kannala–Brandt, 1.7 rad half field
+  double focal_px = 360;  // Kannala–Brandt, 1.7 rad half field
   std::vector<double> distortion = {0.02, -0.005, 0.001, 0};
   std::vector<double> clock_offset_s = {0, 0.0137};  // per camera; missing entries 0
   double jitter_s = 0.001;

@@ -51,7 +51,7 @@ inline std::vector<SimCamera> cameras() {
 }
 
 inline std::vector<MultiviewView> render(const std::vector<SimCamera>& cams, double duration_s, double noise_px,
-                                  unsigned seed) {
+                                         unsigned seed) {
   std::mt19937 rng(seed);
   std::normal_distribution<double> n(0, noise_px);
   std::vector<MultiviewView> views;
