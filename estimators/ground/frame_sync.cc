@@ -11,13 +11,6 @@ namespace {
 
 const Eigen::Vector3d kNoRay = Eigen::Vector3d::Constant(NAN);
 
-// Image-plane points (x/z, y/z) scaled by the focal length, for rays in front of the camera.
-bool to_plane(const Eigen::Vector3d& r, double f, cv::Point2d* p) {
-  if (!(r.z() > 0.05)) return false;
-  *p = {f * r.x() / r.z(), f * r.y() / r.z()};
-  return true;
-}
-
 double sampson(const cv::Matx33d& F, const cv::Point2d& a, const cv::Point2d& b) {
   const cv::Vec3d x1(a.x, a.y, 1), x2(b.x, b.y, 1);
   const cv::Vec3d Fx1 = F * x1, Ftx2 = F.t() * x2;
@@ -73,7 +66,8 @@ PlanePairs plane_pairs(const FrameTrack& a, const FrameTrack& b, const std::vect
   PlanePairs p;
   cv::Point2d pa, pb;
   for (std::size_t k = 0; k < r.frames_a.size(); ++k) {
-    if (!to_plane(r.rays_a[k], a.focal_px, &pa) || !to_plane(r.rays_b[k], b.focal_px, &pb)) continue;
+    if (!image_plane_point(r.rays_a[k], a.focal_px, &pa) || !image_plane_point(r.rays_b[k], b.focal_px, &pb))
+      continue;
     p.frames.push_back(r.frames_a[k]);
     p.a.push_back(pa);
     p.b.push_back(pb);
@@ -118,7 +112,7 @@ struct Candidate {
 // Stages 1 and 2 for one alpha.
 Candidate search_beta(const FrameTrack& a, const FrameTrack& b, const std::vector<int>& a_frames, double alpha,
                       const SyncOptions& o) {
-  const double fps_b = b.fps > 0 ? b.fps : 30.0;
+  const double fps_b = b.fps;  // known: estimate_sync refuses an unknown rate
   double lo = b.first_frame - alpha * a.last_frame(), hi = b.last_frame() - alpha * a.first_frame;
   if (o.max_offset_s > 0) lo = std::max(lo, -o.max_offset_s * fps_b), hi = std::min(hi, o.max_offset_s * fps_b);
   const double step = std::max(1.0, o.coarse_step_s * fps_b);
@@ -185,9 +179,10 @@ double subframe_beta(const FrameTrack& a, const FrameTrack& b, const Candidate& 
 
 }  // namespace
 
-bool FrameTrack::seen(int frame) const {
-  const int k = frame - first_frame;
-  return k >= 0 && k < static_cast<int>(pixels.size()) && std::isfinite(pixels[k].x());
+bool image_plane_point(const Eigen::Vector3d& ray, double f, cv::Point2d* p) {
+  if (!(ray.z() > 0.05)) return false;
+  *p = {f * ray.x() / ray.z(), f * ray.y() / ray.z()};
+  return true;
 }
 
 std::vector<int> FrameTrack::seen_frames() const {

@@ -41,7 +41,6 @@ struct FrameTrack {
   std::vector<Eigen::Vector2d> pixels;  // NaN where not seen
   std::vector<Eigen::Vector3d> rays;    // unit rays, camera frame (NaN where not seen)
 
-  bool seen(int frame) const;
   // The ray at a fractional frame, linear between the two frames around it (both seen), or
   // exactly a seen frame. False outside the track or next to a gap.
   bool ray_at(double frame, Eigen::Vector3d* ray) const;
@@ -49,6 +48,10 @@ struct FrameTrack {
   int last_frame() const { return first_frame + static_cast<int>(pixels.size()) - 1; }
   std::vector<int> seen_frames() const;
 };
+
+// The point of a ray on the image plane z = 1, times f (pixels from the principal point for f
+// the focal length), for a ray in front of the camera (z > 0.05); false behind or beside it.
+bool image_plane_point(const Eigen::Vector3d& ray, double f, cv::Point2d* p);
 
 FrameTrack make_frame_track(const CameraModel& camera, int first_frame, const std::vector<Eigen::Vector2d>& pixels,
                             double fps);

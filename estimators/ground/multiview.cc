@@ -191,13 +191,14 @@ class Reconstruction {
       if (static_cast<int>(c) == ref_) continue;
       auto& s = result_.cameras[c].sync;
       s = o_.given_sync.size() == views_.size() ? o_.given_sync[c] : estimate_sync(tracks_[ref_], tracks_[c], o_.sync);
-      if (s.ok)
+      if (s.ok) {
         say("sync " + views_[c].id + " against " + views_[ref_].id + ": alpha " + format_fixed(s.alpha, 5) + ", beta " +
             format_fixed(s.beta, 2) + " frames (" + std::to_string(s.inliers) + "/" + std::to_string(s.pairs) +
             " pairs agree)");
-      else
+      } else {
         say("sync " + views_[c].id + ": " + s.why);
-      if (!s.ok) result_.cameras[c].why = "not synced: " + s.why;
+        result_.cameras[c].why = "not synced: " + s.why;
+      }
       result_.cameras[c].searched_alpha = s.alpha;
       result_.cameras[c].searched_beta = s.beta;
     }
@@ -241,10 +242,11 @@ class Reconstruction {
     const auto& s = result_.cameras[second].sync;
     const FramePairs p = frame_pairs(tracks_[ref_], tracks_[second], s.alpha, s.beta);
     std::vector<cv::Point2d> a, b;
+    cv::Point2d pa, pb;
     for (std::size_t k = 0; k < p.rays_a.size(); ++k) {
-      if (p.rays_a[k].z() < 0.05 || p.rays_b[k].z() < 0.05) continue;
-      a.emplace_back(p.rays_a[k].x() / p.rays_a[k].z(), p.rays_a[k].y() / p.rays_a[k].z());
-      b.emplace_back(p.rays_b[k].x() / p.rays_b[k].z(), p.rays_b[k].y() / p.rays_b[k].z());
+      if (!image_plane_point(p.rays_a[k], 1, &pa) || !image_plane_point(p.rays_b[k], 1, &pb)) continue;
+      a.push_back(pa);
+      b.push_back(pb);
     }
     const double f = 0.5 * (tracks_[ref_].focal_px + tracks_[second].focal_px);
     cv::Mat mask;
@@ -302,9 +304,10 @@ class Reconstruction {
         std::vector<cv::Point2d> img;
         for (const auto& ob : obs_) {
           Eigen::Vector3d X;
-          if (ob.camera != static_cast<int>(c) || ob.ray.z() < 0.05 || !knots_.at(ob.t, &X)) continue;
+          cv::Point2d xy;
+          if (ob.camera != static_cast<int>(c) || !image_plane_point(ob.ray, 1, &xy) || !knots_.at(ob.t, &X)) continue;
           obj.emplace_back(X.x(), X.y(), X.z());
-          img.emplace_back(ob.ray.x() / ob.ray.z(), ob.ray.y() / ob.ray.z());
+          img.push_back(xy);
         }
         if (obj.size() > best) best = obj.size(), next = static_cast<int>(c), best_obj = obj, best_img = img;
       }

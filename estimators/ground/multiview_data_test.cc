@@ -16,7 +16,7 @@ namespace {
 MultiviewJobResult run(const MultiviewDataset& d, const std::string& surveyed, const std::vector<SyncEstimate>& sync) {
   MultiviewJobOptions o;
   o.surveyed = surveyed;
-  o.given_sync = sync;
+  o.reconstruction.given_sync = sync;
   static const auto t0 = std::chrono::steady_clock::now();
   o.reconstruction.progress = [](const std::string& s) {
     std::printf("  %6.1f s  %s\n", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),

@@ -74,7 +74,6 @@ MultiviewJobResult run_multiview_job(const MultiviewDataset& d, const MultiviewJ
     if (ro.reference < 0)
       throw Error("reference camera '" + o.reference + "' is not in " + d.dir.string() + "/cameras.txt");
   }
-  if (!o.given_sync.empty()) ro.given_sync = o.given_sync;
   std::vector<MultiviewView> views;
   for (const auto& c : d.cameras) views.push_back({c.id, c.camera, c.fps, c.first_frame, c.pixels});
   out.reconstruction = reconstruct_multiview(views, ro);

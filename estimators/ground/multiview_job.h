@@ -18,7 +18,6 @@ struct MultiviewJobOptions {
   std::string surveyed = "auto";         // auto: campos.txt when present; on: required; off: never
   std::string reference;                 // camera id; "": the one with the most detections
   bool align = true;                     // to the data set's reference track, when it has one
-  std::vector<SyncEstimate> given_sync;  // from an earlier run (MultiviewOptions::given_sync)
 };
 
 struct MultiviewJobResult {

@@ -50,13 +50,13 @@ class MultiviewLabels final : public Node {
   void open() override {
     d_ = read_multiview_dataset(o_.path, o_.calibration);
     next_.assign(d_.cameras.size(), 0);
-    for (const auto& c : d_.cameras)
+    for (const auto& c : d_.cameras) {
       SKYFIX_LOG_INFO("{}: {} ({}, {} fps): {} labelled frames, calibration {}", name_, c.id, c.device, c.fps, c.seen(),
                       c.calibration_file.string());
-    for (const auto& c : d_.cameras)
       if (c.repeated_rows)
         SKYFIX_LOG_WARN("{}: {}: {} label rows repeat an earlier frame; the first label of each frame is kept", name_,
                         c.id, c.repeated_rows);
+    }
   }
 
   bool produce(Outputs& out) override {
@@ -110,8 +110,7 @@ class MultiviewReconstruction final : public Node {
           .required()
           .doc(
               "trajectory CSV (frame, time_s, east_m, north_m, up_m, distance_m); beside it the JSON report (.json) "
-              "and "
-              "a top view (.png)");
+              "and a top view (.png)");
       s.param("dataset", &Options::dataset)
           .doc(
               "data set folder for the intrinsics, survey and reference track; \"\": the `path` of the "
@@ -157,20 +156,12 @@ class MultiviewReconstruction final : public Node {
   }
 
   MultiviewReconstruction(const Options& o, const NodeContext& ctx) : o_(o), name_(ctx.name) {
-    if (o_.dataset.empty()) {
-      const auto* up = ctx.upstream_of("detections");
-      if (up && up->type == "multiview_labels" && up->params) {
-        auto it = up->params->find("path");
-        if (it != up->params->end()) {
-          std::filesystem::path p = std::get<std::string>(it->second.value);
-          o_.dataset = p.is_absolute() ? p : it->second.base_dir / p;
-        }
-        it = up->params->find("calibration");
-        if (o_.calibration.empty() && it != up->params->end()) {
-          std::filesystem::path p = std::get<std::string>(it->second.value);
-          if (!p.empty()) o_.calibration = p.is_absolute() ? p : it->second.base_dir / p;
-        }
-      }
+    // The labels node's own options, bound as it binds them (its paths resolved the same way).
+    const auto* up = ctx.upstream_of("detections");
+    if (o_.dataset.empty() && up && up->type == MultiviewLabels::kType && up->params) {
+      const auto labels = Schema<MultiviewLabels::Options>::get().bind(*up->params);
+      o_.dataset = labels.path;
+      if (o_.calibration.empty()) o_.calibration = labels.calibration;
     }
     if (o_.dataset.empty())
       throw Error(name_ + ": set `dataset` (the data set folder), or feed `detections` from a multiview_labels node");
@@ -234,7 +225,7 @@ class MultiviewReconstruction final : public Node {
                       o_.path.string(), json.string(), png.string());
     const auto& m = res.reconstruction;
     for (std::size_t k = 0; k < res.points.size(); ++k) {
-      if (!std::isfinite(m.times_s[k])) continue;
+      if (!std::isfinite(m.times_s[k])) continue;  // the reference camera has no frame rate
       msg::Track3D t;
       t.position_m = res.points[k];
       t.method = "multiview";
