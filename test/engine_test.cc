@@ -231,6 +231,41 @@ inputs = { in = "join" }
   EXPECT_EQ(node(s, "join").drops.at("sync set incomplete on 'a'"), 10u);
 }
 
+TEST(Engine, SyncToleranceJoinsStreamsWhoseClocksDifferByLessThanIt) {
+  // Two 10 Hz streams 3 ms apart: with equal timestamps nothing joins; within 5 ms every pair.
+  const std::string text = R"(
+[[node]]
+name = "left"
+type = "signal_source"
+rate_hz = 10
+duration_s = 2
+[[node]]
+name = "right"
+type = "signal_source"
+rate_hz = 10
+duration_s = 2
+start_s = 0.003
+[[node]]
+name = "join"
+type = "sync_pair"
+inputs = { a = "left", b = "right" }
+TOLERANCE
+[[node]]
+name = "sink"
+type = "null_sink"
+inputs = { in = "join" }
+)";
+  auto with = [&](const std::string& line) {
+    std::string t = text;
+    return t.replace(t.find("TOLERANCE"), 9, line);
+  };
+  TempDir d1("sync_exact"), d2("sync_tol");
+  EXPECT_EQ(node(run_text(with(""), d1), "join").calls, 0u);
+  const RunStats s = run_text(with("sync_tolerance_s = 0.005"), d2);
+  EXPECT_EQ(node(s, "join").calls, 20u);
+  EXPECT_EQ(node(s, "join").drops.count("sync set incomplete on 'a'"), 0u);
+}
+
 TEST(Engine, RealtimeDropOldestCountsEveryDroppedPacket) {
   TempDir dir("drops");
   const RunStats s = run_text(R"(

@@ -3,6 +3,7 @@
 #include <toml++/toml.h>
 
 #include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -227,6 +228,12 @@ class Loader {
             n.back_edges.emplace_back(e.as_string()->get(), loc(e.source(), file));
           }
         if (!ok) d_.error(w, "back_edges must list input ports of this node: back_edges = [\"port\"]");
+      } else if (k == "sync_tolerance_s") {
+        const auto x = v.value<double>();
+        if (!x || !std::isfinite(*x) || *x < 0 || *x > 3600)
+          d_.error(w, "sync_tolerance_s must be a number of seconds from 0 to 3600 (0: equal timestamps only)");
+        else
+          n.sync_tolerance_s = *x, n.sync_tolerance_where = w;
       } else if (auto pv = to_param_value(v, w, "parameter '" + k + "'", d_)) {
         n.params[k] = ConfiguredParam{*pv, w, base_dir};
       }
@@ -384,6 +391,16 @@ void apply_overrides(GraphSpec& spec, const std::vector<std::string>& overrides,
     if (param == "type" && std::holds_alternative<std::string>(value)) {
       n->type = std::get<std::string>(value);  // another node type in this place (same parameters)
       n->type_where = where;
+      continue;
+    }
+    if (param == "sync_tolerance_s") {
+      const double* x = std::get_if<double>(&value);
+      const std::int64_t* i = std::get_if<std::int64_t>(&value);
+      const double s = x ? *x : i ? static_cast<double>(*i) : NAN;
+      if (!std::isfinite(s) || s < 0 || s > 3600)
+        d.error(where, "sync_tolerance_s must be a number of seconds from 0 to 3600 (0: equal timestamps only)");
+      else
+        n->sync_tolerance_s = s, n->sync_tolerance_where = where;
       continue;
     }
     n->params[param] = ConfiguredParam{value, where, cwd};  // command-line paths are relative to the shell

@@ -29,6 +29,10 @@ struct NodeSpec {
   // back_edges = ["port", ...]: the input ports of this node that close a loop (feedback
   // ports); each name with where it was written.
   std::vector<std::pair<std::string, SourceLocation>> back_edges;
+  // sync_tolerance_s = 0.01: this node's sync inputs pair packets up to this far apart (s);
+  // 0 (the default): equal timestamps only. `where` is empty when it was not written.
+  double sync_tolerance_s = 0;
+  SourceLocation sync_tolerance_where;
   std::filesystem::path base_dir;  // directory of the file that declared the node
 };
 

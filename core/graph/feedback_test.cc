@@ -276,4 +276,23 @@ TEST(SourcePromise, EndWithMustNameASource) {
   EXPECT_NE(d2.str().find("did you mean 'plant'?"), std::string::npos) << d2.str();
 }
 
+TEST(SyncTolerance, IsRefusedOnANodeWithoutSyncInputsAndOutsideItsRangeAtItsLine) {
+  {
+    Diagnostics d;
+    EXPECT_EQ(build(replace(kLoop, "type = \"recorder\"\n", "type = \"recorder\"\nsync_tolerance_s = 0.01\n"), d),
+              nullptr);
+    EXPECT_NE(d.str().find("loop.toml:15:"), std::string::npos) << d.str();
+    EXPECT_NE(d.str().find("sync_tolerance_s of node 'rec': recorder has fewer than two sync inputs"),
+              std::string::npos)
+        << d.str();
+  }
+  {
+    Diagnostics d;
+    EXPECT_EQ(build(replace(kLoop, "type = \"recorder\"\n", "type = \"recorder\"\nsync_tolerance_s = -1\n"), d),
+              nullptr);
+    EXPECT_NE(d.str().find("sync_tolerance_s must be a number of seconds from 0 to 3600"), std::string::npos)
+        << d.str();
+  }
+}
+
 }  // namespace skyfix

@@ -235,6 +235,10 @@ std::unique_ptr<Graph> Graph::build(const GraphSpec& spec, const NodeRegistry& r
         d.error(where, "back_edges of node '" + n.spec.name + "' names '" + port +
                            "', but nothing is connected to it; add inputs = { " + port + " = \"NODE.PORT\" }");
     }
+    if (!n.spec.sync_tolerance_where.file.empty() &&
+        std::count_if(c.inputs.begin(), c.inputs.end(), [](const auto& p) { return p.policy == InputPolicy::kSync; }) < 2)
+      d.error(n.spec.sync_tolerance_where, "sync_tolerance_s of node '" + n.spec.name + "': " + n.spec.type +
+                                               " has fewer than two sync inputs, so there is nothing to pair");
     // A bad reference was reported already; "not connected" on top of it would be noise.
     const bool bad_reference = d.error_count() > errors_before;
     for (std::size_t in = 0; in < c.inputs.size() && !bad_reference; ++in)

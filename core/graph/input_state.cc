@@ -6,7 +6,8 @@
 
 namespace skyfix {
 
-InputState::InputState(const NodeContract& contract, const std::vector<bool>& connected) {
+InputState::InputState(const NodeContract& contract, const std::vector<bool>& connected, Timestamp sync_tolerance)
+    : sync_tolerance_(sync_tolerance) {
   ports_.resize(contract.inputs.size());
   for (std::size_t i = 0; i < ports_.size(); ++i) {
     ports_[i].policy = contract.inputs[i].policy;
@@ -163,9 +164,13 @@ InputState::Status InputState::next(std::vector<Packet>& slots, Timestamp& t, st
         if (ports_[i].bound != kTimestampDone) return Status::kWait;
       return Status::kDone;
     }
-    // Settled: nothing earlier than or equal to tmin can still arrive on any trigger port.
-    for (std::size_t i : triggers_)
-      if (ports_[i].queue.empty() && ports_[i].bound <= tmin) return Status::kWait;
+    // Settled: nothing earlier than or equal to tmin can still arrive on any trigger port, and
+    // nothing within the sync window [tmin, tmin + tolerance] on a sync port.
+    for (std::size_t i : triggers_) {
+      const auto& p = ports_[i];
+      const Timestamp until = p.policy == InputPolicy::kSync ? window_end(tmin) : tmin;
+      if (p.queue.empty() && p.bound <= until) return Status::kWait;
+    }
     for (auto& p : ports_) {
       if (!p.connected) continue;
       if (p.policy == InputPolicy::kLatest && p.bound <= tmin) return Status::kWait;
@@ -179,21 +184,30 @@ InputState::Status InputState::next(std::vector<Packet>& slots, Timestamp& t, st
       slots[tport] = std::move(ports_[tport].queue.front());
       ports_[tport].queue.pop_front();
     } else {
+      // Every sync port's front is at or after tmin, so it is that port's packet nearest tmin.
       bool complete = true;
+      for (std::size_t i : triggers_) {
+        const auto& p = ports_[i];
+        if (p.policy == InputPolicy::kSync && (p.queue.empty() || p.queue.front().timestamp() > window_end(tmin)))
+          complete = false;
+      }
+      if (!complete) {
+        // Only the packets at tmin can never be completed; later ones in the window may still
+        // pair with a packet to come.
+        for (std::size_t i : triggers_) {
+          auto& p = ports_[i];
+          if (p.policy == InputPolicy::kSync && !p.queue.empty() && p.queue.front().timestamp() == tmin) {
+            p.queue.pop_front();
+            ++p.counters.dropped_sync_incomplete;
+          }
+        }
+        continue;
+      }
       for (std::size_t i : triggers_) {
         auto& p = ports_[i];
         if (p.policy != InputPolicy::kSync) continue;
-        if (!p.queue.empty() && p.queue.front().timestamp() == tmin) {
-          slots[i] = std::move(p.queue.front());
-          p.queue.pop_front();
-        } else {
-          complete = false;
-        }
-      }
-      if (!complete) {
-        for (std::size_t i : triggers_)
-          if (slots[i]) ++ports_[i].counters.dropped_sync_incomplete;
-        continue;
+        slots[i] = std::move(p.queue.front());
+        p.queue.pop_front();
       }
     }
     for (std::size_t i = 0; i < ports_.size(); ++i) {

@@ -8,7 +8,9 @@
 //
 // next() forms the next input set, in timestamp order, when it is certain to be complete:
 //   - the trigger (the earliest packet on an `any` or `sync` port) is settled when every
-//     trigger port's bound has passed it, so nothing earlier can still arrive;
+//     trigger port's bound has passed it, so nothing earlier can still arrive; with a sync
+//     tolerance, when every sync port's bound has passed the end of the window after it, and
+//     the set is each sync port's first packet in that window, stamped with the trigger's time;
 //   - `latest` ports must have their bound past the trigger;
 //   - `interpolate` ports need a sample at or after the trigger, or an ended stream.
 // Both executors use this class; the realtime executor calls it under its lock.
@@ -37,7 +39,8 @@ class InputState {
   enum class Status { kReady, kWait, kDone };
 
   InputState() = default;
-  InputState(const NodeContract& contract, const std::vector<bool>& connected);
+  // sync_tolerance: sync ports pair packets up to this far apart (ns; 0: equal timestamps).
+  InputState(const NodeContract& contract, const std::vector<bool>& connected, Timestamp sync_tolerance = 0);
 
   // Queues p on `port` (p.timestamp() must be >= the port's bound) and raises the bound past it.
   void push(std::size_t port, Packet p);
@@ -79,8 +82,11 @@ class InputState {
   std::size_t prune_samples(Port& p, std::size_t capacity);
 
   std::vector<Port> ports_;
+  Timestamp window_end(Timestamp t) const { return t + sync_tolerance_; }
+
   std::vector<std::size_t> triggers_;  // connected any/sync ports
   bool has_sync_ = false;
+  Timestamp sync_tolerance_ = 0;
 };
 
 }  // namespace skyfix

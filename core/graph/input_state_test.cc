@@ -111,6 +111,37 @@ TEST(InputState, SyncFiresOnCommonTimestampsAndDropsIncompleteSets) {
   EXPECT_EQ(st.next(slots, t, trig), InputState::Status::kDone);
 }
 
+TEST(InputState, SyncWithAToleranceJoinsTheNearestPacketsAndWaitsForTheWindowToClose) {
+  // Two cameras at 30 Hz whose frames are 3-5 ns apart (ns here), tolerance 10: each frame of
+  // the first joins the second's frame in its window; a frame with no partner is dropped alone,
+  // and the partner's next frame still pairs with the next one.
+  const auto c = contract({InputPolicy::kSync, InputPolicy::kSync});
+  InputState st(c, {true, true}, 10);
+  std::vector<Packet> slots;
+  Timestamp t;
+  std::size_t trig;
+  st.push(0, s(100, 1));
+  st.push(1, s(104, 2));
+  ASSERT_EQ(st.next(slots, t, trig), InputState::Status::kReady) << "both in [100, 110]";
+  EXPECT_EQ(t, 100);
+  EXPECT_EQ(val(slots[0]), 1);
+  EXPECT_EQ(val(slots[1]), 2);
+
+  st.push(0, s(133, 3));
+  EXPECT_EQ(st.next(slots, t, trig), InputState::Status::kWait) << "camera 1 may still send up to 143";
+  st.raise_bound(1, 143);
+  EXPECT_EQ(st.next(slots, t, trig), InputState::Status::kWait) << "143 is still in the window";
+  st.push(1, s(150, 4));  // camera 1 missed 133's partner
+  st.push(0, s(166, 5));
+  st.push(1, s(170, 6));
+  ASSERT_EQ(st.next(slots, t, trig), InputState::Status::kReady);
+  EXPECT_EQ(t, 166) << "133 has no partner in [133, 143], nor 150 in [150, 160]; 166 pairs with 170";
+  EXPECT_EQ(val(slots[0]), 5);
+  EXPECT_EQ(val(slots[1]), 6);
+  EXPECT_EQ(st.counters(0).dropped_sync_incomplete, 1u);
+  EXPECT_EQ(st.counters(1).dropped_sync_incomplete, 1u);
+}
+
 TEST(InputState, UnconnectedPortsNeverBlock) {
   const auto c = contract({InputPolicy::kAny, InputPolicy::kLatest, InputPolicy::kInterpolate});
   InputState st(c, {true, false, false});

@@ -60,7 +60,7 @@ Runtime::Runtime(const Graph& graph, const RunOptions& options) : graph_(graph),
       connected.push_back(e.node >= 0 && !e.back);
       n.has_feedback |= e.node >= 0 && e.back;
     }
-    n.inputs = InputState(c, connected);
+    n.inputs = InputState(c, connected, seconds_to_ns(g.spec.sync_tolerance_s));
     n.in = std::make_unique<InputSet>(&c, &n.slots);
     n.out = std::make_unique<Outputs>(&c);
     n.last_out.assign(c.outputs.size(), kTimestampMin);
