@@ -56,10 +56,24 @@ struct Detection2D {
   double score = 0;
 };
 
+// Where a camera set saw the same object at one time: one pixel per camera, in the order of
+// the node's camera ports (the ground stereo tracker's synchronized detections).
+struct PixelSet {
+  std::vector<std::string> camera_ids;
+  std::vector<Eigen::Vector2d> pixels;  // at the set's time (each camera's brought to it)
+  double skew_s = 0;        // the widest gap between the set's frames before they were brought to one time
+  bool interpolated = false;  // every camera's pixel was interpolated between two of its frames
+};
+
 struct Track3D {
   Eigen::Vector3d position_m = Eigen::Vector3d::Constant(NAN);  // in the tracker's world frame
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Constant(NAN);
-  std::string method;  // "triangulation", "svr", ...
+  std::string method;  // "triangulation", "svr", "truth", ...
+  // "measured" (one set of detections), "ok" (filtered, updated now), "occluded" (predicted
+  // through a gap in the detections), "lost"; empty when the producer does not say.
+  std::string status;
+  Eigen::Vector3d velocity_mps = Eigen::Vector3d::Constant(NAN);  // when a filter estimates it
+  double reprojection_rms_px = NAN;                                  // triangulation only
 };
 
 // A swarm member's state as it shares it over a link (the packet's timestamp is its time):
@@ -139,6 +153,27 @@ struct MessageTraits<msg::Detection2D> {
 };
 
 template <>
+struct MessageTraits<msg::PixelSet> {
+  static constexpr const char* kName = "PixelSet";
+  static constexpr const char* kDoc = "one object's pixel in each of several cameras at one time (synchronized detections)";
+  static constexpr int kCsvCameras = 4;  // columns cam0_x .. cam3_y; a set's missing cameras are empty
+  static void csv_header(std::vector<std::string>& c) {
+    for (int k = 0; k < kCsvCameras; ++k) {
+      c.push_back("cam" + std::to_string(k) + "_x");
+      c.push_back("cam" + std::to_string(k) + "_y");
+    }
+    c.insert(c.end(), {"skew_ms", "interpolated"});
+  }
+  static void csv_row(const msg::PixelSet& m, std::vector<std::string>& c) {
+    for (int k = 0; k < kCsvCameras; ++k) {
+      const bool has = k < static_cast<int>(m.pixels.size());
+      push_cells(c, {has ? m.pixels[k].x() : NAN, has ? m.pixels[k].y() : NAN});
+    }
+    push_cells(c, {m.skew_s * 1e3, double(m.interpolated)});
+  }
+};
+
+template <>
 struct MessageTraits<msg::Track3D> {
   static constexpr const char* kName = "Track3D";
   static constexpr const char* kDoc = "a 3D position of a tracked object with covariance";
@@ -147,21 +182,33 @@ struct MessageTraits<msg::Track3D> {
     o.position_m = a.position_m + t * (b.position_m - a.position_m);
     return o;
   }
-  static void csv_header(std::vector<std::string>& c) { c.insert(c.end(), {"x_m", "y_m", "z_m", "method"}); }
+  static void csv_header(std::vector<std::string>& c) {
+    c.insert(c.end(), {"x_m", "y_m", "z_m", "std_x_m", "std_y_m", "std_z_m", "vx_mps", "vy_mps", "vz_mps",
+                       "reprojection_px", "status", "method"});
+  }
   static void csv_row(const msg::Track3D& m, std::vector<std::string>& c) {
-    push_cells(c, {m.position_m.x(), m.position_m.y(), m.position_m.z()});
+    push_cells(c, {m.position_m.x(), m.position_m.y(), m.position_m.z(), std::sqrt(m.covariance(0, 0)),
+                   std::sqrt(m.covariance(1, 1)), std::sqrt(m.covariance(2, 2)), m.velocity_mps.x(),
+                   m.velocity_mps.y(), m.velocity_mps.z(), m.reprojection_rms_px});
+    c.push_back(m.status);
     c.push_back(m.method);
   }
   static void serialize(const msg::Track3D& m, WireWriter& w) {
     w.put_doubles(m.position_m.data(), 3);
     w.put_doubles(m.covariance.data(), 9);
     w.put_string(m.method);
+    w.put_string(m.status);
+    w.put_doubles(m.velocity_mps.data(), 3);
+    w.put_doubles(&m.reprojection_rms_px, 1);
   }
   static msg::Track3D deserialize(WireReader& r) {
     msg::Track3D m;
     r.get_doubles(m.position_m.data(), 3);
     r.get_doubles(m.covariance.data(), 9);
     m.method = r.get_string();
+    m.status = r.get_string();
+    r.get_doubles(m.velocity_mps.data(), 3);
+    r.get_doubles(&m.reprojection_rms_px, 1);
     return m;
   }
 };

@@ -193,14 +193,18 @@ MapperEvaluation evaluate_80_20(const std::vector<Eigen::VectorXd>& X, const std
 MapperSamples read_mapper_samples(const std::filesystem::path& pixels_csv, const std::filesystem::path& mocap_csv,
                                   double max_gap_s) {
   const CsvTable px = CsvTable::read(pixels_csv), mc = CsvTable::read(mocap_csv);
+  // A time column in seconds, or csv_sink's timestamp_ns; returns the column and its scale.
   auto time_column = [](const CsvTable& t) {
     const int c = t.column_of_any({"time_s", "t", "timestamp_s", "time"});
-    if (c < 0)
-      throw Error(t.name() + ": no time column (time_s, t, timestamp_s or time); it has " + join(t.header(), ", "));
-    return c;
+    if (c >= 0) return std::make_pair(c, 1.0);
+    const int ns = t.column_of_any({"timestamp_ns"});
+    if (ns >= 0) return std::make_pair(ns, 1e-9);
+    throw Error(t.name() + ": no time column (time_s, t, timestamp_s, time or timestamp_ns); it has " +
+                join(t.header(), ", "));
   };
   MapperSamples out;
-  const int tp = time_column(px), tm = time_column(mc);
+  const auto [tp, tp_scale] = time_column(px);
+  const auto [tm, tm_scale] = time_column(mc);
   std::vector<int> cols;
   for (std::size_t c = 0; c + 1 < px.header().size(); ++c) {
     const std::string a = to_lower(trim(px.header()[c])), b = to_lower(trim(px.header()[c + 1]));
@@ -210,9 +214,21 @@ MapperSamples read_mapper_samples(const std::filesystem::path& pixels_csv, const
       cols.push_back(static_cast<int>(c + 1));
     }
   }
+  // A camera with no pixel in any row is not in the log (csv_sink of a PixelSet writes four
+  // cameras' columns, empty for those the sets do not have).
+  for (std::size_t k = 0; k < out.cameras.size();) {
+    bool any = false;
+    for (std::size_t r = 0; r < px.rows() && !any; ++r) any = px.number(r, cols[2 * k]).has_value();
+    if (any) {
+      ++k;
+    } else {
+      out.cameras.erase(out.cameras.begin() + static_cast<long>(k));
+      cols.erase(cols.begin() + static_cast<long>(2 * k), cols.begin() + static_cast<long>(2 * k + 2));
+    }
+  }
   if (cols.empty())
-    throw Error(px.name() + ": no pixel columns: each camera needs a NAME_x, NAME_y pair (cam0_x, cam0_y); it has " +
-                join(px.header(), ", "));
+    throw Error(px.name() + ": no pixel columns: each camera needs a NAME_x, NAME_y pair (cam0_x, cam0_y) with "
+                "pixels; it has " + join(px.header(), ", "));
   int xyz[3];
   const char* axes[] = {"x", "y", "z"};
   for (int k = 0; k < 3; ++k) {
@@ -224,7 +240,8 @@ MapperSamples read_mapper_samples(const std::filesystem::path& pixels_csv, const
   std::vector<double> mt;
   std::vector<Eigen::Vector3d> mp;
   for (std::size_t r = 0; r < mc.rows(); ++r) {
-    const auto t = mc.number(r, tm);
+    auto t = mc.number(r, tm);
+    if (t) *t *= tm_scale;
     Eigen::Vector3d p;
     bool ok = t && std::isfinite(*t);
     for (int k = 0; k < 3 && ok; ++k) {
@@ -239,7 +256,8 @@ MapperSamples read_mapper_samples(const std::filesystem::path& pixels_csv, const
     mp.push_back(p);
   }
   for (std::size_t r = 0; r < px.rows(); ++r) {
-    const auto t = px.number(r, tp);
+    auto t = px.number(r, tp);
+    if (t) *t *= tp_scale;
     Eigen::VectorXd x(static_cast<int>(cols.size()));
     bool ok = t && std::isfinite(*t);
     for (std::size_t k = 0; k < cols.size() && ok; ++k) {

@@ -72,8 +72,10 @@ MapperEvaluation evaluate_80_20(const std::vector<Eigen::VectorXd>& pixels,
                                 unsigned seed = 1, SvrMapper* model = nullptr);
 
 // Training samples from two CSV files (what `skyfix train-mapper` reads):
-//   pixels: a time column (time_s, t, timestamp_s) and, per camera, a pair of columns NAME_x,
-//           NAME_y in header order (cam0_x, cam0_y, cam1_x, cam1_y); one row per synchronized set.
+//   pixels: a time column (time_s, t, timestamp_s, time; or timestamp_ns, as csv_sink writes)
+//           and, per camera, a pair of columns NAME_x, NAME_y in header order (cam0_x, cam0_y,
+//           cam1_x, cam1_y); one row per synchronized set. A camera whose columns are empty in
+//           every row is left out (csv_sink of stereo_sync's PixelSet has four cameras' columns).
 //   mocap:  time (as above) and x, y, z (or x_m, y_m, z_m), metres, at any rate.
 // Each pixel row is paired with the motion capture interpolated at its time (linear, between
 // samples at most `max_gap_s` apart). A row with an empty or non-finite pixel, or outside the

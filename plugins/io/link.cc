@@ -1,7 +1,7 @@
 // Links between graphs: udp_sink sends packets, udp_source receives them. Several graphs —
 // in one process (`skyfix run a.toml b.toml`) or on several vehicles — become one system.
 //
-// One datagram per packet: "SKYF", version (1 byte, 2), flags (bit 0: signed), kind (0 data,
+// One datagram per packet: "SKYF", version (1 byte, kVersion), flags (bit 0: signed), kind (0 data,
 // 1 end of stream), sequence number (u32), type name, timestamp (i64 ns), payload (the
 // type's wire form), and with a key the signature trailer (sensors/io/link_auth.h: stream id,
 // sequence, send time, HMAC-SHA256 over everything before it). The receiver counts lost
@@ -23,7 +23,7 @@ namespace {
 
 constexpr char kMagic[4] = {'S', 'K', 'Y', 'F'};
 // 2: signed datagrams; 3: PoseEstimate carries pitch and roll.
-constexpr std::uint8_t kVersion = 3;
+constexpr std::uint8_t kVersion = 4;  // 4: Track3D carries status, velocity and reprojection
 constexpr std::uint8_t kSigned = 1;
 enum Kind : std::uint8_t { kData = 0, kEnd = 1 };
 

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include "skyfix/core/base/diagnostics.h"
 
@@ -135,7 +136,79 @@ toml::table parse_rig(const std::filesystem::path& file) {
                 std::to_string(e.source().begin.column) + ": TOML syntax: " + std::string(e.description()));
   }
 }
+
+// camera.NAME.KEY as n numbers, or nullopt when the key is absent. Throws "file:line:col: ..."
+// when it is not n numbers.
+std::optional<std::vector<double>> rig_numbers(const std::filesystem::path& file, const toml::table& t,
+                                               const std::string& camera, const char* key, std::size_t n,
+                                               const char* what) {
+  const auto* node = t.get(key);
+  if (!node) return std::nullopt;
+  const auto* a = node->as_array();
+  std::vector<double> v;
+  bool ok = a && a->size() == n;
+  for (std::size_t i = 0; ok && i < n; ++i) {
+    const auto x = (*a)[i].value<double>();
+    ok = x.has_value() && std::isfinite(*x);
+    v.push_back(x.value_or(0));
+  }
+  if (!ok)
+    throw Error(file.string() + ":" + std::to_string(node->source().begin.line) + ":" +
+                std::to_string(node->source().begin.column) + ": camera." + camera + "." + key + " must be " + what);
+  return v;
+}
+
+Eigen::Quaterniond rig_quaternion(const std::filesystem::path& file, const toml::table& t, const std::string& camera,
+                                  const char* key, const char* frames, const Eigen::Quaterniond& absent) {
+  const std::string what = std::string("a unit quaternion [w, x, y, z] (") + frames + ")";
+  const auto v = rig_numbers(file, t, camera, key, 4, what.c_str());
+  if (!v) return absent;
+  const Eigen::Quaterniond q((*v)[0], (*v)[1], (*v)[2], (*v)[3]);
+  if (std::abs(q.norm() - 1) > 1e-3) {
+    const auto* node = t.get(key);
+    throw Error(file.string() + ":" + std::to_string(node->source().begin.line) + ":" +
+                std::to_string(node->source().begin.column) + ": camera." + camera + "." + key + " must be " + what);
+  }
+  return q.normalized();
+}
 }  // namespace
+
+std::map<std::string, RigPose> load_rig_poses(const std::filesystem::path& file) {
+  const toml::table root = parse_rig(file);
+  std::map<std::string, RigPose> out;
+  for (auto&& [name, node] : *root["camera"].as_table()) {
+    const auto* t = node.as_table();
+    if (!t) continue;
+    const std::string cam(name.str());
+    const auto c = rig_numbers(file, *t, cam, "centre_m", 3, "[x, y, z] in metres");
+    if (!c) continue;
+    RigPose p;
+    p.centre = Eigen::Vector3d((*c)[0], (*c)[1], (*c)[2]);
+    p.q_world_camera =
+        rig_quaternion(file, *t, cam, "q_world_camera", "world <- camera", Eigen::Quaterniond::Identity());
+    out[cam] = p;
+  }
+  return out;
+}
+
+std::vector<PosedCamera> load_posed_cameras(const std::filesystem::path& file, const std::vector<std::string>& names) {
+  const auto models = load_rig_cameras(file);
+  const auto poses = load_rig_poses(file);
+  std::vector<std::string> want = names;
+  if (want.empty())
+    for (const auto& [name, pose] : poses) want.push_back(name);
+  if (want.empty()) throw Error(file.string() + ": no camera has a centre_m = [x, y, z] (where it stands)");
+  std::vector<PosedCamera> out;
+  for (const auto& name : want) {
+    const auto m = models.find(name);
+    if (m == models.end()) throw Error(file.string() + ": no [camera." + name + "]");
+    const auto p = poses.find(name);
+    if (p == poses.end())
+      throw Error(file.string() + ": camera." + name + " has no centre_m = [x, y, z] (where it stands, metres)");
+    out.push_back({name, m->second, p->second});
+  }
+  return out;
+}
 
 Eigen::Quaterniond gimbal_camera_mount() { return Eigen::Quaterniond(0.5, 0.5, 0.5, 0.5); }
 
@@ -152,23 +225,10 @@ std::map<std::string, Eigen::Quaterniond> load_rig_mounts(const std::filesystem:
   std::map<std::string, Eigen::Quaterniond> out;
   for (auto&& [name, node] : *root["camera"].as_table()) {
     const auto* t = node.as_table();
-    Eigen::Quaterniond q = downward_camera_mount();
-    if (const auto* key = t ? t->get("q_body_camera") : nullptr) {
-      const auto* a = key->as_array();
-      double v[4];
-      bool ok = a && a->size() == 4;
-      for (int i = 0; ok && i < 4; ++i) {
-        const auto x = (*a)[i].value<double>();
-        ok = x.has_value();
-        v[i] = x.value_or(0);
-      }
-      const double n = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2] + v[3] * v[3]);
-      if (!ok || std::abs(n - 1) > 1e-3)
-        throw Error(file.string() + ":" + std::to_string(key->source().begin.line) + ":" +
-                    std::to_string(key->source().begin.column) + ": camera." + std::string(name.str()) +
-                    ".q_body_camera must be a unit quaternion [w, x, y, z] (body FRD <- camera)");
-      q = Eigen::Quaterniond(v[0], v[1], v[2], v[3]).normalized();
-    }
+    const Eigen::Quaterniond q =
+        t ? rig_quaternion(file, *t, std::string(name.str()), "q_body_camera", "body FRD <- camera",
+                           downward_camera_mount())
+          : downward_camera_mount();
     out[std::string(name.str())] = q;
   }
   return out;

@@ -120,6 +120,28 @@ Eigen::Quaterniond gimbal_camera_mount();
 // camera), or downward_camera_mount() when the key is absent. Throws Error "file:line:col: ...".
 std::map<std::string, Eigen::Quaterniond> load_rig_mounts(const std::filesystem::path& file);
 
+// Where the cameras of a rig stand in a fixed world frame (ground cameras looking up at a
+// drone): per [camera.NAME], `centre_m = [x, y, z]` (metres) and `q_world_camera = [w, x, y,
+// z]` (world <- camera; identity when absent: camera x, y, z along world x, y, z, so a camera
+// on the floor of an x-east, y-north, z-up world looks straight up with image right = east,
+// image down = north). Cameras without centre_m are left out. Throws Error "file:line:col: ...".
+struct RigPose {
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  Eigen::Quaterniond q_world_camera = Eigen::Quaterniond::Identity();
+};
+std::map<std::string, RigPose> load_rig_poses(const std::filesystem::path& file);
+
+// The named cameras of a rig file with their poses, in the order given; `names` empty: every
+// camera with a centre_m, by name. Throws Error naming the file, and the camera that is
+// missing or has no centre_m.
+struct PosedCamera {
+  std::string name;
+  std::shared_ptr<const CameraModel> model;
+  RigPose pose;
+};
+std::vector<PosedCamera> load_posed_cameras(const std::filesystem::path& file,
+                                            const std::vector<std::string>& names = {});
+
 // An OpenCV calibration written by cv::FileStorage (YAML, XML or JSON): camera_matrix (or
 // K-matrix), distortion_coefficients (or distCoeff), image_width/image_height (or resolution
 // [w, h]); distortion_model "fisheye"/"equidistant" selects the fisheye model.

@@ -14,7 +14,7 @@ Eigen::Vector3d CageSim::position(double t) const {
   return centre_ + half_.cwiseProduct(u);
 }
 
-CageSim simulate_cage(const CageOptions& o) {
+CageSim simulate_cage(const CageOptions& o, const std::vector<CageCamera>& cameras) {
   CageSim s;
   s.options = o;
   std::mt19937 rng(o.seed);
@@ -30,30 +30,35 @@ CageSim simulate_cage(const CageOptions& o) {
   s.centre_ = 0.5 * (lo + hi);
   s.half_ = 0.5 * (hi - lo);
 
-  const auto model = make_camera("fisheye", o.width, o.height, o.focal_px, o.focal_px, 0.5 * (o.width - 1),
-                                 0.5 * (o.height - 1), o.distortion);
-  for (int c = 0; c < o.cameras; ++c) {
-    const double x = o.cameras == 1 ? 0 : -o.baseline_m / 2 + o.baseline_m * c / (o.cameras - 1);
-    s.cameras.push_back({model, {x, 0, 0}});
+  if (!cameras.empty()) {
+    s.cameras = cameras;
+  } else {
+    const auto model = make_camera("fisheye", o.width, o.height, o.focal_px, o.focal_px, 0.5 * (o.width - 1),
+                                   0.5 * (o.height - 1), o.distortion);
+    for (int c = 0; c < o.cameras; ++c) {
+      const double x = o.cameras == 1 ? 0 : -o.baseline_m / 2 + o.baseline_m * c / (o.cameras - 1);
+      s.cameras.push_back({model, {x, 0, 0}, Eigen::Quaterniond::Identity()});
+    }
   }
+  const int n_cameras = static_cast<int>(s.cameras.size());
   for (double t = 0; t <= o.duration_s + 1e-9; t += 1 / o.mocap_hz) {
     s.mocap_t.push_back(t);
     s.mocap_p.push_back(s.position(t));
   }
   std::normal_distribution<double> jitter(0, o.jitter_s), noise(0, o.noise_px);
-  for (int c = 0; c < o.cameras; ++c) {
+  for (int c = 0; c < n_cameras; ++c) {
     const double offset = c < static_cast<int>(o.clock_offset_s.size()) ? o.clock_offset_s[c] : 0;
     for (double tc = 0; tc <= o.duration_s + 1e-9; tc += 1 / o.camera_hz) {
       CageFrame f;
       f.camera = c;
       f.t_s = tc;
       f.true_t_s = tc - offset + jitter(rng);
-      bool hidden = f.true_t_s < 0 || f.true_t_s > o.duration_s;
       for (const auto& occ : o.occlusions)
-        hidden = hidden || (occ.camera == c && f.true_t_s >= occ.start_s && f.true_t_s < occ.end_s);
-      if (!hidden) {
-        const auto px = model->project(s.position(f.true_t_s) - s.cameras[c].centre);
-        if (px && model->contains(*px)) f.pixel = *px + Eigen::Vector2d(noise(rng), noise(rng));
+        f.occluded = f.occluded || (occ.camera == c && f.true_t_s >= occ.start_s && f.true_t_s < occ.end_s);
+      if (!f.occluded && f.true_t_s >= 0 && f.true_t_s <= o.duration_s) {
+        const auto& cam = s.cameras[c];
+        const auto px = cam.model->project(cam.q_world_camera.conjugate() * (s.position(f.true_t_s) - cam.centre));
+        if (px && cam.model->contains(*px)) f.pixel = *px + Eigen::Vector2d(noise(rng), noise(rng));
       }
       s.frames.push_back(f);
     }

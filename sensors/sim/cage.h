@@ -15,6 +15,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include <memory>
 #include <vector>
@@ -48,7 +49,8 @@ struct CageOptions {
 
 struct CageCamera {
   std::shared_ptr<const CameraModel> model;
-  Eigen::Vector3d centre = Eigen::Vector3d::Zero();  // looking up: q_world_camera = identity
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  Eigen::Quaterniond q_world_camera = Eigen::Quaterniond::Identity();  // identity: looking up, image right = x
 };
 
 struct CageFrame {
@@ -56,7 +58,13 @@ struct CageFrame {
   double t_s = 0;       // on the camera's clock
   double true_t_s = 0;  // when it was exposed
   Eigen::Vector2d pixel = Eigen::Vector2d::Constant(NAN);
+  bool occluded = false;  // by one of `occlusions`
 };
+
+struct CageSim;
+// The cameras built from `o` (width, height, focal_px, distortion, baseline_m), or `cameras`
+// when given (a rig file's: load_rig_cameras and load_rig_poses), in place of them.
+CageSim simulate_cage(const CageOptions& o, const std::vector<CageCamera>& cameras = {});
 
 struct CageSim {
   CageOptions options;
@@ -66,11 +74,9 @@ struct CageSim {
   std::vector<Eigen::Vector3d> mocap_p;
   Eigen::Vector3d position(double t_s) const;  // the path itself
  private:
-  friend CageSim simulate_cage(const CageOptions& o);
+  friend CageSim simulate_cage(const CageOptions& o, const std::vector<CageCamera>& cameras);
   std::vector<Eigen::Vector3d> amp_, freq_, phase_;
   Eigen::Vector3d centre_ = Eigen::Vector3d::Zero(), half_ = Eigen::Vector3d::Zero();
 };
-
-CageSim simulate_cage(const CageOptions& o);
 
 }  // namespace skyfix::sim
