@@ -21,6 +21,7 @@ skyfix_add_test(outputs_test SOURCES outputs_test.cc LIBS skyfix_testkit skyfix:
 skyfix_add_test(georef_plugins_test SOURCES georef_plugins_test.cc LIBS skyfix_testkit opencv_imgproc LABELS plugins)
 skyfix_add_test(swarm_test SOURCES swarm_test.cc LIBS skyfix_testkit skyfix::sensors LABELS plugins)
 skyfix_add_test(ground_plugins_test SOURCES ground_plugins_test.cc LIBS skyfix::estimators LABELS plugins)
+skyfix_add_test(ground_pipeline_test SOURCES ground_pipeline_test.cc LIBS skyfix::estimators LABELS accuracy)
 skyfix_add_test(reference_views_test SOURCES reference_views_test.cc LIBS skyfix::sensors LABELS accuracy)
 skyfix_add_test(odometry_fusion_test SOURCES odometry_fusion_test.cc LIBS skyfix::estimators LABELS accuracy)
 skyfix_add_test(realtime_fusion_test SOURCES realtime_fusion_test.cc LIBS skyfix::estimators LABELS realtime SERIAL
@@ -33,7 +34,7 @@ skyfix_add_test(swarm_trial_test SOURCES swarm_trial_test.cc LIBS skyfix::sensor
 skyfix_add_test(long_accuracy_test SOURCES long_accuracy_test.cc LIBS skyfix::estimators LABELS long)
 set(pipeline_tests engine_test plugin_loader_test io_plugins_test cli_test configs_test vision_plugins_test vgps_data_test bench_test
   odometry_fusion_test odometry_plugins_test outputs_test georef_plugins_test realtime_fusion_test long_accuracy_test
-  reference_views_test swarm_test swarm_trial_test dds_test ground_plugins_test)
+  reference_views_test swarm_test swarm_trial_test dds_test ground_plugins_test ground_pipeline_test)
 foreach(t ${pipeline_tests})
   target_compile_definitions(${t} PRIVATE ${test_defs})
 endforeach()

@@ -1,107 +1,20 @@
-// The ground plugin as a user runs it: configs/ground/multiview.toml over a data set folder in
-// the upstream layout, written here from a simulated flight (test/kit/ground_scene.h).
+// The ground plugin's stereo nodes as a user runs them: `skyfix train-mapper` on CSV logs, and
+// cage_sim's geometric detections through stereo_sync, the triangulator and the track filter
+// (the rendered pipelines: ground_pipeline_test.cc).
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdio>
 #include <fstream>
 
 #include "skyfix/core/base/strings.h"
 #include "skyfix/sensors/sim/cage.h"
-#include "skyfix/test/kit/ground_scene.h"
 #include "skyfix/test/kit/shell.h"
 #include "skyfix/test/kit/temp_dir.h"
+#include "skyfix/test/kit/track_eval.h"
 
 namespace skyfix {
 namespace {
-
-// cameras.txt, detections/, calibration/, trajectory/rtk.txt and camera-locations/campos.txt,
-// the survey's rows in the order `rows` (not the cameras' order).
-void write_dataset(const std::filesystem::path& dir, const std::vector<testing::SimCamera>& cams,
-                   const std::vector<MultiviewView>& views, const std::vector<int>& rows) {
-  namespace fs = std::filesystem;
-  fs::create_directories(dir / "detections");
-  fs::create_directories(dir / "trajectory");
-  fs::create_directories(dir / "camera-locations");
-  std::ofstream list(dir / "cameras.txt");
-  for (std::size_t c = 0; c < cams.size(); ++c) {
-    const std::string device = "sim_" + cams[c].id;
-    list << cams[c].id << " - " << device << "\n";
-    fs::create_directories(dir / "calibration" / device);
-    const auto& m = *cams[c].model;
-    const auto d = m.distortion();
-    std::ofstream(dir / "calibration" / device / (device + ".json"))
-        << "{\"K-matrix\": [[" << m.fx() << ", 0, " << m.cx() << "], [0, " << m.fy() << ", " << m.cy()
-        << "], [0, 0, 1]],\n \"distCoeff\": [" << d[0] << ", " << d[1] << ", " << d[2] << ", " << d[3] << ", " << d[4]
-        << "],\n \"fps\": " << cams[c].fps << ",\n \"resolution\": [" << m.width() << ", " << m.height() << "]}\n";
-    std::ofstream f(dir / "detections" / (cams[c].id + ".txt"));
-    f << " frame no.            x            y\n";
-    for (std::size_t k = 0; k < views[c].pixels.size(); ++k) {
-      const auto& p = views[c].pixels[k];
-      f << k + 1 << ".000000 " << (std::isfinite(p.x()) ? format_fixed(p.x(), 4) + " " + format_fixed(p.y(), 4) : "0 0")
-        << "\n";
-    }
-  }
-  std::ofstream rtk(dir / "trajectory" / "rtk.txt");
-  rtk << "# simulated GT_ENU\n";
-  for (double t = 0; t < 130; t += 0.2) {
-    const Eigen::Vector3d p = testing::flight(t);
-    rtk << p.x() << " " << p.y() << " " << p.z() << "\n";
-  }
-  std::ofstream campos(dir / "camera-locations" / "campos.txt");
-  for (int r : rows) campos << cams[r].centre.x() << " " << cams[r].centre.y() << " " << cams[r].centre.z() << "\n";
-}
-
-TEST(GroundPlugins, MultiviewConfigReconstructsADataSetFolderAndReportsTheSync) {
-  testing::TempDir dir("multiview");
-  const auto cams = testing::cameras();
-  const auto views = testing::render(cams, 120, 1.0, 11);
-  write_dataset(dir / "data", cams, views, {2, 0, 3, 1});
-  const auto out = dir / "out" / "trajectory.csv";
-  const testing::ShellResult r =
-      testing::run_shell(std::string(SKYFIX_BIN_DIR) + "/skyfix run " + SKYFIX_SOURCE_DIR +
-                         "/configs/ground/multiview.toml --set labels.path=" + (dir / "data").string() +
-                         " --set trajectory.path=" + out.string());
-  ASSERT_EQ(r.code, 0) << r.output;
-  // The trajectory, its report and its picture, where the log says.
-  for (const char* ext : {".csv", ".json", ".png"}) {
-    auto f = out;
-    f.replace_extension(ext);
-    EXPECT_TRUE(std::filesystem::exists(f)) << f;
-    EXPECT_NE(r.output.find(f.string()), std::string::npos) << r.output;
-  }
-  std::ifstream csv(out);
-  std::string line;
-  std::getline(csv, line);
-  EXPECT_EQ(line, "frame,time_s,east_m,north_m,up_m,distance_m");
-  int rows = 0;
-  double worst = 0;
-  while (std::getline(csv, line)) {
-    ++rows;
-    worst = std::max(worst, std::stod(split(line, ',').back()));
-  }
-  EXPECT_GT(rows, 2000);
-  EXPECT_LT(worst, 1.0);
-  std::ifstream js(std::filesystem::path(out).replace_extension(".json"));
-  const std::string report((std::istreambuf_iterator<char>(js)), std::istreambuf_iterator<char>());
-  // The survey's rows were shuffled: the report says which row is which camera.
-  EXPECT_NE(report.find("\"id\": \"a\""), std::string::npos);
-  EXPECT_NE(report.find("\"survey_row\": 2"), std::string::npos) << report;  // camera a is row 2
-  EXPECT_NE(report.find("\"metric\": true"), std::string::npos);
-  EXPECT_NE(r.output.find("the rows do not follow the camera order"), std::string::npos) << r.output;
-}
-
-TEST(GroundPlugins, MultiviewLabelsNamesAMissingCalibration) {
-  testing::TempDir dir("multiview_bad");
-  const auto cams = testing::cameras();
-  const auto views = testing::render(cams, 20, 1.0, 12);
-  write_dataset(dir / "data", cams, views, {0, 1, 2, 3});
-  std::filesystem::remove_all(dir / "data" / "calibration" / "sim_b");
-  const testing::ShellResult r =
-      testing::run_shell(std::string(SKYFIX_BIN_DIR) + "/skyfix run " + SKYFIX_SOURCE_DIR +
-                         "/configs/ground/multiview.toml --set labels.path=" + (dir / "data").string() +
-                         " --set trajectory.path=" + (dir / "t.csv").string());
-  EXPECT_NE(r.code, 0);
-  EXPECT_NE(r.output.find("cameras.txt:2: no calibration for device 'sim_b'"), std::string::npos) << r.output;
-}
 
 // `skyfix train-mapper` on the simulated cage's synchronized pixels and its motion capture,
 // written as a user's logs would be: one row per synced pair, mocap at 120 Hz.
@@ -149,6 +62,107 @@ TEST(GroundPlugins, TrainMapperLearnsTheCageFromCsvLogs) {
                                                     (dir / "bad.csv").string() + " --out " + (dir / "x.yml").string());
   EXPECT_EQ(b.code, 1);
   EXPECT_NE(b.output.find("bad.csv: no 'z' (or z_m) column; it has time_s, x, y"), std::string::npos) << b.output;
+}
+
+// cage_sim's geometric detections (1 px noise, camera 1 exposing 8 ms before camera 0, camera
+// 1 covered from 5 s to 6 s) through the online nodes, written as a user would write them.
+std::string stereo_config(const testing::TempDir& dir, bool interpolate) {
+  return R"(
+[[node]]
+name = "cage"
+type = "cage_sim"
+rig = ")" +
+         std::string(SKYFIX_SOURCE_DIR) + R"(/configs/rigs/cage.toml"
+render = false
+duration_s = 15
+phase_s = [0.0, 0.008]
+occlusions = [1, 5.0, 6.0]
+
+[[node]]
+name = "sync"
+type = "stereo_sync"
+inputs = { cam0 = "cage.det0", cam1 = "cage.det1" }
+sync_tolerance_s = 0.012
+interpolate = )" +
+         (interpolate ? "true" : "false") + R"(
+
+[[node]]
+name = "triangulate"
+type = "triangulator"
+rig = ")" +
+         std::string(SKYFIX_SOURCE_DIR) + R"(/configs/rigs/cage.toml"
+inputs = { pixels = "sync" }
+
+[[node]]
+name = "filter"
+type = "track_filter"
+inputs = { points = "triangulate", clock = "cage.det0" }
+
+[[node]]
+name = "points"
+type = "csv_sink"
+path = ")" +
+         (dir / "points.csv").string() + R"("
+inputs = { in = "triangulate" }
+
+[[node]]
+name = "track"
+type = "csv_sink"
+path = ")" +
+         (dir / "track.csv").string() + R"("
+inputs = { in = "filter" }
+
+[[node]]
+name = "truth"
+type = "csv_sink"
+path = ")" +
+         (dir / "truth.csv").string() + R"("
+inputs = { in = "cage.truth" }
+)";
+}
+
+testing::ShellResult run_config(const testing::TempDir& dir, const std::string& text) {
+  std::ofstream(dir / "stereo.toml") << text;
+  return testing::run_shell(std::string(SKYFIX_BIN_DIR) + "/skyfix run " + (dir / "stereo.toml").string());
+}
+
+TEST(GroundPlugins, StereoNodesTriangulateTheCageAndPredictThroughAOneSecondOcclusion) {
+  testing::TempDir dir("stereo_geometric"), raw("stereo_raw");
+  const testing::ShellResult r = run_config(dir, stereo_config(dir, true));
+  ASSERT_EQ(r.code, 0) << r.output;
+  const testing::TrackErrors points = testing::track_errors(dir / "points.csv", dir / "truth.csv");
+  const testing::TrackErrors track = testing::track_errors(dir / "track.csv", dir / "truth.csv");
+  // The same frames, each camera's own pixel: 8 ms apart.
+  ASSERT_EQ(run_config(raw, stereo_config(raw, false)).code, 0);
+  const testing::TrackErrors unsynced = testing::track_errors(raw / "points.csv", raw / "truth.csv");
+  EXPECT_GT(points.by_status.at("measured").size(), 400u);
+  EXPECT_LT(points.rmse("measured"), 0.015) << "1 px noise, 0.72 m baseline: about 10 mm";
+  EXPECT_LT(points.rmse("measured"), unsynced.rmse("measured")) << "bringing the frames to one time helps";
+  EXPECT_LT(track.rmse("ok"), 0.015);
+  // The occlusion: predicted and flagged from 0.1 s after the last point to the first point
+  // after it, never lost; the track comes back at once.
+  EXPECT_EQ(track.count("lost"), 0);
+  EXPECT_GE(track.count("occluded"), 25);
+  double first_ok_after = NAN, worst_z = 0;
+  for (const auto& row : track.rows) {
+    if (row.status == "occluded") {
+      EXPECT_GT(row.t_s, 5.0);
+      EXPECT_LT(row.t_s, 6.1);
+      EXPECT_TRUE(std::isfinite(row.error_m)) << "a prediction carries a position";
+      worst_z = std::max(worst_z, row.error_m / row.sigma_m);
+    }
+    if (row.status == "ok" && row.t_s > 6 && !std::isfinite(first_ok_after)) first_ok_after = row.t_s;
+  }
+  EXPECT_LT(first_ok_after, 6.1);
+  // A second of constant velocity is off by decimetres as the drone turns; the prediction's
+  // covariance says so.
+  EXPECT_LT(worst_z, 3.0) << "the largest occluded error over its predicted sigma";
+  std::printf(
+      "triangulated %zu points: RMSE %.1f mm (each camera's own pixel: %.1f mm); track ok %.1f mm, "
+      "occluded %d rows, RMSE %.0f mm, max %.0f mm, at most %.2f sigma\n",
+      points.by_status.at("measured").size(), points.rmse("measured") * 1e3, unsynced.rmse("measured") * 1e3,
+      track.rmse("ok") * 1e3, track.count("occluded"), track.rmse("occluded") * 1e3, track.max("occluded") * 1e3,
+      worst_z);
 }
 
 }  // namespace

@@ -1,1 +1,1 @@
-skyfix_plugin(ground SOURCES ground.cc LIBS skyfix::estimators)
+skyfix_plugin(ground SOURCES ground.cc stereo.cc LIBS skyfix::estimators)

@@ -1,4 +1,5 @@
-// The ground stereo tracker's nodes (issue 13): multi-camera labels and their reconstruction.
+// The ground stereo tracker's nodes (issue 13): multi-camera labels and their reconstruction here;
+// the online stereo nodes in stereo.cc.
 // Thin adapters over sensors/io/multiview_dataset.h and estimators/ground/.
 
 #include <cmath>
@@ -242,8 +243,19 @@ class MultiviewReconstruction final : public Node {
 };
 
 }  // namespace
+
+// stereo.cc
+NodeType blob_detector_type();
+NodeType stereo_sync_type();
+NodeType triangulator_type();
+NodeType svr_mapper_type();
+NodeType track_filter_type();
+
 }  // namespace skyfix::ground
 
-SKYFIX_PLUGIN(ground, "0.1.0", "MIT", "the ground stereo tracker: multi-camera labels and reconstruction",
+SKYFIX_PLUGIN(ground, "0.1.0", "MIT",
+              "the ground stereo tracker: detection, sync, triangulation or SVR, tracking; multi-camera reconstruction",
               skyfix::make_node_type<skyfix::ground::MultiviewLabels>(),
-              skyfix::make_node_type<skyfix::ground::MultiviewReconstruction>())
+              skyfix::make_node_type<skyfix::ground::MultiviewReconstruction>(), skyfix::ground::blob_detector_type(),
+              skyfix::ground::stereo_sync_type(), skyfix::ground::triangulator_type(),
+              skyfix::ground::svr_mapper_type(), skyfix::ground::track_filter_type())

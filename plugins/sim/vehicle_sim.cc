@@ -281,7 +281,10 @@ class VehicleSim final : public Node {
 };
 
 }  // namespace
+
+NodeType cage_sim_type();  // cage_sim.cc
+
 }  // namespace skyfix::sim
 
-SKYFIX_PLUGIN(sim, "0.1.0", "MIT", "simulated vehicles in the loop: fly from setpoints, render their sensors",
-              skyfix::make_node_type<skyfix::sim::VehicleSim>())
+SKYFIX_PLUGIN(sim, "0.1.0", "MIT", "simulated vehicles in the loop (fly from setpoints, render their sensors) and the ground tracker's cage",
+              skyfix::make_node_type<skyfix::sim::VehicleSim>(), skyfix::sim::cage_sim_type())

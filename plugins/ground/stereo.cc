@@ -1,0 +1,375 @@
+// The ground stereo tracker's online nodes (issue 13): a detector per camera, the cameras'
+// detections joined at one time, pixels to 3D (triangulation or a learned SVR), and a track.
+// Thin adapters over estimators/ground/ (blob_detector.h, detection_sync.h, triangulation.h,
+// svr_mapper.h, track_filter.h).
+
+#include <cmath>
+
+#include "skyfix/core/base/log.h"
+#include "skyfix/core/msg/estimates.h"
+#include "skyfix/core/msg/image.h"
+#include "skyfix/core/plugin/plugin_abi.h"
+#include "skyfix/estimators/ground/blob_detector.h"
+#include "skyfix/estimators/ground/detection_sync.h"
+#include "skyfix/estimators/ground/svr_mapper.h"
+#include "skyfix/estimators/ground/track_filter.h"
+#include "skyfix/estimators/ground/triangulation.h"
+#include "skyfix/sensors/camera/camera_model.h"
+
+namespace skyfix::ground {
+namespace {
+
+// A library options struct's field, as a field of the node's Options that derives from it.
+template <class O, class B, class M>
+M O::*own(M B::*member) {
+  return static_cast<M O::*>(member);
+}
+
+class BlobDetectorNode final : public Node {
+ public:
+  struct Options : BlobDetectorOptions {
+    static void declare(Schema<Options>& s) {
+      s.param("threshold", own<Options>(&Options::threshold))
+          .range(1, 255)
+          .doc("gray levels the drone differs from the background model by (after the frame's mean change)");
+      s.param("dark", own<Options>(&Options::dark))
+          .doc("the drone is darker than the sky (false: brighter, a lit drone at night)");
+      s.param("learning_rate", own<Options>(&Options::learning_rate))
+          .range(1e-4, 1)
+          .doc("how fast the background model follows the sky (running mean), where no drone is");
+      s.param("min_area_px", own<Options>(&Options::min_area_px)).range(1, 10000000).unit("px").doc("smallest blob");
+      s.param("max_area_px", own<Options>(&Options::max_area_px)).range(1, 100000000).unit("px").doc("largest blob");
+      s.param("open_px", own<Options>(&Options::open_px))
+          .range(0, 20)
+          .unit("px")
+          .doc("opening radius that removes noise specks");
+      s.param("warmup_frames", own<Options>(&Options::warmup_frames))
+          .range(0, 10000)
+          .doc("frames that only build the model");
+    }
+  };
+  static constexpr const char* kType = "blob_detector";
+  static void declare(ContractBuilder& c) {
+    c.doc("detects a drone against the sky: the largest dark (or bright) blob on a running background model")
+        .description(
+            "estimators/ground/blob_detector.h: a per-pixel running-mean background, updated where no blob is; "
+            "the foreground is threshold gray levels darker than it (the frame's mean change removed), opened, "
+            "as connected components; the largest between min_area_px and max_area_px is the drone, its centre "
+            "the contrast-weighted centroid (sub-pixel). One Detection2D per frame with a blob, none without; "
+            "frame counts the frames seen.")
+        .input<msg::Image>("image", InputPolicy::kAny, "one camera's frames, in order")
+        .output<msg::Detection2D>("detections", "the drone in each frame where it is found");
+  }
+  BlobDetectorNode(const Options& o, const NodeContext& ctx) : d_(o), name_(ctx.name) {}
+
+  void process(const InputSet& in, Outputs& out) override {
+    const auto& img = in.get<msg::Image>(0);
+    const auto b = d_.detect(img.pixels);
+    ++frames_;
+    if (!b) return;
+    msg::Detection2D det;
+    det.camera_id = img.camera_id;
+    det.frame = frames_ - 1;
+    det.x_px = b->centre.x, det.y_px = b->centre.y;
+    det.width_px = b->box.width, det.height_px = b->box.height;
+    det.score = b->score;
+    out.emit("detections", in.timestamp(), det);
+    ++found_;
+  }
+  void close(Outputs&) override { SKYFIX_LOG_INFO("{}: the drone found in {} of {} frames", name_, found_, frames_); }
+
+ private:
+  BlobDetector d_;
+  std::string name_;
+  std::int64_t frames_ = 0, found_ = 0;
+};
+
+constexpr const char* kCameraPorts[] = {"cam0", "cam1", "cam2", "cam3"};
+
+class StereoSync final : public Node {
+ public:
+  struct Options {
+    bool interpolate = true;
+    double max_gap_s = 0.1;
+    static void declare(Schema<Options>& s) {
+      s.param("interpolate", &Options::interpolate)
+          .doc(
+              "bring each later frame's pixel back to the set's time, linearly between that camera's previous "
+              "detection and this one (false: each camera's own pixel, up to sync_tolerance_s apart)");
+      s.param("max_gap_s", &Options::max_gap_s)
+          .range(1e-4, 10)
+          .unit("s")
+          .doc("the longest time between a camera's two detections that is interpolated across");
+    }
+  };
+  static constexpr const char* kType = "stereo_sync";
+  static void declare(ContractBuilder& c) {
+    c.doc("joins two to four cameras' detections of one object at one time")
+        .description(
+            "The engine pairs the frames (sync inputs): set sync_tolerance_s on this node to the largest time "
+            "between two cameras' frames of one instant (below half the frame period; 0: equal timestamps). "
+            "Each set is stamped with its earliest frame's time; the later frames' pixels are interpolated to "
+            "it (estimators/ground/detection_sync.h). A camera without a detection in the window leaves the set "
+            "incomplete: the engine drops it and counts it (--stats).")
+        .input<msg::Detection2D>(kCameraPorts[0], InputPolicy::kSync, "the first camera's detections")
+        .input<msg::Detection2D>(kCameraPorts[1], InputPolicy::kSync, "the second camera's")
+        .input<msg::Detection2D>(kCameraPorts[2], InputPolicy::kSync, "the third camera's", true)
+        .input<msg::Detection2D>(kCameraPorts[3], InputPolicy::kSync, "the fourth camera's", true)
+        .output<msg::PixelSet>("pixels", "one set per instant every connected camera saw the object");
+  }
+  StereoSync(const Options& o, const NodeContext& ctx) : o_(o), name_(ctx.name) {
+    for (int p = 0; p < 4; ++p)
+      if (ctx.upstream_of(kCameraPorts[p])) ++cameras_;
+    interp_ =
+        std::make_unique<DetectionInterpolator>(cameras_, DetectionInterpolatorOptions{o.max_gap_s, o.interpolate});
+  }
+
+  void process(const InputSet& in, Outputs& out) override {
+    const double t = ns_to_seconds(in.timestamp());
+    std::vector<TimedPixel> frames;
+    msg::PixelSet set;
+    for (int p = 0; p < cameras_; ++p) {
+      const auto& d = in.get<msg::Detection2D>(static_cast<std::size_t>(p));
+      frames.push_back({ns_to_seconds(in[static_cast<std::size_t>(p)].timestamp()), {d.x_px, d.y_px}});
+      set.camera_ids.push_back(d.camera_id);
+    }
+    const SyncedPixels s = interp_->add(t, frames);
+    set.pixels = s.pixels;
+    set.skew_s = s.skew_s;
+    set.interpolated = s.interpolated;
+    max_skew_ = std::max(max_skew_, s.skew_s);
+    ++sets_;
+    interpolated_ += s.interpolated;
+    out.emit("pixels", in.timestamp(), set);
+  }
+  void close(Outputs&) override {
+    SKYFIX_LOG_INFO("{}: {} sets of {} cameras, {} interpolated to one time; widest skew {:.1f} ms", name_, sets_,
+                    cameras_, interpolated_, max_skew_ * 1e3);
+  }
+
+ private:
+  Options o_;
+  std::string name_;
+  int cameras_ = 0;
+  std::unique_ptr<DetectionInterpolator> interp_;
+  std::int64_t sets_ = 0, interpolated_ = 0;
+  double max_skew_ = 0;
+};
+
+class Triangulator final : public Node {
+ public:
+  struct Options {
+    std::filesystem::path rig;
+    std::vector<std::string> cameras;
+    double sigma_px = 1;
+    bool refine = true;
+    double min_ray_angle_deg = 1;
+    static void declare(Schema<Options>& s) {
+      s.param("rig", &Options::rig)
+          .required()
+          .doc("rig file: the cameras' intrinsics and where they stand ([camera.NAME] centre_m, q_world_camera)");
+      s.param("cameras", &Options::cameras)
+          .doc(
+              "the rig's cameras in the order of the sets' pixels (stereo_sync's cam0, cam1, ...); empty: the "
+              "sets' camera ids");
+      s.param("sigma_px", &Options::sigma_px).range(1e-3, 100).unit("px").doc("1-sigma error of a detection");
+      s.param("refine", &Options::refine).doc("Ceres refinement of the linear point (false: linear only)");
+      s.param("min_ray_angle_deg", &Options::min_ray_angle_deg)
+          .range(0, 90)
+          .unit("deg")
+          .doc("the widest angle between two rays must reach this, or the depth is not fixed and the set is skipped");
+    }
+  };
+  static constexpr const char* kType = "triangulator";
+  static void declare(ContractBuilder& c) {
+    c.doc("triangulates each set of pixels from calibrated cameras to a 3D point with its covariance")
+        .description(
+            "estimators/ground/triangulation.h: any camera model of the rig (pinhole, fisheye), two or more "
+            "views; the point nearest every ray, then a Ceres refinement of the reprojection error and the "
+            "covariance from Ceres. A set that fails (a point behind a camera, rays too close to parallel) "
+            "emits nothing and is counted, the first few with the reason.")
+        .input<msg::PixelSet>("pixels", InputPolicy::kAny, "synchronized pixels (stereo_sync)")
+        .output<msg::Track3D>("points", "one point per set (status \"measured\", method \"triangulation\")");
+  }
+  Triangulator(const Options& o, const NodeContext& ctx) : o_(o), name_(ctx.name) {}
+
+  void open() override {
+    for (auto& p : load_posed_cameras(o_.rig)) rig_[p.name] = p;
+  }
+
+  void process(const InputSet& in, Outputs& out) override {
+    const auto& set = in.get<msg::PixelSet>(0);
+    std::vector<TriangulationView> views;
+    for (std::size_t k = 0; k < set.pixels.size(); ++k) {
+      const std::string& id = k < o_.cameras.size() ? o_.cameras[k] : set.camera_ids[k];
+      const auto it = rig_.find(id);
+      if (it == rig_.end())
+        throw Error(name_ + ": camera '" + id + "' is not a posed camera of " + o_.rig.string() +
+                    " (it needs [camera." + id + "] with centre_m); name the rig's cameras in `cameras`");
+      TriangulationView v;
+      v.camera = it->second.model;
+      v.q_world_camera = it->second.pose.q_world_camera;
+      v.centre = it->second.pose.centre;
+      v.pixel = set.pixels[k];
+      v.sigma_px = o_.sigma_px;
+      views.push_back(v);
+    }
+    TriangulationOptions to;
+    to.refine = o_.refine, to.min_ray_angle_deg = o_.min_ray_angle_deg;
+    const TriangulatedPoint p = triangulate(views, to);
+    if (!p.ok) {
+      if (++failed_ <= 3)
+        SKYFIX_LOG_WARN("{}: a set at t = {:.3f} s not triangulated: {}", name_, ns_to_seconds(in.timestamp()), p.why);
+      return;
+    }
+    msg::Track3D t;
+    t.position_m = p.position;
+    t.covariance = p.covariance;
+    t.reprojection_rms_px = p.reprojection_rms_px;
+    t.method = "triangulation";
+    t.status = "measured";
+    out.emit("points", in.timestamp(), t);
+  }
+  void close(Outputs&) override {
+    if (failed_) SKYFIX_LOG_WARN("{}: {} sets not triangulated", name_, failed_);
+  }
+
+ private:
+  Options o_;
+  std::string name_;
+  std::map<std::string, PosedCamera> rig_;
+  std::int64_t failed_ = 0;
+};
+
+class SvrMapperNode final : public Node {
+ public:
+  struct Options {
+    std::filesystem::path model;
+    double sigma_m = 0.01;
+    static void declare(Schema<Options>& s) {
+      s.param("model", &Options::model)
+          .required()
+          .doc("the mapper file `skyfix train-mapper` writes (YAML: scaling and one SVR per axis)");
+      s.param("sigma_m", &Options::sigma_m)
+          .range(1e-5, 10)
+          .unit("m")
+          .doc("1-sigma error per axis given to each point (train-mapper prints the test RMSE)");
+    }
+  };
+  static constexpr const char* kType = "svr_mapper";
+  static void declare(ContractBuilder& c) {
+    c.doc("maps each set of pixels to a 3D point with a learned SVR (no calibration)")
+        .description(
+            "estimators/ground/svr_mapper.h, the seed-003 method: one epsilon-SVR per axis (RBF kernel) on "
+            "standardized pixels, trained on motion capture by `skyfix train-mapper`. It holds only for the "
+            "cameras' poses and the volume it was trained in. The sets must carry as many cameras, in the "
+            "same order, as the training pixels.")
+        .input<msg::PixelSet>("pixels", InputPolicy::kAny, "synchronized pixels (stereo_sync)")
+        .output<msg::Track3D>("points", "one point per set (status \"measured\", method \"svr\")");
+  }
+  SvrMapperNode(const Options& o, const NodeContext& ctx) : o_(o), name_(ctx.name) {}
+  void open() override { m_ = std::make_unique<SvrMapper>(SvrMapper::load(o_.model)); }
+
+  void process(const InputSet& in, Outputs& out) override {
+    const auto& set = in.get<msg::PixelSet>(0);
+    if (static_cast<int>(set.pixels.size()) * 2 != m_->inputs())
+      throw Error(name_ + ": a set of " + std::to_string(set.pixels.size()) + " cameras, but " + o_.model.string() +
+                  " was trained on " + std::to_string(m_->inputs() / 2));
+    Eigen::VectorXd x(m_->inputs());
+    for (std::size_t k = 0; k < set.pixels.size(); ++k) x.segment<2>(2 * static_cast<int>(k)) = set.pixels[k];
+    msg::Track3D t;
+    t.position_m = m_->predict(x);
+    t.covariance = Eigen::Matrix3d::Identity() * o_.sigma_m * o_.sigma_m;
+    t.method = "svr";
+    t.status = "measured";
+    out.emit("points", in.timestamp(), t);
+  }
+
+ private:
+  Options o_;
+  std::string name_;
+  std::unique_ptr<SvrMapper> m_;
+};
+
+class TrackFilterNode final : public Node {
+ public:
+  struct Options : TrackFilterOptions {
+    static void declare(Schema<Options>& s) {
+      s.param("accel_sigma_mps2", own<Options>(&Options::accel_sigma_mps2))
+          .range(1e-3, 100)
+          .unit("m/s^2")
+          .doc("white acceleration of the constant-velocity model, 1-sigma (a small multirotor's manoeuvres)");
+      s.param("occluded_after_s", own<Options>(&Options::occluded_after_s))
+          .range(1e-3, 60)
+          .unit("s")
+          .doc("no point for longer: the track is predicted and flagged \"occluded\"");
+      s.param("lost_after_s", own<Options>(&Options::lost_after_s))
+          .range(1e-3, 600)
+          .unit("s")
+          .doc("no point for longer: \"lost\"; the next point starts a new track");
+      s.param("gate_chi2", own<Options>(&Options::gate_chi2))
+          .range(1, 1000)
+          .doc("a point farther from the prediction (Mahalanobis squared, 3 dof) is rejected and counted");
+    }
+    void validate(std::vector<std::string>& problems) const {
+      if (lost_after_s <= occluded_after_s) problems.push_back("lost_after_s must be above occluded_after_s");
+    }
+  };
+  static constexpr const char* kType = "track_filter";
+  static void declare(ContractBuilder& c) {
+    c.doc("a constant-velocity track of 3D points that predicts through occlusions and flags them")
+        .description(
+            "estimators/ground/track_filter.h: a Kalman filter on position and velocity, updated by each point "
+            "with its covariance; outliers gated. With `clock` connected (a camera's frames), it emits the "
+            "track at every clock packet: \"ok\" within occluded_after_s of a point, then \"occluded\" "
+            "(predicted, its covariance growing), then \"lost\" (no position). Without `clock`, at every point.")
+        .input<msg::Track3D>("points", InputPolicy::kAny, "measured points (triangulator, svr_mapper)")
+        .input_any("clock", InputPolicy::kAny, "when to emit the track: any stream at the camera rate", true)
+        .output<msg::Track3D>("track", "the filtered track with its status and velocity");
+  }
+  TrackFilterNode(const Options& o, const NodeContext& ctx)
+      : f_(o), name_(ctx.name), clocked_(ctx.upstream_of("clock") != nullptr) {}
+
+  void process(const InputSet& in, Outputs& out) override {
+    const double t = ns_to_seconds(in.timestamp());
+    if (in.has("points")) {
+      const auto& p = in.get<msg::Track3D>("points");
+      method_ = p.method;
+      if (!f_.update(t, p.position_m, p.covariance) && ++gated_ <= 3)
+        SKYFIX_LOG_WARN("{}: a point at t = {:.3f} s gated out (far from the prediction)", name_, t);
+      if (clocked_) return;
+    }
+    const TrackEstimate e = f_.estimate(t);
+    if (e.status == TrackStatus::kNone) return;
+    msg::Track3D o;
+    o.status = to_string(e.status);
+    o.method = method_;
+    if (e.status != TrackStatus::kLost) {
+      o.position_m = e.position, o.covariance = e.covariance, o.velocity_mps = e.velocity;
+    }
+    ++counts_[o.status];
+    out.emit("track", in.timestamp(), o);
+  }
+  void close(Outputs&) override {
+    SKYFIX_LOG_INFO("{}: {} ok, {} occluded, {} lost; {} points gated out, {} tracks", name_, counts_["ok"],
+                    counts_["occluded"], counts_["lost"], f_.rejected(), f_.tracks_started());
+  }
+
+ private:
+  TrackFilter f_;
+  std::string name_;
+  bool clocked_ = false;
+  std::string method_;
+  std::map<std::string, std::int64_t> counts_;
+  int gated_ = 0;
+};
+
+}  // namespace
+
+NodeType blob_detector_type() { return make_node_type<BlobDetectorNode>(); }
+NodeType stereo_sync_type() { return make_node_type<StereoSync>(); }
+NodeType triangulator_type() { return make_node_type<Triangulator>(); }
+NodeType svr_mapper_type() { return make_node_type<SvrMapperNode>(); }
+NodeType track_filter_type() { return make_node_type<TrackFilterNode>(); }
+
+}  // namespace skyfix::ground
