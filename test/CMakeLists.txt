@@ -20,7 +20,7 @@ skyfix_add_test(odometry_plugins_test SOURCES odometry_plugins_test.cc LIBS skyf
 skyfix_add_test(outputs_test SOURCES outputs_test.cc LIBS skyfix_testkit skyfix::sensors LABELS plugins)
 skyfix_add_test(georef_plugins_test SOURCES georef_plugins_test.cc LIBS skyfix_testkit opencv_imgproc LABELS plugins)
 skyfix_add_test(swarm_test SOURCES swarm_test.cc LIBS skyfix_testkit skyfix::sensors LABELS plugins)
-skyfix_add_test(ground_plugins_test SOURCES ground_plugins_test.cc LIBS skyfix::estimators LABELS plugins)
+skyfix_add_test(ground_plugins_test SOURCES ground_plugins_test.cc LIBS skyfix_testkit skyfix::estimators LABELS plugins)
 skyfix_add_test(ground_pipeline_test SOURCES ground_pipeline_test.cc LIBS skyfix::estimators LABELS accuracy)
 skyfix_add_test(reference_views_test SOURCES reference_views_test.cc LIBS skyfix::sensors LABELS accuracy)
 skyfix_add_test(odometry_fusion_test SOURCES odometry_fusion_test.cc LIBS skyfix::estimators LABELS accuracy)

@@ -9,6 +9,10 @@
 
 #include "skyfix/core/base/strings.h"
 #include "skyfix/sensors/sim/cage.h"
+#include "skyfix/core/msg/estimates.h"
+#include "skyfix/core/msg/image.h"
+#include "skyfix/test/kit/node_runner.h"
+#include "skyfix/test/kit/onnx_writer.h"
 #include "skyfix/test/kit/shell.h"
 #include "skyfix/test/kit/temp_dir.h"
 #include "skyfix/test/kit/track_eval.h"
@@ -163,6 +167,35 @@ TEST(GroundPlugins, StereoNodesTriangulateTheCageAndPredictThroughAOneSecondOccl
       points.by_status.at("measured").size(), points.rmse("measured") * 1e3, unsynced.rmse("measured") * 1e3,
       track.rmse("ok") * 1e3, track.count("occluded"), track.rmse("occluded") * 1e3, track.max("occluded") * 1e3,
       worst_z);
+}
+
+// dnn_detector in isolation on a network the test writes (test/kit/onnx_writer.h): a dark
+// square moving across bright frames is found in each, at its centre, with the camera's id and
+// the frame number; a frame with nothing dark enough gives no detection.
+TEST(GroundPlugins, DnnDetectorFindsTheDarkSquareInEachFrame) {
+  testing::TempDir dir("dnn_node");
+  std::ofstream(dir / "blob.onnx", std::ios::binary) << testing::dark_blob_onnx(128, 96, 0.5f, 8);
+  testing::NodeRunner r("type = \"dnn_detector\"\nmodel = \"" + (dir / "blob.onnx").string() +
+                        "\"\ninput_width = 128\ninput_height = 96");
+  for (int k = 0; k < 4; ++k) {
+    msg::Image img;
+    img.pixels = cv::Mat(480, 640, CV_8U, cv::Scalar(220));
+    if (k != 2) img.pixels(cv::Rect(100 + 100 * k, 200, 40, 40)).setTo(cv::Scalar(20));
+    img.camera_id = "cam1";
+    r.feed("image", (k + 1) * 33'000'000, img);
+  }
+  r.run();
+  const auto& out = r.outputs("detections");
+  ASSERT_EQ(out.size(), 3u) << "frame 2 has no dark square (the centroid of nothing scores NaN)";
+  const int frames[] = {0, 1, 3};
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    const auto& d = out[i].get<msg::Detection2D>();
+    EXPECT_EQ(d.camera_id, "cam1");
+    EXPECT_EQ(d.frame, frames[i]);
+    EXPECT_NEAR(d.x_px, 119.5 + 100 * frames[i], 1.0);
+    EXPECT_NEAR(d.y_px, 219.5, 1.0);
+    EXPECT_NEAR(d.score, 0.9, 1e-6);
+  }
 }
 
 }  // namespace

@@ -246,6 +246,7 @@ class MultiviewReconstruction final : public Node {
 
 // stereo.cc
 NodeType blob_detector_type();
+NodeType dnn_detector_type();
 NodeType stereo_sync_type();
 NodeType triangulator_type();
 NodeType svr_mapper_type();
@@ -257,5 +258,6 @@ SKYFIX_PLUGIN(ground, "0.1.0", "MIT",
               "the ground stereo tracker: detection, sync, triangulation or SVR, tracking; multi-camera reconstruction",
               skyfix::make_node_type<skyfix::ground::MultiviewLabels>(),
               skyfix::make_node_type<skyfix::ground::MultiviewReconstruction>(), skyfix::ground::blob_detector_type(),
-              skyfix::ground::stereo_sync_type(), skyfix::ground::triangulator_type(),
-              skyfix::ground::svr_mapper_type(), skyfix::ground::track_filter_type())
+              skyfix::ground::dnn_detector_type(), skyfix::ground::stereo_sync_type(),
+              skyfix::ground::triangulator_type(), skyfix::ground::svr_mapper_type(),
+              skyfix::ground::track_filter_type())

@@ -11,6 +11,7 @@
 #include "skyfix/core/plugin/plugin_abi.h"
 #include "skyfix/estimators/ground/blob_detector.h"
 #include "skyfix/estimators/ground/detection_sync.h"
+#include "skyfix/estimators/ground/dnn_detector.h"
 #include "skyfix/estimators/ground/svr_mapper.h"
 #include "skyfix/estimators/ground/track_filter.h"
 #include "skyfix/estimators/ground/triangulation.h"
@@ -81,6 +82,76 @@ class BlobDetectorNode final : public Node {
  private:
   BlobDetector d_;
   std::string name_;
+  std::int64_t frames_ = 0, found_ = 0;
+};
+
+class DnnDetectorNode final : public Node {
+ public:
+  struct Options : DnnDetectorOptions {
+    static void declare(Schema<Options>& s) {
+      s.param("model", own<Options>(&Options::model))
+          .required()
+          .doc("ONNX file of a detector (a YOLO trained on drones: `yolo export format=onnx`), run by OpenCV DNN");
+      s.param("input_width", own<Options>(&Options::input_width))
+          .range(8, 8192)
+          .unit("px")
+          .doc("the network's input width: frames are resized to it (stretched), boxes scaled back");
+      s.param("input_height", own<Options>(&Options::input_height)).range(8, 8192).unit("px").doc("its input height");
+      s.param("scale", own<Options>(&Options::scale)).range(1e-6, 10).doc("pixel scale (1/255: pixels in [0, 1])");
+      s.param("swap_rb", own<Options>(&Options::swap_rb)).doc("BGR to RGB before the network (most models want RGB)");
+      s.param("layout", own<Options>(&Options::layout))
+          .choices({"yolov5", "yolov8"})
+          .doc("output layout: yolov5 [1, N, 5 + C] with objectness (v5, v7); yolov8 [1, 4 + C, N] (v8, v11)");
+      s.param("score_threshold", own<Options>(&Options::score_threshold))
+          .range(0, 1)
+          .doc("boxes scoring less are dropped (yolov5: objectness x class score)");
+      s.param("nms_threshold", own<Options>(&Options::nms_threshold))
+          .range(0, 1)
+          .doc("non-maximum suppression: boxes overlapping a better one by more IoU are dropped");
+      s.param("class_id", own<Options>(&Options::class_id))
+          .range(-1, 100000)
+          .doc("the drone's class in the model; -1: any class");
+    }
+  };
+  static constexpr const char* kType = "dnn_detector";
+  static void declare(ContractBuilder& c) {
+    c.doc("detects a drone with a neural network: an ONNX model (YOLO) run by OpenCV DNN")
+        .description(
+            "estimators/ground/dnn_detector.h: the frame resized to the network's input, the output decoded "
+            "(yolov5 or yolov8 layout), thresholded and non-maximum suppressed; the best box is the drone. One "
+            "Detection2D per frame with a box, none without; frame counts the frames seen. The model is the "
+            "user's (skyfix ships none); the network loads in open(), before any frame.")
+        .input<msg::Image>("image", InputPolicy::kAny, "one camera's frames, in order")
+        .output<msg::Detection2D>("detections", "the best box in each frame where one scores above the threshold");
+  }
+  DnnDetectorNode(const Options& o, const NodeContext& ctx) : o_(o), name_(ctx.name) {}
+  void open() override { d_ = std::make_unique<DnnDetector>(o_); }
+
+  void process(const InputSet& in, Outputs& out) override {
+    const auto& img = in.get<msg::Image>(0);
+    const auto found = d_->detect(img.pixels);
+    ++frames_;
+    if (found.empty()) return;
+    msg::Detection2D det;
+    det.camera_id = img.camera_id;
+    det.frame = frames_ - 1;
+    det.x_px = found[0].centre.x, det.y_px = found[0].centre.y;
+    det.width_px = found[0].box.width, det.height_px = found[0].box.height;
+    det.score = found[0].score;
+    out.emit("detections", in.timestamp(), det);
+    ++found_;
+  }
+  void close(Outputs&) override {
+    SKYFIX_LOG_INFO("{}: a drone found in {} of {} frames", name_, found_, frames_);
+    if (d_ && d_->non_finite())
+      SKYFIX_LOG_WARN("{}: {} output rows of {} with a NaN or infinite box or score dropped", name_, d_->non_finite(),
+                      o_.model.string());
+  }
+
+ private:
+  DnnDetectorOptions o_;
+  std::string name_;
+  std::unique_ptr<DnnDetector> d_;
   std::int64_t frames_ = 0, found_ = 0;
 };
 
@@ -367,6 +438,7 @@ class TrackFilterNode final : public Node {
 }  // namespace
 
 NodeType blob_detector_type() { return make_node_type<BlobDetectorNode>(); }
+NodeType dnn_detector_type() { return make_node_type<DnnDetectorNode>(); }
 NodeType stereo_sync_type() { return make_node_type<StereoSync>(); }
 NodeType triangulator_type() { return make_node_type<Triangulator>(); }
 NodeType svr_mapper_type() { return make_node_type<SvrMapperNode>(); }

@@ -1,0 +1,68 @@
+// A drone found by a neural network: OpenCV's DNN module running a user-supplied ONNX model
+// (a YOLO detector trained on drones, as the seed-003 work used), its output decoded to boxes.
+//
+//   DnnDetectorOptions o;
+//   o.model = "drone_yolov5s.onnx";
+//   DnnDetector d(o);
+//   std::vector<DnnDetection> found = d.detect(image);   // best first, after NMS
+//
+// The frame is resized to input_width x input_height (stretched; boxes are scaled back),
+// scaled by `scale` (1/255: pixels in [0, 1]), colour order swapped when `swap_rb` (OpenCV's
+// BGR to the RGB most models are trained on); a gray frame is made three-channel first. The
+// output is one tensor in one of two layouts:
+//   yolov5  [1, N, 5 + C]: cx, cy, w, h (input pixels), objectness, C class scores;
+//           score = objectness x the best class score (YOLOv5, v7);
+//   yolov8  [1, 4 + C, N]: cx, cy, w, h, C class scores; score = the best class score
+//           (YOLOv8, v11, exported with `yolo export format=onnx`).
+// Box coordinates are continuous (a pixel spans [u, u + 1), as YOLO's); the centre is returned
+// in skyfix's pixel convention ((0, 0) the centre of the top-left pixel). Boxes under score_threshold, or of another
+// class than class_id (>= 0), are dropped; the rest go through non-maximum suppression (nms_threshold, IoU). Rows with
+// a non-finite box or score are dropped and counted. Inference runs on the CPU.
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace skyfix {
+
+struct DnnDetectorOptions {
+  std::filesystem::path model;
+  int input_width = 640, input_height = 640;
+  double scale = 1.0 / 255;
+  bool swap_rb = true;
+  std::string layout = "yolov5";  // "yolov5" | "yolov8"
+  double score_threshold = 0.25;
+  double nms_threshold = 0.45;
+  int class_id = -1;  // -1: any class
+};
+
+struct DnnDetection {
+  cv::Rect2d box;  // in the frame's pixels
+  cv::Point2d centre;
+  double score = 0;
+  int class_id = 0;
+};
+
+class DnnDetector {
+ public:
+  // Throws Error naming the file when it cannot be read as a network.
+  explicit DnnDetector(const DnnDetectorOptions& o);
+  ~DnnDetector();
+  DnnDetector(DnnDetector&&) noexcept;
+  // Throws Error for an empty frame or an output of neither layout's shape.
+  std::vector<DnnDetection> detect(const cv::Mat& image);
+  // Output rows with a NaN or infinite box or score, dropped (a model's 0/0).
+  long non_finite() const { return non_finite_; }
+
+ private:
+  struct Impl;  // the cv::dnn::Net
+  DnnDetectorOptions o_;
+  std::unique_ptr<Impl> impl_;
+  long non_finite_ = 0;
+};
+
+}  // namespace skyfix
