@@ -198,5 +198,17 @@ TEST(GroundPlugins, DnnDetectorFindsTheDarkSquareInEachFrame) {
   }
 }
 
+TEST(GroundPlugins, StereoSyncRefusesCameraPortsWithAGap) {
+  testing::NodeRunner r("type = \"stereo_sync\"");
+  msg::Detection2D d;
+  r.feed("cam0", 1000, d).feed("cam1", 1000, d).feed("cam3", 1000, d);
+  try {
+    r.run();
+    FAIL() << "cam3 without cam2 ran";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("cam3 is connected and cam2 is not"), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace skyfix

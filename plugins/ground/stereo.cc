@@ -189,8 +189,13 @@ class StereoSync final : public Node {
         .output<msg::PixelSet>("pixels", "one set per instant every connected camera saw the object");
   }
   StereoSync(const Options& o, const NodeContext& ctx) : o_(o), name_(ctx.name) {
-    for (int p = 0; p < 4; ++p)
-      if (ctx.upstream_of(kCameraPorts[p])) ++cameras_;
+    for (int p = 0; p < 4; ++p) {
+      if (!ctx.upstream_of(kCameraPorts[p])) continue;
+      if (p != cameras_)
+        throw Error(name_ + ": connect the camera ports in order (cam0, cam1, then cam2, cam3): " + kCameraPorts[p] +
+                    " is connected and " + kCameraPorts[cameras_] + " is not");
+      ++cameras_;
+    }
     interp_ =
         std::make_unique<DetectionInterpolator>(cameras_, DetectionInterpolatorOptions{o.max_gap_s, o.interpolate});
   }
