@@ -33,6 +33,8 @@ int run_eval(const EvalArgs& a) {
     std::unique_ptr<GeoRaster> map;
     if (!a.map.empty()) {
       map = std::make_unique<GeoRaster>(GeoRaster::load(a.map));
+      if (zone == kLocalFrame)
+        throw Error("--map " + a.map + ": the trajectories are in a local x_m, y_m frame; a map needs lat, lon");
       if (map->utm_zone() != zone)
         throw Error(a.map + " is in UTM zone " + std::to_string(map->utm_zone()) + ", the trajectories in zone " +
                     std::to_string(zone) + "; the plot needs one frame");
@@ -56,9 +58,11 @@ int run_eval(const EvalArgs& a) {
 std::function<int()> add_eval_command(CLI::App& app) {
   auto a = std::make_shared<EvalArgs>();
   auto* eval = app.add_subcommand("eval", "score a trajectory against ground truth: ATE, RPE, drift %, percentiles");
-  eval->add_option("--truth", a->truth, "truth CSV: timestamp_ns, lat, lon[, alt_m] (a dataset's truth.csv)")
+  eval->add_option("--truth", a->truth, "truth CSV: timestamp_ns, lat, lon[, alt_m] (a dataset's truth.csv), or timestamp_ns, x_m, y_m[, z_m] in a local "
+                   "frame (cage_sim's truth)")
       ->required();
-  eval->add_option("--est", a->est, "estimate CSV: csv_sink of a PoseEstimate (rows not ok are skipped)")->required();
+  eval->add_option("--est", a->est, "estimate CSV: csv_sink of a PoseEstimate (rows not ok are skipped), or of a Track3D in the truth's "
+                   "local frame (rows neither ok nor measured are skipped)")->required();
   eval->add_option("--json", a->json, "metrics file (default: EST without extension + .eval.json)");
   eval->add_option("--png", a->png, "plot of estimate against truth (default: EST + .eval.png)");
   eval->add_option("--errors", a->errors, "also write the error of every sample (timestamp_ns, distance_m, error_east_m, ...)");

@@ -161,6 +161,21 @@ TEST(GroundPlugins, StereoNodesTriangulateTheCageAndPredictThroughAOneSecondOccl
   // A second of constant velocity is off by decimetres as the drone turns; the prediction's
   // covariance says so.
   EXPECT_LT(worst_z, 3.0) << "the largest occluded error over its predicted sigma";
+  // `skyfix eval` scores the track in the cage's local frame, with a picture; a lat/lon file
+  // against it is refused.
+  const testing::ShellResult e = testing::run_shell(std::string(SKYFIX_BIN_DIR) + "/skyfix eval --truth " +
+                                                    (dir / "truth.csv").string() + " --est " +
+                                                    (dir / "track.csv").string());
+  ASSERT_EQ(e.code, 0) << e.output;
+  EXPECT_NE(e.output.find("ATE RMSE     0.0"), std::string::npos) << e.output;
+  EXPECT_TRUE(std::filesystem::exists(dir / "track.eval.png"));
+  std::ofstream(dir / "geo.csv") << "timestamp_ns,lat,lon\n0,47.1,8.2\n";
+  const testing::ShellResult m = testing::run_shell(std::string(SKYFIX_BIN_DIR) + "/skyfix eval --truth " +
+                                                    (dir / "geo.csv").string() + " --est " +
+                                                    (dir / "track.csv").string());
+  EXPECT_EQ(m.code, 1);
+  EXPECT_NE(m.output.find("track.csv: x_m, y_m in a local frame, the other trajectory lat, lon"), std::string::npos)
+      << m.output;
   std::printf(
       "triangulated %zu points: RMSE %.1f mm (each camera's own pixel: %.1f mm); track ok %.1f mm, "
       "occluded %d rows, RMSE %.0f mm, max %.0f mm, at most %.2f sigma\n",

@@ -19,18 +19,32 @@ std::vector<TrajectorySample> read_trajectory_csv(const std::filesystem::path& f
   const int ct = t.require_column("timestamp_ns");
   const int lat = t.column("lat") >= 0 ? t.column("lat") : t.column("lat_deg");
   const int lon = t.column("lon") >= 0 ? t.column("lon") : t.column("lon_deg");
-  if (lat < 0 || lon < 0)
-    throw Error(file.string() + ": needs lat and lon columns (csv_sink of a PoseEstimate, or a dataset's truth.csv)");
-  const int alt = t.column("alt_m"), status = t.column("status");
+  const int x = t.column("x_m"), y = t.column("y_m");
+  const bool local = (lat < 0 || lon < 0) && x >= 0 && y >= 0;
+  if ((lat < 0 || lon < 0) && !local)
+    throw Error(file.string() +
+                ": needs lat and lon columns (csv_sink of a PoseEstimate, or a dataset's truth.csv), or x_m and y_m "
+                "(csv_sink of a Track3D)");
+  if (zone != 0 && (zone == kLocalFrame) != local)
+    throw Error(file.string() + (local ? ": x_m, y_m in a local frame, the other trajectory lat, lon"
+                                       : ": lat, lon, the other trajectory x_m, y_m in a local frame") +
+                "; both must be in one frame");
+  if (local) zone = kLocalFrame;
+  const int alt = local ? t.column("z_m") : t.column("alt_m"), status = t.column("status");
   std::vector<TrajectorySample> out;
   for (std::size_t r = 0; r < t.rows(); ++r) {
-    if (status >= 0 && t.cell(r, status) != "ok") continue;
-    const auto a = t.number(r, lat), b = t.number(r, lon);
+    const std::string& st = status >= 0 ? t.cell(r, status) : std::string();
+    if (status >= 0 && st != "ok" && !(local && (st == "measured" || st.empty()))) continue;
+    const auto a = t.number(r, local ? x : lat), b = t.number(r, local ? y : lon);
     const auto ts = t.integer(r, ct);
     if (!a || !b || !ts || !std::isfinite(*a) || !std::isfinite(*b)) continue;
+    const auto h = alt >= 0 ? t.number(r, alt) : std::nullopt;
+    if (local) {
+      out.push_back({*ts, {*a, *b, h ? *h : NAN}});
+      continue;
+    }
     if (zone == 0) zone = geo::to_utm({*a, *b}).zone;
     const geo::UtmCoord u = geo::to_utm({*a, *b}, zone);
-    const auto h = alt >= 0 ? t.number(r, alt) : std::nullopt;
     out.push_back({*ts, {u.easting_m, u.northing_m, h ? *h : NAN}});
   }
   std::stable_sort(out.begin(), out.end(), [](const auto& x, const auto& y) { return x.t < y.t; });
@@ -174,7 +188,9 @@ cv::Mat plot_trajectory(const TrajectoryMetrics& m, const GeoRaster* map, int si
       lo = lo.cwiseMin(p);
       hi = hi.cwiseMax(p);
     }
-  const double margin = std::max(20.0, 0.05 * (hi - lo).maxCoeff());
+  // 5 % on each side; at least 20 m for a flight, less for a small one (a cage: half its size).
+  const double extent = (hi - lo).maxCoeff();
+  const double margin = std::max(0.05 * extent, std::min(20.0, 0.5 * extent + 0.5));
   lo.array() -= margin;
   hi.array() += margin;
   const double scale = size_px / std::max(1.0, (hi - lo).maxCoeff());  // px per metre

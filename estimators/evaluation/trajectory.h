@@ -3,9 +3,10 @@
 // distance travelled, and error percentiles.
 //
 // Both trajectories are CSV files with timestamp_ns and lat, lon (alt_m optional): what
-// csv_sink writes for PoseEstimate streams and what `skyfix simulate` writes as truth.csv.
-// Rows whose status column (when there is one) is not "ok", or whose position is empty, are
-// skipped. Truth is interpolated linearly at each estimate's timestamp; estimates outside the
+// csv_sink writes for PoseEstimate streams and what `skyfix simulate` writes as truth.csv; or
+// both with x_m, y_m (z_m optional) in one local metric frame: csv_sink of Track3D streams (the
+// ground tracker's points and tracks, cage_sim's truth). Rows whose status column is set and
+// neither "ok" nor "measured", or whose position is empty, are skipped. Truth is interpolated linearly at each estimate's timestamp; estimates outside the
 // truth's time span are skipped. Positions are compared in UTM (the truth's first zone).
 //
 // Definitions (horizontal unless stated):
@@ -37,7 +38,10 @@ struct TrajectorySample {
   Eigen::Vector3d p = Eigen::Vector3d::Zero();  // UTM easting, northing (m), height (NaN when absent)
 };
 
-// Reads a trajectory CSV (see above). `zone`: 0 picks the first row's zone and returns it.
+// Reads a trajectory CSV (see above). `zone`: 0 picks the first row's zone and returns it;
+// a local x_m, y_m file sets it to kLocalFrame. Throws Error when a file's frame differs
+// from `zone`'s (one lat/lon, the other local).
+constexpr int kLocalFrame = -1;
 std::vector<TrajectorySample> read_trajectory_csv(const std::filesystem::path& file, int& zone);
 
 struct TrajectoryMetrics {
