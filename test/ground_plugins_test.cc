@@ -163,16 +163,16 @@ TEST(GroundPlugins, StereoNodesTriangulateTheCageAndPredictThroughAOneSecondOccl
   EXPECT_LT(worst_z, 3.0) << "the largest occluded error over its predicted sigma";
   // `skyfix eval` scores the track in the cage's local frame, with a picture; a lat/lon file
   // against it is refused.
-  const testing::ShellResult e = testing::run_shell(std::string(SKYFIX_BIN_DIR) + "/skyfix eval --truth " +
-                                                    (dir / "truth.csv").string() + " --est " +
-                                                    (dir / "track.csv").string());
+  const testing::ShellResult e =
+      testing::run_shell(std::string(SKYFIX_BIN_DIR) + "/skyfix eval --truth " + (dir / "truth.csv").string() +
+                         " --est " + (dir / "track.csv").string());
   ASSERT_EQ(e.code, 0) << e.output;
   EXPECT_NE(e.output.find("ATE RMSE     0.0"), std::string::npos) << e.output;
   EXPECT_TRUE(std::filesystem::exists(dir / "track.eval.png"));
   std::ofstream(dir / "geo.csv") << "timestamp_ns,lat,lon\n0,47.1,8.2\n";
-  const testing::ShellResult m = testing::run_shell(std::string(SKYFIX_BIN_DIR) + "/skyfix eval --truth " +
-                                                    (dir / "geo.csv").string() + " --est " +
-                                                    (dir / "track.csv").string());
+  const testing::ShellResult m =
+      testing::run_shell(std::string(SKYFIX_BIN_DIR) + "/skyfix eval --truth " + (dir / "geo.csv").string() +
+                         " --est " + (dir / "track.csv").string());
   EXPECT_EQ(m.code, 1);
   EXPECT_NE(m.output.find("track.csv: x_m, y_m in a local frame, the other trajectory lat, lon"), std::string::npos)
       << m.output;
@@ -211,6 +211,20 @@ TEST(GroundPlugins, DnnDetectorFindsTheDarkSquareInEachFrame) {
     EXPECT_NEAR(d.y_px, 219.5, 1.0);
     EXPECT_NEAR(d.score, 0.9, 1e-6);
   }
+}
+
+// Without sync_tolerance_s the two cameras' frames, 8 ms apart, never join: the run says so
+// and says what to set.
+TEST(GroundPlugins, StereoSyncWithoutAToleranceSaysWhatToSet) {
+  testing::TempDir dir("stereo_no_tolerance");
+  std::string text = stereo_config(dir, true);
+  const std::string key = "sync_tolerance_s = 0.012\n";
+  text.erase(text.find(key), key.size());
+  const testing::ShellResult r = run_config(dir, text);
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("sync: no set was joined: the cameras' frames never came within sync_tolerance_s"),
+            std::string::npos)
+      << r.output;
 }
 
 TEST(GroundPlugins, StereoSyncRefusesCameraPortsWithAGap) {

@@ -221,6 +221,11 @@ class StereoSync final : public Node {
   void close(Outputs&) override {
     SKYFIX_LOG_INFO("{}: {} sets of {} cameras, {} interpolated to one time; widest skew {:.1f} ms", name_, sets_,
                     cameras_, interpolated_, max_skew_ * 1e3);
+    if (sets_ == 0)
+      SKYFIX_LOG_WARN(
+          "{}: no set was joined: the cameras' frames never came within sync_tolerance_s of each other (set it on "
+          "this node to the largest time between two cameras' frames of one instant; --stats counts the drops)",
+          name_);
   }
 
  private:
