@@ -142,6 +142,11 @@ TEST(GroundPlugins, StereoNodesTriangulateTheCageAndPredictThroughAOneSecondOccl
   EXPECT_GT(points.by_status.at("measured").size(), 400u);
   EXPECT_LT(points.rmse("measured"), 0.015) << "1 px noise, 0.72 m baseline: about 10 mm";
   EXPECT_LT(points.rmse("measured"), unsynced.rmse("measured")) << "bringing the frames to one time helps";
+  // The triangulator's covariance (the Cramér–Rao bound at sigma_px = 1) predicts the error.
+  double predicted = 0;
+  for (const auto& row : points.rows) predicted += row.sigma_m * row.sigma_m;
+  predicted = std::sqrt(predicted / static_cast<double>(points.rows.size()));
+  EXPECT_NEAR(points.rmse("measured") / predicted, 1.0, 0.25) << "predicted " << predicted;
   EXPECT_LT(track.rmse("ok"), 0.015);
   // The occlusion: predicted and flagged from 0.1 s after the last point to the first point
   // after it, never lost; the track comes back at once.
@@ -177,11 +182,11 @@ TEST(GroundPlugins, StereoNodesTriangulateTheCageAndPredictThroughAOneSecondOccl
   EXPECT_NE(m.output.find("track.csv: x_m, y_m in a local frame, the other trajectory lat, lon"), std::string::npos)
       << m.output;
   std::printf(
-      "triangulated %zu points: RMSE %.1f mm (each camera's own pixel: %.1f mm); track ok %.1f mm, "
+      "triangulated %zu points: RMSE %.1f mm (predicted %.1f mm; each camera's own pixel: %.1f mm); track ok %.1f mm, "
       "occluded %d rows, RMSE %.0f mm, max %.0f mm, at most %.2f sigma\n",
-      points.by_status.at("measured").size(), points.rmse("measured") * 1e3, unsynced.rmse("measured") * 1e3,
-      track.rmse("ok") * 1e3, track.count("occluded"), track.rmse("occluded") * 1e3, track.max("occluded") * 1e3,
-      worst_z);
+      points.by_status.at("measured").size(), points.rmse("measured") * 1e3, predicted * 1e3,
+      unsynced.rmse("measured") * 1e3, track.rmse("ok") * 1e3, track.count("occluded"), track.rmse("occluded") * 1e3,
+      track.max("occluded") * 1e3, worst_z);
 }
 
 // dnn_detector in isolation on a network the test writes (test/kit/onnx_writer.h): a dark
