@@ -24,13 +24,15 @@ int run_train(const TrainArgs& a) {
     if (s.skipped_pixels || s.skipped_mocap)
       std::cout << "; skipped " << s.skipped_pixels << " rows without every pixel, " << s.skipped_mocap
                 << " outside the motion capture";
-    std::cout << "\n";
+    std::cout << std::endl;
     if (s.pixels.size() < 10) throw Error("fewer than 10 samples: nothing to train on");
     SvrMapperOptions o;
     o.C = a.C, o.gamma = a.gamma, o.epsilon = a.epsilon, o.grid_search = a.grid;
     if (a.grid) std::cout << "grid search  C x gamma, 5-fold cross-validation on the training split ...\n";
     SvrMapper model;
-    const MapperEvaluation e = evaluate_80_20(s.pixels, s.positions, o, a.seed, &model);
+    const MapperEvaluation e = evaluate_80_20(s.pixels, s.positions, o, a.seed, &model, [](const std::string& m) {
+      std::cout << "             " << m << " ..." << std::endl;  // flushed: training takes minutes
+    });
     std::cout << "split        " << e.train << " train, " << e.test << " test (80/20, seed " << a.seed << ")\n"
               << "model        epsilon-SVR per axis, RBF, C " << e.chosen.C << ", gamma " << e.chosen.gamma
               << ", epsilon " << e.chosen.epsilon << "\n"

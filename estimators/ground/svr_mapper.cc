@@ -143,7 +143,11 @@ SvrMapper SvrMapper::load(const std::filesystem::path& file) {
 }
 
 MapperEvaluation evaluate_80_20(const std::vector<Eigen::VectorXd>& X, const std::vector<Eigen::Vector3d>& Y,
-                                const SvrMapperOptions& o, unsigned seed, SvrMapper* model) {
+                                const SvrMapperOptions& o, unsigned seed, SvrMapper* model,
+                                const std::function<void(const std::string&)>& progress) {
+  auto say = [&](const std::string& m) {
+    if (progress) progress(m);
+  };
   MapperEvaluation e;
   std::vector<std::size_t> idx(X.size());
   std::iota(idx.begin(), idx.end(), 0);
@@ -157,6 +161,7 @@ MapperEvaluation evaluate_80_20(const std::vector<Eigen::VectorXd>& X, const std
   if (o.grid_search) {
     // 5-fold cross-validation on the training set only.
     double best = INFINITY;
+    int cell = 0;
     for (double C : {10.0, 100.0, 1000.0, 10000.0})
       for (double g : {0.1, 0.3, 1.0, 3.0}) {
         SvrMapperOptions t = o;
@@ -170,8 +175,11 @@ MapperEvaluation evaluate_80_20(const std::vector<Eigen::VectorXd>& X, const std
         }
         const double r = rmse3(pred, truth);
         if (r < best) best = r, chosen = t;
+        say("grid " + std::to_string(++cell) + "/16: C " + format_fixed(C, 0) + ", gamma " + format_fixed(g, 1) +
+            ": " + format_fixed(r * 1e3, 1) + " mm (5-fold)");
       }
   }
+  say("training one SVR per axis on " + std::to_string(Xtr.size()) + " pairs");
   const SvrMapper m = SvrMapper::train(Xtr, Ytr, chosen);
   e.train = static_cast<int>(train.size());
   e.test = static_cast<int>(test.size());

@@ -18,6 +18,7 @@
 #include <Eigen/Core>
 
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -67,9 +68,11 @@ struct MapperEvaluation {
 };
 
 // The seed's protocol: the samples shuffled with `seed`, the first 80 % train, the rest test.
+// `progress`, when given, hears each grid cell's result and the start of the final training.
 MapperEvaluation evaluate_80_20(const std::vector<Eigen::VectorXd>& pixels,
                                 const std::vector<Eigen::Vector3d>& positions, const SvrMapperOptions& o = {},
-                                unsigned seed = 1, SvrMapper* model = nullptr);
+                                unsigned seed = 1, SvrMapper* model = nullptr,
+                                const std::function<void(const std::string&)>& progress = {});
 
 // Training samples from two CSV files (what `skyfix train-mapper` reads):
 //   pixels: a time column (time_s, t, timestamp_s, time; or timestamp_ns, as csv_sink writes)
