@@ -232,6 +232,28 @@ TEST(GroundPlugins, StereoSyncWithoutAToleranceSaysWhatToSet) {
       << r.output;
 }
 
+// A point without a covariance (a failed estimate) is skipped: it must not poison the filter.
+TEST(GroundPlugins, TrackFilterSkipsAPointWithoutACovariance) {
+  testing::NodeRunner r("type = \"track_filter\"");
+  for (int k = 0; k < 5; ++k) {
+    msg::Track3D p;
+    p.position_m = Eigen::Vector3d(0.1 * k, 0, 1);
+    p.covariance = Eigen::Matrix3d::Identity() * 1e-4;
+    if (k == 2) p.covariance(0, 0) = NAN;
+    r.feed("points", (k + 1) * 33'000'000, p);
+  }
+  r.run();
+  // Without a clock it emits at every point; at the skipped one, the prediction.
+  const auto& out = r.outputs("track");
+  ASSERT_EQ(out.size(), 5u);
+  for (std::size_t k = 0; k < out.size(); ++k) {
+    const auto& t = out[k].get<msg::Track3D>();
+    EXPECT_EQ(t.status, "ok");
+    ASSERT_TRUE(t.position_m.allFinite()) << k;
+    EXPECT_NEAR(t.position_m.x(), 0.1 * k, 0.03) << k;
+  }
+}
+
 TEST(GroundPlugins, StereoSyncRefusesCameraPortsWithAGap) {
   testing::NodeRunner r("type = \"stereo_sync\"");
   msg::Detection2D d;

@@ -416,8 +416,12 @@ class TrackFilterNode final : public Node {
     if (in.has("points")) {
       const auto& p = in.get<msg::Track3D>("points");
       method_ = p.method;
-      if (!f_.update(t, p.position_m, p.covariance) && ++gated_ <= 3)
+      if (!p.position_m.allFinite() || !p.covariance.allFinite()) {
+        if (++unusable_ <= 3)
+          SKYFIX_LOG_WARN("{}: a point at t = {:.3f} s without a finite position and covariance; skipped", name_, t);
+      } else if (!f_.update(t, p.position_m, p.covariance) && ++gated_ <= 3) {
         SKYFIX_LOG_WARN("{}: a point at t = {:.3f} s gated out (far from the prediction)", name_, t);
+      }
       if (clocked_) return;
     }
     const TrackEstimate e = f_.estimate(t);
@@ -432,8 +436,8 @@ class TrackFilterNode final : public Node {
     out.emit("track", in.timestamp(), o);
   }
   void close(Outputs&) override {
-    SKYFIX_LOG_INFO("{}: {} ok, {} occluded, {} lost; {} points gated out, {} tracks", name_, counts_["ok"],
-                    counts_["occluded"], counts_["lost"], f_.rejected(), f_.tracks_started());
+    SKYFIX_LOG_INFO("{}: {} ok, {} occluded, {} lost; {} points gated out, {} without a covariance, {} tracks", name_,
+                    counts_["ok"], counts_["occluded"], counts_["lost"], f_.rejected(), unusable_, f_.tracks_started());
   }
 
  private:
@@ -443,6 +447,7 @@ class TrackFilterNode final : public Node {
   std::string method_;
   std::map<std::string, std::int64_t> counts_;
   int gated_ = 0;
+  std::int64_t unusable_ = 0;
 };
 
 }  // namespace
