@@ -88,6 +88,16 @@ std::optional<ParamValue> to_param_value(const toml::node& n, const SourceLocati
   return std::nullopt;
 }
 
+// A node's sync_tolerance_s, from its table or --set: NaN when the value was not a number.
+void set_sync_tolerance(NodeSpec& n, double s, const SourceLocation& where, Diagnostics& d) {
+  if (!std::isfinite(s) || s < 0 || s > 3600) {
+    d.error(where, "sync_tolerance_s must be a number of seconds from 0 to 3600 (0: equal timestamps only)");
+    return;
+  }
+  n.sync_tolerance_s = s;
+  n.sync_tolerance_where = where;
+}
+
 class Loader {
  public:
   Loader(GraphSpec& spec, Diagnostics& d) : spec_(spec), d_(d) {}
@@ -230,10 +240,7 @@ class Loader {
         if (!ok) d_.error(w, "back_edges must list input ports of this node: back_edges = [\"port\"]");
       } else if (k == "sync_tolerance_s") {
         const auto x = v.value<double>();
-        if (!x || !std::isfinite(*x) || *x < 0 || *x > 3600)
-          d_.error(w, "sync_tolerance_s must be a number of seconds from 0 to 3600 (0: equal timestamps only)");
-        else
-          n.sync_tolerance_s = *x, n.sync_tolerance_where = w;
+        set_sync_tolerance(n, x.value_or(NAN), w, d_);
       } else if (auto pv = to_param_value(v, w, "parameter '" + k + "'", d_)) {
         n.params[k] = ConfiguredParam{*pv, w, base_dir};
       }
@@ -396,11 +403,7 @@ void apply_overrides(GraphSpec& spec, const std::vector<std::string>& overrides,
     if (param == "sync_tolerance_s") {
       const double* x = std::get_if<double>(&value);
       const std::int64_t* i = std::get_if<std::int64_t>(&value);
-      const double s = x ? *x : i ? static_cast<double>(*i) : NAN;
-      if (!std::isfinite(s) || s < 0 || s > 3600)
-        d.error(where, "sync_tolerance_s must be a number of seconds from 0 to 3600 (0: equal timestamps only)");
-      else
-        n->sync_tolerance_s = s, n->sync_tolerance_where = where;
+      set_sync_tolerance(*n, x ? *x : i ? static_cast<double>(*i) : NAN, where, d);
       continue;
     }
     n->params[param] = ConfiguredParam{value, where, cwd};  // command-line paths are relative to the shell

@@ -103,6 +103,23 @@ TEST(Config, OverridesParseTomlValuesOrFallBackToStrings) {
 
 namespace skyfix {
 
+TEST(Config, SyncToleranceIsANodeKeyInTheTableOrOnTheCommandLineNotAParameter) {
+  Diagnostics d;
+  auto spec = parse_config("[[node]]\nname = \"join\"\ntype = \"t\"\nsync_tolerance_s = 0.01\n", "x.toml", ".", d);
+  EXPECT_EQ(spec.nodes[0].sync_tolerance_s, 0.01);
+  EXPECT_EQ(spec.nodes[0].sync_tolerance_where.line, 4);
+  EXPECT_EQ(spec.nodes[0].params.count("sync_tolerance_s"), 0u);
+  apply_overrides(spec, {"join.sync_tolerance_s=2"}, d);
+  EXPECT_EQ(spec.nodes[0].sync_tolerance_s, 2.0) << "an integer is seconds too";
+  EXPECT_EQ(d.error_count(), 0) << d.str();
+  apply_overrides(spec, {"join.sync_tolerance_s=-0.5", "join.sync_tolerance_s=soon"}, d);
+  EXPECT_EQ(spec.nodes[0].sync_tolerance_s, 2.0) << "a refused value changes nothing";
+  EXPECT_EQ(d.error_count(), 2);
+  EXPECT_NE(d.str().find("--set join.sync_tolerance_s=-0.5>: error: sync_tolerance_s must be a number of seconds"),
+            std::string::npos)
+      << d.str();
+}
+
 TEST(Config, StageListsTakeInlineTablesAsStageText) {
   const auto dir = temp_dir();
   write(dir / "b.toml", "[matrix]\nfeatures = [\"orb\", { type = \"sift\", rootsift = true, n_features = 1000 }]\n"
