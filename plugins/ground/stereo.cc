@@ -4,6 +4,7 @@
 // svr_mapper.h, track_filter.h).
 
 #include <cmath>
+#include <iterator>
 
 #include "skyfix/core/base/log.h"
 #include "skyfix/core/msg/estimates.h"
@@ -24,6 +25,19 @@ namespace {
 template <class O, class B, class M>
 M O::*own(M B::*member) {
   return static_cast<M O::*>(member);
+}
+
+// A detector's Detection2D of the frame `img`, the `frame`-th it has seen (from 0).
+template <class Box>
+msg::Detection2D detection(const msg::Image& img, std::int64_t frame, const cv::Point2d& centre, const Box& box,
+                           double score) {
+  msg::Detection2D d;
+  d.camera_id = img.camera_id;
+  d.frame = frame;
+  d.x_px = centre.x, d.y_px = centre.y;
+  d.width_px = box.width, d.height_px = box.height;
+  d.score = score;
+  return d;
 }
 
 class BlobDetectorNode final : public Node {
@@ -68,13 +82,7 @@ class BlobDetectorNode final : public Node {
     const auto b = d_.detect(img.pixels);
     ++frames_;
     if (!b) return;
-    msg::Detection2D det;
-    det.camera_id = img.camera_id;
-    det.frame = frames_ - 1;
-    det.x_px = b->centre.x, det.y_px = b->centre.y;
-    det.width_px = b->box.width, det.height_px = b->box.height;
-    det.score = b->score;
-    out.emit("detections", in.timestamp(), det);
+    out.emit("detections", in.timestamp(), detection(img, frames_ - 1, b->centre, b->box, b->score));
     ++found_;
   }
   void close(Outputs&) override { SKYFIX_LOG_INFO("{}: the drone found in {} of {} frames", name_, found_, frames_); }
@@ -132,13 +140,7 @@ class DnnDetectorNode final : public Node {
     const auto found = d_->detect(img.pixels);
     ++frames_;
     if (found.empty()) return;
-    msg::Detection2D det;
-    det.camera_id = img.camera_id;
-    det.frame = frames_ - 1;
-    det.x_px = found[0].centre.x, det.y_px = found[0].centre.y;
-    det.width_px = found[0].box.width, det.height_px = found[0].box.height;
-    det.score = found[0].score;
-    out.emit("detections", in.timestamp(), det);
+    out.emit("detections", in.timestamp(), detection(img, frames_ - 1, found[0].centre, found[0].box, found[0].score));
     ++found_;
   }
   void close(Outputs&) override {
@@ -156,6 +158,8 @@ class DnnDetectorNode final : public Node {
 };
 
 constexpr const char* kCameraPorts[] = {"cam0", "cam1", "cam2", "cam3"};
+static_assert(std::size(kCameraPorts) == MessageTraits<msg::PixelSet>::kCsvCameras,
+              "a PixelSet's CSV has a column pair for each of stereo_sync's camera ports");
 
 class StereoSync final : public Node {
  public:
