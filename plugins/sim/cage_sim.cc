@@ -58,7 +58,7 @@ class CageSimNode final : public Node {
       s.param("image_noise", &Options::image_noise).range(0, 50).doc("1-sigma pixel noise, gray levels");
       s.param("cloud_cover", &Options::cloud_cover).range(0, 1).doc("fraction of the sky under cloud");
       s.param("drone_radius_m", &Options::drone_radius_m).range(0.01, 1).unit("m").doc("size of the drone");
-      s.param("seed", &Options::seed).doc("the flight path, the noise and the clouds");
+      s.param("seed", &Options::seed).min(0).doc("the flight path, the noise and the clouds");
     }
     void validate(std::vector<std::string>& problems) const {
       if (size_m.size() != 3 || std::any_of(size_m.begin(), size_m.end(), [](double v) { return !(v > 0.8); }))
