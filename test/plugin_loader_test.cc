@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include "skyfix/core/plugin/plugin_abi.h"
+
 #include <algorithm>
 #include <cstdlib>
 
@@ -35,7 +37,7 @@ TEST(PluginLoader, RefusesAWrongAbiNamingExpectedAndFound) {
   EXPECT_FALSE(loader.load_library(test_plugin("bad_abi", "bad_abi"), d));
   ASSERT_EQ(d.error_count(), 1);
   const std::string msg = d.items()[0].message;
-  EXPECT_NE(msg.find("plugin ABI version mismatch: expected 1, found 999"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("plugin ABI version mismatch: expected " + std::to_string(SKYFIX_PLUGIN_ABI_VERSION) + ", found 999"), std::string::npos) << msg;
   EXPECT_NE(d.items()[0].where.file.find("libskyfix_bad_abi.so"), std::string::npos);
   EXPECT_TRUE(reg.names().empty());
 }

@@ -198,7 +198,7 @@ inputs = { in = "src" }
   ASSERT_EQ(t.rows(), 60u) << "every genuine packet, and nothing else";
   for (std::size_t r = 0; r < t.rows(); ++r)
     EXPECT_EQ(t.cell(r, 0), std::to_string(Timestamp(r) * 50000000)) << "in order, none twice";
-  EXPECT_NE(run.output.find("dropped 1 forged, 1 malformed, 1 replayed (never acted on)"), std::string::npos)
+  EXPECT_NE(run.output.find("skipped 3 records it could not use: 1 forged datagram, 1 malformed datagram, 1 replayed datagram"), std::string::npos)
       << run.output;
   EXPECT_GE(forwarded, 10);
 }

@@ -98,6 +98,17 @@ void set_sync_tolerance(NodeSpec& n, double s, const SourceLocation& where, Diag
   n.sync_tolerance_where = where;
 }
 
+// A node's on_bad_input, from its table or --set.
+void set_on_bad_input(NodeSpec& n, const std::string* value, const SourceLocation& where, Diagnostics& d) {
+  if (!value || (*value != "skip" && *value != "fail")) {
+    d.error(where, "on_bad_input must be \"skip\" (count a record the node cannot use and go on) or \"fail\" (end "
+                   "the run)");
+    return;
+  }
+  n.on_bad_input = *value;
+  n.on_bad_input_where = where;
+}
+
 class Loader {
  public:
   Loader(GraphSpec& spec, Diagnostics& d) : spec_(spec), d_(d) {}
@@ -241,6 +252,9 @@ class Loader {
       } else if (k == "sync_tolerance_s") {
         const auto x = v.value<double>();
         set_sync_tolerance(n, x.value_or(NAN), w, d_);
+      } else if (k == "on_bad_input") {
+        const auto x = v.value<std::string>();
+        set_on_bad_input(n, x ? &*x : nullptr, w, d_);
       } else if (auto pv = to_param_value(v, w, "parameter '" + k + "'", d_)) {
         n.params[k] = ConfiguredParam{*pv, w, base_dir};
       }
@@ -404,6 +418,10 @@ void apply_overrides(GraphSpec& spec, const std::vector<std::string>& overrides,
       const double* x = std::get_if<double>(&value);
       const std::int64_t* i = std::get_if<std::int64_t>(&value);
       set_sync_tolerance(*n, x ? *x : i ? static_cast<double>(*i) : NAN, where, d);
+      continue;
+    }
+    if (param == "on_bad_input") {
+      set_on_bad_input(*n, std::get_if<std::string>(&value), where, d);
       continue;
     }
     n->params[param] = ConfiguredParam{value, where, cwd};  // command-line paths are relative to the shell

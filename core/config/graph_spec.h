@@ -33,6 +33,10 @@ struct NodeSpec {
   // 0 (the default): equal timestamps only. `where` is empty when it was not written.
   double sync_tolerance_s = 0;
   SourceLocation sync_tolerance_where;
+  // on_bad_input = "skip" | "fail": what a record this node cannot use does (bad_input.h);
+  // empty: the [executor] on_bad_input.
+  std::string on_bad_input;
+  SourceLocation on_bad_input_where;
   std::filesystem::path base_dir;  // directory of the file that declared the node
 };
 

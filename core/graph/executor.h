@@ -39,6 +39,12 @@ struct NodeRunStats {
   // Trigger times at which an interpolate input had no sample on one side (before the
   // signal started, or after it ended): not a loss, the slot was just empty.
   std::map<std::string, std::uint64_t> unmatched;
+  // Records the node could not use and skipped (on_bad_input = "skip"): reason -> count, and
+  // the first few of each (files, "file:line").
+  std::map<std::string, std::uint64_t> skipped;
+  std::map<std::string, std::vector<std::string>> skipped_examples;
+  // Sources: output port -> times it fell silent for longer than [executor] silence_timeout_s.
+  std::map<std::string, std::uint64_t> silences;
   std::map<std::string, std::size_t> queue_high_water;  // input port -> the most packets queued at once
   double p50_us = 0, p90_us = 0, p99_us = 0, max_us = 0, total_ms = 0;  // with measure_latency
 };
@@ -48,6 +54,7 @@ struct RunStats {
   double wall_s = 0;
   bool stopped = false;             // ended by a stop request
   std::uint64_t total_drops() const;
+  std::uint64_t total_skipped() const;
   std::string table() const;        // the --stats table
 };
 

@@ -34,6 +34,18 @@ void ExecutorOptions::declare(Schema<ExecutorOptions>& s) {
       .doc("the name of a source whose end ends the run: the other sources (a live link, a device) end at their "
            "next batch and everything drains and closes as at the end of data. Empty: the run ends when every "
            "source has ended");
+  s.param("on_bad_input", &ExecutorOptions::on_bad_input)
+      .choices({"skip", "fail"})
+      .doc("what a record that a source or sink cannot use does (an undecodable or empty image, a truncated "
+           "file, a CSV row that does not parse, a NaN, a timestamp that goes backwards or repeats): skip counts "
+           "it under its reason (--stats) and goes on, warning with the first few files or lines; fail ends the "
+           "run naming it. A node's own on_bad_input key overrides this");
+  s.param("silence_timeout_s", &ExecutorOptions::silence_timeout_s)
+      .range(0, 86400)
+      .unit("s")
+      .doc("a source output that has emitted before and then emits nothing for this long while the run goes on "
+           "(in sensor time) raises a warning, once per silence, and is counted in --stats; its consumers go on. "
+           "0: off");
 }
 
 void check_params(const std::vector<ParamSpec>& specs, ParamMap& values, const std::string& what,

@@ -27,6 +27,8 @@ struct ExecutorOptions {
   std::string drop_policy = "drop_oldest";
   std::string clock = "run";
   std::string end_with;
+  std::string on_bad_input = "skip";
+  double silence_timeout_s = 5;
   static void declare(Schema<ExecutorOptions>& s);
 };
 

@@ -25,10 +25,12 @@
 #include <algorithm>
 #include <atomic>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include "skyfix/core/graph/bad_input.h"
 #include "skyfix/core/graph/contract.h"
 #include "skyfix/core/msg/packet.h"
 
@@ -120,6 +122,9 @@ struct NodeContext {
   // e.g. a raster map's tiles through the frames' feature extractor. May be null.
   const NodeRegistry* registry = nullptr;
   std::vector<Upstream> upstream;         // one per connected input port
+  // Where the node reports a record it cannot use (bad_input.h): counted and skipped, or
+  // the end of the run, by the node's on_bad_input policy. Keep the pointer; never null.
+  std::shared_ptr<BadInputLog> bad_input = std::make_shared<BadInputLog>();
 
   bool stop_requested() const { return stop && stop->load(std::memory_order_relaxed); }
   // The node feeding `port`, or nullptr when it is unconnected (or unknown: a node built in code).

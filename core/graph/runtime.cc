@@ -43,7 +43,8 @@ void LatencyRecorder::fill(NodeRunStats& s) const {
   s.total_ms = double(total_) * 1e-6;
 }
 
-Runtime::Runtime(const Graph& graph, const RunOptions& options) : graph_(graph), options_(options) {
+Runtime::Runtime(const Graph& graph, const RunOptions& options)
+    : graph_(graph), options_(options), silence_timeout_(seconds_to_ns(graph.executor().silence_timeout_s)) {
   const auto& order = graph.topological_order();
   std::vector<int> position(graph.nodes().size());
   for (std::size_t k = 0; k < order.size(); ++k) position[order[k]] = static_cast<int>(k);
@@ -73,6 +74,11 @@ Runtime::Runtime(const Graph& graph, const RunOptions& options) : graph_(graph),
     ctx.config_dir = g.spec.base_dir;
     ctx.stop = options.stop;
     ctx.registry = &graph.registry();
+    n.bad_input = std::make_shared<BadInputLog>(
+        g.spec.name, parse_bad_input_policy(g.spec.on_bad_input.empty() ? graph.executor().on_bad_input
+                                                                         : g.spec.on_bad_input));
+    ctx.bad_input = n.bad_input;
+    n.silent.assign(c.outputs.size(), 0);
     for (std::size_t p = 0; p < g.input_from.size(); ++p)
       if (g.input_from[p].node >= 0) {
         const auto& up = graph.nodes()[g.input_from[p].node].spec;
@@ -104,6 +110,24 @@ void Runtime::drop(RtNode& n, const std::string& reason, std::uint64_t count, co
     SKYFIX_LOG_WARN("node '{}': dropped a packet: {}{} (further drops of this kind are counted in --stats)",
                     n.info->spec.name, reason, detail.empty() ? "" : " (" + detail + ")");
   c += count;
+}
+
+void Runtime::watch_silence(RtNode& n, Timestamp t) {
+  for (auto& o : nodes_) {
+    if (!o.is_source || o.closed || o.source_ended || &o == &n) continue;
+    const auto& outputs = o.info->contract().outputs;
+    for (std::size_t p = 0; p < o.last_out.size(); ++p) {
+      if (o.silent[p] || o.last_out[p] == kTimestampMin || t - o.last_out[p] <= silence_timeout_) continue;
+      o.silent[p] = 1;
+      const std::uint64_t k = ++o.silences[outputs[p].name];
+      if (k <= static_cast<std::uint64_t>(BadInputLog::kLogged))
+        SKYFIX_LOG_WARN("source '{}' output '{}' has been silent for {:.1f} s (sensor time; the run goes on without "
+                        "it){}",
+                        o.info->spec.name, outputs[p].name, ns_to_seconds(t - o.last_out[p]),
+                        k == static_cast<std::uint64_t>(BadInputLog::kLogged) ? "; further silences are counted in --stats"
+                                                                                 : "");
+    }
+  }
 }
 
 void Runtime::open_all() {
@@ -184,6 +208,9 @@ RunStats Runtime::finish(double wall_s, bool stopped) {
     ns.calls = n.calls;
     ns.packets_out = n.packets_out;
     ns.drops = n.drops;
+    ns.skipped = n.bad_input->counts();
+    ns.skipped_examples = n.bad_input->examples();
+    ns.silences = n.silences;
     const auto& inputs = n.info->contract().inputs;
     for (std::size_t i = 0; i < n.inputs.size(); ++i) {
       const auto& c = n.inputs.counters(i);
@@ -197,8 +224,18 @@ RunStats Runtime::finish(double wall_s, bool stopped) {
     n.latency.fill(ns);
     s.nodes.push_back(std::move(ns));
   }
-  for (const auto& ns : s.nodes)
+  for (const auto& ns : s.nodes) {
     for (const auto& [reason, count] : ns.drops) SKYFIX_LOG_DEBUG("node '{}': {} x {}", ns.name, count, reason);
+    if (ns.skipped.empty()) continue;
+    std::uint64_t total = 0;
+    std::string what;
+    for (const auto& [reason, count] : ns.skipped) {
+      total += count;
+      what += (what.empty() ? "" : ", ") + std::to_string(count) + " " + reason;
+    }
+    SKYFIX_LOG_WARN("node '{}' skipped {} record{} it could not use: {} (--stats lists them)", ns.name, total,
+                    total == 1 ? "" : "s", what);
+  }
 
   if (!options_.trace_path.empty()) {
     std::ofstream f(options_.trace_path);
@@ -232,6 +269,13 @@ std::uint64_t RunStats::total_drops() const {
   return n;
 }
 
+std::uint64_t RunStats::total_skipped() const {
+  std::uint64_t n = 0;
+  for (const auto& s : nodes)
+    for (const auto& [_, c] : s.skipped) n += c;
+  return n;
+}
+
 std::string RunStats::table() const {
   std::string out = fmt::format("{:<20} {:<16} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>10}\n", "node", "type",
                                 "calls", "in", "out", "p50_us", "p90_us", "p99_us", "max_us", "total_ms");
@@ -246,6 +290,25 @@ std::string RunStats::table() const {
       if (!header) out += "dropped packets:\n";
       header = true;
       out += fmt::format("  {:<20} {:>9}  {}\n", n.name, count, reason);
+    }
+  header = false;
+  for (const auto& n : nodes)
+    for (const auto& [reason, count] : n.skipped) {
+      if (!header) out += "skipped bad input (on_bad_input = \"skip\"):\n";
+      header = true;
+      std::string first;
+      if (auto it = n.skipped_examples.find(reason); it != n.skipped_examples.end()) {
+        for (const auto& w : it->second) first += (first.empty() ? "" : ", ") + w;
+        if (count > it->second.size()) first += ", ...";
+      }
+      out += fmt::format("  {:<20} {:>9}  {}: {}\n", n.name, count, reason, first);
+    }
+  header = false;
+  for (const auto& n : nodes)
+    for (const auto& [port, count] : n.silences) {
+      if (!header) out += "silences longer than silence_timeout_s:\n";
+      header = true;
+      out += fmt::format("  {:<20} {:>9}  output {}\n", n.name, count, port);
     }
   header = false;
   for (const auto& n : nodes)

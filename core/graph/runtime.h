@@ -11,6 +11,7 @@
 #include <utility>
 #include <vector>
 
+#include "skyfix/core/base/log.h"
 #include "skyfix/core/graph/executor.h"
 #include "skyfix/core/graph/input_state.h"
 
@@ -57,6 +58,9 @@ struct RtNode {
   // Stats.
   std::uint64_t calls = 0, packets_out = 0;
   std::map<std::string, std::uint64_t> drops;
+  std::shared_ptr<BadInputLog> bad_input;    // what the node reported it could not use
+  std::vector<char> silent;                  // sources, per output: warned of a silence not yet over
+  std::map<std::string, std::uint64_t> silences;  // output port -> silences longer than the timeout
   LatencyRecorder latency;
 };
 
@@ -80,6 +84,11 @@ class Runtime {
   // Counts a dropped packet; the first drop of each reason per node is logged as a warning.
   // `detail` is logged with the first one only.
   void drop(RtNode& n, const std::string& reason, std::uint64_t count = 1, const std::string& detail = "");
+
+  // Sources: a batch of `n` at sensor time t is being routed. Warns (once per silence) of every
+  // other source output that has emitted before, is not closed, and has been silent for longer
+  // than [executor] silence_timeout_s; notes when n's own silent outputs speak again.
+  void watch_silence(RtNode& n, Timestamp t);
 
   // Raises n's output bound to b and tells its consumers; mark(c) for each consumer whose
   // input bound moved.
@@ -112,12 +121,14 @@ class Runtime {
   std::atomic<bool> ended_{false};
   std::chrono::steady_clock::time_point t0_ = std::chrono::steady_clock::now();
   std::mutex trace_mutex_;
+  Timestamp silence_timeout_ = 0;  // ns; 0: off
 };
 
 template <class Push>
 void Runtime::route(RtNode& n, Timestamp t, Push&& push) {
   auto& pending = n.out->pending();
   const auto& outputs = n.info->contract().outputs;
+  if (n.is_source && t != kTimestampMin && silence_timeout_ > 0) watch_silence(n, t);
   for (auto& [port, p] : pending) {
     if (port >= outputs.size() || p.empty()) {
       drop(n, "empty packet or bad port");
@@ -135,6 +146,11 @@ void Runtime::route(RtNode& n, Timestamp t, Push&& push) {
     if (want && p.type() != want)
       throw Error("node '" + n.info->spec.name + "' emitted " + p.type_name() + " on output '" + outputs[port].name +
                   "', which carries " + want->name);
+    if (n.is_source && t != kTimestampMin && port < n.silent.size() && n.silent[port]) {
+      n.silent[port] = 0;
+      SKYFIX_LOG_INFO("source '{}' output '{}' emits again after {:.1f} s", n.info->spec.name, outputs[port].name,
+                      ns_to_seconds(p.timestamp() - n.last_out[port]));
+    }
     n.last_out[port] = p.timestamp();
     ++n.packets_out;
     for (const auto& [c, cport] : n.consumers[port]) {

@@ -3,7 +3,10 @@
 // Each output port is fed from the columns listed in the parameter of the same name; a row
 // emits on a port only when all of that port's cells are filled, so one file can hold
 // several rates (blank cells where a sensor had no sample).
+#include <cerrno>
 #include <cmath>
+#include <cstdlib>
+#include <optional>
 
 #include "skyfix/core/msg/basic.h"
 #include "skyfix/core/msg/sensors.h"
@@ -73,10 +76,11 @@ class CsvLog final : public Node {
         .output<msg::Vector>("vector", "from the `vector` columns");
   }
 
-  CsvLog(const Options& o, const NodeContext&) : o_(o) {}
+  CsvLog(const Options& o, const NodeContext& ctx) : o_(o), bad_(ctx.bad_input) {}
 
   void open() override {
-    table_ = CsvTable::read(o_.path, o_.delimiter == "whitespace" ? ' ' : ',', o_.columns);
+    table_ = CsvTable::read(o_.path, o_.delimiter == "whitespace" ? ' ' : ',', o_.columns, /*lenient=*/true);
+    report_bad_lines(table_, *bad_);
     time_col_ = table_.require_column(o_.time_column);
     for (const auto* cols : {&o_.imu, &o_.baro, &o_.gnss, &o_.attitude, &o_.scalar, &o_.vector}) {
       std::vector<int> idx;
@@ -90,48 +94,99 @@ class CsvLog final : public Node {
                                         : 1e9;
   }
 
+  // Consecutive rows with one timestamp make one batch (several sensors sampled at once); a
+  // batch at or before the previous one, or a port filled twice in one batch, is bad input.
   bool produce(Outputs& out) override {
-    if (row_ >= table_.rows()) return false;
-    const Timestamp t = time_of(row_);
-    // Consecutive rows with one timestamp make one batch.
-    while (row_ < table_.rows() && time_of(row_) == t) emit_row(row_++, t, out);
-    return row_ < table_.rows();
+    while (row_ < table_.rows()) {
+      std::string problem;
+      const std::optional<Timestamp> t = time_of(row_, problem);
+      if (!t) bad_->report(problem.rfind("non-finite", 0) == 0 ? "non-finite value" : "row does not parse",
+                           where(row_) + ": " + problem);
+      if (!t || !order_.accept(*t, *bad_, where(row_))) {
+        ++row_;
+        continue;
+      }
+      bool emitted[kPorts] = {};
+      bool any = emit_row(row_++, *t, emitted, out);
+      while (row_ < table_.rows()) {  // the rows that follow at the same time join the batch
+        const std::optional<Timestamp> u = time_of(row_, problem);
+        if (!u || *u != *t) break;  // a bad time is reported by the loop above
+        any |= emit_row(row_++, *t, emitted, out);
+      }
+      if (any) return row_ < table_.rows();
+    }
+    return false;
   }
 
  private:
-  Timestamp time_of(std::size_t r) const {
-    if (table_.cell(r, time_col_).empty())
-      throw Error(table_.name() + ":" + std::to_string(table_.line(r)) + ": empty time column '" + o_.time_column + "'");
-    if (scale_ == 1) return *table_.integer(r, time_col_);  // nanoseconds: exact
-    return static_cast<Timestamp>(std::llround(*table_.number(r, time_col_) * scale_));
-  }
-  bool cells(std::size_t r, const std::vector<int>& cols, std::vector<double>& v) const {
-    v.clear();
-    if (cols.empty()) return false;
-    for (int c : cols) {
-      auto x = table_.number(r, c);
-      if (!x) return false;
-      v.push_back(*x);
+  static constexpr int kPorts = 6;
+  static constexpr const char* kPortNames[kPorts] = {"imu", "baro", "gnss", "attitude", "scalar", "vector"};
+
+  std::string where(std::size_t r) const { return table_.name() + ":" + std::to_string(table_.line(r)); }
+  // The row's time; nullopt with `problem` when its cell is empty, not a number, or not finite.
+  std::optional<Timestamp> time_of(std::size_t r, std::string& problem) const {
+    const std::string& cell = table_.cell(r, time_col_);
+    if (cell.empty()) {
+      problem = "empty time column '" + o_.time_column + "'";
+      return std::nullopt;
     }
-    return true;
+    char* end = nullptr;
+    errno = 0;
+    if (scale_ == 1) {  // nanoseconds: exact
+      const long long v = std::strtoll(cell.c_str(), &end, 10);
+      if (end != cell.c_str() && *end == '\0' && errno == 0) return static_cast<Timestamp>(v);
+    }
+    const double v = std::strtod(cell.c_str(), &end) * scale_;
+    if (end == cell.c_str() || *end != '\0') {
+      problem = "time column '" + o_.time_column + "': '" + cell + "' is not a number";
+      return std::nullopt;
+    }
+    if (!std::isfinite(v) || std::abs(v) > 9e18) {
+      problem = "non-finite time column '" + o_.time_column + "': '" + cell + "'";
+      return std::nullopt;
+    }
+    return static_cast<Timestamp>(std::llround(v));
   }
-  void emit_row(std::size_t r, Timestamp t, Outputs& out) {
+  // Emits what row r fills; true when it emitted anything.
+  bool emit_row(std::size_t r, Timestamp t, bool (&emitted)[kPorts], Outputs& out) {
     std::vector<double> v;
-    if (cells(r, columns_[0], v)) out.emit("imu", t, msg::ImuSample{{v[0], v[1], v[2]}, {v[3], v[4], v[5]}});
-    if (cells(r, columns_[1], v)) out.emit("baro", t, msg::BaroSample{v[0], v.size() > 1 ? v[1] : 0.0});
-    if (cells(r, columns_[2], v)) {
-      msg::GnssFix f;
-      f.lat_deg = v[0];
-      f.lon_deg = v[1];
-      f.alt_m = v[2];
-      if (v.size() > 3) f.h_std_m = v[3];
-      if (v.size() > 4) f.v_std_m = v[4];
-      out.emit("gnss", t, f);
+    bool any = false;
+    for (int port = 0; port < kPorts; ++port) {
+      if (columns_[port].empty() || !sensor_cells(table_, r, columns_[port], kPortNames[port], *bad_, v)) continue;
+      if (emitted[port]) {
+        bad_->report("repeated timestamp", where(r) + " (output " + kPortNames[port] + ")");
+        continue;
+      }
+      emitted[port] = any = true;
+      switch (port) {
+        case 0:
+          out.emit("imu", t, msg::ImuSample{{v[0], v[1], v[2]}, {v[3], v[4], v[5]}});
+          break;
+        case 1:
+          out.emit("baro", t, msg::BaroSample{v[0], v.size() > 1 ? v[1] : 0.0});
+          break;
+        case 2: {
+          msg::GnssFix f;
+          f.lat_deg = v[0];
+          f.lon_deg = v[1];
+          f.alt_m = v[2];
+          if (v.size() > 3) f.h_std_m = v[3];
+          if (v.size() > 4) f.v_std_m = v[4];
+          out.emit("gnss", t, f);
+          break;
+        }
+        case 3:
+          out.emit("attitude", t, msg::Attitude{Eigen::Quaterniond(v[0], v[1], v[2], v[3]).normalized()});
+          break;
+        case 4:
+          out.emit("scalar", t, msg::Scalar{v[0]});
+          break;
+        case 5:
+          out.emit("vector", t, msg::Vector{v});
+          break;
+      }
     }
-    if (cells(r, columns_[3], v))
-      out.emit("attitude", t, msg::Attitude{Eigen::Quaterniond(v[0], v[1], v[2], v[3]).normalized()});
-    if (cells(r, columns_[4], v)) out.emit("scalar", t, msg::Scalar{v[0]});
-    if (cells(r, columns_[5], v)) out.emit("vector", t, msg::Vector{v});
+    return any;
   }
 
   Options o_;
@@ -140,9 +195,33 @@ class CsvLog final : public Node {
   double scale_ = 1;
   std::vector<std::vector<int>> columns_;
   std::size_t row_ = 0;
+  std::shared_ptr<BadInputLog> bad_;
+  TimeOrderCheck order_;
 };
 
 }  // namespace
+
+bool sensor_cells(const CsvTable& t, std::size_t r, const std::vector<int>& cols, const std::string& output,
+                  BadInputLog& bad, std::vector<double>& v) {
+  std::string problem;
+  switch (t.numbers(r, cols, v, problem)) {
+    case CsvTable::Cells::kOk:
+      return true;
+    case CsvTable::Cells::kEmpty:
+      return false;
+    case CsvTable::Cells::kNotANumber:
+      bad.report("row does not parse", problem + " (output " + output + ")");
+      return false;
+    case CsvTable::Cells::kNotFinite:
+      bad.report("non-finite value", problem + " (output " + output + ")");
+      return false;
+  }
+  return false;
+}
+
+void report_bad_lines(const CsvTable& t, BadInputLog& bad) {
+  for (const auto& b : t.bad_lines()) bad.report("row does not parse", t.name() + ":" + std::to_string(b.line) + ": " + b.problem);
+}
 
 NodeType csv_log_type() { return make_node_type<CsvLog>(); }
 

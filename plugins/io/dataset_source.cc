@@ -3,6 +3,8 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include <algorithm>
+#include <array>
+#include <optional>
 #include <map>
 #include <tuple>
 
@@ -16,6 +18,7 @@
 #include "skyfix/sensors/io/csv.h"
 #include "skyfix/sensors/camera/camera_model.h"
 #include "skyfix/sensors/io/dataset.h"
+#include "skyfix/sensors/io/image_folder.h"
 #include "skyfix/sensors/map/geo_raster.h"
 
 namespace skyfix::io {
@@ -45,8 +48,8 @@ class DatasetSource final : public Node {
         .output<msg::Attitude>("truth_attitude", "true body attitude, q_world_body");
     c.description("Streams stop with the last frame when max_frames is set.");
   }
-  DatasetSource(const Options& o, const NodeContext& ctx) : o_(o), name_(ctx.name) {
-    ensure_gdal_registered();  // imread may register GDAL on a source thread: do it here, once
+  DatasetSource(const Options& o, const NodeContext& ctx) : o_(o), name_(ctx.name), bad_(ctx.bad_input) {
+    ensure_gdal_registered();  // decoding may register GDAL on a source thread: do it here, once
   }
 
   void open() override {
@@ -55,9 +58,10 @@ class DatasetSource final : public Node {
       const auto cams = load_rig_cameras(m_.rig);
       if (auto it = cams.find(m_.camera); it != cams.end()) focal_px_ = it->second->fx();
     }
-    frames_ = CsvTable::read(m_.frames);
-    sensors_ = CsvTable::read(m_.sensors);
-    truth_ = CsvTable::read(m_.truth);
+    frames_ = CsvTable::read(m_.frames, ',', {}, /*lenient=*/true);
+    sensors_ = CsvTable::read(m_.sensors, ',', {}, /*lenient=*/true);
+    truth_ = CsvTable::read(m_.truth, ',', {}, /*lenient=*/true);
+    for (const CsvTable* t : {&frames_, &sensors_, &truth_}) report_bad_lines(*t, *bad_);
     if (frames_.header() != std::vector<std::string>{"image", "timestamp_ns"})
       throw Error(frames_.name() + ": expected the columns image,timestamp_ns");
     for (const CsvTable* t : {&sensors_, &truth_})
@@ -78,14 +82,30 @@ class DatasetSource final : public Node {
     center_e_ = c.easting_m;
     center_n_ = c.northing_m;
     north_ = c.north;
-    std::size_t nframes = frames_.rows();
-    if (o_.max_frames > 0) nframes = std::min<std::size_t>(nframes, o_.max_frames);
-    end_ = nframes ? time(frames_, nframes - 1) : 0;
-    for (std::size_t r = 0; r < nframes; ++r) events_.push_back({time(frames_, r), 0, r});
-    for (std::size_t r = 0; r < sensors_.rows(); ++r)
-      if (time(sensors_, r) <= end_ || o_.max_frames == 0) events_.push_back({time(sensors_, r), 1, r});
-    for (std::size_t r = 0; r < truth_.rows(); ++r)
-      if (time(truth_, r) <= end_ || o_.max_frames == 0) events_.push_back({time(truth_, r), 2, r});
+    // Each table in time order: a row at or before the last one, or whose time does not
+    // parse, is bad input.
+    const CsvTable* tables[3] = {&frames_, &sensors_, &truth_};
+    std::vector<Event> rows[3];
+    for (int k = 0; k < 3; ++k) {
+      TimeOrderCheck order;
+      const CsvTable& t = *tables[k];
+      const int tc = t.header()[0] == "timestamp_ns" ? 0 : 1;  // frames.csv: image,timestamp_ns
+      for (std::size_t r = 0; r < t.rows(); ++r) {
+        const std::string where = t.name() + ":" + std::to_string(t.line(r));
+        std::optional<std::int64_t> ts;
+        try {
+          ts = t.integer(r, tc);
+        } catch (const Error&) {
+        }
+        if (!ts) bad_->report("row does not parse", where + ": timestamp_ns '" + t.cell(r, tc) + "'");
+        else if (order.accept(*ts, *bad_, where)) rows[k].push_back({*ts, k, r});
+      }
+    }
+    if (o_.max_frames > 0 && rows[0].size() > static_cast<std::size_t>(o_.max_frames)) rows[0].resize(o_.max_frames);
+    end_ = rows[0].empty() ? 0 : rows[0].back().t;
+    for (int k = 0; k < 3; ++k)
+      for (const Event& e : rows[k])
+        if (k == 0 || e.t <= end_ || o_.max_frames == 0) events_.push_back(e);
     std::stable_sort(events_.begin(), events_.end(),
                      [](const Event& a, const Event& b) { return std::tie(a.t, a.kind) < std::tie(b.t, b.kind); });
   }
@@ -103,56 +123,75 @@ class DatasetSource final : public Node {
     int kind;  // 0 frame, 1 sensors row, 2 truth row
     std::size_t row;
   };
-  static Timestamp time(const CsvTable& t, std::size_t r) {
-    // frames.csv: image,timestamp_ns; sensors.csv and truth.csv: timestamp_ns first.
-    return *t.integer(r, t.header()[0] == "timestamp_ns" ? 0 : 1);
+  // The named columns of row r (all filled and finite), or nullopt: reported unless empty.
+  template <std::size_t N>
+  std::optional<std::array<double, N>> cells(const CsvTable& t, const std::map<std::string, int>& col,
+                                             std::size_t r, const char* output, const char* const (&names)[N]) {
+    std::vector<int> cols;
+    for (const char* n : names) cols.push_back(col.at(n));
+    std::vector<double> v;
+    if (!sensor_cells(t, r, cols, output, *bad_, v)) return std::nullopt;
+    std::array<double, N> a;
+    std::copy(v.begin(), v.end(), a.begin());
+    return a;
   }
   void emit(const Event& e, Outputs& out) {
     if (e.kind == 0) {
-      msg::Image img;
       const auto file = m_.frames.parent_path() / "frames" / frames_.cell(e.row, frame_col_);
-      img.pixels = cv::imread(file.string(), o_.grayscale ? cv::IMREAD_GRAYSCALE : cv::IMREAD_COLOR);
-      if (img.pixels.empty()) throw Error("cannot read frame '" + file.string() + "'");
+      ImageFile f = read_image_file(file, o_.grayscale ? cv::IMREAD_GRAYSCALE : cv::IMREAD_COLOR);
+      if (!f.problem.empty()) return bad_->report(f.problem, file.string());
+      msg::Image img;
+      img.pixels = std::move(f.pixels);
       img.camera_id = m_.camera;
       img.source = file.filename().string();
       img.focal_px = focal_px_;
       out.emit("image", e.t, std::move(img));
     } else if (e.kind == 1) {
-      auto v = [&](const char* c) { return sensors_.number(e.row, scol_.at(c)); };
-      if (auto gx = v("gx"))
-        out.emit("imu", e.t, msg::ImuSample{{*gx, *v("gy"), *v("gz")}, {*v("ax"), *v("ay"), *v("az")}});
-      if (auto b = v("baro_alt_m")) out.emit("baro", e.t, msg::BaroSample{*b, 0});
-      if (auto lat = v("lat")) {
+      static const char* const kImu[] = {"gx", "gy", "gz", "ax", "ay", "az"};
+      static const char* const kBaro[] = {"baro_alt_m"};
+      static const char* const kGnss[] = {"lat", "lon", "alt_m"};
+      static const char* const kStd[] = {"h_std_m", "v_std_m"};
+      static const char* const kAtt[] = {"aqw", "aqx", "aqy", "aqz"};
+      if (auto v = cells(sensors_, scol_, e.row, "imu", kImu))
+        out.emit("imu", e.t, msg::ImuSample{{(*v)[0], (*v)[1], (*v)[2]}, {(*v)[3], (*v)[4], (*v)[5]}});
+      if (auto b = cells(sensors_, scol_, e.row, "baro", kBaro)) out.emit("baro", e.t, msg::BaroSample{(*b)[0], 0});
+      if (auto g = cells(sensors_, scol_, e.row, "gnss", kGnss)) {
         msg::GnssFix f;
-        f.lat_deg = *lat;
-        f.lon_deg = *v("lon");
-        f.alt_m = *v("alt_m");
-        f.h_std_m = v("h_std_m").value_or(0);
-        f.v_std_m = v("v_std_m").value_or(0);
+        f.lat_deg = (*g)[0];
+        f.lon_deg = (*g)[1];
+        f.alt_m = (*g)[2];
+        if (auto sd = cells(sensors_, scol_, e.row, "gnss", kStd)) {
+          f.h_std_m = (*sd)[0];
+          f.v_std_m = (*sd)[1];
+        }
         out.emit("gnss", e.t, f);
       }
       if (scol_.count("aqw"))
-        if (auto w = v("aqw")) out.emit("attitude", e.t, msg::Attitude{Eigen::Quaterniond(*w, *v("aqx"), *v("aqy"), *v("aqz"))});
+        if (auto q = cells(sensors_, scol_, e.row, "attitude", kAtt))
+          out.emit("attitude", e.t, msg::Attitude{Eigen::Quaterniond((*q)[0], (*q)[1], (*q)[2], (*q)[3])});
     } else {
-      auto v = [&](const char* c) { return *truth_.number(e.row, tcol_.at(c)); };
+      static const char* const kTruth[] = {"lat",         "lon", "alt_m", "east_m", "north_m",
+                                           "heading_deg", "qw",  "qx",    "qy",     "qz"};
+      const auto v = cells(truth_, tcol_, e.row, "truth", kTruth);
+      if (!v) return;
+      const Eigen::Quaterniond q((*v)[6], (*v)[7], (*v)[8], (*v)[9]);
       msg::PoseEstimate p;
       p.status = msg::FixStatus::kOk;
       p.source = "truth";
-      p.lat_deg = v("lat");
-      p.lon_deg = v("lon");
-      p.alt_m = v("alt_m");
-      p.east_m = center_e_ + v("east_m");
-      p.north_m = center_n_ + v("north_m");
+      p.lat_deg = (*v)[0];
+      p.lon_deg = (*v)[1];
+      p.alt_m = (*v)[2];
+      p.east_m = center_e_ + (*v)[3];
+      p.north_m = center_n_ + (*v)[4];
       p.utm_zone = m_.utm_zone;
       p.north_hemisphere = north_;
-      p.heading_deg = v("heading_deg");
-      const Eigen::Vector3d ypr =
-          geo::ypr_deg_from_attitude(Eigen::Quaterniond(v("qw"), v("qx"), v("qy"), v("qz")).normalized());
+      p.heading_deg = (*v)[5];
+      const Eigen::Vector3d ypr = geo::ypr_deg_from_attitude(q.normalized());
       p.pitch_deg = ypr.y(), p.roll_deg = ypr.z();
       p.covariance_enu.setZero();
       p.heading_var_deg2 = 0;
       out.emit("truth", e.t, p);
-      out.emit("truth_attitude", e.t, msg::Attitude{Eigen::Quaterniond(v("qw"), v("qx"), v("qy"), v("qz"))});
+      out.emit("truth_attitude", e.t, msg::Attitude{q});
     }
   }
 
@@ -162,6 +201,7 @@ class DatasetSource final : public Node {
   CsvTable frames_, sensors_, truth_;
   std::map<std::string, int> scol_, tcol_;
   int frame_col_ = 0;
+  std::shared_ptr<BadInputLog> bad_;
   std::vector<Event> events_;
   std::size_t next_ = 0;
   Timestamp end_ = 0;

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <map>
+#include <optional>
 
 #include "skyfix/core/base/log.h"
 #include "skyfix/core/geo/frames.h"
@@ -91,8 +92,8 @@ class ImageFolder final : public Node {
         .output<msg::BaroSample>("height", "height above take-off from XMP (DJI RelativeAltitude, senseFly Height)");
   }
 
-  ImageFolder(const Options& o, const NodeContext& ctx) : o_(o), name_(ctx.name) {
-    ensure_gdal_registered();  // imread may register GDAL on a source thread: do it here, once
+  ImageFolder(const Options& o, const NodeContext& ctx) : o_(o), name_(ctx.name), bad_(ctx.bad_input) {
+    ensure_gdal_registered();  // decoding may register GDAL on a source thread: do it here, once
   }
 
   void open() override {
@@ -111,7 +112,7 @@ class ImageFolder final : public Node {
       for (const auto& f : files) {
         auto it = times.find(f.filename().string());
         if (it == times.end()) {
-          SKYFIX_LOG_WARN("{}: {} has no row in {}; skipped", name_, f.filename().string(), o_.timestamps_csv.string());
+          bad_->report("no row in timestamps_csv " + o_.timestamps_csv.string(), f.string());
           continue;
         }
         frames_.push_back({f, it->second});
@@ -120,7 +121,7 @@ class ImageFolder final : public Node {
       for (const auto& f : files) {
         auto t = exif_capture_time(f);
         if (!t) {
-          SKYFIX_LOG_WARN("{}: {} has no EXIF DateTimeOriginal; skipped", name_, f.filename().string());
+          bad_->report("no EXIF DateTimeOriginal (timestamps = \"exif\")", f.string());
           continue;
         }
         frames_.push_back({f, *t});
@@ -137,13 +138,18 @@ class ImageFolder final : public Node {
   bool produce(Outputs& out) override {
     while (next_ < frames_.size()) {
       const Frame& f = frames_[next_++];
-      if (next_ > 1 && f.t <= frames_[next_ - 2].t) {
-        SKYFIX_LOG_WARN("{}: {} has the same timestamp as the frame before; skipped", name_, f.file.filename().string());
+      if (last_t_ && f.t <= *last_t_) {
+        bad_->report("repeated timestamp", f.file.string());
         continue;
       }
+      ImageFile file = read_image_file(f.file, o_.grayscale ? cv::IMREAD_GRAYSCALE : cv::IMREAD_COLOR);
+      if (!file.problem.empty()) {
+        bad_->report(file.problem, f.file.string());
+        continue;
+      }
+      last_t_ = f.t;
       msg::Image img;
-      img.pixels = cv::imread(f.file.string(), o_.grayscale ? cv::IMREAD_GRAYSCALE : cv::IMREAD_COLOR);
-      if (img.pixels.empty()) throw Error("cannot decode image '" + f.file.string() + "'");
+      img.pixels = std::move(file.pixels);
       img.camera_id = o_.camera_id;
       img.exposure_s = o_.exposure_s;
       img.source = f.file.filename().string();
@@ -205,8 +211,10 @@ class ImageFolder final : public Node {
   }
   Options o_;
   std::string name_;
+  std::shared_ptr<BadInputLog> bad_;
   std::vector<Frame> frames_;
   std::size_t next_ = 0;
+  std::optional<Timestamp> last_t_;  // the last frame emitted
 };
 
 }  // namespace

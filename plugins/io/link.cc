@@ -182,8 +182,9 @@ class UdpSource final : public Node {
         .output_typed_by("out", "message", "the packets, with the sender's timestamps");
     c.description("Start the receiving graph first when graphs run in separate processes; in one process "
                   "(`skyfix run receiver.toml sender.toml`) every graph is opened before any runs. A datagram "
-                  "that cannot be trusted or read is dropped and counted, never acted on; the counts are logged "
-                  "at the end.");
+                  "that cannot be trusted or read (forged, replayed, stale, malformed) is never acted on: it is bad "
+                  "input, counted under its reason (--stats) with the first few logged, or the end of the run "
+                  "with on_bad_input = \"fail\".");
   }
   UdpSource(const Options& o, const NodeContext& ctx)
       : o_(o), name_(ctx.name), ctx_(ctx), type_(find_message_type(o.message)) {
@@ -220,19 +221,13 @@ class UdpSource final : public Node {
   }
   void close(Outputs&) override {
     if (lost_) SKYFIX_LOG_WARN("{}: {} datagrams were lost on the link", name_, lost_);
-    if (!dropped_.empty()) {
-      std::string s;
-      for (const auto& [why, n] : dropped_) s += (s.empty() ? "" : ", ") + std::to_string(n) + " " + why;
-      SKYFIX_LOG_WARN("{}: dropped {} (never acted on)", name_, s);
-    }
   }
 
  private:
   enum class Accept { kPacket, kEnd, kDropped };
 
-  void drop(const std::string& why, const std::string& detail) {
-    if (dropped_[why]++ < 3) SKYFIX_LOG_WARN("{}: dropped a {} datagram: {}", name_, why, detail);
-  }
+  // A datagram that cannot be trusted or read: never acted on; bad input under the node's policy.
+  void drop(const std::string& why, const std::string& detail) { ctx_.bad_input->report(why + " datagram", detail); }
 
   Accept accept(std::string& d, Outputs& out) {
     if (d.size() < 7 || d.compare(0, 4, kMagic, 4) != 0) {
@@ -296,7 +291,6 @@ class UdpSource final : public Node {
   std::uint32_t expected_ = 0;
   std::uint64_t lost_ = 0;
   std::chrono::steady_clock::time_point last_rx_{};
-  std::map<std::string, std::uint64_t> dropped_;
 };
 
 }  // namespace

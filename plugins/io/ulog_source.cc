@@ -1,5 +1,8 @@
 // ulog: a PX4 flight log as IMU, barometer, GNSS and attitude streams.
 #include <algorithm>
+#include <array>
+#include <cmath>
+#include <optional>
 #include <tuple>
 
 #include "skyfix/core/geo/frames.h"
@@ -40,15 +43,21 @@ class ULogSource final : public Node {
     c.description("Timestamps are the log's microseconds since boot, in nanoseconds. Topics missing from a log "
                   "simply produce nothing on their output.");
   }
-  ULogSource(const Options& o, const NodeContext&) : o_(o) {}
+  ULogSource(const Options& o, const NodeContext& ctx) : o_(o), bad_(ctx.bad_input) {}
 
   void open() override {
     log_ = ULog::read(o_.path);
+    if (log_.truncated_at())
+      bad_->report("truncated record", o_.path.string() + ": offset " + std::to_string(log_.truncated_at()) +
+                                           " (the log ends inside a message; everything before it is read)");
     auto add = [&](const std::string& topic, int port) {
       if (const ULog::Topic* t = log_.topic(topic, o_.instance)) {
         topics_[port] = t;
-        for (std::size_t i = 0; i < t->size(); ++i)
-          events_.push_back({static_cast<Timestamp>(t->timestamp_us(i)) * 1000, port, i});
+        TimeOrderCheck order;  // per topic: a sample at or before the last one is bad input
+        for (std::size_t i = 0; i < t->size(); ++i) {
+          const Timestamp ts = static_cast<Timestamp>(t->timestamp_us(i)) * 1000;
+          if (order.accept(ts, *bad_, where(*t, i))) events_.push_back({ts, port, i});
+        }
       }
     };
     add(o_.imu_topic, 0);
@@ -63,17 +72,27 @@ class ULogSource final : public Node {
   bool produce(Outputs& out) override {
     if (next_ >= events_.size()) return false;
     const Timestamp t = events_[next_].t;
-    int last_port = -1;
-    while (next_ < events_.size() && events_[next_].t == t) {
-      const Event& e = events_[next_++];
-      if (e.port == last_port) continue;  // two samples of one topic at one time: keep the first
-      last_port = e.port;
-      emit(e, out);
-    }
+    while (next_ < events_.size() && events_[next_].t == t) emit(events_[next_++], out);
     return next_ < events_.size();
   }
 
  private:
+  std::string where(const ULog::Topic& t, std::size_t i) const {
+    return o_.path.string() + ": " + t.name + " sample " + std::to_string(i);
+  }
+  // The fields of sample i, or nullopt (reported) when one is NaN or infinite.
+  template <std::size_t N>
+  std::optional<std::array<double, N>> values(const ULog::Topic& t, std::size_t i, const char* const (&fields)[N]) {
+    std::array<double, N> v;
+    for (std::size_t k = 0; k < N; ++k) {
+      v[k] = t.value(i, fields[k]);
+      if (!std::isfinite(v[k])) {
+        bad_->report("non-finite value", where(t, i) + ": " + fields[k]);
+        return std::nullopt;
+      }
+    }
+    return v;
+  }
   struct Event {
     Timestamp t;
     int port;
@@ -81,17 +100,21 @@ class ULogSource final : public Node {
   };
   void emit(const Event& e, Outputs& out) {
     const ULog::Topic& t = *topics_[e.port];
+    static const char* const kImu[] = {"gyro_rad[0]",           "gyro_rad[1]",           "gyro_rad[2]",
+                                       "accelerometer_m_s2[0]", "accelerometer_m_s2[1]", "accelerometer_m_s2[2]"};
+    static const char* const kBaro[] = {"baro_alt_meter", "baro_pressure_pa"};
+    static const char* const kGnss[] = {"lat", "lon"};
+    static const char* const kQ[] = {"q[0]", "q[1]", "q[2]", "q[3]"};
     switch (e.port) {
       case 0:
-        out.emit("imu", e.t,
-                 msg::ImuSample{{t.value(e.i, "gyro_rad[0]"), t.value(e.i, "gyro_rad[1]"), t.value(e.i, "gyro_rad[2]")},
-                                {t.value(e.i, "accelerometer_m_s2[0]"), t.value(e.i, "accelerometer_m_s2[1]"),
-                                 t.value(e.i, "accelerometer_m_s2[2]")}});
+        if (auto v = values(t, e.i, kImu))
+          out.emit("imu", e.t, msg::ImuSample{{(*v)[0], (*v)[1], (*v)[2]}, {(*v)[3], (*v)[4], (*v)[5]}});
         break;
       case 1:
-        out.emit("baro", e.t, msg::BaroSample{t.value(e.i, "baro_alt_meter"), t.value(e.i, "baro_pressure_pa")});
+        if (auto v = values(t, e.i, kBaro)) out.emit("baro", e.t, msg::BaroSample{(*v)[0], (*v)[1]});
         break;
       case 2: {
+        if (!values(t, e.i, kGnss)) break;
         msg::GnssFix f;
         f.lat_deg = t.value(e.i, "lat") * 1e-7;
         f.lon_deg = t.value(e.i, "lon") * 1e-7;
@@ -104,9 +127,8 @@ class ULogSource final : public Node {
         break;
       }
       case 3:
-        out.emit("attitude", e.t,
-                 msg::Attitude{geo::attitude_from_px4(t.value(e.i, "q[0]"), t.value(e.i, "q[1]"), t.value(e.i, "q[2]"),
-                                                      t.value(e.i, "q[3]"))});
+        if (auto q = values(t, e.i, kQ))
+          out.emit("attitude", e.t, msg::Attitude{geo::attitude_from_px4((*q)[0], (*q)[1], (*q)[2], (*q)[3])});
         break;
     }
   }
@@ -116,6 +138,7 @@ class ULogSource final : public Node {
   const ULog::Topic* topics_[4] = {nullptr, nullptr, nullptr, nullptr};
   std::vector<Event> events_;
   std::size_t next_ = 0;
+  std::shared_ptr<BadInputLog> bad_;
 };
 
 }  // namespace

@@ -2,9 +2,11 @@
 // geojson_sink, kml_sink, gpx_sink, tum_sink (GIS and trajectory tools). Thin adapters over
 // sensors/io/nmea.h, sensors/io/byte_stream.h and sensors/io/track_files.h.
 
+#include <cmath>
 #include <memory>
 
 #include "skyfix/core/base/log.h"
+#include "skyfix/core/base/strings.h"
 #include "skyfix/core/msg/estimates.h"
 #include "skyfix/core/plugin/plugin_abi.h"
 #include "skyfix/sensors/io/byte_stream.h"
@@ -13,6 +15,14 @@
 
 namespace skyfix::outputs {
 namespace {
+
+// An estimate marked ok whose position is NaN or infinite is bad input to a sink (a sink
+// writes estimates not ok as "no fix"): reported under the node's on_bad_input policy.
+bool usable(const msg::PoseEstimate& p, Timestamp t, BadInputLog& bad) {
+  if (p.status != msg::FixStatus::kOk || (std::isfinite(p.lat_deg) && std::isfinite(p.lon_deg))) return true;
+  bad.report("non-finite position", "estimate at " + format_number(ns_to_seconds(t)) + " s (" + p.source + ")");
+  return false;
+}
 
 class NmeaSink final : public Node {
  public:
@@ -55,15 +65,17 @@ class NmeaSink final : public Node {
         .input<msg::PoseEstimate>("in", InputPolicy::kAny, "position estimates (fusion.pose, tile_matcher.fix, ...)");
   }
   NmeaSink(const Options& o, const NodeContext& ctx)
-      : o_(o), name_(ctx.name), enc_(NmeaOptions{o.gsa, o.vtg, o.quality, o.satellites, o.uere_m, 0.5}) {}
+      : o_(o), name_(ctx.name), bad_(ctx.bad_input), enc_(NmeaOptions{o.gsa, o.vtg, o.quality, o.satellites, o.uere_m, 0.5}) {}
 
   void open() override {
     out_ = open_byte_stream({o_.destination, o_.path, o_.host, o_.port});
     SKYFIX_LOG_INFO("{}: NMEA to {}", name_, out_->describe());
   }
   void process(const InputSet& in, Outputs&) override {
+    const auto& p = in.get<msg::PoseEstimate>(0);
+    if (!usable(p, in.timestamp(), *bad_)) return;
     std::string bytes;
-    for (const auto& s : enc_.encode(in.timestamp(), in.get<msg::PoseEstimate>(0))) bytes += s;
+    for (const auto& s : enc_.encode(in.timestamp(), p)) bytes += s;
     out_->write(bytes);
     ++sent_;
   }
@@ -74,6 +86,7 @@ class NmeaSink final : public Node {
  private:
   Options o_;
   std::string name_;
+  std::shared_ptr<BadInputLog> bad_;
   NmeaEncoder enc_;
   std::unique_ptr<ByteStream> out_;
   std::uint64_t sent_ = 0;
@@ -100,9 +113,12 @@ class TrackSink final : public Node {
     c.doc(doc()).input<msg::PoseEstimate>("in", InputPolicy::kAny, "position estimates; those not ok are skipped");
     c.description("See sensors/io/track_files.h for the fields written.");
   }
-  TrackSink(const Options& o, const NodeContext& ctx) : o_(o), name_(ctx.name) {}
+  TrackSink(const Options& o, const NodeContext& ctx) : o_(o), name_(ctx.name), bad_(ctx.bad_input) {}
   void open() override { w_ = std::make_unique<TrackFileWriter>(o_.path, F, o_.name, o_.flush_every); }
-  void process(const InputSet& in, Outputs&) override { w_->add(in.timestamp(), in.get<msg::PoseEstimate>(0)); }
+  void process(const InputSet& in, Outputs&) override {
+    const auto& p = in.get<msg::PoseEstimate>(0);
+    if (usable(p, in.timestamp(), *bad_)) w_->add(in.timestamp(), p);
+  }
   void close(Outputs&) override {
     if (!w_) return;
     w_->close();
@@ -114,6 +130,7 @@ class TrackSink final : public Node {
   static const char* doc();
   Options o_;
   std::string name_;
+  std::shared_ptr<BadInputLog> bad_;
   std::unique_ptr<TrackFileWriter> w_;
 };
 

@@ -38,12 +38,13 @@ std::vector<std::string> split_csv_line(const std::string& line) {
   return out;
 }
 
-CsvTable CsvTable::read(const std::filesystem::path& file, char delimiter, const std::vector<std::string>& columns) {
+CsvTable CsvTable::read(const std::filesystem::path& file, char delimiter, const std::vector<std::string>& columns,
+                        bool lenient) {
   std::ifstream in(file);
   if (!in) throw Error("cannot open CSV file '" + file.string() + "'");
   std::stringstream ss;
   ss << in.rdbuf();
-  return parse(ss.str(), file.string(), delimiter, columns);
+  return parse(ss.str(), file.string(), delimiter, columns, lenient);
 }
 
 namespace {
@@ -57,7 +58,7 @@ std::vector<std::string> split_whitespace(const std::string& line) {
 }  // namespace
 
 CsvTable CsvTable::parse(const std::string& text, const std::string& name, char delimiter,
-                         const std::vector<std::string>& columns) {
+                         const std::vector<std::string>& columns, bool lenient) {
   CsvTable t;
   t.name_ = name;
   std::istringstream in(text);
@@ -78,9 +79,13 @@ CsvTable CsvTable::parse(const std::string& text, const std::string& name, char 
       t.header_ = std::move(fields);
       continue;
     }
-    if (fields.size() != t.header_.size())
-      throw Error(name + ":" + std::to_string(n) + ": " + std::to_string(fields.size()) + " fields, but the header has " +
-                  std::to_string(t.header_.size()));
+    if (fields.size() != t.header_.size()) {
+      const std::string problem =
+          std::to_string(fields.size()) + " fields, but the header has " + std::to_string(t.header_.size());
+      if (!lenient) throw Error(name + ":" + std::to_string(n) + ": " + problem);
+      t.bad_lines_.push_back({n, problem});
+      continue;
+    }
     t.rows_.push_back(std::move(fields));
     t.lines_.push_back(n);
   }
@@ -120,6 +125,27 @@ std::optional<double> CsvTable::number(std::size_t row, int col) const {
     throw Error(name_ + ":" + std::to_string(lines_[row]) + ": column '" + header_[col] + "': '" + s +
                 "' is not a number");
   return v;
+}
+
+CsvTable::Cells CsvTable::numbers(std::size_t row, const std::vector<int>& cols, std::vector<double>& v,
+                                  std::string& problem) const {
+  v.clear();
+  for (int c : cols) {
+    const std::string& s = cell(row, c);
+    if (s.empty()) return Cells::kEmpty;
+    char* end = nullptr;
+    const double x = std::strtod(s.c_str(), &end);
+    if (end == s.c_str() || *end != '\0') {
+      problem = name_ + ":" + std::to_string(lines_[row]) + ": column '" + header_[c] + "': '" + s + "' is not a number";
+      return Cells::kNotANumber;
+    }
+    if (!std::isfinite(x)) {
+      problem = name_ + ":" + std::to_string(lines_[row]) + ": column '" + header_[c] + "': " + s;
+      return Cells::kNotFinite;
+    }
+    v.push_back(x);
+  }
+  return Cells::kOk;
 }
 
 std::optional<std::int64_t> CsvTable::integer(std::size_t row, int col) const {

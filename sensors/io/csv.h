@@ -21,10 +21,17 @@ class CsvTable {
  public:
   // delimiter ',' or ' ' (any run of spaces and tabs). `columns`, when given, name the
   // fields and the file's first line is skipped (for files whose header is not usable).
+  // `lenient`: a line whose field count differs from the header's (a row cut short, a
+  // stray delimiter) is left out and listed in bad_lines() instead of throwing.
   static CsvTable read(const std::filesystem::path& file, char delimiter = ',',
-                       const std::vector<std::string>& columns = {});
+                       const std::vector<std::string>& columns = {}, bool lenient = false);
   static CsvTable parse(const std::string& text, const std::string& name, char delimiter = ',',
-                        const std::vector<std::string>& columns = {});
+                        const std::vector<std::string>& columns = {}, bool lenient = false);
+  struct BadLine {
+    int line;             // 1-based line in the file
+    std::string problem;  // "3 fields, but the header has 5"
+  };
+  const std::vector<BadLine>& bad_lines() const { return bad_lines_; }
 
   const std::vector<std::string>& header() const { return header_; }
   std::size_t rows() const { return rows_.size(); }
@@ -38,6 +45,11 @@ class CsvTable {
   // The cell as a 64-bit integer, exact (nanosecond timestamps since the epoch need 61 bits; a
   // double keeps 53); a cell with a fraction or exponent is rounded. Errors as number().
   std::optional<std::int64_t> integer(std::size_t row, int col) const;
+  // The cells `cols` of `row` as finite numbers, into `v`: kOk; kEmpty when one is empty (no
+  // sample in this row); kNotANumber or kNotFinite (NaN, Inf) with `problem` as
+  // "file:line: column 'x': ...".
+  enum class Cells { kOk, kEmpty, kNotANumber, kNotFinite };
+  Cells numbers(std::size_t row, const std::vector<int>& cols, std::vector<double>& v, std::string& problem) const;
   int line(std::size_t row) const { return lines_[row]; }
   const std::string& name() const { return name_; }
 
@@ -46,6 +58,7 @@ class CsvTable {
   std::vector<std::string> header_;
   std::vector<std::vector<std::string>> rows_;
   std::vector<int> lines_;
+  std::vector<BadLine> bad_lines_;
 };
 
 // Splits one CSV line into fields (quotes handled).

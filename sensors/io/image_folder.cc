@@ -1,16 +1,70 @@
 #include "skyfix/sensors/io/image_folder.h"
 
 #include <exiv2/exiv2.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include <algorithm>
 #include <cctype>
 #include <cstdio>
+#include <cstring>
+#include <fstream>
 
 #include "skyfix/core/base/diagnostics.h"
 
 namespace fs = std::filesystem;
 
 namespace skyfix {
+
+std::string image_truncation(const std::vector<unsigned char>& b) {
+  const std::size_t n = b.size();
+  if (n >= 3 && b[0] == 0xFF && b[1] == 0xD8 && b[2] == 0xFF) {
+    // JPEG: in entropy-coded data 0xFF is followed only by 0x00 or a restart marker, so the
+    // last SOS (FF DA) is the main image's last scan and an EOI (FF D9) must follow it. An
+    // EXIF thumbnail's own SOS and EOI come earlier and do not count.
+    std::size_t last_sos = 0;
+    for (std::size_t i = 0; i + 1 < n; ++i)
+      if (b[i] == 0xFF && b[i + 1] == 0xDA) last_sos = i;
+    for (std::size_t i = last_sos; i + 1 < n; ++i)
+      if (b[i] == 0xFF && b[i + 1] == 0xD9) return "";
+    return "truncated image";
+  }
+  static const unsigned char kPng[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
+  if (n >= 8 && std::memcmp(b.data(), kPng, 8) == 0) {
+    // PNG: the IEND chunk (length 0, "IEND", CRC) ends the file; allow trailing bytes after it.
+    const std::size_t from = n > 4096 ? n - 4096 : 8;
+    for (std::size_t i = n >= 4 ? n - 4 : 0; i + 1 > from; --i)
+      if (std::memcmp(b.data() + i, "IEND", 4) == 0) return "";
+    return "truncated image";
+  }
+  return "";
+}
+
+ImageFile read_image_file(const fs::path& file, int imread_flags) {
+  ImageFile r;
+  std::ifstream in(file, std::ios::binary);
+  if (!in) {
+    r.problem = "cannot read file";
+    return r;
+  }
+  std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (in.bad()) {
+    r.problem = "cannot read file";
+    return r;
+  }
+  if (bytes.empty()) {
+    r.problem = "empty file";
+    return r;
+  }
+  r.problem = image_truncation(bytes);  // first: a cut file's decoder error says less
+  if (!r.problem.empty()) return r;
+  try {
+    r.pixels = cv::imdecode(bytes, imread_flags);
+  } catch (const cv::Exception&) {
+    r.pixels.release();
+  }
+  if (r.pixels.empty()) r.problem = "undecodable image";
+  return r;
+}
 
 bool natural_less(const std::string& a, const std::string& b) {
   std::size_t i = 0, j = 0;

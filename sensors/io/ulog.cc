@@ -159,6 +159,7 @@ ULog ULog::read(const std::filesystem::path& file) {
         parse_format(std::string(reinterpret_cast<const char*>(b), size), pos);
         break;
       case 'I': {
+        if (size < 1 || 1u + b[0] > size) throw fail(pos, "info message shorter than its key");
         const std::uint8_t klen = b[0];
         const std::string key(reinterpret_cast<const char*>(b + 1), klen);
         const auto sp = key.find(' ');
@@ -170,6 +171,7 @@ ULog ULog::read(const std::filesystem::path& file) {
         break;
       }
       case 'A': {
+        if (size < 3) throw fail(pos, "subscription message too short");
         const int multi = b[0];
         const std::uint16_t id = load<std::uint16_t>(b + 1);
         const std::string topic(reinterpret_cast<const char*>(b + 3), size - 3);
@@ -184,6 +186,7 @@ ULog ULog::read(const std::filesystem::path& file) {
         break;
       }
       case 'D': {
+        if (size < 2) throw fail(pos, "data message too short");
         const std::uint16_t id = load<std::uint16_t>(b);
         auto it = subs.find(id);
         if (it == subs.end()) break;  // data before its subscription: skip
@@ -205,6 +208,7 @@ ULog ULog::read(const std::filesystem::path& file) {
     }
     pos = body + size;
   }
+  if (pos < buf.size()) log.truncated_at_ = pos;
   return log;
 }
 

@@ -46,8 +46,11 @@ class ULog {
     std::map<std::string, std::size_t> index_;
   };
 
-  // Throws Error "file: offset N: ..." on a malformed file.
+  // Throws Error "file: offset N: ..." on a malformed file. A file cut short (a crash, a full
+  // card) keeps every complete message: truncated_at() says where the incomplete one starts.
   static ULog read(const std::filesystem::path& file);
+  // The offset of an incomplete last message; 0 when the file ends on a message boundary.
+  std::size_t truncated_at() const { return truncated_at_; }
 
   // The topic with `name` and `multi_id`; null when the log has none.
   const Topic* topic(const std::string& name, int multi_id = 0) const;
@@ -62,6 +65,7 @@ class ULog {
   std::map<std::string, std::string> info_;
   std::vector<std::string> messages_;
   std::uint64_t start_us_ = 0;
+  std::size_t truncated_at_ = 0;
 };
 
 }  // namespace skyfix

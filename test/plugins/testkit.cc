@@ -100,10 +100,31 @@ class Slow final : public Node {
   int n_ = 0;
 };
 
+// Takes anything; throws on packet N: a node that fails mid-run, for the sinks' tests.
+class FailAt final : public Node {
+ public:
+  struct Options {
+    int packet = 0;
+    static void declare(Schema<Options>& s) { s.param("packet", &Options::packet).min(0).doc("throw on this packet (0-based)"); }
+  };
+  static constexpr const char* kType = "fail_at";
+  static void declare(ContractBuilder& c) {
+    c.doc("test: takes packets of any type and throws on packet N").input_any("in", InputPolicy::kAny, "anything");
+  }
+  FailAt(const Options& o, const NodeContext&) : o_(o) {}
+  void process(const InputSet&, Outputs&) override {
+    if (n_++ == o_.packet) throw Error("failing on purpose at packet " + std::to_string(o_.packet));
+  }
+
+ private:
+  Options o_;
+  int n_ = 0;
+};
+
 }  // namespace
 }  // namespace skyfix::testkit
 
 SKYFIX_PLUGIN(testkit, "0.0.1", "MIT", "nodes for the engine's own tests",
               skyfix::make_node_type<skyfix::testkit::Probe>(), skyfix::make_node_type<skyfix::testkit::SyncPair>(),
               skyfix::make_node_type<skyfix::testkit::ImageSink>(), skyfix::make_node_type<skyfix::testkit::DropAll>(),
-              skyfix::make_node_type<skyfix::testkit::Slow>())
+              skyfix::make_node_type<skyfix::testkit::Slow>(), skyfix::make_node_type<skyfix::testkit::FailAt>())
