@@ -16,6 +16,7 @@
 #include "skyfix/core/config/config.h"
 #include "skyfix/core/graph/describe.h"
 #include "skyfix/core/graph/executor.h"
+#include "skyfix/core/graph/file_checks.h"
 #include "skyfix/core/graph/graph.h"
 #include "skyfix/core/plugin/plugin_loader.h"
 #include "skyfix/sensors/sim/simulator.h"
@@ -60,14 +61,20 @@ class Session {
     for (const auto& item : d.items()) std::cerr << item.where.str() << ": warning: " << item.message << "\n";
   }
 
-  // Config → validated graph; prints every diagnostic; nullptr on errors.
-  std::unique_ptr<Graph> load_graph(const std::string& file, const std::vector<std::string>& sets) {
+  // Config → validated graph; prints every diagnostic; nullptr on errors. `check_files`: also
+  // the files the parameters name (file_checks.h), in the same pass.
+  std::unique_ptr<Graph> load_graph(const std::string& file, const std::vector<std::string>& sets,
+                                    bool check_files = false) {
     Diagnostics d;
     GraphSpec spec = load_config(file, d);
     apply_overrides(spec, sets, d);
     load_plugins(spec.plugin_paths);
     auto graph = Graph::build(spec, NodeRegistry::global(), d,
                               [this](std::string_view t) { return loader_.unknown_type_message(t); });
+    if (check_files) {
+      check_graph_files(spec, NodeRegistry::global(), d);
+      if (d.has_errors()) graph.reset();
+    }
     print(d);
     if (d.has_errors())
       std::cerr << fmt::format("{}: {} error{}\n", file, d.error_count(), d.error_count() == 1 ? "" : "s");
@@ -118,7 +125,7 @@ int cmd_run(Session& s, const std::vector<std::string>& configs, const std::vect
 }
 
 int cmd_validate(Session& s, const std::string& config, const std::vector<std::string>& sets) {
-  auto graph = s.load_graph(config, sets);
+  auto graph = s.load_graph(config, sets, /*check_files=*/true);
   if (!graph) return kInvalid;
   std::cout << fmt::format("{}: ok ({} nodes, executor {})\n", config, graph->nodes().size(), graph->executor().type);
   return kOk;
@@ -295,7 +302,8 @@ int run_cli(int argc, char** argv, const Setup& setup) {
   run->add_flag("--stats", stats, "print per-node counts, drops and latency percentiles at the end");
   run->add_option("--trace", trace, "write a Chrome trace (JSON) of every node call to this file");
 
-  auto* validate = app.add_subcommand("validate", "check a pipeline without running it; exit 2 with every error");
+  auto* validate = app.add_subcommand(
+      "validate", "check a pipeline and the files it names without running it; exit 2 with every error");
   validate->add_option("config", config, "pipeline TOML file")->required();
   validate->add_option("--set", sets, "override a parameter: node.param=value (repeatable)");
 

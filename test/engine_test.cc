@@ -19,19 +19,9 @@ namespace {
 using testing::TempDir;
 
 RunStats run_text(const std::string& toml, const TempDir& dir, const RunOptions& opt = {}) {
-  testing::ensure_plugins_loaded();
-  Diagnostics d;
-  auto spec = parse_config(toml, (dir / "graph.toml").string(), dir.path(), d);
-  auto graph = Graph::build(spec, NodeRegistry::global(), d);
-  if (!graph) throw ConfigError(d);
-  return run_graph(*graph, opt);
+  return testing::run_graph_text(toml, dir.path(), opt);
 }
-
-const NodeRunStats& node(const RunStats& s, const std::string& name) {
-  for (const auto& n : s.nodes)
-    if (n.name == name) return n;
-  throw std::runtime_error("no node " + name);
-}
+const NodeRunStats& node(const RunStats& s, const std::string& name) { return testing::node_stats(s, name); }
 
 // 200 Hz IMU-like ramp (value = t), 10 Hz camera-like trigger that is not aligned with the IMU,
 // and a 1 Hz GNSS-like ramp (value = 100 t) that stops after two samples.

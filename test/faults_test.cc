@@ -57,20 +57,10 @@ fs::path to_jpeg(const fs::path& dir, int i) {
   return jpg;
 }
 
-RunStats run_text(const std::string& toml, const TempDir& dir) {
-  testing::ensure_plugins_loaded();
-  Diagnostics d;
-  auto spec = parse_config(toml, (dir / "graph.toml").string(), dir.path(), d);
-  auto graph = Graph::build(spec, NodeRegistry::global(), d);
-  if (!graph) throw ConfigError(d);
-  return run_graph(*graph);
+RunStats run_text(const std::string& toml, const TempDir& dir, const RunOptions& opt = {}) {
+  return testing::run_graph_text(toml, dir.path(), opt);
 }
-
-const NodeRunStats& node(const RunStats& s, const std::string& name) {
-  for (const auto& n : s.nodes)
-    if (n.name == name) return n;
-  throw std::runtime_error("no node " + name);
-}
+const NodeRunStats& node(const RunStats& s, const std::string& name) { return testing::node_stats(s, name); }
 
 }  // namespace
 
@@ -386,6 +376,77 @@ TEST(Faults, OnBadInputIsCheckedAtItsLineAndTheExecutorDefaultAppliesToEveryNode
   EXPECT_THROW(run_text("[executor]\non_bad_input = \"fail\"\n" + node_toml, dir), Error);
   EXPECT_NO_THROW(run_text("[executor]\non_bad_input = \"fail\"\n" + node_toml + "on_bad_input = \"skip\"\n", dir))
       << "a node's own key overrides the executor's";
+}
+
+}  // namespace skyfix
+
+namespace skyfix {
+
+// `skyfix validate` checks the files a pipeline names, with the config errors, in one pass.
+TEST(Faults, ValidateReportsMissingUnreadableAndUnwritableFilesAtTheirLines) {
+  TempDir dir("validate_files");
+  dir.write("log.csv", "timestamp_ns,v\n10,1\n");
+  dir.write("not_a_dir", "x");
+  dir.write("map.tif", "not a raster");
+  dir.write("p.toml", R"([[node]]
+name = "log"
+type = "csv_log"
+path = "missing.csv"
+scalar = ["v"]
+[[node]]
+name = "log2"
+type = "csv_log"
+path = "log.csv"
+scalar = ["w"]
+[[node]]
+name = "camera"
+type = "image_folder"
+path = "not_a_dir"
+[[node]]
+name = "features"
+type = "sift"
+inputs = { image = "camera.image" }
+[[node]]
+name = "map"
+type = "tile_matcher"
+path = "map.tif"
+inputs = { features = "features.features" }
+[[node]]
+name = "out"
+type = "csv_sink"
+path = "not_a_dir/sub/out.csv"
+inputs = { in = "log2.scalar" }
+[[node]]
+name = "typo"
+type = "null_sink"
+inputs = { in = "log.scalar" }
+colour = 3
+)");
+  const testing::ShellResult r = testing::run_shell(kSkyfix + " validate " + (dir / "p.toml").string());
+  EXPECT_EQ(r.code, 2) << r.output;
+  const std::string f = (dir / "p.toml").string();
+  EXPECT_NE(r.output.find(f + ":4:8: error: parameter 'path' of node 'log' (csv_log): input file 'missing.csv' does "
+                              "not exist (resolved: " + (dir / "missing.csv").string() + ")"),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find(f + ":10:10: error: parameter 'scalar' of node 'log2' (csv_log): no column 'w' in " +
+                          (dir / "log.csv").string()),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find(f + ":14:8: error: parameter 'path' of node 'camera' (image_folder): input folder "
+                              "'not_a_dir' is a file, not a folder"),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find(f + ":22:8: error: parameter 'path' of node 'map' (tile_matcher): cannot open raster"),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find(f + ":27:8: error: parameter 'path' of node 'out' (csv_sink): output file "
+                              "'not_a_dir/sub/out.csv' cannot be created: '" + (dir / "not_a_dir").string() +
+                          "' is a file, not a folder"),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find(f + ":33:10: error: unknown parameter 'colour'"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("6 errors"), std::string::npos) << r.output;
 }
 
 }  // namespace skyfix

@@ -5,6 +5,12 @@
 namespace skyfix {
 namespace {
 
+// "path (input file)" for a path parameter whose use is declared; else the type's name.
+std::string type_str(const ParamSpec& p) {
+  const std::string use = to_string(p.path_use);
+  return use.empty() ? to_string(p.type) : std::string(to_string(p.type)) + " (" + use + ")";
+}
+
 std::string default_str(const ParamSpec& p) { return p.default_value ? format_value(*p.default_value) : "(required)"; }
 
 std::string md_escape(std::string s) {
@@ -23,7 +29,7 @@ std::string params_text(const std::vector<ParamSpec>& params) {
   if (params.empty()) return "  (none)\n";
   std::string o;
   for (const auto& p : params) {
-    o += fmt::format("  {:<20} {:<9} default {}", p.name, to_string(p.type), default_str(p));
+    o += fmt::format("  {:<20} {:<9} default {}", p.name, type_str(p), default_str(p));
     if (!p.unit.empty()) o += " " + p.unit;
     const std::string r = p.range_str();
     if (!r.empty()) o += ", " + r;
@@ -51,7 +57,7 @@ std::string params_markdown(const std::vector<ParamSpec>& params) {
   if (params.empty()) return "No parameters.\n";
   std::string o = "| parameter | type | default | unit | range | description |\n|---|---|---|---|---|---|\n";
   for (const auto& p : params)
-    o += fmt::format("| `{}` | {} | `{}` | {} | {} | {} |\n", p.name, to_string(p.type), md_escape(default_str(p)),
+    o += fmt::format("| `{}` | {} | `{}` | {} | {} | {} |\n", p.name, type_str(p), md_escape(default_str(p)),
                      p.unit, md_escape(p.range_str()),
                      md_escape(p.doc) + (p.interchangeable ? " *(interchangeable: a map and its frames may differ)*" : ""));
   return o;

@@ -27,6 +27,8 @@ struct NodeType {
   NodeContract contract;
   // Cross-field problems of a parameter set that already passed the per-field checks.
   std::function<std::vector<std::string>(const ParamMap&)> check;
+  // Problems in the files the parameters name (Options::check_files; `skyfix validate`).
+  std::function<FileProblems(const ParamMap&)> check_files;
   // Builds the node (the `configure` step). May throw skyfix::Error.
   std::function<std::unique_ptr<Node>(const ParamMap&, const NodeContext&)> create;
 };
@@ -40,6 +42,7 @@ NodeType make_node_type() {
   N::declare(builder);
   t.contract.params = Schema<Options>::get().specs();
   t.check = [](const ParamMap& values) { return validate_options(Schema<Options>::get().bind(values)); };
+  t.check_files = [](const ParamMap& values) { return check_option_files(Schema<Options>::get().bind(values)); };
   t.create = [](const ParamMap& values, const NodeContext& ctx) -> std::unique_ptr<Node> {
     return std::make_unique<N>(Schema<Options>::get().bind(values), ctx);
   };

@@ -9,6 +9,18 @@
 
 namespace skyfix {
 
+const char* to_string(PathUse u) {
+  switch (u) {
+    case PathUse::kNone: return "";
+    case PathUse::kReadFile: return "input file";
+    case PathUse::kReadDir: return "input folder";
+    case PathUse::kRead: return "input";
+    case PathUse::kWriteFile: return "output file";
+    case PathUse::kWriteDir: return "output folder";
+  }
+  return "";
+}
+
 const char* to_string(ParamType t) {
   switch (t) {
     case ParamType::kBool: return "bool";

@@ -43,6 +43,10 @@ using ParamValue = std::variant<bool, std::int64_t, double, std::string, std::ve
 // TOML-like text of a value: 3, 0.5, true, "text", [1, 2].
 std::string format_value(const ParamValue& v);
 
+// What a path parameter names, for `skyfix validate`'s file checks (core/graph/file_checks.h).
+enum class PathUse { kNone, kReadFile, kReadDir, kRead, kWriteFile, kWriteDir };
+const char* to_string(PathUse u);  // "", "input file", "input folder", "input", "output file", "output folder"
+
 struct ParamSpec {
   std::string name;
   ParamType type = ParamType::kString;
@@ -55,6 +59,7 @@ struct ParamSpec {
   // it changes how many or which items a node finds (a feature count, a detector threshold),
   // not what an item means (a descriptor's form). A map and its frames may differ in it.
   bool interchangeable = false;
+  PathUse path_use = PathUse::kNone;        // path parameters: read or written, file or folder
   std::string range_str() const;            // "[1, 100000]", ">= 0", "one of l2, rootsift" or ""
 };
 
@@ -125,6 +130,12 @@ class Schema {
     Field& choices(std::vector<std::string> c) { spec_->choices = std::move(c); return *this; }
     Field& required() { spec_->default_value.reset(); return *this; }
     Field& interchangeable() { spec_->interchangeable = true; return *this; }
+    // Path parameters: what the path names, checked by `skyfix validate` before a run.
+    Field& reads_file() { spec_->path_use = PathUse::kReadFile; return *this; }
+    Field& reads_dir() { spec_->path_use = PathUse::kReadDir; return *this; }
+    Field& reads() { spec_->path_use = PathUse::kRead; return *this; }  // a file or a folder
+    Field& writes_file() { spec_->path_use = PathUse::kWriteFile; return *this; }
+    Field& writes_dir() { spec_->path_use = PathUse::kWriteDir; return *this; }
 
    private:
     friend class Schema;
@@ -182,6 +193,33 @@ std::vector<std::string> validate_options(const O& o) {
   std::vector<std::string> problems;
   if constexpr (detail::HasValidate<O>::value) o.validate(problems);
   return problems;
+}
+
+// Problems an options struct finds in the files it names (a raster that does not open, a CSV
+// without the columns asked for), from its optional `void check_files(FileProblems&) const`.
+// Called by `skyfix validate` after every path parameter passed its PathUse check.
+struct FileProblems {
+  struct Item {
+    std::string param;    // the parameter whose file has the problem (its line is reported)
+    std::string message;
+  };
+  std::vector<Item> items;
+  void add(std::string param, std::string message) { items.push_back({std::move(param), std::move(message)}); }
+};
+
+namespace detail {
+template <class T, class = void>
+struct HasCheckFiles : std::false_type {};
+template <class T>
+struct HasCheckFiles<T, std::void_t<decltype(std::declval<const T&>().check_files(std::declval<FileProblems&>()))>>
+    : std::true_type {};
+}  // namespace detail
+
+template <class O>
+FileProblems check_option_files(const O& o) {
+  FileProblems p;
+  if constexpr (detail::HasCheckFiles<O>::value) o.check_files(p);
+  return p;
 }
 
 // For nodes that take no parameters.

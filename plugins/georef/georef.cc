@@ -27,7 +27,7 @@ class HelmertFit final : public Node {
     double outlier_sigma = 3.0;
     double prior_sigma_m = 0;
     static void declare(Schema<Options>& s) {
-      s.param("path", &Options::path)
+      s.param("path", &Options::path).writes_file()
           .required()
           .doc(
               "result as JSON (the transform, its 1-sigma errors, sigma0, every residual); a text report beside it "

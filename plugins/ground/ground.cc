@@ -27,12 +27,12 @@ class MultiviewLabels final : public Node {
     std::filesystem::path path;
     std::filesystem::path calibration;
     static void declare(Schema<Options>& s) {
-      s.param("path", &Options::path)
+      s.param("path", &Options::path).reads_dir()
           .required()
           .doc(
               "data set folder in the drone-tracking-datasets layout: cameras.txt, detections/<id>.txt, optional "
               "trajectory/rtk.txt, camera-locations/campos.txt, sync_alpha/beta.csv (sensors/io/multiview_dataset.h)");
-      s.param("calibration", &Options::calibration)
+      s.param("calibration", &Options::calibration).reads_dir()
           .doc("folder of <device>/<device>*.json intrinsics; \"\": path/calibration, then path/../calibration");
     }
   };
@@ -107,16 +107,16 @@ class MultiviewReconstruction final : public Node {
     double sync_max_offset_s = 0;
     double sync_threshold_px = 4;
     static void declare(Schema<Options>& s) {
-      s.param("path", &Options::path)
+      s.param("path", &Options::path).writes_file()
           .required()
           .doc(
               "trajectory CSV (frame, time_s, east_m, north_m, up_m, distance_m); beside it the JSON report (.json) "
               "and a top view (.png)");
-      s.param("dataset", &Options::dataset)
+      s.param("dataset", &Options::dataset).reads_dir()
           .doc(
               "data set folder for the intrinsics, survey and reference track; \"\": the `path` of the "
               "multiview_labels node feeding `detections`");
-      s.param("calibration", &Options::calibration)
+      s.param("calibration", &Options::calibration).reads_dir()
           .doc("intrinsics folder (as multiview_labels); \"\": found beside the data set");
       s.param("reference", &Options::reference)
           .doc("reference camera id (its clock is the time line); \"\": most detections");

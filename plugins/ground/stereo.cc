@@ -250,7 +250,7 @@ class Triangulator final : public Node {
     bool refine = true;
     double min_ray_angle_deg = 1;
     static void declare(Schema<Options>& s) {
-      s.param("rig", &Options::rig)
+      s.param("rig", &Options::rig).reads_file()
           .required()
           .doc("rig file: the cameras' intrinsics and where they stand ([camera.NAME] centre_m, q_world_camera)");
       s.param("cameras", &Options::cameras)
@@ -332,7 +332,7 @@ class SvrMapperNode final : public Node {
     std::filesystem::path model;
     double sigma_m = 0.01;
     static void declare(Schema<Options>& s) {
-      s.param("model", &Options::model)
+      s.param("model", &Options::model).reads_file()
           .required()
           .doc("the mapper file `skyfix train-mapper` writes (YAML: scaling and one SVR per axis)");
       s.param("sigma_m", &Options::sigma_m)

@@ -3,11 +3,13 @@
 // Each output port is fed from the columns listed in the parameter of the same name; a row
 // emits on a port only when all of that port's cells are filled, so one file can hold
 // several rates (blank cells where a sensor had no sample).
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
 #include <optional>
 
+#include "skyfix/core/base/strings.h"
 #include "skyfix/core/msg/basic.h"
 #include "skyfix/core/msg/sensors.h"
 #include "skyfix/plugins/io/io_nodes.h"
@@ -28,7 +30,7 @@ class CsvLog final : public Node {
     std::vector<std::string> imu, baro, gnss, attitude, scalar, vector;
 
     static void declare(Schema<Options>& s) {
-      s.param("path", &Options::path).required().doc("the CSV file (header row, comma-separated)");
+      s.param("path", &Options::path).reads_file().required().doc("the CSV file (header row, comma-separated)");
       s.param("time_column", &Options::time_column).doc("column holding the sample time");
       s.param("time_unit", &Options::time_unit)
           .choices({"ns", "us", "ms", "s", "frames"})
@@ -63,6 +65,28 @@ class CsvLog final : public Node {
       need("scalar", scalar, 1, 1);
       if (imu.empty() && baro.empty() && gnss.empty() && attitude.empty() && scalar.empty() && vector.empty())
         problems.push_back("no output has columns: set at least one of imu, baro, gnss, attitude, scalar, vector");
+    }
+    // The header has every column asked for (the rows are read by the run).
+    void check_files(FileProblems& p) const {
+      std::vector<std::string> header;
+      try {
+        header = CsvTable::read_header(path, delimiter == "whitespace" ? ' ' : ',', columns);
+      } catch (const Error& e) {
+        return p.add("path", e.what());
+      }
+      auto need = [&](const char* param, const std::vector<std::string>& cols) {
+        for (const auto& c : cols)
+          if (std::find(header.begin(), header.end(), c) == header.end())
+            p.add(param, "no column '" + c + "' in " + path.string() + did_you_mean(c, header) + " (columns: " +
+                             join(header, ", ") + ")");
+      };
+      need("time_column", {time_column});
+      need("imu", imu);
+      need("baro", baro);
+      need("gnss", gnss);
+      need("attitude", attitude);
+      need("scalar", scalar);
+      need("vector", vector);
     }
   };
   static constexpr const char* kType = "csv_log";

@@ -31,9 +31,16 @@ class DatasetSource final : public Node {
     bool grayscale = false;
     int max_frames = 0;
     static void declare(Schema<Options>& s) {
-      s.param("path", &Options::path).required().doc("the dataset folder (holding manifest.toml)");
+      s.param("path", &Options::path).reads_dir().required().doc("the dataset folder (holding manifest.toml)");
       s.param("grayscale", &Options::grayscale).doc("decode frames as 8-bit gray");
       s.param("max_frames", &Options::max_frames).min(0).doc("stop after this many frames (0: all)");
+    }
+    void check_files(FileProblems& p) const {
+      try {
+        read_dataset_manifest(path);
+      } catch (const Error& e) {
+        p.add("path", e.what());
+      }
     }
   };
   static constexpr const char* kType = "dataset";

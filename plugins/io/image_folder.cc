@@ -40,7 +40,7 @@ class ImageFolder final : public Node {
     double focal_px = 0;
 
     static void declare(Schema<Options>& s) {
-      s.param("path", &Options::path).required().doc("directory holding the images");
+      s.param("path", &Options::path).reads_dir().required().doc("directory holding the images");
       s.param("extensions", &Options::extensions).doc("file extensions to read (case-insensitive)");
       s.param("timestamps", &Options::timestamps)
           .choices({"rate", "csv", "exif"})
@@ -48,7 +48,7 @@ class ImageFolder final : public Node {
                "DateTimeOriginal+SubSecTimeOriginal read as UTC");
       s.param("rate_hz", &Options::rate_hz).range(1e-3, 1e4).unit("Hz").doc("frame rate when timestamps = \"rate\"");
       s.param("start_s", &Options::start_s).min(0).unit("s").doc("time of the first frame when timestamps = \"rate\"");
-      s.param("timestamps_csv", &Options::timestamps_csv)
+      s.param("timestamps_csv", &Options::timestamps_csv).reads_file()
           .doc("CSV with one row per image when timestamps = \"csv\" (relative to the config file)");
       s.param("csv_image_column", &Options::csv_image_column).doc("column of timestamps_csv holding file names");
       s.param("csv_time_column", &Options::csv_time_column)
@@ -81,6 +81,19 @@ class ImageFolder final : public Node {
     void validate(std::vector<std::string>& problems) const {
       if (timestamps == "csv" && timestamps_csv.empty())
         problems.push_back("timestamps = \"csv\" needs timestamps_csv = \"file.csv\"");
+    }
+    // The folder holds images, and a timestamps CSV has its two columns.
+    void check_files(FileProblems& p) const {
+      try {
+        if (list_images(path, extensions).empty())
+          p.add("path", "no images in '" + path.string() + "' with the extensions given (`extensions`)");
+        if (timestamps == "csv")
+          for (const auto& c : {csv_image_column, csv_time_column})
+            if (const auto h = CsvTable::read_header(timestamps_csv); std::find(h.begin(), h.end(), c) == h.end())
+              p.add("timestamps_csv", "no column '" + c + "' in " + timestamps_csv.string());
+      } catch (const Error& e) {
+        p.add("path", e.what());
+      }
     }
   };
   static constexpr const char* kType = "image_folder";

@@ -65,7 +65,7 @@ class UdpSink final : public Node {
       s.param("end_repeats", &Options::end_repeats)
           .range(1, 100)
           .doc("end-of-stream datagrams sent at close (UDP may lose one)");
-      s.param("key_file", &Options::key_file)
+      s.param("key_file", &Options::key_file).reads_file()
           .doc("shared link key (>= 16 bytes; the receivers' key_file): every datagram is signed with HMAC-SHA256, "
                "a sequence number and the send time (docs/swarm.md); empty: unsigned");
     }
@@ -154,7 +154,7 @@ class UdpSource final : public Node {
           .range(0.01, 86400)
           .unit("s")
           .doc("end the stream when nothing arrives for this long (the sender's end-of-stream ends it sooner)");
-      s.param("key_file", &Options::key_file)
+      s.param("key_file", &Options::key_file).reads_file()
           .doc("shared link key (the senders' key_file): only datagrams with a valid HMAC-SHA256, a new sequence "
                "number and a send time within window_s are accepted; others are dropped and counted. Empty: "
                "unsigned datagrams are accepted");

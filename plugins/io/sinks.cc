@@ -14,7 +14,7 @@ class CsvSink final : public Node {
     bool header = true;
     int flush_every = 0;
     static void declare(Schema<Options>& s) {
-      s.param("path", &Options::path).required().doc("output file; parent directories are created");
+      s.param("path", &Options::path).writes_file().required().doc("output file; parent directories are created");
       s.param("header", &Options::header).doc("write a header row (timestamp_ns, then the message's columns)");
       s.param("flush_every", &Options::flush_every)
           .min(0)

@@ -23,7 +23,7 @@ class ULogSource final : public Node {
     std::string attitude_topic = "vehicle_attitude";
     int instance = 0;
     static void declare(Schema<Options>& s) {
-      s.param("path", &Options::path).required().doc("the .ulg file");
+      s.param("path", &Options::path).reads_file().required().doc("the .ulg file");
       s.param("imu_topic", &Options::imu_topic).doc("topic with gyro_rad[3] and accelerometer_m_s2[3] (body FRD)");
       s.param("baro_topic", &Options::baro_topic).doc("topic with baro_alt_meter and baro_pressure_pa");
       s.param("gnss_topic", &Options::gnss_topic)

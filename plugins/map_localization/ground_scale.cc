@@ -22,7 +22,7 @@ class GroundScaleNode final : public Node {
     double height_m = 0;
     double height_offset_m = 0;
     static void declare(Schema<Options>& s) {
-      s.param("map", &Options::map)
+      s.param("map", &Options::map).reads()
           .doc("the map the frames are localized on (tile database, GeoTIFF or map_metadata.txt): its ground "
                "resolution is the target; give map_gsd_m instead to skip reading it");
       s.template param<double>("map_gsd_m", &Options::map_gsd_m)

@@ -29,8 +29,18 @@ class TileMatcherNode final : public Node {
     std::string extractor, matcher_stage, filter_stage;
     double prior_sigma_m = 0;
     std::filesystem::path draw_dir;
+    // The map opens: a tile database's header and tables, or a raster's georeference.
+    void check_files(FileProblems& p) const {
+      try {
+        if (is_map_database(path)) describe_map_store(path);
+        else if (path.extension() == ".txt") load_map_rasters(path);
+        else if (const std::string why = GeoRaster::probe(path); !why.empty()) p.add("path", why);
+      } catch (const Error& e) {
+        p.add("path", e.what());
+      }
+    }
     static void declare(Schema<Options>& s) {
-      s.param("path", &Options::path)
+      s.param("path", &Options::path).reads()
           .required()
           .doc("a tile database (skyfix db build), a GeoTIFF, or an aero-vloc map_metadata.txt; rasters are "
                "tiled in memory (see tile_px)");
@@ -59,7 +69,7 @@ class TileMatcherNode final : public Node {
           .range(0, 1e6)
           .unit("m")
           .doc("1-sigma of a prior without a covariance (0: use its covariance, or 25 m)");
-      s.param("draw_dir", &Options::draw_dir).doc("write a match picture per frame here (query, tile, inlier lines)");
+      s.param("draw_dir", &Options::draw_dir).writes_dir().doc("write a match picture per frame here (query, tile, inlier lines)");
     }
   };
   static constexpr const char* kType = "tile_matcher";

@@ -71,7 +71,7 @@ class HomographyOdometryNode final : public Node {
     std::string coast = "velocity";
     std::string method = "homography";
     static void declare(Schema<Options>& s) {
-      s.param("rig", &Options::rig)
+      s.param("rig", &Options::rig).reads_file()
           .doc("rig file with [camera.NAME] intrinsics and q_body_camera (the mount); without it, fx..cy and a "
                "downward mount");
       s.param("camera", &Options::camera).doc("which camera of the rig");

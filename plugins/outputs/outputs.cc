@@ -41,7 +41,7 @@ class NmeaSink final : public Node {
           .doc("file: `path`; udp: datagrams to host:port (gpsd reads udp://host:port); tcp: a server on "
                "host:port that every client reads; pty: a pseudo-terminal (a serial GPS to gpsd or an autopilot), "
                "linked at `path` when set");
-      s.param("path", &Options::path).doc("file to write (destination file) or symlink to the pty (destination pty)");
+      s.param("path", &Options::path).writes_file().doc("file to write (destination file) or symlink to the pty (destination pty)");
       s.param("host", &Options::host).doc("udp: destination address; tcp: address to listen on");
       s.param("port", &Options::port).range(0, 65535).doc("udp: destination port; tcp: listening port (0: any free)");
       s.param("gsa", &Options::gsa).doc("also send GSA (fix mode and DOPs)");
@@ -97,7 +97,7 @@ struct TrackOptions {
   std::string name = "skyfix";
   int flush_every = 100;
   static void declare(Schema<TrackOptions>& s) {
-    s.param("path", &TrackOptions::path).required().doc("output file; parent directories are created");
+    s.param("path", &TrackOptions::path).writes_file().required().doc("output file; parent directories are created");
     s.param("name", &TrackOptions::name).doc("track / layer name written into the file");
     s.param("flush_every", &TrackOptions::flush_every).min(1).doc("flush to disk every N estimates");
   }

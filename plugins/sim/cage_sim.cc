@@ -32,7 +32,7 @@ class CageSimNode final : public Node {
     double light_drift = 0.05, image_noise = 2, cloud_cover = 0.35, drone_radius_m = 0.12;
     int seed = 1;
     static void declare(Schema<Options>& s) {
-      s.param("rig", &Options::rig)
+      s.param("rig", &Options::rig).reads_file()
           .doc(
               "rig file with the cameras and where they stand ([camera.NAME] with centre_m, q_world_camera; "
               "configs/rigs/cage.toml); \"\": the seed's two fisheye cameras 0.72 m apart (the same as that file)");

@@ -48,6 +48,23 @@ CsvTable CsvTable::read(const std::filesystem::path& file, char delimiter, const
 }
 
 namespace {
+std::vector<std::string> split_whitespace(const std::string& line);
+}  // namespace
+
+std::vector<std::string> CsvTable::read_header(const std::filesystem::path& file, char delimiter,
+                                               const std::vector<std::string>& columns) {
+  std::ifstream in(file);
+  if (!in) throw Error("cannot open CSV file '" + file.string() + "'");
+  if (!columns.empty()) return columns;
+  for (std::string line; std::getline(in, line);) {
+    const std::string s = trim(line);
+    if (s.empty() || s[0] == '#') continue;
+    return delimiter == ' ' ? split_whitespace(line) : split_csv_line(line);
+  }
+  throw Error(file.string() + ": empty CSV file (a header row is required)");
+}
+
+namespace {
 std::vector<std::string> split_whitespace(const std::string& line) {
   std::vector<std::string> out;
   std::istringstream ss(line);

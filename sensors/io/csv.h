@@ -27,6 +27,10 @@ class CsvTable {
                        const std::vector<std::string>& columns = {}, bool lenient = false);
   static CsvTable parse(const std::string& text, const std::string& name, char delimiter = ',',
                         const std::vector<std::string>& columns = {}, bool lenient = false);
+  // The header alone (the first line that is not blank or a comment), without reading the
+  // rows: `columns` when given. Throws Error when the file cannot be read or has no header.
+  static std::vector<std::string> read_header(const std::filesystem::path& file, char delimiter = ',',
+                                              const std::vector<std::string>& columns = {});
   struct BadLine {
     int line;             // 1-based line in the file
     std::string problem;  // "3 fields, but the header has 5"

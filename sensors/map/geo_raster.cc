@@ -83,18 +83,39 @@ const GeoRaster::Transforms& GeoRaster::transforms() const {
 
 bool GeoRaster::is_geographic() const { return transforms().geographic; }
 
-GeoRaster GeoRaster::load(const fs::path& file) {
+namespace {
+// The dataset with its geotransform, or null with `problem` (what load() refuses).
+std::unique_ptr<GDALDataset> open_georeferenced(const fs::path& file, GeoRaster::GeoTransform& gt, std::string& problem) {
   init_gdal();
   std::unique_ptr<GDALDataset> ds(GDALDataset::Open(file.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY));
-  if (!ds) throw Error("cannot open raster '" + file.string() + "': " + CPLGetLastErrorMsg());
+  if (!ds) {
+    const std::string why = CPLGetLastErrorMsg();
+    problem = "cannot open raster '" + file.string() + "': " + (why.empty() ? "not a raster format GDAL reads" : why);
+  }
+  else if (ds->GetGeoTransform(gt.data()) != CE_None)
+    problem = "raster '" + file.string() + "' has no georeference (no geotransform); give its corners instead";
+  else if (!ds->GetSpatialRef()) problem = "raster '" + file.string() + "' has no CRS";
+  else if (ds->GetRasterCount() < 1) problem = "raster '" + file.string() + "' has no bands";
+  if (!problem.empty()) ds.reset();
+  return ds;
+}
+}  // namespace
+
+std::string GeoRaster::probe(const fs::path& file) {
   GeoTransform gt;
-  if (ds->GetGeoTransform(gt.data()) != CE_None)
-    throw Error("raster '" + file.string() + "' has no georeference (no geotransform); give its corners instead");
+  std::string problem;
+  open_georeferenced(file, gt, problem);
+  return problem;
+}
+
+GeoRaster GeoRaster::load(const fs::path& file) {
+  GeoTransform gt;
+  std::string problem;
+  std::unique_ptr<GDALDataset> ds = open_georeferenced(file, gt, problem);
+  if (!ds) throw Error(problem);
   const OGRSpatialReference* srs = ds->GetSpatialRef();
-  if (!srs) throw Error("raster '" + file.string() + "' has no CRS");
   const int w = ds->GetRasterXSize(), h = ds->GetRasterYSize();
   const int bands = ds->GetRasterCount();
-  if (bands < 1) throw Error("raster '" + file.string() + "' has no bands");
 
   // Colour bands: 1-3 as RGB, or 1 as gray; an alpha band (or NoData) gives the mask.
   int alpha = 0;

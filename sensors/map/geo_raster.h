@@ -42,6 +42,8 @@ class GeoRaster {
 
   // Any raster GDAL reads with a georeference. Throws Error naming the file and the problem.
   static GeoRaster load(const std::filesystem::path& file);
+  // What load() would refuse in `file`, from its header alone (no pixels read): "" when it opens.
+  static std::string probe(const std::filesystem::path& file);
   // A plain image whose corners are given in WGS84, linear in lat/lon between them (the
   // aero-vloc map form): top_left is the outer corner of the top-left pixel.
   static GeoRaster from_corners(cv::Mat image, const geo::LatLon& top_left, const geo::LatLon& bottom_right);

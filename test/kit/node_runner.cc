@@ -20,6 +20,21 @@ void ensure_plugins_loaded() {
   if (!problems.empty()) throw Error("plugin libraries failed to load:\n" + problems);
 }
 
+RunStats run_graph_text(const std::string& toml, const std::filesystem::path& dir, const RunOptions& options) {
+  ensure_plugins_loaded();
+  Diagnostics d;
+  auto spec = parse_config(toml, (dir / "graph.toml").string(), dir, d);
+  auto graph = Graph::build(spec, NodeRegistry::global(), d);
+  if (!graph) throw ConfigError(d);
+  return run_graph(*graph, options);
+}
+
+const NodeRunStats& node_stats(const RunStats& stats, const std::string& name) {
+  for (const auto& n : stats.nodes)
+    if (n.name == name) return n;
+  throw std::runtime_error("no node '" + name + "' in the run's stats");
+}
+
 namespace {
 
 // Emits canned packets, grouped by timestamp.

@@ -13,6 +13,7 @@
 // Plugins are loaded once per process from the normal search path (SKYFIX_PLUGIN_PATH).
 #pragma once
 
+#include <filesystem>
 #include <map>
 #include <memory>
 #include <string>
@@ -27,6 +28,12 @@ namespace skyfix::testing {
 // Loads every plugin library in the search path into the global registry, once. Throws
 // skyfix::Error listing the problems when a library fails to load.
 void ensure_plugins_loaded();
+
+// A whole graph from TOML text, as if read from `dir`/graph.toml (relative paths resolve
+// against `dir`), run to the end. Throws ConfigError with every diagnostic when it is invalid.
+RunStats run_graph_text(const std::string& toml, const std::filesystem::path& dir, const RunOptions& options = {});
+// The stats row of the node named `name`; throws std::runtime_error when there is none.
+const NodeRunStats& node_stats(const RunStats& stats, const std::string& name);
 
 class NodeRunner {
  public:
