@@ -5,17 +5,19 @@
 #   make test                  build everything and run every test (what CI runs)
 #   make test-long             the long accuracy runs (label `long`, ~16 min): not in `make test`
 #   make test-asan             the unit, engine, plugin and CLI tests under ASan+UBSan (build-asan/)
+#   make test-tsan             the engine and realtime executor tests under ThreadSanitizer (build-tsan/)
 #   make bench                 micro benchmarks; figures go to docs/results.md by hand
 #   make install PREFIX=/opt/skyfix
 #   make docs                  regenerate docs/plugins.md, simulate.md, bench.md, georef.md and swarm.md from the code
 BUILD ?= build
 ASAN_BUILD ?= build-asan
+TSAN_BUILD ?= build-tsan
 PREFIX ?= /usr/local
 JOBS ?= $(shell nproc)
 BUILD_TYPE ?= RelWithDebInfo
 CMAKE_FLAGS ?=
 
-.PHONY: all deps configure build test test-long test-asan demo bench install docs clean swarm-trial
+.PHONY: all deps configure build test test-long test-asan test-tsan demo bench install docs clean swarm-trial
 
 all: build
 
@@ -45,6 +47,19 @@ test-asan: deps
 	cmake --build $(ASAN_BUILD) -j $(JOBS)
 	cd $(ASAN_BUILD) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
 	  ctest --output-on-failure -j $(JOBS) -L 'unit|engine|plugins|cli' --timeout 900
+
+# ThreadSanitizer over what runs threads: the graph engine (input states, feedback loops), both
+# executors with their worker pools and source threads, run_graphs, and the UDP link; only the
+# io and testkit plugins they load are built. Any report fails the run (halt_on_error).
+TSAN_TESTS := core_test engine_test
+test-tsan: deps
+	@if [ ! -f $(TSAN_BUILD)/build.ninja ]; then \
+	  cmake -S . -B $(TSAN_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSKYFIX_TSAN=ON -DSKYFIX_BUILD_BENCH=OFF; fi
+	cmake --build $(TSAN_BUILD) -j $(JOBS) --target $(TSAN_TESTS) skyfix_plugin_io skyfix_plugin_testkit
+	cd $(TSAN_BUILD) && for t in $(TSAN_TESTS); do \
+	  echo "== $$t under ThreadSanitizer"; \
+	  TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1" SKYFIX_PLUGIN_PATH=$$(pwd)/test/plugins/good \
+	    SKYFIX_LOG_LEVEL=warn ./bin/$$t --gtest_brief=1 || exit 1; done
 
 demo: build
 	$(BUILD)/bin/skyfix simulate configs/sim/default.toml

@@ -1,10 +1,9 @@
 // Links between graphs: udp_sink sends packets, udp_source receives them. Several graphs —
 // in one process (`skyfix run a.toml b.toml`) or on several vehicles — become one system.
 //
-// One datagram per packet: "SKYF", version (1 byte, kVersion), flags (bit 0: signed), kind (0 data,
-// 1 end of stream), sequence number (u32), type name, timestamp (i64 ns), payload (the
-// type's wire form), and with a key the signature trailer (sensors/io/link_auth.h: stream id,
-// sequence, send time, HMAC-SHA256 over everything before it). The receiver counts lost
+// One datagram per packet (the layout: sensors/io/link_datagram.h), with a key the signature
+// trailer (sensors/io/link_auth.h: stream id, sequence, send time, HMAC-SHA256 over everything
+// before it). The receiver counts lost
 // datagrams, and drops and counts every datagram it cannot trust or read: forged (bad HMAC),
 // replayed, stale, unsigned (when it has a key), malformed, of another message type.
 #include <chrono>
@@ -16,28 +15,11 @@
 #include "skyfix/core/msg/packet.h"
 #include "skyfix/plugins/io/io_nodes.h"
 #include "skyfix/sensors/io/link_auth.h"
+#include "skyfix/sensors/io/link_datagram.h"
 #include "skyfix/sensors/io/udp.h"
 
 namespace skyfix::io {
 namespace {
-
-constexpr char kMagic[4] = {'S', 'K', 'Y', 'F'};
-// 2: signed datagrams; 3: PoseEstimate carries pitch and roll.
-constexpr std::uint8_t kVersion = 4;  // 4: Track3D carries status, velocity and reprojection
-constexpr std::uint8_t kSigned = 1;
-enum Kind : std::uint8_t { kData = 0, kEnd = 1 };
-
-std::string header(bool sign, Kind kind, std::uint32_t seq, const std::string& type, Timestamp t) {
-  std::string d(kMagic, 4);
-  WireWriter w(d);
-  w.put(kVersion);
-  w.put(sign ? kSigned : std::uint8_t{0});
-  w.put(static_cast<std::uint8_t>(kind));
-  w.put(seq);
-  w.put_string(type);
-  w.put(t);
-  return d;
-}
 
 class UdpSink final : public Node {
  public:
@@ -95,14 +77,14 @@ class UdpSink final : public Node {
     const Packet& p = in[0];
     if (!p.type()->serialize)
       throw Error("udp_sink cannot send " + p.type_name() + ": that message type has no wire form");
-    std::string d = header(signer_.has_value(), kData, seq_++, p.type_name(), p.timestamp());
+    std::string d = encode_link_header(signer_.has_value(), LinkKind::kData, seq_++, p.type_name(), p.timestamp());
     p.type()->serialize(p.data(), d);
     if (injected_fault(p.timestamp())) return;
     send(d);
   }
   void close(Outputs&) override {
     for (int i = 0; i < o_.end_repeats; ++i) {
-      std::string d = header(signer_.has_value(), kEnd, seq_, "", 0);
+      std::string d = encode_link_header(signer_.has_value(), LinkKind::kEnd, seq_, "", 0);
       send(d);
     }
   }
@@ -230,16 +212,12 @@ class UdpSource final : public Node {
   void drop(const std::string& why, const std::string& detail) { ctx_.bad_input->report(why + " datagram", detail); }
 
   Accept accept(std::string& d, Outputs& out) {
-    if (d.size() < 7 || d.compare(0, 4, kMagic, 4) != 0) {
-      drop("malformed", "not a skyfix packet");
+    bool is_signed = false;
+    std::string problem;
+    if (!check_link_prefix(d, is_signed, problem)) {
+      drop("malformed", problem);
       return Accept::kDropped;
     }
-    if (static_cast<std::uint8_t>(d[4]) != kVersion) {
-      drop("malformed", "link version " + std::to_string(static_cast<unsigned>(static_cast<std::uint8_t>(d[4]))) +
-                            ", this skyfix speaks " + std::to_string(kVersion));
-      return Accept::kDropped;
-    }
-    const bool is_signed = (static_cast<std::uint8_t>(d[5]) & kSigned) != 0;
     if (verifier_) {
       if (!is_signed) {
         drop("unsigned", "the sender has no key_file, this udp_source requires one");
@@ -264,20 +242,15 @@ class UdpSource final : public Node {
       }
       d.resize(d.size() - kLinkTrailerBytes);
     }
-    WireReader r(d.data() + 7, d.size() - 7);
-    const auto kind = static_cast<std::uint8_t>(d[6]);
-    const auto seq = r.get<std::uint32_t>();
-    if (seq > expected_) lost_ += seq - expected_;
-    expected_ = std::max(expected_, seq + 1);
-    if (kind == kEnd) return Accept::kEnd;
-    const std::string type = r.get_string();
-    const auto t = r.get<Timestamp>();
-    if (type != type_->name) {
-      drop("wrong-type", "expected " + type_->name + " but received " + type + " (set message = \"" + type + "\")");
+    const LinkBody b = read_link_body(d);
+    if (b.seq > expected_) lost_ += b.seq - expected_;
+    expected_ = std::max(expected_, b.seq + 1);
+    if (b.kind == LinkKind::kEnd) return Accept::kEnd;
+    if (b.type != type_->name) {
+      drop("wrong-type", "expected " + type_->name + " but received " + b.type + " (set message = \"" + b.type + "\")");
       return Accept::kDropped;
     }
-    const std::size_t offset = d.size() - r.remaining();
-    out.emit(0, Packet(t, type_, type_->deserialize(d.data() + offset, r.remaining())));
+    out.emit(0, Packet(b.t, type_, type_->deserialize(d.data() + b.payload_offset, d.size() - b.payload_offset)));
     return Accept::kPacket;
   }
 

@@ -229,3 +229,50 @@ TEST(LeverArm, FiveDegreesOfAttitudeErrorMoveThePapersCameraByAtMost4cm) {
 
 }  // namespace
 }  // namespace skyfix
+
+namespace skyfix {
+
+// What nmea_sink writes, parse_nmea reads back: position to 2e-9 degrees, altitude, time, date.
+TEST(Nmea, EncodedSentencesParseBackToTheEstimate) {
+  NmeaEncoder enc(NmeaOptions{});
+  msg::PoseEstimate p;
+  p.status = msg::FixStatus::kOk;
+  p.lat_deg = -33.8688197;
+  p.lon_deg = 151.2092955;
+  p.alt_m = 58.25;
+  p.covariance_enu = Eigen::Matrix3d::Identity() * 4;
+  const Timestamp t = utc_ns(2026, 12, 18) + seconds_to_ns(3600 * 13 + 60 * 7 + 9.25);
+  bool gga = false, rmc = false;
+  for (const std::string& line : enc.encode(t, p)) {
+    std::string why;
+    const auto f = parse_nmea(line, &why);
+    if (line.find("GSA") != std::string::npos || line.find("VTG") != std::string::npos) {
+      EXPECT_FALSE(f);
+      continue;
+    }
+    ASSERT_TRUE(f) << line << ": " << why;
+    EXPECT_NEAR(f->lat_deg, p.lat_deg, 2e-9);
+    EXPECT_NEAR(f->lon_deg, p.lon_deg, 2e-9);
+    EXPECT_NEAR(f->seconds_of_day, 3600 * 13 + 60 * 7 + 9.25, 1e-6);
+    if (f->type == "GGA") {
+      gga = true;
+      EXPECT_NEAR(f->alt_m, 58.25, 1e-3);
+      EXPECT_EQ(f->quality, 1);
+      EXPECT_NEAR(f->hdop, std::sqrt(8.0), 0.01);
+    } else {
+      rmc = true;
+      EXPECT_EQ(f->day, 18);
+      EXPECT_EQ(f->month, 12);
+      EXPECT_EQ(f->year, 2026);
+    }
+  }
+  EXPECT_TRUE(gga && rmc);
+  std::string why;
+  NmeaProblem kind;
+  EXPECT_FALSE(parse_nmea("$GPGGA,130709.25,3352.1291820,S*00", &why, &kind));
+  EXPECT_EQ(kind, NmeaProblem::kChecksum);
+  EXPECT_FALSE(parse_nmea(nmea_sentence("GPGGA,130709.25,9999.0,S,15112.5577300,E,1,10,1.0,5,M,0,M,,"), &why, &kind));
+  EXPECT_EQ(kind, NmeaProblem::kMalformed) << why;
+}
+
+}  // namespace skyfix

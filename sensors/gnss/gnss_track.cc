@@ -167,25 +167,6 @@ GnssTrack read_ulog_track(const fs::path& file) {
   return finish(std::move(track), {});
 }
 
-namespace {
-
-double nmea_degrees(const std::string& v, const std::string& hemi) {
-  const double x = std::stod(v);
-  const double d = std::floor(x / 100), m = x - 100 * d;
-  const double deg = d + m / 60;
-  return (hemi == "S" || hemi == "W") ? -deg : deg;
-}
-
-// hhmmss.sss as nanoseconds of the day.
-Timestamp nmea_time_of_day(const std::string& v) {
-  const double x = std::stod(v);
-  const int hh = static_cast<int>(x / 10000), mm = static_cast<int>(std::fmod(x, 10000) / 100);
-  const double ss = std::fmod(x, 100);
-  return seconds_to_ns(hh * 3600.0 + mm * 60.0 + ss);
-}
-
-}  // namespace
-
 GnssTrack read_nmea_track(const fs::path& file) {
   std::ifstream in(file);
   if (!in) throw Error("cannot read '" + file.string() + "'");
@@ -198,37 +179,31 @@ GnssTrack read_nmea_track(const fs::path& file) {
   int n = 0, bad = 0;
   while (std::getline(in, line)) {
     ++n;
-    while (!line.empty() && (line.back() == '\r' || line.back() == '\n')) line.pop_back();
-    const auto dollar = line.find('$'), star = line.rfind('*');
-    if (dollar == std::string::npos || star == std::string::npos || star < dollar) continue;
-    const std::string body = line.substr(dollar + 1, star - dollar - 1);
-    if (nmea_checksum(body) != line.substr(star + 1, 2)) {
-      ++bad;
+    const auto dollar = line.find('$');  // a logger's prefix before the sentence is allowed
+    if (dollar == std::string::npos) continue;
+    std::string problem;
+    NmeaProblem kind;
+    const std::optional<NmeaFix> f = parse_nmea(line.substr(dollar), &problem, &kind);
+    if (!f) {
+      if (kind == NmeaProblem::kChecksum) ++bad;
+      if (kind == NmeaProblem::kMalformed)
+        throw Error(file.string() + ":" + std::to_string(n) + ": cannot read the sentence '" + line + "': " + problem);
       continue;
     }
-    const auto f = split(body, ',');
-    if (f.empty() || f[0].size() < 5) continue;
-    const std::string kind = f[0].substr(f[0].size() - 3);
-    try {
-      if (kind == "RMC" && f.size() > 9 && f[9].size() == 6 && f[2] == "A") {
-        const int dd = std::stoi(f[9].substr(0, 2)), mo = std::stoi(f[9].substr(2, 2)),
-                  yy = std::stoi(f[9].substr(4, 2));
-        day = utc_ns(yy < 80 ? 2000 + yy : 1900 + yy, mo, dd);
-        if (!f[7].empty() && !f[8].empty()) {
-          const double v = std::stod(f[7]) * 1852.0 / 3600.0, c = std::stod(f[8]) * M_PI / 180;
-          vel = Eigen::Vector3d(v * std::sin(c), v * std::cos(c), 0);
-        }
-      } else if (kind == "GGA" && f.size() > 11 && day && !f[2].empty() && !f[6].empty() && f[6] != "0") {
-        TrackSample s;
-        s.t_ns = *day + nmea_time_of_day(f[1]);
-        s.pos = {nmea_degrees(f[2], f[3]), nmea_degrees(f[4], f[5]),
-                 (f[9].empty() ? 0 : std::stod(f[9])) + (f[11].empty() ? 0 : std::stod(f[11]))};
-        s.vel_enu = vel;
-        track.samples.push_back(s);
-        lines.push_back(n);
+    if (f->type == "RMC" && f->quality == 1) {
+      day = utc_ns(f->year, f->month, f->day);
+      if (std::isfinite(f->speed_knots) && std::isfinite(f->course_deg)) {
+        const double v = f->speed_knots * 1852.0 / 3600.0, c = f->course_deg * M_PI / 180;
+        vel = Eigen::Vector3d(v * std::sin(c), v * std::cos(c), 0);
       }
-    } catch (const std::exception&) {
-      throw Error(file.string() + ":" + std::to_string(n) + ": cannot read the " + kind + " sentence '" + line + "'");
+    } else if (f->type == "GGA" && day && f->has_position) {
+      TrackSample s;
+      s.t_ns = *day + seconds_to_ns(f->seconds_of_day);
+      s.pos = {f->lat_deg, f->lon_deg,
+               (std::isfinite(f->alt_m) ? f->alt_m : 0) + (std::isfinite(f->geoid_sep_m) ? f->geoid_sep_m : 0)};
+      s.vel_enu = vel;
+      track.samples.push_back(s);
+      lines.push_back(n);
     }
   }
   if (track.samples.empty() && bad > 0)

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <ctime>
 
 #include "skyfix/core/geo/geodesy.h"
@@ -27,6 +28,114 @@ std::string nmea_angle(double deg, bool latitude) {
     ++d;
   }
   return fmt::format(latitude ? "{:02d}{:010.7f},{}" : "{:03d}{:010.7f},{}", d, m, hemi);
+}
+
+namespace {
+
+bool to_double(const std::string& s, double& v) {
+  if (s.empty()) return false;
+  char* end = nullptr;
+  v = std::strtod(s.c_str(), &end);
+  return end == s.c_str() + s.size() && std::isfinite(v);
+}
+
+bool to_int(const std::string& s, int& v) {
+  double d = 0;
+  if (!to_double(s, d) || d != std::floor(d) || std::abs(d) > 1e6) return false;
+  v = static_cast<int>(d);
+  return true;
+}
+
+// (d)ddmm.mmmm and N/S/E/W as degrees.
+bool angle(const std::string& value, const std::string& hemi, bool latitude, double& deg) {
+  double v = 0;
+  if (!to_double(value, v) || v < 0) return false;
+  const double d = std::floor(v / 100), m = v - d * 100;
+  if (m >= 60 || d > (latitude ? 90 : 180)) return false;
+  deg = d + m / 60;
+  if (hemi == (latitude ? "S" : "W")) deg = -deg;
+  else if (hemi != (latitude ? "N" : "E")) return false;
+  return std::abs(deg) <= (latitude ? 90 : 180);
+}
+
+bool time_of_day(const std::string& s, double& out) {
+  double v = 0;
+  if (s.size() < 6 || !to_double(s, v) || v < 0) return false;
+  const double h = std::floor(v / 10000), m = std::floor((v - h * 10000) / 100), sec = v - h * 10000 - m * 100;
+  if (h > 23 || m > 59 || sec >= 61) return false;
+  out = h * 3600 + m * 60 + sec;
+  return true;
+}
+
+}  // namespace
+
+std::optional<NmeaFix> parse_nmea(const std::string& line, std::string* problem, NmeaProblem* kind) {
+  if (kind) *kind = NmeaProblem::kNone;
+  NmeaProblem k = NmeaProblem::kMalformed;
+  auto fail = [&](const std::string& why) -> std::optional<NmeaFix> {
+    if (problem) *problem = why;
+    if (kind) *kind = k;
+    return std::nullopt;
+  };
+  std::string s = line;
+  while (!s.empty() && (s.back() == '\r' || s.back() == '\n')) s.pop_back();
+  const auto star = s.rfind('*');
+  if (s.size() < 9 || s[0] != '$' || star == std::string::npos || star + 3 != s.size()) {
+    k = NmeaProblem::kNotNmea;
+    return fail("not an NMEA sentence ($...*hh)");
+  }
+  const std::string body = s.substr(1, star - 1);
+  if (nmea_checksum(body) != s.substr(star + 1)) {
+    k = NmeaProblem::kChecksum;
+    return fail("checksum mismatch");
+  }
+  std::vector<std::string> f;
+  for (std::size_t a = 0;;) {
+    const auto b = body.find(',', a);
+    f.push_back(body.substr(a, b == std::string::npos ? std::string::npos : b - a));
+    if (b == std::string::npos) break;
+    a = b + 1;
+  }
+  if (f[0].size() != 5) return fail("bad sentence type '" + f[0] + "'");
+  NmeaFix fix;
+  fix.type = f[0].substr(2);
+  if (fix.type == "GGA") {
+    if (f.size() < 15) return fail("GGA has " + std::to_string(f.size()) + " fields, not 15");
+    if (!time_of_day(f[1], fix.seconds_of_day)) return fail("bad GGA time '" + f[1] + "'");
+    if (!to_int(f[6], fix.quality) || fix.quality < 0 || fix.quality > 9) return fail("bad GGA quality '" + f[6] + "'");
+    if (fix.quality > 0) {
+      if (!angle(f[2], f[3], true, fix.lat_deg) || !angle(f[4], f[5], false, fix.lon_deg))
+        return fail("bad GGA position");
+      fix.has_position = true;
+    }
+    if (!f[7].empty() && !to_int(f[7], fix.satellites)) return fail("bad GGA satellites '" + f[7] + "'");
+    if (!f[8].empty() && !to_double(f[8], fix.hdop)) return fail("bad GGA HDOP '" + f[8] + "'");
+    if (!f[9].empty() && !to_double(f[9], fix.alt_m)) return fail("bad GGA altitude '" + f[9] + "'");
+    if (!f[11].empty() && !to_double(f[11], fix.geoid_sep_m)) return fail("bad GGA geoid separation '" + f[11] + "'");
+    return fix;
+  }
+  if (fix.type == "RMC") {
+    if (f.size() < 12) return fail("RMC has " + std::to_string(f.size()) + " fields, not 12 or more");
+    if (!time_of_day(f[1], fix.seconds_of_day)) return fail("bad RMC time '" + f[1] + "'");
+    if (f[2] != "A" && f[2] != "V") return fail("bad RMC status '" + f[2] + "'");
+    fix.quality = f[2] == "A" ? 1 : 0;
+    if (fix.quality) {
+      if (!angle(f[3], f[4], true, fix.lat_deg) || !angle(f[5], f[6], false, fix.lon_deg))
+        return fail("bad RMC position");
+      fix.has_position = true;
+      if (!f[7].empty() && !to_double(f[7], fix.speed_knots)) return fail("bad RMC speed '" + f[7] + "'");
+      if (!f[8].empty() && !to_double(f[8], fix.course_deg)) return fail("bad RMC course '" + f[8] + "'");
+    }
+    int date = 0;
+    if (f[9].size() != 6 || !to_int(f[9], date)) return fail("bad RMC date '" + f[9] + "'");
+    fix.day = date / 10000;
+    fix.month = date / 100 % 100;
+    fix.year = date % 100 < 80 ? 2000 + date % 100 : 1900 + date % 100;
+    if (fix.day < 1 || fix.day > 31 || fix.month < 1 || fix.month > 12) return fail("bad RMC date '" + f[9] + "'");
+    return fix;
+  }
+  k = NmeaProblem::kOtherType;
+  return fail("sentence type " + fix.type + " is not read (GGA and RMC are)");
 }
 
 std::vector<std::string> NmeaEncoder::encode(Timestamp t, const msg::PoseEstimate& p) {

@@ -17,6 +17,8 @@
 // PDOP = sqrt(HDOP^2 + VDOP^2): a receiver's error is about DOP x UERE.
 #pragma once
 
+#include <cmath>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -39,6 +41,26 @@ std::string nmea_checksum(const std::string& body);
 std::string nmea_sentence(const std::string& body);
 // Degrees as NMEA (d)ddmm.mmmmmmm and the hemisphere letter.
 std::string nmea_angle(double degrees, bool latitude);
+
+// One sentence read back (GGA or RMC, any talker): what a GPS consumer takes from it.
+struct NmeaFix {
+  std::string type;                  // "GGA", "RMC"
+  double seconds_of_day = NAN;       // UTC hhmmss.ss as seconds since midnight
+  bool has_position = false;
+  double lat_deg = NAN, lon_deg = NAN;
+  double alt_m = NAN;                // GGA: above mean sea level
+  double geoid_sep_m = NAN;          // GGA: the geoid above the ellipsoid (alt_m + this: ellipsoidal height)
+  int quality = 0;                   // GGA fix quality; RMC: 1 when status A, else 0
+  int satellites = 0;                // GGA
+  double hdop = NAN;                 // GGA
+  double speed_knots = NAN, course_deg = NAN;  // RMC
+  int day = 0, month = 0, year = 0;  // RMC date (yy below 80: 20yy, else 19yy)
+};
+// Parses one sentence ("$GPGGA,...*hh", with or without CR LF). nullopt with `problem` when
+// it is not NMEA, its checksum is wrong, its type is not GGA or RMC, or a field is malformed.
+enum class NmeaProblem { kNone, kNotNmea, kChecksum, kOtherType, kMalformed };
+std::optional<NmeaFix> parse_nmea(const std::string& line, std::string* problem = nullptr,
+                                  NmeaProblem* kind = nullptr);
 
 class NmeaEncoder {
  public:

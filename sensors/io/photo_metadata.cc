@@ -56,14 +56,14 @@ std::string exif_string(const Exiv2::ExifData& d, const char* key) {
 
 }  // namespace
 
-PhotoMetadata read_photo_metadata(const std::filesystem::path& file) {
-  register_vendor_namespaces();
+namespace {
+// The tags of an opened image; Exiv2 errors propagate.
+PhotoMetadata metadata_of(Exiv2::Image& image) {
   PhotoMetadata m;
-  try {
-    auto image = Exiv2::ImageFactory::open(file.string());
-    image->readMetadata();
-    const Exiv2::ExifData& e = image->exifData();
-    const Exiv2::XmpData& x = image->xmpData();
+  {
+    image.readMetadata();
+    const Exiv2::ExifData& e = image.exifData();
+    const Exiv2::XmpData& x = image.xmpData();
 
     std::string dt = exif_string(e, "Exif.Photo.DateTimeOriginal");
     if (dt.empty()) dt = exif_string(e, "Exif.Image.DateTime");
@@ -102,10 +102,29 @@ PhotoMetadata read_photo_metadata(const std::filesystem::path& file) {
     if (!m.lat_deg) m.lat_deg = xmp_number(x, "Xmp.sensefly.Latitude");
     if (!m.lon_deg) m.lon_deg = xmp_number(x, "Xmp.sensefly.Longitude");
     if (!m.alt_m) m.alt_m = xmp_number(x, "Xmp.sensefly.AltitudeWGS84");
+  }
+  return m;
+}
+}  // namespace
+
+PhotoMetadata read_photo_metadata(const std::filesystem::path& file) {
+  register_vendor_namespaces();
+  try {
+    auto image = Exiv2::ImageFactory::open(file.string());
+    return metadata_of(*image);
   } catch (const Exiv2::AnyError& err) {
     throw Error("cannot read metadata of '" + file.string() + "': " + err.what());
   }
-  return m;
+}
+
+PhotoMetadata read_photo_metadata(const std::uint8_t* data, std::size_t size, const std::string& name) {
+  register_vendor_namespaces();
+  try {
+    auto image = Exiv2::ImageFactory::open(data, static_cast<long>(size));
+    return metadata_of(*image);
+  } catch (const Exiv2::AnyError& err) {
+    throw Error("cannot read metadata of '" + name + "': " + err.what());
+  }
 }
 
 namespace {

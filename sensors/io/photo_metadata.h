@@ -11,6 +11,7 @@
 // Angles are degrees as the vendor writes them; yaw/heading is a compass heading.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -34,6 +35,8 @@ struct PhotoMetadata {
 
 // Throws Error when the file cannot be read; missing tags are left empty.
 PhotoMetadata read_photo_metadata(const std::filesystem::path& file);
+// The same from a file's bytes in memory; `name` stands for the file in messages.
+PhotoMetadata read_photo_metadata(const std::uint8_t* data, std::size_t size, const std::string& name);
 
 // A position to write into a photo's EXIF GPS block.
 struct GeoTag {

@@ -84,8 +84,11 @@ std::vector<const ULog::Topic*> ULog::topics() const {
 ULog ULog::read(const std::filesystem::path& file) {
   std::ifstream in(file, std::ios::binary);
   if (!in) throw Error("cannot open ULog file '" + file.string() + "'");
-  std::vector<std::uint8_t> buf((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  const std::string name = file.string();
+  const std::vector<std::uint8_t> buf((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  return parse(buf, file.string());
+}
+
+ULog ULog::parse(const std::vector<std::uint8_t>& buf, const std::string& name) {
   auto fail = [&](std::size_t at, const std::string& what) -> Error {
     return Error(name + ": offset " + std::to_string(at) + ": " + what);
   };

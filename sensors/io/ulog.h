@@ -49,6 +49,8 @@ class ULog {
   // Throws Error "file: offset N: ..." on a malformed file. A file cut short (a crash, a full
   // card) keeps every complete message: truncated_at() says where the incomplete one starts.
   static ULog read(const std::filesystem::path& file);
+  // The same from bytes in memory; `name` stands for the file in messages.
+  static ULog parse(const std::vector<std::uint8_t>& bytes, const std::string& name);
   // The offset of an incomplete last message; 0 when the file ends on a message boundary.
   std::size_t truncated_at() const { return truncated_at_; }
 
