@@ -6,18 +6,22 @@
 #   make test-long             the long accuracy runs (label `long`, ~16 min): not in `make test`
 #   make test-asan             the unit, engine, plugin and CLI tests under ASan+UBSan (build-asan/)
 #   make test-tsan             the engine and realtime executor tests under ThreadSanitizer (build-tsan/)
+#   make fuzz                  each libFuzzer target for FUZZ_SECONDS (20; CI), clang build in build-fuzz/
+#   make soak                  a one-hour simulated flight in the realtime executor at speed 10 (~7 min)
 #   make bench                 micro benchmarks; figures go to docs/results.md by hand
 #   make install PREFIX=/opt/skyfix
 #   make docs                  regenerate docs/plugins.md, simulate.md, bench.md, georef.md and swarm.md from the code
 BUILD ?= build
 ASAN_BUILD ?= build-asan
 TSAN_BUILD ?= build-tsan
+FUZZ_BUILD ?= build-fuzz
+FUZZ_SECONDS ?= 20
 PREFIX ?= /usr/local
 JOBS ?= $(shell nproc)
 BUILD_TYPE ?= RelWithDebInfo
 CMAKE_FLAGS ?=
 
-.PHONY: all deps configure build test test-long test-asan test-tsan demo bench install docs clean swarm-trial
+.PHONY: all deps configure build test test-long test-asan test-tsan fuzz soak demo bench install docs clean swarm-trial
 
 all: build
 
@@ -60,6 +64,30 @@ test-tsan: deps
 	  echo "== $$t under ThreadSanitizer"; \
 	  TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1" SKYFIX_PLUGIN_PATH=$$(pwd)/test/plugins/good \
 	    SKYFIX_LOG_LEVEL=warn ./bin/$$t --gtest_brief=1 || exit 1; done
+
+# libFuzzer (clang) over every parser of outside data: the config loader and validator, CSV
+# logs, ULog, EXIF/XMP, NMEA (with the encoder's round trip), udp_source datagrams and the
+# tile database. New inputs go to $(FUZZ_BUILD)/corpus/<target>, a failing input to
+# $(FUZZ_BUILD)/crashes/; copy it into fuzz/regressions/<target>/ and `make test` replays it.
+FUZZ_TARGETS := config csv ulog photo_metadata nmea link tile_db
+fuzz: deps
+	@if [ ! -f $(FUZZ_BUILD)/build.ninja ]; then \
+	  CC=clang CXX=clang++ cmake -S . -B $(FUZZ_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSKYFIX_FUZZ=ON \
+	    -DSKYFIX_BUILD_TESTS=OFF -DSKYFIX_BUILD_BENCH=OFF; fi
+	cmake --build $(FUZZ_BUILD) -j $(JOBS) --target skyfix_fuzz
+	@for t in $(FUZZ_TARGETS); do \
+	  echo "== fuzz $$t for $(FUZZ_SECONDS) s"; \
+	  mkdir -p $(FUZZ_BUILD)/corpus/$$t $(FUZZ_BUILD)/crashes; \
+	  $(FUZZ_BUILD)/bin/$${t}_fuzz -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 \
+	    -artifact_prefix=$(FUZZ_BUILD)/crashes/$$t- $(FUZZ_BUILD)/corpus/$$t fuzz/corpus/$$t 2>$(FUZZ_BUILD)/$$t.log \
+	    || { tail -60 $(FUZZ_BUILD)/$$t.log; echo "fuzz: $$t failed; the input is in $(FUZZ_BUILD)/crashes/"; exit 1; }; \
+	  grep -E "^stat::number_of_executed_units|^stat::peak_rss_mb|^#[0-9]+ *DONE" $(FUZZ_BUILD)/$$t.log | tr '\n' ' '; echo; \
+	done
+
+# One hour of simulated flight through visual GPS, odometry and fusion in the realtime executor
+# at speed 10 (about 6 minutes, plus 1.5 to simulate it once): memory, queues, drops, lateness.
+soak: build
+	scripts/soak.sh $(BUILD)
 
 demo: build
 	$(BUILD)/bin/skyfix simulate configs/sim/default.toml

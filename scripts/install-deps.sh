@@ -24,6 +24,8 @@ PACKAGES=(
   libssl-dev cyclonedds-dev cyclonedds-tools
   # tests and benchmarks (gpsd: the NMEA output's integration test)
   libgtest-dev libgmock-dev libbenchmark-dev gpsd gpsd-clients
+  # fuzzing (make fuzz): clang with libFuzzer and its sanitizer runtimes
+  clang libclang-rt-14-dev
   # plots and scripts
   python3 python3-numpy python3-matplotlib
 )

@@ -21,7 +21,9 @@ std::int64_t utc_ns(int year, int month, int day, int hour, int minute, int seco
 std::optional<Timestamp> parse_iso8601_utc(const std::string& text) {
   int Y, M, D, h, m, s, used = 0;
   if (std::sscanf(text.c_str(), "%4d-%2d-%2dT%2d:%2d:%2d%n", &Y, &M, &D, &h, &m, &s, &used) != 6) return std::nullopt;
-  if (M < 1 || M > 12 || D < 1 || D > 31 || h > 23 || m > 59 || s > 60) return std::nullopt;
+  if (Y < 1900 || Y > 2200 || M < 1 || M > 12 || D < 1 || D > 31 || h < 0 || h > 23 || m < 0 || m > 59 || s < 0 ||
+      s > 60)
+    return std::nullopt;  // years outside 1678-2262 do not fit int64 nanoseconds since 1970
   std::int64_t frac = 0;
   std::size_t i = static_cast<std::size_t>(used);
   if (i < text.size() && text[i] == '.') {

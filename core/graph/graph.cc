@@ -52,7 +52,9 @@ void check_params(const std::vector<ParamSpec>& specs, ParamMap& values, const s
                   const SourceLocation& owner_where, Diagnostics& d) {
   std::vector<std::string> names;
   for (const auto& s : specs) names.push_back(s.name);
-  for (auto& [name, p] : values) {
+  for (auto& entry : values) {
+    const std::string& name = entry.first;  // not a structured binding: lambdas capture it (C++17)
+    ConfiguredParam& p = entry.second;
     auto it = std::find_if(specs.begin(), specs.end(), [&](const ParamSpec& s) { return s.name == name; });
     if (it == specs.end()) {
       d.error(p.where, "unknown parameter '" + name + "' for " + what + did_you_mean(name, names) +
@@ -137,7 +139,15 @@ std::unique_ptr<Graph> Graph::build(const GraphSpec& spec, const NodeRegistry& r
   {
     ParamMap ex = spec.executor;
     const auto& schema = Schema<ExecutorOptions>::get();
-    check_params(schema.specs(), ex, "[executor]", spec.executor_where, d);
+    const auto specs = schema.specs();
+    check_params(specs, ex, "[executor]", spec.executor_where, d);
+    // Only the values that passed are bound (a value of the wrong type cannot be); the others
+    // are reported above and their defaults stand in.
+    for (auto it = ex.begin(); it != ex.end();) {
+      auto s = std::find_if(specs.begin(), specs.end(), [&](const ParamSpec& p) { return p.name == it->first; });
+      if (s == specs.end() || check_param_value(*s, it->second.value)) it = ex.erase(it);
+      else ++it;
+    }
     g->executor_ = schema.bind(ex);
   }
 

@@ -7,7 +7,10 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
+#include <cstdlib>
+#include <type_traits>
 #include <cstring>
 #include <map>
 #include <set>
@@ -278,6 +281,20 @@ MapStoreBuildReport write_map_store(const MapBuildPlan& plan, const MapBuildOpti
   return rep;
 }
 
+// A meta value as a number; Error naming the file and the key when it is not one (a corrupt
+// or hand-edited database).
+template <class T>
+T meta_number(const std::filesystem::path& file, std::map<std::string, std::string>& meta, const std::string& key) {
+  const std::string& v = meta[key];
+  char* end = nullptr;
+  errno = 0;
+  const double x = std::strtod(v.c_str(), &end);
+  if (v.empty() || *end != '\0' || errno != 0 || !std::isfinite(x) ||
+      (std::is_integral_v<T> && (x != std::floor(x) || std::abs(x) > 2e9)))
+    throw Error(file.string() + ": corrupt tile database: meta '" + key + "' is '" + v + "', not a number");
+  return static_cast<T>(x);
+}
+
 MapDatabase load_map_store(const std::filesystem::path& file, bool with_images) {
   if (!std::filesystem::exists(file)) throw Error(file.string() + ": no such tile database");
   if (!is_map_database(file)) throw Error(file.string() + ": not a tile database (not an SQLite file)");
@@ -285,17 +302,17 @@ MapDatabase load_map_store(const std::filesystem::path& file, bool with_images) 
   if (!has_table(db, "meta") || !has_table(db, "tiles"))
     throw Error(file.string() + ": an SQLite file, but not a skyfix tile database (no meta/tiles tables)");
   auto meta = read_meta(db);
-  if (meta["format"].empty() || std::stoi(meta["format"]) > kFormat)
+  if (meta["format"].empty() || meta_number<int>(file, meta, "format") > kFormat)
     throw Error(file.string() + ": tile database format " + meta["format"] + " is newer than this skyfix reads (" +
                 std::to_string(kFormat) + ")");
   MapDatabase m;
-  m.utm_zone = std::stoi(meta["utm_zone"]);
+  m.utm_zone = meta_number<int>(file, meta, "utm_zone");
   m.north = meta["north"] == "1";
   m.extractor = meta["extractor"];
-  m.build.tile_px = std::stoi(meta["tile_px"]);
-  m.build.overlap = std::stod(meta["overlap"]);
+  m.build.tile_px = meta_number<int>(file, meta, "tile_px");
+  m.build.overlap = meta_number<double>(file, meta, "overlap");
   m.build.features.kind = meta["features"];
-  if (meta.count("n_features")) m.build.features.n_features = std::stoi(meta["n_features"]);
+  if (meta.count("n_features")) m.build.features.n_features = meta_number<int>(file, meta, "n_features");
   m.build.features.rootsift = meta["rootsift"] == "1";
   if (meta.count("feature_params")) {
     m.feature_type = meta["features"];
@@ -303,8 +320,8 @@ MapDatabase load_map_store(const std::filesystem::path& file, bool with_images) 
     m.descriptor_params = meta["descriptor_params"];
   }
   m.build.keep_images = meta["keep_images"] == "1" && with_images;
-  m.max_affine_error_m = meta.count("max_affine_error_m") ? std::stod(meta["max_affine_error_m"]) : 0;
-  m.map_sigma_m = meta.count("map_sigma_m") ? std::stod(meta["map_sigma_m"]) : NAN;
+  m.max_affine_error_m = meta.count("max_affine_error_m") ? meta_number<double>(file, meta, "max_affine_error_m") : 0;
+  m.map_sigma_m = meta.count("map_sigma_m") ? meta_number<double>(file, meta, "map_sigma_m") : NAN;
   m.kind = meta.count("kind") ? meta["kind"] : "raster";
   if (m.kind == "views" && has_table(db, "views")) {
     Stmt v(db, "SELECT name, lat_deg, lon_deg, alt_m, heading_deg, height_m, gsd_m, georeference FROM views ORDER BY id");
@@ -349,11 +366,17 @@ MapDatabase load_map_store(const std::filesystem::path& file, bool with_images) 
       std::memcpy(n, kp + i * 28 + 20, 8);
       t.features.keypoints[i] = cv::KeyPoint(f[0], f[1], f[2], f[3], f[4], n[0], n[1]);
     }
-    const int type = static_cast<int>(s.i64(10)), cols = static_cast<int>(s.i64(11));
+    const std::int64_t type = s.i64(10), cols = s.i64(11);
     auto [dp, dn] = s.blob(12);
     const int rows = static_cast<int>(t.features.keypoints.size());
+    const std::string tile = file.string() + ": tile " + std::to_string(t.id);
+    if (kn % 28 != 0) throw Error(tile + " has a keypoint blob of " + std::to_string(kn) + " bytes (not 28 per point)");
+    if (t.rect.width <= 0 || t.rect.height <= 0) throw Error(tile + " has an empty extent");
+    if (rows > 0 && ((type != CV_32F && type != CV_8U) || cols < 1 || cols > 4096))
+      throw Error(tile + " has descriptors of an unknown form (type " + std::to_string(type) + ", " +
+                  std::to_string(cols) + " columns)");
     if (rows > 0) {
-      cv::Mat d(rows, cols, type);
+      cv::Mat d(rows, static_cast<int>(cols), static_cast<int>(type));
       if (d.total() * d.elemSize() != dn)
         throw Error(file.string() + ": tile " + std::to_string(t.id) + " has descriptors of the wrong size");
       std::memcpy(d.data, dp, dn);
@@ -362,11 +385,15 @@ MapDatabase load_map_store(const std::filesystem::path& file, bool with_images) 
     t.features.image_size = t.rect.size();
     if (with_images) {
       auto [ip, in] = s.blob(13);
-      if (in) t.image = cv::imdecode(cv::Mat(1, static_cast<int>(in), CV_8U, const_cast<unsigned char*>(ip)), cv::IMREAD_UNCHANGED);
+      try {
+        if (in) t.image = cv::imdecode(cv::Mat(1, static_cast<int>(in), CV_8U, const_cast<unsigned char*>(ip)), cv::IMREAD_UNCHANGED);
+      } catch (const cv::Exception&) {
+        throw Error(tile + " has an image that does not decode");
+      }
     }
     m.tiles.push_back(std::move(t));
   }
-  const int expected = meta.count("tiles") ? std::stoi(meta["tiles"]) : -1;
+  const int expected = meta.count("tiles") ? meta_number<int>(file, meta, "tiles") : -1;
   if (meta["complete"] != "1")
     throw Error(file.string() + ": unfinished build (" + std::to_string(m.tiles.size()) +
                 " tiles so far); run the same `skyfix db build` (or `db prepare`) command again to resume it");

@@ -114,7 +114,10 @@ std::vector<fs::path> list_images(const fs::path& dir, const std::vector<std::st
 std::optional<Timestamp> parse_exif_datetime(const std::string& datetime, const std::string& subsec) {
   int Y, M, D, h, m, s;
   if (std::sscanf(datetime.c_str(), "%d:%d:%d %d:%d:%d", &Y, &M, &D, &h, &m, &s) != 6) return std::nullopt;
-  if (M < 1 || M > 12 || D < 1 || D > 31 || h > 23 || m > 59 || s > 60) return std::nullopt;
+  // Years outside what nanoseconds since 1970 hold in 64 bits (1678-2262) are no date.
+  if (Y < 1900 || Y > 2200 || M < 1 || M > 12 || D < 1 || D > 31 || h < 0 || h > 23 || m < 0 || m > 59 || s < 0 ||
+      s > 60)
+    return std::nullopt;
   std::int64_t ns = utc_ns(Y, M, D, h, m, s);
   std::string digits;
   for (char c : subsec)

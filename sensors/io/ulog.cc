@@ -118,7 +118,13 @@ ULog ULog::parse(const std::vector<std::uint8_t>& buf, const std::string& name) 
       f.name = p.substr(sp + 1);
       const auto br = f.type.find('[');
       if (br != std::string::npos) {
-        f.count = std::stoi(f.type.substr(br + 1));
+        // A message is at most 65535 bytes: so is an array's count.
+        const std::string n = f.type.substr(br + 1, f.type.find(']', br) - br - 1);
+        char* end = nullptr;
+        const long count = std::strtol(n.c_str(), &end, 10);
+        if (n.empty() || *end != '\0' || count < 0 || count > 65535)
+          throw fail(at, "bad array size in format field '" + p + "'");
+        f.count = static_cast<int>(count);
         f.is_array = true;
         f.type = f.type.substr(0, br);
       }
@@ -128,10 +134,13 @@ ULog ULog::parse(const std::vector<std::uint8_t>& buf, const std::string& name) 
   };
 
   // Flattens a format into fields with offsets; returns its size in bytes.
+  long at_most_fields = 0;  // reset per subscription below
   std::function<std::size_t(const std::string&, const std::string&, std::size_t, std::vector<Field>&, int)> flatten =
       [&](const std::string& fmt, const std::string& prefix, std::size_t offset, std::vector<Field>& out,
           int depth) -> std::size_t {
     if (depth > 16) throw Error(name + ": format nesting too deep");
+    // A message holds at most 65535 bytes; nested arrays of empty types must not loop for ever.
+    if (at_most_fields-- <= 0 || offset > 65535) throw Error(name + ": format larger than a ULog message");
     auto it = formats.find(fmt);
     if (it == formats.end()) throw Error(name + ": unknown format '" + fmt + "'");
     std::size_t at = offset;
@@ -183,6 +192,7 @@ ULog ULog::parse(const std::vector<std::uint8_t>& buf, const std::string& name) 
         if (t.fields.empty()) {
           t.name = topic;
           t.multi_id = multi;
+          at_most_fields = 1 << 20;
           t.sample_size = flatten(topic, "", 0, t.fields, 0);
           for (std::size_t i = 0; i < t.fields.size(); ++i) t.index_[t.fields[i].path] = i;
         }
