@@ -450,3 +450,30 @@ colour = 3
 }
 
 }  // namespace skyfix
+
+namespace skyfix {
+
+// An estimate marked ok whose position is NaN is bad input to a sink: a GeoJSON NaN would
+// make the whole file unreadable.
+TEST(Faults, ASinkSkipsAnOkEstimateWithANanPosition) {
+  TempDir dir("sink_nan");
+  NodeRunner r("type = \"geojson_sink\"\npath = \"t.geojson\"", dir.path().string());
+  for (int i = 0; i < 3; ++i) {
+    msg::PoseEstimate p;
+    p.status = msg::FixStatus::kOk;
+    p.lat_deg = i == 1 ? std::nan("") : 47.0 + 1e-4 * i;
+    p.lon_deg = -97.0;
+    p.alt_m = 300;
+    p.source = "test";
+    r.feed("in", Timestamp(i + 1) * 1000000000, p);
+  }
+  r.run();
+  EXPECT_EQ(count(r.node_stats().skipped, "non-finite position"), 1u) << r.stats().table();
+  const std::string g = testing::read_file(dir / "t.geojson");
+  std::size_t features = 0;
+  for (std::size_t at = 0; (at = g.find("\"Feature\"", at)) != std::string::npos; ++at) ++features;
+  EXPECT_EQ(features, 2u);
+  EXPECT_EQ(g.find("nan"), std::string::npos) << g;
+}
+
+}  // namespace skyfix

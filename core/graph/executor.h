@@ -46,6 +46,10 @@ struct NodeRunStats {
   // Sources: output port -> times it fell silent for longer than [executor] silence_timeout_s.
   std::map<std::string, std::uint64_t> silences;
   std::map<std::string, std::size_t> queue_high_water;  // input port -> the most packets queued at once
+  // Realtime sources: batches routed more than kLateMs after they were due (the executor or the
+  // source could not keep the pace: a deadline miss), and the worst lateness.
+  std::uint64_t late_batches = 0;
+  double max_late_ms = 0;
   double p50_us = 0, p90_us = 0, p99_us = 0, max_us = 0, total_ms = 0;  // with measure_latency
 };
 
@@ -53,6 +57,8 @@ struct RunStats {
   std::vector<NodeRunStats> nodes;  // in topological order
   double wall_s = 0;
   bool stopped = false;             // ended by a stop request
+  bool realtime = false;            // run by the realtime executor (the table adds queues and lateness)
+  static constexpr double kLateMs = 50;  // a realtime batch routed later than this after it was due is late
   std::uint64_t total_drops() const;
   std::uint64_t total_skipped() const;
   std::string table() const;        // the --stats table

@@ -241,6 +241,13 @@ RunStats run_realtime(Runtime& rt, const ExecutorOptions& opt) {
             n.lookahead.clear();
             n.source_ended = true;
           } else {
+            if (opt.speed > 0) {  // a deadline miss: the batch goes out later than it was due
+              const double late_ms = std::chrono::duration<double, std::milli>(Clock::now() - due_at(n.next_ts)).count();
+              if (late_ms > RunStats::kLateMs) {
+                ++n.late_batches;
+                n.max_late_ms = std::max(n.max_late_ms, late_ms);
+              }
+            }
             n.out->pending().swap(n.lookahead);
             rt.route(n, n.next_ts, push);
           }
@@ -275,7 +282,9 @@ RunStats run_realtime(Runtime& rt, const ExecutorOptions& opt) {
   for (auto& t : threads) t.join();
   if (failure) std::rethrow_exception(failure);
   const double wall = std::chrono::duration<double>(Clock::now() - wall0).count();
-  return rt.finish(wall, rt.stop_requested());
+  RunStats stats = rt.finish(wall, rt.stop_requested());
+  stats.realtime = true;
+  return stats;
 }
 
 }  // namespace skyfix::detail

@@ -211,6 +211,8 @@ RunStats Runtime::finish(double wall_s, bool stopped) {
     ns.skipped = n.bad_input->counts();
     ns.skipped_examples = n.bad_input->examples();
     ns.silences = n.silences;
+    ns.late_batches = n.late_batches;
+    ns.max_late_ms = n.max_late_ms;
     const auto& inputs = n.info->contract().inputs;
     for (std::size_t i = 0; i < n.inputs.size(); ++i) {
       const auto& c = n.inputs.counters(i);
@@ -310,6 +312,17 @@ std::string RunStats::table() const {
       header = true;
       out += fmt::format("  {:<20} {:>9}  output {}\n", n.name, count, port);
     }
+  if (realtime) {
+    std::string q;
+    for (const auto& n : nodes)
+      for (const auto& [port, hw] : n.queue_high_water)
+        if (hw > 1) q += fmt::format("  {:<20} {:>9}  input {}\n", n.name, hw, port);
+    if (!q.empty()) out += "queue high water (packets):\n" + q;
+    for (const auto& n : nodes)
+      if (n.late_batches > 0)
+        out += fmt::format("late source batches (> {:.0f} ms after due): {:<20} {:>9}  worst {:.0f} ms\n", kLateMs,
+                           n.name, n.late_batches, n.max_late_ms);
+  }
   header = false;
   for (const auto& n : nodes)
     for (const auto& [port, count] : n.unmatched) {

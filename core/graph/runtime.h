@@ -61,6 +61,8 @@ struct RtNode {
   std::shared_ptr<BadInputLog> bad_input;    // what the node reported it could not use
   std::vector<char> silent;                  // sources, per output: warned of a silence not yet over
   std::map<std::string, std::uint64_t> silences;  // output port -> silences longer than the timeout
+  std::uint64_t late_batches = 0;            // realtime sources: routed > RunStats::kLateMs after due
+  double max_late_ms = 0;
   LatencyRecorder latency;
 };
 
