@@ -483,3 +483,45 @@ inputs = { trigger = "link.out" }
 }
 
 }  // namespace skyfix
+
+namespace skyfix {
+
+// A sensor that goes silent: one warning when its silence passes silence_timeout_s, a count
+// in the stats, and its consumer goes on with the other stream. In both executors; in the
+// realtime one the watch runs under the executor's lock, from every source thread (this test
+// is in `make test-tsan`), and unpaced sources make the count timing-dependent.
+TEST(Engine, ASilentSensorWarnsOnceAndItsConsumerGoesOn) {
+  TempDir dir("silence");
+  std::string fast = "timestamp_ns,v\n", slow = "timestamp_ns,v\n";
+  for (int i = 0; i < 200; ++i) fast += std::to_string(Timestamp(i) * 100000000) + "," + std::to_string(i) + "\n";
+  for (int i = 0; i < 20; ++i)
+    if (i < 5 || i >= 15) slow += std::to_string(Timestamp(i) * 1000000000) + "," + std::to_string(i) + "\n";
+  dir.write("fast.csv", fast);
+  dir.write("slow.csv", slow);
+  const std::string graph = R"(
+[[node]]
+name = "fast"
+type = "csv_log"
+path = "fast.csv"
+scalar = ["v"]
+[[node]]
+name = "slow"
+type = "csv_log"
+path = "slow.csv"
+scalar = ["v"]
+[[node]]
+name = "probe"
+type = "probe"
+inputs = { trigger = "fast.scalar", latest = "slow.scalar" }
+)";
+  const RunStats replay = run_text(graph, dir);
+  EXPECT_EQ(node(replay, "probe").packets_out, 200u) << "every trigger, through the silence";
+  EXPECT_EQ(node(replay, "slow").silences.at("scalar"), 1u) << replay.table();
+  EXPECT_EQ(node(replay, "fast").silences.size(), 0u);
+  EXPECT_NE(replay.table().find("silences longer than silence_timeout_s"), std::string::npos);
+  const RunStats rt = run_text("[executor]\ntype = \"realtime\"\nspeed = 0\ndrop_policy = \"block\"\n" + graph, dir);
+  EXPECT_EQ(node(rt, "probe").packets_out, 200u);
+  EXPECT_TRUE(rt.realtime);
+}
+
+}  // namespace skyfix

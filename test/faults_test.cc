@@ -326,39 +326,6 @@ inputs = { in = "ds.imu" }
   EXPECT_EQ(features, csv.rows()) << "the GeoJSON holds every estimate the CSV does";
 }
 
-// A sensor that goes silent: one warning when the silence passes the timeout, a count in the
-// stats, and its consumer goes on with the other stream.
-TEST(Faults, ASilentSensorWarnsOnceAndItsConsumerGoesOn) {
-  TempDir dir("silence");
-  std::string fast = "timestamp_ns,v\n", slow = "timestamp_ns,v\n";
-  for (int i = 0; i < 200; ++i) fast += std::to_string(Timestamp(i) * 100000000) + "," + std::to_string(i) + "\n";
-  for (int i = 0; i < 20; ++i)
-    if (i < 5 || i >= 15) slow += std::to_string(Timestamp(i) * 1000000000) + "," + std::to_string(i) + "\n";
-  dir.write("fast.csv", fast);
-  dir.write("slow.csv", slow);
-  const RunStats s = run_text(R"(
-[[node]]
-name = "fast"
-type = "csv_log"
-path = "fast.csv"
-scalar = ["v"]
-[[node]]
-name = "slow"
-type = "csv_log"
-path = "slow.csv"
-scalar = ["v"]
-[[node]]
-name = "probe"
-type = "probe"
-inputs = { trigger = "fast.scalar", latest = "slow.scalar" }
-)",
-                              dir);
-  EXPECT_EQ(node(s, "probe").packets_out, 200u) << "every trigger, through the silence";
-  EXPECT_EQ(count(node(s, "slow").silences, "scalar"), 1u) << s.table();
-  EXPECT_EQ(node(s, "fast").silences.size(), 0u);
-  EXPECT_NE(s.table().find("silences longer than silence_timeout_s"), std::string::npos);
-}
-
 TEST(Faults, OnBadInputIsCheckedAtItsLineAndTheExecutorDefaultAppliesToEveryNode) {
   TempDir dir("policy");
   dir.write("log.csv", "timestamp_ns,v\n10,1\n20,nan\n30,3\n");

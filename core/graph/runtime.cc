@@ -114,7 +114,9 @@ void Runtime::drop(RtNode& n, const std::string& reason, std::uint64_t count, co
 
 void Runtime::watch_silence(RtNode& n, Timestamp t) {
   for (auto& o : nodes_) {
-    if (!o.is_source || o.closed || o.source_ended || &o == &n) continue;
+    // `closed` and `last_out` change under the realtime executor's lock, as this runs;
+    // `source_ended` does not (a source thread sets it), so it is not read here.
+    if (!o.is_source || o.closed || &o == &n) continue;
     const auto& outputs = o.info->contract().outputs;
     for (std::size_t p = 0; p < o.last_out.size(); ++p) {
       if (o.silent[p] || o.last_out[p] == kTimestampMin || t - o.last_out[p] <= silence_timeout_) continue;
