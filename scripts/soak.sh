@@ -33,7 +33,10 @@ echo "wall_s,rss_kb" >"$OUT/rss.csv"
 t0=$(date +%s.%N)
 while kill -0 "$pid" 2>/dev/null; do
   rss=$(awk '/^VmRSS:/ {print $2}' "/proc/$pid/status" 2>/dev/null || true)
-  [[ -n $rss ]] && echo "$(awk -v a="$(date +%s.%N)" -v b="$t0" 'BEGIN { printf "%.1f", a - b }'),$rss" >>"$OUT/rss.csv"
+  now=$(awk -v a="$(date +%s.%N)" -v b="$t0" 'BEGIN { printf "%.1f", a - b }')
+  [[ -n $rss ]] && echo "$now,$rss" >>"$OUT/rss.csv"
+  n=$((${n:-0} + 1))
+  ((n % 30 == 0)) && echo "soak: ${now%.*} s of about $((3600 / SPEED)) s, resident memory $((${rss:-0} / 1024)) MiB"
   sleep 1
 done
 status=0
