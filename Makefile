@@ -16,6 +16,7 @@ ASAN_BUILD ?= build-asan
 TSAN_BUILD ?= build-tsan
 FUZZ_BUILD ?= build-fuzz
 FUZZ_SECONDS ?= 20
+FUZZ_SEED ?= 1
 PREFIX ?= /usr/local
 JOBS ?= $(shell nproc)
 BUILD_TYPE ?= RelWithDebInfo
@@ -69,6 +70,8 @@ test-tsan: deps
 # logs, ULog, EXIF/XMP, NMEA (with the encoder's round trip), udp_source datagrams and the
 # tile database. New inputs go to $(FUZZ_BUILD)/corpus/<target>, a failing input to
 # $(FUZZ_BUILD)/crashes/; copy it into fuzz/regressions/<target>/ and `make test` replays it.
+# FUZZ_SEED fixes libFuzzer's random seed (1: CI's short runs start the same way each time);
+# FUZZ_SEED=0 draws one per run, for long runs.
 FUZZ_TARGETS := config csv ulog photo_metadata nmea link tile_db
 fuzz: deps
 	@if [ ! -f $(FUZZ_BUILD)/build.ninja ]; then \
@@ -78,7 +81,7 @@ fuzz: deps
 	@for t in $(FUZZ_TARGETS); do \
 	  echo "== fuzz $$t for $(FUZZ_SECONDS) s"; \
 	  mkdir -p $(FUZZ_BUILD)/corpus/$$t $(FUZZ_BUILD)/crashes; \
-	  $(FUZZ_BUILD)/bin/$${t}_fuzz -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 \
+	  $(FUZZ_BUILD)/bin/$${t}_fuzz -max_total_time=$(FUZZ_SECONDS) -seed=$(FUZZ_SEED) -print_final_stats=1 \
 	    -artifact_prefix=$(FUZZ_BUILD)/crashes/$$t- $(FUZZ_BUILD)/corpus/$$t fuzz/corpus/$$t 2>$(FUZZ_BUILD)/$$t.log \
 	    || { tail -60 $(FUZZ_BUILD)/$$t.log; echo "fuzz: $$t failed; the input is in $(FUZZ_BUILD)/crashes/"; exit 1; }; \
 	  grep -E "^stat::number_of_executed_units|^stat::peak_rss_mb|^#[0-9]+ *DONE" $(FUZZ_BUILD)/$$t.log | tr '\n' ' '; echo; \
