@@ -444,3 +444,30 @@ TEST(Faults, ASinkSkipsAnOkEstimateWithANanPosition) {
 }
 
 }  // namespace skyfix
+
+namespace skyfix {
+
+// The truncation check on real photos: every file of the shared photo sets passes as it is
+// (DJI and senseFly JPEGs with EXIF thumbnails and XMP), and each cut copy is caught.
+TEST(Faults, TheTruncationCheckPassesEveryRealPhotoAndCatchesTheirCutCopies) {
+  SKYFIX_REQUIRE_DATA(data, "brighton-beach");
+  const auto seneca = testing::shared_data("seneca");
+  std::size_t n = 0;
+  for (const fs::path& dir : {data, seneca.value_or(data)})
+    for (const auto& e : fs::recursive_directory_iterator(dir)) {
+      std::string ext = e.path().extension().string();
+      for (auto& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+      if (ext != ".jpg" && ext != ".jpeg") continue;
+      const auto bytes = faults::read_bytes(e.path());
+      ++n;
+      EXPECT_EQ(image_truncation(bytes), "") << e.path();
+      if (n % 10 == 1)
+        for (double keep : {0.5, 0.9, 0.99})
+          EXPECT_EQ(image_truncation({bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(bytes.size() * keep)}),
+                    "truncated image")
+              << e.path() << " cut at " << keep;
+    }
+  EXPECT_GE(n, 18u);
+}
+
+}  // namespace skyfix
