@@ -1,5 +1,6 @@
 #include "skyfix/sensors/io/ulog.h"
 
+#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <functional>
@@ -50,7 +51,13 @@ struct FormatField {
 }  // namespace
 
 std::uint64_t ULog::Topic::timestamp_us(std::size_t i) const {
-  return load<std::uint64_t>(data_.data() + i * sample_size + field("timestamp").offset);
+  const Field& f = field("timestamp");
+  if (i >= size()) throw Error("topic '" + name + "' has no sample " + std::to_string(i));
+  const std::uint8_t* p = data_.data() + i * sample_size + f.offset;
+  // PX4 writes uint64_t; a log may declare another type, and its size is what the sample holds.
+  if (f.type == "uint64_t" || f.type == "int64_t") return load<std::uint64_t>(p);
+  const double v = decode(f.type, p);
+  return std::isfinite(v) && v > 0 ? (v < 1.8e19 ? static_cast<std::uint64_t>(v) : UINT64_MAX) : 0;
 }
 
 const ULog::Field& ULog::Topic::field(const std::string& path) const {
