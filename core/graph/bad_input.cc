@@ -38,11 +38,4 @@ std::map<std::string, std::vector<std::string>> BadInputLog::examples() const {
   return examples_;
 }
 
-std::uint64_t BadInputLog::total() const {
-  std::lock_guard<std::mutex> lock(mutex_);
-  std::uint64_t n = 0;
-  for (const auto& [_, c] : counts_) n += c;
-  return n;
-}
-
 }  // namespace skyfix

@@ -40,7 +40,6 @@ class BadInputLog {
   std::map<std::string, std::uint64_t> counts() const;
   // The first kLogged `where`s of each reason, in the order they were reported.
   std::map<std::string, std::vector<std::string>> examples() const;
-  std::uint64_t total() const;
 
  private:
   std::string node_;

@@ -60,7 +60,6 @@ struct RunStats {
   bool realtime = false;            // run by the realtime executor (the table adds queues and lateness)
   static constexpr double kLateMs = 50;  // a realtime batch routed later than this after it was due is late
   std::uint64_t total_drops() const;
-  std::uint64_t total_skipped() const;
   std::string table() const;        // the --stats table
 };
 

@@ -75,19 +75,13 @@ void check_graph_files(const GraphSpec& spec, const NodeRegistry& registry, Diag
     for (const auto& ps : entry->type.contract.params) {
       if (ps.path_use == PathUse::kNone) continue;
       auto it = values.find(ps.name);
-      std::string written;
-      fs::path base = n.base_dir;
-      SourceLocation where = n.where;
-      if (it != values.end()) {
-        written = std::get<std::string>(it->second.value);
-        base = it->second.base_dir;
-        where = it->second.where;
-      } else if (ps.default_value) {
-        written = std::get<std::string>(*ps.default_value);
-      }
+      const ConfiguredParam p = it != values.end() ? it->second
+                                : ps.default_value ? ConfiguredParam{*ps.default_value, n.where, n.base_dir}
+                                                   : ConfiguredParam{std::string(), n.where, n.base_dir};
+      const std::string written = std::get<std::string>(p.value);
       if (written.empty()) continue;  // unset: the node does without
-      const fs::path resolved =
-          fs::absolute(fs::path(written).is_absolute() ? fs::path(written) : base / written).lexically_normal();
+      const SourceLocation& where = p.where;
+      const fs::path resolved = fs::absolute(resolve_path(p)).lexically_normal();
       const std::string problem = check_path(resolved, ps.path_use);
       if (problem.empty()) continue;
       ok = false;

@@ -273,13 +273,6 @@ std::uint64_t RunStats::total_drops() const {
   return n;
 }
 
-std::uint64_t RunStats::total_skipped() const {
-  std::uint64_t n = 0;
-  for (const auto& s : nodes)
-    for (const auto& [_, c] : s.skipped) n += c;
-  return n;
-}
-
 std::string RunStats::table() const {
   std::string out = fmt::format("{:<20} {:<16} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>10}\n", "node", "type",
                                 "calls", "in", "out", "p50_us", "p90_us", "p99_us", "max_us", "total_ms");

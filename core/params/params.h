@@ -76,6 +76,13 @@ struct ConfiguredParam {
 };
 using ParamMap = std::map<std::string, ConfiguredParam>;
 
+// A path parameter's value as the node gets it: relative paths resolve against the directory
+// of the file that set it (or the shell's, for --set).
+inline std::filesystem::path resolve_path(const ConfiguredParam& p) {
+  std::filesystem::path v = std::get<std::string>(p.value);
+  return (v.empty() || v.is_absolute() || p.base_dir.empty()) ? v : (p.base_dir / v).lexically_normal();
+}
+
 namespace detail {
 template <class M> struct ParamTypeOf;
 template <> struct ParamTypeOf<bool> { static constexpr ParamType kType = ParamType::kBool; };
@@ -100,10 +107,8 @@ ParamValue to_param_value(const M& m) {
 template <class M>
 void from_param_value(const ConfiguredParam& p, M& m) {
   if constexpr (std::is_same_v<M, int>) m = static_cast<int>(std::get<std::int64_t>(p.value));
-  else if constexpr (std::is_same_v<M, std::filesystem::path>) {
-    std::filesystem::path v = std::get<std::string>(p.value);
-    m = (v.empty() || v.is_absolute() || p.base_dir.empty()) ? v : (p.base_dir / v).lexically_normal();
-  } else if constexpr (std::is_same_v<M, std::vector<int>>) {
+  else if constexpr (std::is_same_v<M, std::filesystem::path>) m = resolve_path(p);
+  else if constexpr (std::is_same_v<M, std::vector<int>>) {
     const auto& v = std::get<std::vector<std::int64_t>>(p.value);
     m.assign(v.begin(), v.end());
   } else m = std::get<M>(p.value);

@@ -87,10 +87,12 @@ class ImageFolder final : public Node {
       try {
         if (list_images(path, extensions).empty())
           p.add("path", "no images in '" + path.string() + "' with the extensions given (`extensions`)");
-        if (timestamps == "csv")
+        if (timestamps == "csv") {
+          const auto h = CsvTable::read_header(timestamps_csv);
           for (const auto& c : {csv_image_column, csv_time_column})
-            if (const auto h = CsvTable::read_header(timestamps_csv); std::find(h.begin(), h.end(), c) == h.end())
+            if (std::find(h.begin(), h.end(), c) == h.end())
               p.add("timestamps_csv", "no column '" + c + "' in " + timestamps_csv.string());
+        }
       } catch (const Error& e) {
         p.add("path", e.what());
       }

@@ -114,10 +114,11 @@ class ULogSource final : public Node {
         if (auto v = values(t, e.i, kBaro)) out.emit("baro", e.t, msg::BaroSample{(*v)[0], (*v)[1]});
         break;
       case 2: {
-        if (!values(t, e.i, kGnss)) break;
+        const auto ll = values(t, e.i, kGnss);
+        if (!ll) break;
         msg::GnssFix f;
-        f.lat_deg = t.value(e.i, "lat") * 1e-7;
-        f.lon_deg = t.value(e.i, "lon") * 1e-7;
+        f.lat_deg = (*ll)[0] * 1e-7;
+        f.lon_deg = (*ll)[1] * 1e-7;
         f.alt_m = (t.has("alt_ellipsoid") ? t.value(e.i, "alt_ellipsoid") : t.value(e.i, "alt")) * 1e-3;
         if (t.has("eph")) f.h_std_m = t.value(e.i, "eph");
         if (t.has("epv")) f.v_std_m = t.value(e.i, "epv");

@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <ctime>
 
+#include "skyfix/core/base/strings.h"
 #include "skyfix/core/geo/geodesy.h"
 
 namespace skyfix {
@@ -89,13 +90,7 @@ std::optional<NmeaFix> parse_nmea(const std::string& line, std::string* problem,
     k = NmeaProblem::kChecksum;
     return fail("checksum mismatch");
   }
-  std::vector<std::string> f;
-  for (std::size_t a = 0;;) {
-    const auto b = body.find(',', a);
-    f.push_back(body.substr(a, b == std::string::npos ? std::string::npos : b - a));
-    if (b == std::string::npos) break;
-    a = b + 1;
-  }
+  const std::vector<std::string> f = split(body, ',');
   if (f[0].size() != 5) return fail("bad sentence type '" + f[0] + "'");
   NmeaFix fix;
   fix.type = f[0].substr(2);
