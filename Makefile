@@ -1,13 +1,14 @@
 # skyfix — the two commands: `make demo` and `make test`. Every target installs what is
 # missing (scripts/install-deps.sh), configures, builds and runs.
 #
-#   make demo                  simulate the default world and flight, run a pipeline over them
+#   make demo                  a simulated GNSS-denied flight through visual GPS, odometry and fusion: summary and picture
 #   make test                  build everything and run every test (what CI runs)
 #   make test-long             the long accuracy runs (label `long`, ~16 min): not in `make test`
 #   make test-asan             the unit, engine, plugin and CLI tests under ASan+UBSan (build-asan/)
 #   make test-tsan             the engine and realtime executor tests under ThreadSanitizer (build-tsan/)
 #   make fuzz                  each libFuzzer target for FUZZ_SECONDS (20; CI), clang build in build-fuzz/
 #   make soak                  a one-hour simulated flight in the realtime executor at speed 10 (~7 min)
+#   make live-run              10 min of flight at 10 Hz on one core: a video file, gpsd, the health report (~14 min)
 #   make bench                 micro benchmarks; figures go to docs/results.md by hand
 #   make install PREFIX=/opt/skyfix
 #   make docs                  regenerate docs/plugins.md, simulate.md, bench.md, georef.md and swarm.md from the code
@@ -22,7 +23,7 @@ JOBS ?= $(shell nproc)
 BUILD_TYPE ?= RelWithDebInfo
 CMAKE_FLAGS ?=
 
-.PHONY: all deps configure build test test-long test-asan test-tsan fuzz soak demo bench install docs clean swarm-trial
+.PHONY: all deps configure build test test-long test-asan test-tsan fuzz soak live-run demo bench install docs clean swarm-trial
 
 all: build
 
@@ -92,9 +93,19 @@ fuzz: deps
 soak: build
 	scripts/soak.sh $(BUILD)
 
+# Ten minutes of flight at 10 Hz on one core with live sources: video_capture on a recorded video,
+# GNSS through a real gpsd on loopback, the health report in a CSV (about 14 minutes).
+live-run: build
+	scripts/live_run.sh $(BUILD)
+
+# The main job: a 3-minute simulated flight, GNSS lost for 2 minutes and then spoofed, through
+# visual GPS, odometry and fusion; a ten-second summary and a picture (out/demo/).
 demo: build
-	$(BUILD)/bin/skyfix simulate configs/sim/default.toml
-	$(BUILD)/bin/skyfix run configs/demo.toml --stats
+	$(BUILD)/bin/skyfix simulate configs/sim/demo.toml
+	$(BUILD)/bin/skyfix run configs/demo.toml
+	@echo
+	$(BUILD)/bin/skyfix report --dataset out/sim/demo --fused out/demo/fused.csv --gnss out/demo/gnss.csv --vgps out/demo/vgps.csv
+	@echo "track for GIS tools: out/demo/fused.geojson (QGIS), out/demo/fused.kml (Google Earth)"
 
 # The swarm paper's trial, simulated, and three followers over lossy links (docs/swarm.md,
 # figures in docs/results.md): about 6 minutes.

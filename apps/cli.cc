@@ -3,6 +3,7 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <csignal>
@@ -19,6 +20,7 @@
 #include "skyfix/core/graph/file_checks.h"
 #include "skyfix/core/graph/graph.h"
 #include "skyfix/core/plugin/plugin_loader.h"
+#include "skyfix/sensors/io/link_auth.h"
 #include "skyfix/sensors/sim/simulator.h"
 #include "skyfix/apps/cli_bench.h"
 #include "skyfix/apps/cli_eval.h"
@@ -63,10 +65,13 @@ class Session {
 
   // Config → validated graph; prints every diagnostic; nullptr on errors. `check_files`: also
   // the files the parameters name (file_checks.h), in the same pass.
+  // The embedded config (Setup::embedded_config) when `file` is kEmbedded.
   std::unique_ptr<Graph> load_graph(const std::string& file, const std::vector<std::string>& sets,
                                     bool check_files = false) {
     Diagnostics d;
-    GraphSpec spec = load_config(file, d);
+    GraphSpec spec = file == kEmbedded ? parse_config(setup_.embedded_config, embedded_name(),
+                                                      std::filesystem::path(setup_.embedded_config_path).parent_path(), d)
+                                       : load_config(file, d);
     apply_overrides(spec, sets, d);
     load_plugins(spec.plugin_paths);
     auto graph = Graph::build(spec, NodeRegistry::global(), d,
@@ -77,8 +82,51 @@ class Session {
     }
     print(d);
     if (d.has_errors())
-      std::cerr << fmt::format("{}: {} error{}\n", file, d.error_count(), d.error_count() == 1 ? "" : "s");
+      std::cerr << fmt::format("{}: {} error{}\n", file == kEmbedded ? embedded_name() : file, d.error_count(),
+                               d.error_count() == 1 ? "" : "s");
     return graph;
+  }
+
+  static constexpr const char* kEmbedded = "\x01embedded";
+  bool has_embedded() const { return !setup_.embedded_config.empty(); }
+  std::string embedded_name() const { return "embedded:" + setup_.embedded_config_path; }
+  std::string display_name(const std::string& file) const { return file == kEmbedded ? embedded_name() : file; }
+
+  // --expect-sha256: each config's bytes must hash to its pin (one pin per config, in order).
+  // Prints why not and returns false: a changed config is refused before anything runs.
+  bool check_pins(const std::vector<std::string>& files, const std::vector<std::string>& pins) const {
+    if (pins.empty()) return true;
+    if (pins.size() != files.size()) {
+      std::cerr << fmt::format("{}: --expect-sha256 was given {} time{} for {} config{}: give one hash per config, in "
+                               "the same order\n",
+                               setup_.program, pins.size(), pins.size() == 1 ? "" : "s", files.size(),
+                               files.size() == 1 ? "" : "s");
+      return false;
+    }
+    bool ok = true;
+    for (std::size_t i = 0; i < files.size(); ++i) {
+      std::string actual;
+      if (files[i] == kEmbedded) {
+        actual = setup_.embedded_config_sha256;
+      } else {
+        std::ifstream in(files[i], std::ios::binary);
+        if (!in) {
+          std::cerr << fmt::format("{}: error: cannot read {} to check its SHA-256\n", setup_.program, files[i]);
+          ok = false;
+          continue;
+        }
+        actual = sha256_hex(std::string(std::istreambuf_iterator<char>(in), {}));
+      }
+      std::string want = pins[i];
+      std::transform(want.begin(), want.end(), want.begin(), [](unsigned char c) { return std::tolower(c); });
+      if (actual != want) {
+        std::cerr << fmt::format("{}: error: {} has SHA-256 {}, not the expected {}: the config changed, so it is "
+                                 "refused (check what changed; pin the new hash with `sha256sum {}`)\n",
+                                 setup_.program, display_name(files[i]), actual, want, display_name(files[i]));
+        ok = false;
+      }
+    }
+    return ok;
   }
 
   const PluginLoader& loader() const { return loader_; }
@@ -90,7 +138,8 @@ class Session {
 };
 
 int cmd_run(Session& s, const std::vector<std::string>& configs, const std::vector<std::string>& sets, bool stats,
-            const std::string& trace) {
+            const std::string& trace, const std::vector<std::string>& pins) {
+  if (!s.check_pins(configs, pins)) return kInvalid;
   std::vector<std::unique_ptr<Graph>> graphs;
   bool valid = true;
   for (const auto& c : configs) {
@@ -124,10 +173,13 @@ int cmd_run(Session& s, const std::vector<std::string>& configs, const std::vect
   }
 }
 
-int cmd_validate(Session& s, const std::string& config, const std::vector<std::string>& sets) {
+int cmd_validate(Session& s, const std::string& config, const std::vector<std::string>& sets,
+                 const std::vector<std::string>& pins) {
+  if (!s.check_pins({config}, pins)) return kInvalid;
   auto graph = s.load_graph(config, sets, /*check_files=*/true);
   if (!graph) return kInvalid;
-  std::cout << fmt::format("{}: ok ({} nodes, executor {})\n", config, graph->nodes().size(), graph->executor().type);
+  std::cout << fmt::format("{}: ok ({} nodes, executor {})\n", s.display_name(config), graph->nodes().size(),
+                           graph->executor().type);
   return kOk;
 }
 
@@ -242,7 +294,7 @@ int cmd_locate(Session& s, const LocateArgs& a) {
   if (a.config.empty()) sets.push_back("scale.map=" + a.map);
   if (!a.draw.empty()) sets.push_back("map.draw_dir=" + a.draw);
   sets.insert(sets.end(), a.sets.begin(), a.sets.end());
-  const int rc = cmd_run(s, {config}, sets, a.stats, "");
+  const int rc = cmd_run(s, {config}, sets, a.stats, "", {});
   if (rc != kOk) return rc;
   // Summary from the fixes file: the status column.
   std::ifstream in(a.out);
@@ -305,18 +357,28 @@ int run_cli(int argc, char** argv, const Setup& setup) {
   std::vector<std::string> sets, configs;
   bool stats = false, all = false, markdown = false, messages = false;
 
+  const bool embedded = !setup.embedded_config.empty();
+  std::vector<std::string> pins;
   auto* run = app.add_subcommand("run", "run a pipeline to the end of its data (Ctrl-C stops it cleanly)");
-  run->add_option("config", configs,
-                  "pipeline TOML file; several run together, one thread each, joined by link nodes (udp_sink/udp_source)")
-      ->required();
+  auto* run_configs = run->add_option(
+      "config", configs,
+      embedded ? "pipeline TOML file (none: the config built into this binary, from " + setup.embedded_config_path + ")"
+               : "pipeline TOML file; several run together, one thread each, joined by link nodes (udp_sink/udp_source)");
+  if (!embedded) run_configs->required();
+  run->add_option("--expect-sha256", pins,
+                  "refuse to run (exit 2) unless the config's bytes have this SHA-256 (as sha256sum prints it); "
+                  "one per config, in order");
   run->add_option("--set", sets, "override a parameter: node.param=value (repeatable)");
   run->add_flag("--stats", stats, "print per-node counts, drops and latency percentiles at the end");
   run->add_option("--trace", trace, "write a Chrome trace (JSON) of every node call to this file");
 
   auto* validate = app.add_subcommand(
       "validate", "check a pipeline and the files it names without running it; exit 2 with every error");
-  validate->add_option("config", config, "pipeline TOML file")->required();
+  auto* validate_config = validate->add_option("config", config, embedded ? "pipeline TOML file (none: the embedded config)"
+                                                                           : "pipeline TOML file");
+  if (!embedded) validate_config->required();
   validate->add_option("--set", sets, "override a parameter: node.param=value (repeatable)");
+  validate->add_option("--expect-sha256", pins, "exit 2 unless the config's bytes have this SHA-256");
 
   auto* plugins = app.add_subcommand("plugins", "list node types: name, library, one-line doc");
 
@@ -352,6 +414,7 @@ int run_cli(int argc, char** argv, const Setup& setup) {
   auto load_plugins = [&] { session_ptr->load_plugins({}); };
   auto run_map_command = add_map_commands(app, load_plugins);
   auto run_eval_command = add_eval_command(app);
+  auto run_report_command = add_report_command(app);
   auto run_swarm_command = add_swarm_command(app, [&] { session_ptr->load_plugins({}); });
   auto run_georef_command = add_georef_commands(app);
   auto run_ground_command = add_ground_commands(app);
@@ -373,8 +436,10 @@ int run_cli(int argc, char** argv, const Setup& setup) {
 
   session_ptr = std::make_unique<Session>(setup);
   Session& session = *session_ptr;
-  if (*run) return cmd_run(session, configs, sets, stats, trace);
-  if (*validate) return cmd_validate(session, config, sets);
+  if (embedded && configs.empty()) configs.push_back(Session::kEmbedded);
+  if (embedded && config.empty()) config = Session::kEmbedded;
+  if (*run) return cmd_run(session, configs, sets, stats, trace, pins);
+  if (*validate) return cmd_validate(session, config, sets, pins);
   if (*plugins) return cmd_plugins(session);
   if (*describe) return cmd_describe(session, type, all, markdown, messages);
   if (*graph) return cmd_graph(session, config, sets, out);
@@ -382,6 +447,7 @@ int run_cli(int argc, char** argv, const Setup& setup) {
   if (*locate) return cmd_locate(session, loc);
   if (const int rc = run_map_command(); rc >= 0) return rc;
   if (const int rc = run_eval_command(); rc >= 0) return rc;
+  if (const int rc = run_report_command(); rc >= 0) return rc;
   if (const int rc = run_swarm_command(); rc >= 0) return rc;
   if (const int rc = run_georef_command(); rc >= 0) return rc;
   if (const int rc = run_ground_command(); rc >= 0) return rc;

@@ -19,6 +19,9 @@ struct Setup {
   const char* program = "skyfix";
   std::vector<const skyfix_plugin*> static_plugins;  // registered before anything else
   bool load_dynamic_plugins = true;                  // false: a fixed deployment binary
+  // A config built into the binary (skyfix-deploy, -DSKYFIX_DEPLOY_CONFIG): `run` and `validate`
+  // with no file use it. Empty: none.
+  std::string embedded_config, embedded_config_sha256, embedded_config_path;
 };
 
 int run_cli(int argc, char** argv, const Setup& setup);

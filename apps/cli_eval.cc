@@ -7,6 +7,7 @@
 #include <memory>
 
 #include "skyfix/apps/cli.h"
+#include "skyfix/estimators/evaluation/flight_report.h"
 #include "skyfix/estimators/evaluation/trajectory.h"
 #include "skyfix/sensors/map/geo_raster.h"
 
@@ -53,7 +54,47 @@ int run_eval(const EvalArgs& a) {
   }
 }
 
+struct ReportArgs {
+  std::string dataset, fused, gnss, vgps, png, json;
+  int size = 1400;
+};
+
+int run_report(const ReportArgs& a) {
+  try {
+    const FlightReport r = make_flight_report({a.dataset, a.fused, a.gnss, a.vgps});
+    const std::filesystem::path stem = std::filesystem::path(a.fused).replace_extension();
+    const std::string png = a.png.empty() ? stem.string() + ".report.png" : a.png;
+    const std::string json = a.json.empty() ? stem.string() + ".report.json" : a.json;
+    std::ofstream(json) << to_json(r);
+    const auto manifest_map = std::filesystem::path(a.dataset) / "world.tif";
+    std::unique_ptr<GeoRaster> map;
+    if (std::filesystem::exists(manifest_map)) map = std::make_unique<GeoRaster>(GeoRaster::load(manifest_map));
+    if (map && map->utm_zone() != r.utm_zone) map.reset();
+    if (!cv::imwrite(png, plot_flight(r, map.get(), a.size), {cv::IMWRITE_PNG_COMPRESSION, 9}))
+      throw Error("cannot write " + png);
+    std::cout << to_text(r) << "picture: " << png << "\nmetrics: " << json << "\n";
+    return kOk;
+  } catch (const std::exception& e) {
+    std::cerr << "skyfix report: error: " << e.what() << "\n";
+    return kRunFailed;
+  }
+}
+
 }  // namespace
+
+std::function<int()> add_report_command(CLI::App& app) {
+  auto a = std::make_shared<ReportArgs>();
+  auto* c = app.add_subcommand("report", "a GNSS-denied flight in ten seconds: fused and GNSS errors, spoof flags, a picture");
+  c->add_option("--dataset", a->dataset, "the simulated dataset folder (truth.csv, manifest.toml, world.tif)")->required();
+  c->add_option("--fused", a->fused, "csv_sink of the fused PoseEstimate")->required();
+  c->add_option("--gnss", a->gnss, "csv_sink of the GnssFix stream (GNSS alone, for comparison)");
+  c->add_option("--vgps", a->vgps, "csv_sink of the visual GPS fixes (frames localized)");
+  c->add_option("--png", a->png, "picture of truth, GNSS and fused over the map (default: FUSED + .report.png)");
+  c->add_option("--json", a->json, "metrics (default: FUSED + .report.json)");
+  c->add_option("--size", a->size, "long side of the picture, px")->check(CLI::Range(64, 20000))->capture_default_str();
+  c->fallthrough();
+  return [c, a]() { return *c ? run_report(*a) : -1; };
+}
 
 std::function<int()> add_eval_command(CLI::App& app) {
   auto a = std::make_shared<EvalArgs>();

@@ -10,5 +10,8 @@ namespace skyfix::cli {
 
 // Adds the subcommand; the returned function runs it when it was parsed (else returns -1).
 std::function<int()> add_eval_command(CLI::App& app);
+// `skyfix report --dataset D --fused F [--gnss G] [--vgps V]`: the GNSS-denied flight report
+// (estimators/evaluation/flight_report.h); `make demo` ends with it.
+std::function<int()> add_report_command(CLI::App& app);
 
 }  // namespace skyfix::cli

@@ -21,8 +21,10 @@ function(skyfix_add_module NAME)
 endfunction()
 
 # skyfix_plugin(NAME SOURCES ... [LIBS ...]): an in-tree plugin, built into build/lib/skyfix/plugins.
+# Each is listed in the global property SKYFIX_PLUGINS, which skyfix-deploy links (apps/).
 function(skyfix_plugin NAME)
   skyfix_add_plugin(${NAME} ${ARGN} OUTPUT_DIR ${SKYFIX_PLUGIN_OUTPUT_DIR} INSTALL_DIR ${SKYFIX_INSTALL_PLUGIN_DIR})
+  set_property(GLOBAL APPEND PROPERTY SKYFIX_PLUGINS ${NAME})
 endfunction()
 
 # skyfix_add_test(NAME SOURCES src... [LIBS ...] [LABELS ...] [SERIAL] [ONE_PROCESS]): one gtest binary, each

@@ -4,7 +4,7 @@ configure_file(version.h.in ${CMAKE_BINARY_DIR}/generated/skyfix/core/version.h 
 skyfix_add_module(core
   SOURCES
     base/diagnostics.cc base/strings.cc base/log.cc base/time.cc
-    msg/message.cc msg/packet.cc msg/estimates.cc
+    msg/message.cc msg/packet.cc msg/estimates.cc msg/health.cc
     params/params.cc
     config/graph_spec.cc config/config.cc
     graph/contract.cc graph/describe.cc graph/node.cc graph/registry.cc graph/graph.cc graph/input_state.cc graph/bad_input.cc graph/file_checks.cc

@@ -1,4 +1,5 @@
 add_subdirectory(io)
+add_subdirectory(live)
 add_subdirectory(features)
 add_subdirectory(matching)
 add_subdirectory(outlier_filters)

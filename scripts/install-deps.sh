@@ -22,8 +22,9 @@ PACKAGES=(
   libgdal-dev gdal-bin libexiv2-dev libsqlite3-dev sqlite3
   # links: HMAC-SHA256 signing of datagrams (libcrypto); ROS 2 pose topics over DDS (idlc)
   libssl-dev cyclonedds-dev cyclonedds-tools
-  # tests and benchmarks (gpsd: the NMEA output's integration test)
-  libgtest-dev libgmock-dev libbenchmark-dev gpsd gpsd-clients
+  # tests and benchmarks (gpsd: the NMEA output's and gpsd_source's integration tests;
+  # GStreamer's base plugins and tools: video_capture's test pipeline, videotestsrc)
+  libgtest-dev libgmock-dev libbenchmark-dev gpsd gpsd-clients gstreamer1.0-plugins-base gstreamer1.0-tools
   # fuzzing (make fuzz): clang with libFuzzer and its sanitizer runtimes
   clang libclang-rt-14-dev
   # plots and scripts

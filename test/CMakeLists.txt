@@ -18,6 +18,7 @@ skyfix_add_test(vgps_data_test SOURCES vgps_data_test.cc LIBS skyfix::sensors LA
 skyfix_add_test(bench_test SOURCES bench_test.cc LIBS skyfix::sensors LABELS cli)
 skyfix_add_test(odometry_plugins_test SOURCES odometry_plugins_test.cc LIBS skyfix_testkit LABELS plugins)
 skyfix_add_test(outputs_test SOURCES outputs_test.cc LIBS skyfix_testkit skyfix::sensors LABELS plugins)
+skyfix_add_test(live_test SOURCES live_test.cc LIBS skyfix_testkit skyfix::sensors opencv_videoio opencv_imgproc LABELS plugins)
 skyfix_add_test(georef_plugins_test SOURCES georef_plugins_test.cc LIBS skyfix_testkit opencv_imgproc LABELS plugins)
 skyfix_add_test(swarm_test SOURCES swarm_test.cc LIBS skyfix_testkit skyfix::sensors LABELS plugins)
 skyfix_add_test(ground_plugins_test SOURCES ground_plugins_test.cc LIBS skyfix_testkit skyfix::estimators LABELS plugins)
@@ -35,14 +36,29 @@ skyfix_add_test(faults_test SOURCES faults_test.cc LIBS skyfix_testkit skyfix::s
   LABELS plugins)
 skyfix_add_test(long_accuracy_test SOURCES long_accuracy_test.cc LIBS skyfix::estimators LABELS long)
 set(pipeline_tests engine_test plugin_loader_test io_plugins_test cli_test configs_test vision_plugins_test vgps_data_test bench_test
-  odometry_fusion_test odometry_plugins_test outputs_test georef_plugins_test realtime_fusion_test long_accuracy_test
+  odometry_fusion_test odometry_plugins_test outputs_test live_test georef_plugins_test realtime_fusion_test long_accuracy_test
   reference_views_test swarm_test swarm_trial_test dds_test ground_plugins_test ground_pipeline_test faults_test)
 foreach(t ${pipeline_tests})
   target_compile_definitions(${t} PRIVATE ${test_defs})
 endforeach()
+# A deployment binary with a config built in (test Cli.DeployBinaryRunsItsEmbeddedConfig).
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/embedded/pipeline.toml
+"# Embedded into skyfix-deploy-embedded by test/CMakeLists.txt.
+[[node]]
+name = \"src\"
+type = \"signal_source\"
+duration_s = 0.5
+[[node]]
+name = \"out\"
+type = \"csv_sink\"
+path = \"embedded_out.csv\"
+inputs = { in = \"src\" }
+")
+skyfix_add_deploy_binary(skyfix-deploy-embedded PLUGINS io CONFIG ${CMAKE_CURRENT_BINARY_DIR}/embedded/pipeline.toml)
+
 # The tests load these at run time; make sure they are built first.
-add_custom_target(skyfix_test_plugins DEPENDS skyfix_plugin_io skyfix_plugin_features skyfix_plugin_matching skyfix_plugin_outlier_filters skyfix_plugin_map_localization skyfix_plugin_odometry skyfix_plugin_fusion skyfix_plugin_outputs skyfix_plugin_georef skyfix_plugin_ground skyfix_plugin_swarm skyfix_plugin_sim skyfix_plugin_dds skyfix_plugin_testkit skyfix_plugin_duplicate
-  skyfix_test_bad_abi skyfix_test_missing_symbol skyfix skyfix-deploy)
+add_custom_target(skyfix_test_plugins DEPENDS skyfix_plugin_io skyfix_plugin_features skyfix_plugin_matching skyfix_plugin_outlier_filters skyfix_plugin_map_localization skyfix_plugin_odometry skyfix_plugin_fusion skyfix_plugin_outputs skyfix_plugin_georef skyfix_plugin_ground skyfix_plugin_swarm skyfix_plugin_sim skyfix_plugin_dds skyfix_plugin_live skyfix_plugin_testkit skyfix_plugin_duplicate
+  skyfix_test_bad_abi skyfix_test_missing_symbol skyfix skyfix-deploy skyfix-deploy-embedded)
 foreach(t ${pipeline_tests})
   add_dependencies(${t} skyfix_test_plugins)
 endforeach()

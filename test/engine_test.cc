@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <map>
 #include <cmath>
 #include <thread>
 
@@ -522,6 +523,123 @@ inputs = { trigger = "fast.scalar", latest = "slow.scalar" }
   const RunStats rt = run_text("[executor]\ntype = \"realtime\"\nspeed = 0\ndrop_policy = \"block\"\n" + graph, dir);
   EXPECT_EQ(node(rt, "probe").packets_out, 200u);
   EXPECT_TRUE(rt.realtime);
+}
+
+// The health node: the realtime executor reports each node's rate, step times, queue and the
+// watchdog's verdict at its rate (wall clock), and once more at the end; csv_sink writes one
+// row per node per report.
+TEST(Engine, HealthReportsEachNodeAtItsRateAndTheWatchdogFlagsAStall) {
+  TempDir dir("health");
+  const std::string graph = R"(
+[executor]
+type = "realtime"
+speed = 1
+watchdog_s = 0.5
+[[node]]
+name = "src"
+type = "signal_source"
+rate_hz = 20
+duration_s = 3
+[[node]]
+name = "work"
+type = "slow"
+delay_ms = 1
+inputs = { in = "src" }
+[[node]]
+name = "once"
+type = "decimate"
+every = 1000
+inputs = { in = "src" }
+[[node]]
+name = "stuck"
+type = "slow"
+delay_ms = 1500
+inputs = { in = "once" }
+[[node]]
+name = "out"
+type = "null_sink"
+inputs = { in = "work" }
+[[node]]
+name = "health"
+type = "health"
+rate_hz = 2
+[[node]]
+name = "health_log"
+type = "csv_sink"
+path = "health.csv"
+inputs = { in = "health" }
+)";
+  const RunStats rt = run_text(graph, dir);
+  const CsvTable h = CsvTable::read(dir / "health.csv");
+  const int node_col = h.require_column("node"), rate_col = h.require_column("rate_hz"),
+            p50_col = h.require_column("p50_ms"), stalled_col = h.require_column("stalled"),
+            wall_col = h.require_column("wall_s");
+  std::map<std::string, int> rows;
+  std::vector<double> src_rates, work_p50;
+  bool stuck_flagged = false;
+  for (std::size_t i = 0; i < h.rows(); ++i) {
+    const std::string n = h.cell(i, node_col);
+    ++rows[n];
+    if (n == "src" && *h.number(i, wall_col) > 1.0 && *h.number(i, wall_col) < 2.9) src_rates.push_back(*h.number(i, rate_col));
+    if (n == "work" && h.number(i, p50_col)) work_p50.push_back(*h.number(i, p50_col));
+    if (n == "stuck" && *h.number(i, stalled_col) == 1) stuck_flagged = true;
+  }
+  // 3 s of data (plus 1.5 s for the stuck node's last step) at 2 reports per second, and a last one.
+  EXPECT_GE(rows["src"], 6) << rt.table();
+  EXPECT_EQ(rows["src"], rows["work"]) << "one row per node per report";
+  EXPECT_EQ(rows["src"], rows["stuck"]);
+  EXPECT_EQ(rows.count("health"), 0u) << "the health node does not report on itself";
+  ASSERT_FALSE(src_rates.empty());
+  for (double r : src_rates) EXPECT_NEAR(r, 20, 6) << "packets per wall second of a 20 Hz source at speed 1";
+  ASSERT_FALSE(work_p50.empty());
+  for (double ms : work_p50) EXPECT_NEAR(ms, 1.1, 1.0) << "its step sleeps 1 ms";
+  EXPECT_TRUE(stuck_flagged) << "a 1.5 s step is a stall under watchdog_s = 0.5";
+  EXPECT_GE(node(rt, "stuck").stalls, 1u);
+  EXPECT_EQ(node(rt, "work").stalls, 0u);
+  EXPECT_NE(rt.table().find("stalls (watchdog_s)"), std::string::npos) << rt.table();
+}
+
+TEST(Engine, HealthInReplayReportsPerSensorPeriod) {
+  TempDir dir("health_replay");
+  const RunStats rs = run_text(R"(
+[[node]]
+name = "src"
+type = "signal_source"
+rate_hz = 100
+duration_s = 10
+[[node]]
+name = "out"
+type = "null_sink"
+inputs = { in = "src" }
+[[node]]
+name = "health"
+type = "health"
+rate_hz = 1
+[[node]]
+name = "health_log"
+type = "csv_sink"
+path = "health.csv"
+inputs = { in = "health" }
+)", dir);
+  const CsvTable h = CsvTable::read(dir / "health.csv");
+  EXPECT_EQ(h.rows(), 3u * 10) << "3 nodes (src, out, health_log) x (9 reports at 1..9 s of sensor time + 1 at the end)";
+  EXPECT_EQ(node(rs, "health_log").packets_in, 10u);
+}
+
+TEST(Engine, ASecondHealthNodeIsRefused) {
+  TempDir dir("health_two");
+  EXPECT_THROW(run_text(R"(
+[[node]]
+name = "src"
+type = "signal_source"
+[[node]]
+name = "a"
+type = "health"
+[[node]]
+name = "b"
+type = "health"
+)", dir),
+               Error);
 }
 
 }  // namespace skyfix

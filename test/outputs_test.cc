@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <fstream>
 #include <regex>
 #include <sstream>
@@ -16,6 +17,8 @@
 
 #include "skyfix/core/geo/geodesy.h"
 #include "skyfix/core/msg/estimates.h"
+#include "skyfix/sensors/io/csv.h"
+#include "skyfix/sensors/io/gpsd.h"
 #include "skyfix/sensors/io/nmea.h"
 #include "skyfix/test/kit/node_runner.h"
 #include "skyfix/test/kit/shell.h"
@@ -96,17 +99,24 @@ void stop(pid_t pid) {
   ::waitpid(pid, &st, 0);
 }
 
+// gpsd on loopback, reading NMEA on UDP port `udp` and serving clients on `control`; its log in
+// tmp/gpsd.log. Waits up to 5 s for it to listen.
+pid_t start_gpsd(const testing::TempDir& tmp, int udp, int control) {
+  const std::string gpsd_bin = testing::run_shell("command -v gpsd").output;
+  const pid_t gpsd = spawn("exec " + gpsd_bin.substr(0, gpsd_bin.find('\n')) + " -N -n -S " + std::to_string(control) +
+                           " -F " + (tmp / "gpsd.sock").string() + " udp://127.0.0.1:" + std::to_string(udp) + " > " +
+                           (tmp / "gpsd.log").string() + " 2>&1");
+  for (int i = 0; i < 100 && !tcp_up(control); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  return gpsd;
+}
+
 // gpsd on loopback reads the sink's UDP stream; gpspipe -w prints gpsd's TPV reports.
 TEST(Nmea, GpsdReadsTheSinkAndReportsTheSamePositions) {
   if (!have("gpsd") || !have("gpspipe"))
     GTEST_SKIP() << "gpsd/gpspipe not installed (scripts/install-deps.sh installs gpsd and gpsd-clients)";
   testing::TempDir tmp("nmea_gpsd");
   const int udp = free_port(SOCK_DGRAM), control = free_port(SOCK_STREAM);
-  const std::string gpsd_bin = testing::run_shell("command -v gpsd").output;
-  const pid_t gpsd = spawn("exec " + gpsd_bin.substr(0, gpsd_bin.find('\n')) + " -N -n -S " + std::to_string(control) +
-                           " -F " + (tmp / "gpsd.sock").string() + " udp://127.0.0.1:" + std::to_string(udp) + " > " +
-                           (tmp / "gpsd.log").string() + " 2>&1");
-  for (int i = 0; i < 100 && !tcp_up(control); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  const pid_t gpsd = start_gpsd(tmp, udp, control);
   ASSERT_TRUE(tcp_up(control)) << "gpsd did not start";
   const pid_t pipe = spawn("exec gpspipe -w 127.0.0.1:" + std::to_string(control) + " > " + (tmp / "tpv.json").string());
   std::this_thread::sleep_for(std::chrono::milliseconds(700));
@@ -138,6 +148,67 @@ TEST(Nmea, GpsdReadsTheSinkAndReportsTheSamePositions) {
   std::printf("gpsd reported %d TPV positions, %d of them a sent position within 1e-7 deg\n", tpv, matched);
   EXPECT_GE(tpv, 5) << testing::run_shell("cat " + (tmp / "gpsd.log").string() + " " + (tmp / "tpv.json").string()).output;
   EXPECT_EQ(matched, tpv) << "every position gpsd reports is one the sink sent, within 1e-7 deg";
+}
+
+// skyfix -> gpsd -> skyfix: nmea_sink's stream into a real gpsd on loopback, and gpsd_source
+// reading gpsd's TPV reports back as GnssFix packets, with the times and positions sent.
+TEST(Gpsd, GpsdSourceReadsTheSinksFixesBackThroughGpsd) {
+  if (!have("gpsd")) GTEST_SKIP() << "gpsd not installed (scripts/install-deps.sh installs it)";
+  testing::TempDir tmp("gpsd_source");
+  const int udp = free_port(SOCK_DGRAM), control = free_port(SOCK_STREAM);
+  const pid_t gpsd = start_gpsd(tmp, udp, control);
+  ASSERT_TRUE(tcp_up(control)) << "gpsd did not start";
+
+  RunStats reader;
+  std::thread read_back([&] {
+    reader = testing::run_graph_text("[executor]\ntype = \"realtime\"\nspeed = 0\n[[node]]\nname = \"gps\"\n"
+                                     "type = \"gpsd_source\"\nport = " + std::to_string(control) +
+                                         "\nduration_s = 5\n[[node]]\nname = \"log\"\ntype = \"csv_sink\"\n"
+                                         "path = \"fixes.csv\"\ninputs = { in = \"gps\" }\n",
+                                     tmp.path());
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(700));
+  testing::NodeRunner r("type = \"nmea_sink\"\ndestination = \"udp\"\nport = " + std::to_string(udp));
+  r.executor("type = \"realtime\"\nspeed = 1");
+  const int n = 15;
+  for (int k = 0; k < n; ++k) r.feed("in", kStart + k * kSec / 5, pose(k));
+  r.run();
+  read_back.join();
+  stop(gpsd);
+
+  const CsvTable fixes = CsvTable::read(tmp / "fixes.csv");
+  const int tc = fixes.require_column("timestamp_ns"), lat = fixes.require_column("lat"),
+            lon = fixes.require_column("lon");
+  int matched = 0;
+  for (std::size_t i = 0; i < fixes.rows(); ++i)
+    for (int k = 0; k < n; ++k)
+      if (*fixes.integer(i, tc) == kStart + k * kSec / 5 && std::abs(*fixes.number(i, lat) - pose(k).lat_deg) < 1e-7 &&
+          std::abs(*fixes.number(i, lon) - pose(k).lon_deg) < 1e-7)
+        ++matched;
+  std::printf("gpsd_source emitted %zu fixes, %d of them a sent fix at its time within 1e-7 deg\n", fixes.rows(), matched);
+  EXPECT_GE(fixes.rows(), 5u) << testing::run_shell("cat " + (tmp / "gpsd.log").string()).output;
+  EXPECT_EQ(matched, static_cast<int>(fixes.rows())) << "every fix is one the sink sent, at the time it was sent for";
+}
+
+TEST(Gpsd, TpvReportsParseAndOtherLinesDoNot) {
+  const auto t = parse_gpsd_tpv(
+      R"({"class":"TPV","device":"udp://127.0.0.1:1","mode":3,"time":"2026-12-11T14:40:00.200Z","ept":0.005,)"
+      R"("lat":47.000012345678,"lon":9.000023456789,"altHAE":548.1,"altMSL":500.0,"epx":1.5,"epy":2.5,"epv":6.0,)"
+      R"("eph":4.0,"speed":1.25,"track":45.0,"climb":0.0,"eps":[1,2],"nested":{"a":[1,{"b":"}"}]},"status":3})");
+  ASSERT_TRUE(t);
+  EXPECT_EQ(t->mode, 3);
+  EXPECT_EQ(t->status, 3);
+  EXPECT_EQ(t->time, kStart + kSec / 5);
+  EXPECT_DOUBLE_EQ(t->lat_deg, 47.000012345678);
+  EXPECT_DOUBLE_EQ(t->lon_deg, 9.000023456789);
+  EXPECT_DOUBLE_EQ(t->alt_hae_m, 548.1);
+  EXPECT_DOUBLE_EQ(t->eph_m, 4.0);
+  EXPECT_FALSE(parse_gpsd_tpv(R"({"class":"SKY","satellites":[{"PRN":1}]})"));
+  EXPECT_FALSE(parse_gpsd_tpv(R"({"class":"TPV","lat":)"));
+  EXPECT_FALSE(parse_gpsd_tpv("not json"));
+  const auto nofix = parse_gpsd_tpv(R"({"class":"TPV","mode":1})");
+  ASSERT_TRUE(nofix);
+  EXPECT_TRUE(std::isnan(nofix->lat_deg));
 }
 
 // Writes `n` estimates (and one that is not ok) through a track sink.

@@ -55,6 +55,9 @@ struct NodeContract {
   std::string description;  // longer prose (optional)
   std::vector<PortSpec> inputs, outputs;
   std::vector<ParamSpec> params;
+  // A run monitor (the `health` node type): no inputs and no code of its own; the executor
+  // emits its reports on its one output (docs/architecture.md, "Health and the watchdog").
+  bool monitor = false;
 
   // No input but feedback ports: it runs by produce(), not by its inputs.
   bool is_source() const;
@@ -96,6 +99,8 @@ class ContractBuilder {
   }
   // Marks the input declared last as lossless (see above).
   ContractBuilder& lossless();
+  // Marks the type as a run monitor (see NodeContract::monitor).
+  ContractBuilder& monitor() { c_.monitor = true; return *this; }
 
  private:
   ContractBuilder& add_input(std::string name, const MessageType* t, InputPolicy p, std::string doc, bool opt) {

@@ -50,6 +50,8 @@ struct NodeRunStats {
   // source could not keep the pace: a deadline miss), and the worst lateness.
   std::uint64_t late_batches = 0;
   double max_late_ms = 0;
+  // Realtime: times the watchdog found it stalled ([executor] watchdog_s).
+  std::uint64_t stalls = 0;
   double p50_us = 0, p90_us = 0, p99_us = 0, max_us = 0, total_ms = 0;  // with measure_latency
 };
 

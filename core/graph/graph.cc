@@ -46,6 +46,12 @@ void ExecutorOptions::declare(Schema<ExecutorOptions>& s) {
       .doc("a source output that has emitted before and then emits nothing for this long while the run goes on "
            "(in sensor time) raises a warning, once per silence, and is counted in --stats; its consumers go on. "
            "0: off");
+  s.param("watchdog_s", &ExecutorOptions::watchdog_s)
+      .range(0, 86400)
+      .unit("s")
+      .doc("realtime: a node whose step has not finished for this long (wall clock), a ready node no worker has "
+           "run for this long, or a source stuck this long producing its next batch is reported stalled: one "
+           "warning per stall, counted in --stats, and flagged in the health report (a `health` node). 0: off");
 }
 
 void check_params(const std::vector<ParamSpec>& specs, ParamMap& values, const std::string& what,

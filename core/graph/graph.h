@@ -29,6 +29,7 @@ struct ExecutorOptions {
   std::string end_with;
   std::string on_bad_input = "skip";
   double silence_timeout_s = 5;
+  double watchdog_s = 5;
   static void declare(Schema<ExecutorOptions>& s);
 };
 

@@ -47,12 +47,20 @@ RunStats run_realtime(Runtime& rt, const ExecutorOptions& opt) {
   bool abort = false;
 
   // All of these run with `m` held.
+  // Health and the watchdog: a monitor thread reports and watches while the run goes on.
+  RtNode* monitor = rt.monitor();
+  const bool watch = monitor || opt.watchdog_s > 0;
+  std::size_t sources = 0, sources_closed = 0;
+  for (const auto& n : nodes) sources += n.is_source ? 1 : 0;
+
+  // All of these run with `m` held.
   auto mark = [&](int i) {
-    if (nodes[i].is_source || nodes[i].closed) return;
+    if (nodes[i].is_source || nodes[i].is_monitor || nodes[i].closed) return;
     if (running[i]) {
       rerun[i] = 1;
     } else if (!queued[i]) {
       queued[i] = 1;
+      if (watch) nodes[i].waiting_since = Clock::now();
       ready.push_back(i);
       cv_work.notify_one();
     }
@@ -68,6 +76,7 @@ RunStats run_realtime(Runtime& rt, const ExecutorOptions& opt) {
   auto publish_bound = [&](RtNode& n, Timestamp b) { rt.publish_bound(n, b, mark); };
   auto mark_closed = [&](RtNode& n) {
     n.closed = true;
+    if (n.is_source) ++sources_closed;
     rt.closed(n);
     publish_bound(n, kTimestampDone);
     if (++closed == count) {
@@ -110,6 +119,7 @@ RunStats run_realtime(Runtime& rt, const ExecutorOptions& opt) {
       if (n.closed) continue;
       running[i] = 1;
       rerun[i] = 0;
+      if (watch) n.waiting_since = Clock::now();
       batch.clear();
       const auto mail = rt.take_mail(n);
       bool done = false;
@@ -173,6 +183,7 @@ RunStats run_realtime(Runtime& rt, const ExecutorOptions& opt) {
         return;
       }
       running[i] = 0;
+      n.waiting_since = {};
       if (!n.closed && (rerun[i] || full_batch)) mark(i);
       cv_space.notify_all();
     }
@@ -256,10 +267,13 @@ RunStats run_realtime(Runtime& rt, const ExecutorOptions& opt) {
         {
           std::lock_guard<std::mutex> lock(m);
           mail = rt.take_mail(n);
+          n.producing = true;  // the watchdog watches produce() from here
+          n.waiting_since = Clock::now();
         }
         rt.deliver_feedback(n, mail, 0);
         rt.refill(n);
         std::lock_guard<std::mutex> lock(m);
+        n.producing = false;
         if (n.next_ts != kTimestampDone) publish_bound(n, n.next_ts);
       }
     } catch (...) {
@@ -268,8 +282,37 @@ RunStats run_realtime(Runtime& rt, const ExecutorOptions& opt) {
     }
   };
 
+  // The monitor: every 50 ms the watchdog; at each report time (wall clock) a health report;
+  // once every source has closed, a last report and the health node's close.
+  auto monitor_loop = [&] {
+    const auto period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(rt.monitor_period_s()));
+    auto next = Clock::now() + period;
+    std::unique_lock<std::mutex> lock(m);
+    while (!abort && closed != count) {
+      cv_done.wait_for(lock, std::chrono::milliseconds(50));
+      if (abort || closed == count) return;
+      const auto now = Clock::now();
+      try {
+        rt.watch_stalls(now, [&](int i) { return running[i] != 0; });
+        if (monitor && !monitor->closed) {
+          const bool end = sources_closed == sources;
+          if (end || now >= next) {
+            rt.emit_health(push);
+            next += period;
+            if (next < now) next = now + period;
+            if (end) mark_closed(*monitor);
+          }
+        }
+      } catch (...) {
+        fail(std::current_exception());
+        return;
+      }
+    }
+  };
+
   std::vector<std::thread> threads;
   for (int w = 0; w < opt.threads; ++w) threads.emplace_back(worker, w + 1);
+  if (watch) threads.emplace_back(monitor_loop);
   for (auto& n : nodes)
     if (n.is_source) threads.emplace_back(source, std::ref(n));
   {

@@ -47,7 +47,7 @@ RunStats run_replay(Runtime& rt) {
       if (!dirty[i]) continue;
       dirty[i] = 0;
       RtNode& n = nodes[i];
-      if (n.closed || n.is_source) continue;
+      if (n.closed || n.is_source || n.is_monitor) continue;
       while (true) {
         Timestamp t = 0;
         std::size_t trigger = 0;
@@ -83,6 +83,20 @@ RunStats run_replay(Runtime& rt) {
     if (n.is_source) advance_source(n);
   propagate();
 
+  // The health node reports once per period of sensor time (replay has no wall-clock pace),
+  // after the batch that reaches the report time, and once more at the end.
+  RtNode* monitor = rt.monitor();
+  const Timestamp period = seconds_to_ns(rt.monitor_period_s());
+  Timestamp next_report = kTimestampMin;
+  auto report_if_due = [&] {
+    if (!monitor || rt.latest_batch() == kTimestampMin) return;
+    if (next_report == kTimestampMin) next_report = rt.latest_batch() + period;
+    if (rt.latest_batch() < next_report) return;
+    while (next_report <= rt.latest_batch()) next_report += period;
+    rt.emit_health(push);
+    propagate();
+  };
+
   bool stopped = false;
   while (true) {
     if (rt.ending()) {
@@ -110,6 +124,7 @@ RunStats run_replay(Runtime& rt) {
     }
     advance_source(*next);
     propagate();
+    report_if_due();
   }
   // Every source has closed, so every bound is final; anything still open drains now.
   for (auto& n : nodes) {
@@ -117,6 +132,7 @@ RunStats run_replay(Runtime& rt) {
       mark(n.index);
       propagate();
     }
+    if (!n.closed && n.is_monitor) rt.emit_health(push);
     if (!n.closed) close_node(n);
     propagate();
   }

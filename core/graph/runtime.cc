@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cmath>
 #include <chrono>
 #include <fstream>
 #include <thread>
@@ -85,12 +86,104 @@ Runtime::Runtime(const Graph& graph, const RunOptions& options)
         ctx.upstream.push_back({c.inputs[p].name, up.name, up.type, &up.params});
       }
     if (!graph.executor().end_with.empty() && g.spec.name == graph.executor().end_with) end_with_ = n.index;
+    if (c.monitor) {
+      if (monitor_ >= 0)
+        throw Error("node '" + g.spec.name + "' is a second health node (the first is '" +
+                    nodes_[monitor_].info->spec.name + "'): a graph has at most one; give it several sinks instead");
+      monitor_ = n.index;
+      n.is_monitor = true;
+      n.is_source = false;
+    }
     try {
       n.node = g.entry->type.create(g.spec.params, ctx);
     } catch (const std::exception& e) {
       rethrow(n, "configure", e);
     }
   }
+  setup_monitor();
+}
+
+namespace {
+double param_number(const ParamMap& params, const std::string& key, double fallback) {
+  auto it = params.find(key);
+  if (it == params.end()) return fallback;
+  if (auto* d = std::get_if<double>(&it->second.value)) return *d;
+  if (auto* i = std::get_if<std::int64_t>(&it->second.value)) return double(*i);
+  return fallback;
+}
+}  // namespace
+
+void Runtime::setup_monitor() {
+  if (monitor_ < 0) return;
+  const auto& spec = nodes_[monitor_].info->spec;
+  monitor_period_s_ = 1.0 / param_number(spec.params, "rate_hz", msg::kHealthRateHz);
+  std::string pose_from;
+  if (auto it = spec.params.find("pose_from"); it != spec.params.end() && std::holds_alternative<std::string>(it->second.value))
+    pose_from = std::get<std::string>(it->second.value);
+  for (const auto& n : nodes_) {
+    if (!pose_from.empty()) {
+      if (n.info->spec.name == pose_from) pose_node_ = n.index;
+      continue;
+    }
+    for (const MessageType* t : n.info->output_types)  // the last node emitting poses, in topological order
+      if (t == message_type<msg::PoseEstimate>()) pose_node_ = n.index;
+  }
+  if (!pose_from.empty() && pose_node_ < 0)
+    throw Error("health node '" + spec.name + "': pose_from = '" + pose_from + "' names no node of this graph");
+  track_steps_ = true;
+  last_report_ = std::chrono::steady_clock::now();
+}
+
+msg::Health Runtime::make_health(WallTime now) {
+  msg::Health h;
+  h.wall_s = std::round(std::chrono::duration<double>(now - t0_).count() * 1e3) / 1e3;
+  const double dt = std::max(1e-9, std::chrono::duration<double>(now - last_report_).count());
+  last_report_ = now;
+  if (pose_node_ >= 0) {
+    h.pose_node = nodes_[pose_node_].info->spec.name;
+    h.status = nodes_[pose_node_].last_status;
+  }
+  std::lock_guard<std::mutex> lock(steps_mutex_);
+  for (auto& n : nodes_) {
+    if (n.is_monitor) continue;
+    h.late_batches += n.late_batches;
+    msg::NodeHealth r;
+    r.node = n.info->spec.name;
+    r.rate_hz = std::round(double(n.packets_out - n.out_at_report) / dt * 1e3) / 1e3;
+    n.out_at_report = n.packets_out;
+    if (!n.step_ms.empty()) {
+      auto& v = n.step_ms;
+      auto at = [&](double q) {
+        auto k = v.begin() + static_cast<std::ptrdiff_t>(q * double(v.size() - 1) + 0.5);
+        std::nth_element(v.begin(), k, v.end());
+        return double(*k);
+      };
+      auto us = [](double ms) { return std::round(ms * 1e3) / 1e3; };  // to the microsecond
+      r.p50_ms = us(at(0.5));
+      r.p99_ms = us(at(0.99));
+      r.max_ms = us(double(*std::max_element(v.begin(), v.end())));
+      v.clear();
+    }
+    std::uint64_t in = 0;
+    for (std::size_t i = 0; i < n.inputs.size(); ++i) {
+      r.queued += n.inputs.queued(i);
+      const auto& c = n.inputs.counters(i);
+      r.drops += c.dropped_queue_full + c.dropped_sync_incomplete;
+      in += c.received;
+    }
+    r.in_hz = std::round(double(in - n.in_at_report) / dt * 1e3) / 1e3;
+    n.in_at_report = in;
+    // A source's own drops (batches out of order) are counted by its thread outside the
+    // realtime executor's lock: they show in --stats, not here.
+    if (!n.is_source)
+      for (const auto& [_, k] : n.drops) r.drops += k;
+    for (const auto& [_, k] : n.bad_input->counts()) r.skipped += k;
+    if (n.last_output != WallTime{})
+      r.since_output_s = std::round(std::chrono::duration<double>(now - n.last_output).count() * 1e3) / 1e3;
+    r.stalled = n.stalled;
+    h.nodes.push_back(std::move(r));
+  }
+  return h;
 }
 
 void Runtime::closed(const RtNode& n) {
@@ -215,6 +308,7 @@ RunStats Runtime::finish(double wall_s, bool stopped) {
     ns.silences = n.silences;
     ns.late_batches = n.late_batches;
     ns.max_late_ms = n.max_late_ms;
+    ns.stalls = n.stalls;
     const auto& inputs = n.info->contract().inputs;
     for (std::size_t i = 0; i < n.inputs.size(); ++i) {
       const auto& c = n.inputs.counters(i);
@@ -317,6 +411,8 @@ std::string RunStats::table() const {
       if (n.late_batches > 0)
         out += fmt::format("late source batches (> {:.0f} ms after due): {:<20} {:>9}  worst {:.0f} ms\n", kLateMs,
                            n.name, n.late_batches, n.max_late_ms);
+    for (const auto& n : nodes)
+      if (n.stalls > 0) out += fmt::format("stalls (watchdog_s): {:<20} {:>9}\n", n.name, n.stalls);
   }
   header = false;
   for (const auto& n : nodes)

@@ -14,6 +14,8 @@
 #include "skyfix/core/base/log.h"
 #include "skyfix/core/graph/executor.h"
 #include "skyfix/core/graph/input_state.h"
+#include "skyfix/core/msg/estimates.h"
+#include "skyfix/core/msg/health.h"
 
 namespace skyfix::detail {
 
@@ -64,7 +66,22 @@ struct RtNode {
   std::uint64_t late_batches = 0;            // realtime sources: routed > RunStats::kLateMs after due
   double max_late_ms = 0;
   LatencyRecorder latency;
+  // Health and the watchdog (runtime.cc, health_report/watch_stalls). Under the realtime
+  // executor's lock unless noted.
+  bool is_monitor = false;                   // the health node: the executor emits its reports
+  using WallTime = std::chrono::steady_clock::time_point;
+  std::vector<float> step_ms;                // step times since the last report (steps_mutex_)
+  WallTime last_step_end{};                  // when its last step finished (steps_mutex_)
+  WallTime last_output{};                    // when it last emitted
+  WallTime waiting_since{};                  // put on the ready list / began its batch / began producing
+  bool producing = false;                    // sources: in produce() for the next batch
+  std::uint64_t out_at_report = 0, in_at_report = 0;  // packets out and in at the last report
+  std::string last_status;                   // PoseEstimate outputs: the last status emitted
+  bool stalled = false;
+  std::uint64_t stalls = 0;
 };
+
+using WallTime = RtNode::WallTime;
 
 class Runtime {
  public:
@@ -112,6 +129,21 @@ class Runtime {
 
   void open_all();
   RunStats finish(double wall_s, bool stopped);
+  // The health node (at most one per graph), or nullptr; its report period in seconds.
+  RtNode* monitor() { return monitor_ < 0 ? nullptr : &nodes_[monitor_]; }
+  double monitor_period_s() const { return monitor_period_s_; }
+  // The newest source batch routed so far (the run's "now" in sensor time).
+  Timestamp latest_batch() const { return latest_batch_; }
+  // Emits a report on the health node's output at a timestamp after its last one and at least
+  // latest_batch(): rates since the previous report, step-time percentiles, queues, drops, the
+  // watchdog's flags, the pose node's status. Routes it with `push`. The realtime executor holds its lock.
+  template <class Push>
+  void emit_health(Push&& push);
+  // Realtime: flags every node whose wait (ready, mid-step, or a source producing) has lasted
+  // longer than [executor] watchdog_s, and clears the flag of nodes that moved on. Logs each
+  // stall once, and its end. `busy(i)`: node i is mid-batch. Called with the executor's lock held.
+  template <class Busy>
+  void watch_stalls(WallTime now, Busy&& busy);
   [[noreturn]] void rethrow(const RtNode& n, const char* phase, const std::exception& e) const;
 
  private:
@@ -124,6 +156,16 @@ class Runtime {
   std::chrono::steady_clock::time_point t0_ = std::chrono::steady_clock::now();
   std::mutex trace_mutex_;
   Timestamp silence_timeout_ = 0;  // ns; 0: off
+  // Health: step times are recorded outside the executor's lock, under this one.
+  int monitor_ = -1;  // runtime index of the health node
+  double monitor_period_s_ = 1;
+  int pose_node_ = -1;  // whose PoseEstimate status the report carries
+  bool track_steps_ = false;
+  std::mutex steps_mutex_;
+  Timestamp latest_batch_ = kTimestampMin;
+  WallTime last_report_{};
+  msg::Health make_health(WallTime now);
+  void setup_monitor();  // the health node's parameters; throws Error for a bad pose_from
 };
 
 template <class Push>
@@ -131,6 +173,8 @@ void Runtime::route(RtNode& n, Timestamp t, Push&& push) {
   auto& pending = n.out->pending();
   const auto& outputs = n.info->contract().outputs;
   if (n.is_source && t != kTimestampMin && silence_timeout_ > 0) watch_silence(n, t);
+  if (n.is_source && t != kTimestampMin && t > latest_batch_) latest_batch_ = t;
+  if (monitor_ >= 0 && !pending.empty()) n.last_output = std::chrono::steady_clock::now();
   for (auto& [port, p] : pending) {
     if (port >= outputs.size() || p.empty()) {
       drop(n, "empty packet or bad port");
@@ -155,6 +199,8 @@ void Runtime::route(RtNode& n, Timestamp t, Push&& push) {
     }
     n.last_out[port] = p.timestamp();
     ++n.packets_out;
+    if (monitor_ >= 0 && p.type() == message_type<msg::PoseEstimate>())
+      n.last_status = msg::to_string(p.template get<msg::PoseEstimate>().status);
     for (const auto& [c, cport] : n.consumers[port]) {
       const MessageType* in_type = nodes_[c].info->contract().inputs[cport].type;
       if (in_type && p.type() != in_type)
@@ -187,7 +233,7 @@ void Runtime::publish_bound(RtNode& n, Timestamp b, Mark&& mark) {
 template <class F>
 void Runtime::timed(RtNode& n, int thread, F&& f, bool counted) {
   if (counted) ++n.calls;
-  if (!options_.measure_latency && options_.trace_path.empty()) {
+  if (!options_.measure_latency && options_.trace_path.empty() && !track_steps_) {
     f();
     return;
   }
@@ -195,10 +241,60 @@ void Runtime::timed(RtNode& n, int thread, F&& f, bool counted) {
   f();
   const auto b = std::chrono::steady_clock::now();
   const std::int64_t dur = std::chrono::duration_cast<std::chrono::nanoseconds>(b - a).count();
+  if (track_steps_) {
+    std::lock_guard<std::mutex> lock(steps_mutex_);
+    if (n.step_ms.size() < 100000) n.step_ms.push_back(static_cast<float>(double(dur) * 1e-6));
+    n.last_step_end = b;
+  }
+  if (!options_.measure_latency && options_.trace_path.empty()) return;
   n.latency.add(dur);
   if (!options_.trace_path.empty()) {
     std::lock_guard<std::mutex> lock(trace_mutex_);
     trace_.push_back({n.index, thread, std::chrono::duration_cast<std::chrono::nanoseconds>(a - t0_).count(), dur});
+  }
+}
+
+template <class Push>
+void Runtime::emit_health(Push&& push) {
+  RtNode& m = nodes_[monitor_];
+  if (m.closed) return;
+  const auto now = std::chrono::steady_clock::now();
+  Timestamp t = std::max(latest_batch_, m.last_out[0] == kTimestampMin ? latest_batch_ : m.last_out[0] + 1);
+  if (t == kTimestampMin) t = 0;
+  m.out->emit(0, Packet::make(t, make_health(now)));
+  route(m, t, push);
+}
+
+template <class Busy>
+void Runtime::watch_stalls(WallTime now, Busy&& busy) {
+  const double limit = graph_.executor().watchdog_s;
+  if (limit <= 0) return;
+  std::lock_guard<std::mutex> lock(steps_mutex_);
+  for (auto& n : nodes_) {
+    if (n.closed || n.is_monitor) continue;
+    const bool mid_step = !n.is_source && busy(n.index);
+    const bool waiting = n.is_source ? n.producing : (mid_step || n.waiting_since != WallTime{});
+    if (!waiting) {
+      if (n.stalled) SKYFIX_LOG_INFO("watchdog: node '{}' moves again", n.info->spec.name);
+      n.stalled = false;
+      continue;
+    }
+    // Mid-batch, the clock restarts at each finished step.
+    const WallTime since = mid_step ? std::max(n.waiting_since, n.last_step_end) : n.waiting_since;
+    const double s = std::chrono::duration<double>(now - since).count();
+    if (s > limit && !n.stalled) {
+      n.stalled = true;
+      ++n.stalls;
+      SKYFIX_LOG_WARN("watchdog: node '{}' ({}) {} for {:.1f} s ([executor] watchdog_s = {}); the run goes on",
+                      n.info->spec.name, n.info->spec.type,
+                      n.is_source ? "has been producing its next batch"
+                      : mid_step  ? "has been inside one step"
+                                  : "has been ready with no worker free to run it",
+                      s, format_number(limit));
+    } else if (s <= limit && n.stalled) {
+      SKYFIX_LOG_INFO("watchdog: node '{}' moves again", n.info->spec.name);
+      n.stalled = false;
+    }
   }
 }
 

@@ -40,6 +40,9 @@ struct MessageType {
   // Column names and cells for tabular output; null when the type has no tabular form.
   void (*csv_header)(std::vector<std::string>& columns) = nullptr;
   void (*csv_row)(const void* message, std::vector<std::string>& cells) = nullptr;
+  // csv_row appends k rows (k x the columns, each row after the cells already there, which it
+  // repeats): a message holding a list, such as Health (MessageTraits::kCsvMultiRow = true).
+  bool csv_multi_row = false;
   // Binary form for links between graphs (see wire.h); null when the type has none.
   void (*serialize)(const void* message, std::string& out) = nullptr;
   std::shared_ptr<const void> (*deserialize)(const char* data, std::size_t size) = nullptr;
@@ -68,6 +71,12 @@ struct HasCsv<T, std::void_t<decltype(MessageTraits<T>::csv_row(std::declval<con
     : std::true_type {};
 
 template <class T, class = void>
+struct HasCsvMultiRow : std::false_type {};
+template <class T>
+struct HasCsvMultiRow<T, std::void_t<decltype(MessageTraits<T>::kCsvMultiRow)>>
+    : std::integral_constant<bool, MessageTraits<T>::kCsvMultiRow> {};
+
+template <class T, class = void>
 struct HasWire : std::false_type {};
 template <class T>
 struct HasWire<T, std::void_t<decltype(MessageTraits<T>::deserialize(std::declval<WireReader&>()))>>
@@ -89,6 +98,7 @@ MessageType make_message_type() {
     m.csv_row = [](const void* msg, std::vector<std::string>& cells) {
       MessageTraits<T>::csv_row(*static_cast<const T*>(msg), cells);
     };
+    m.csv_multi_row = HasCsvMultiRow<T>::value;
   }
   if constexpr (HasWire<T>::value) {
     m.serialize = [](const void* msg, std::string& out) {

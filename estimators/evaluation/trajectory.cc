@@ -52,8 +52,6 @@ std::vector<TrajectorySample> read_trajectory_csv(const std::filesystem::path& f
   return out;
 }
 
-namespace {
-
 double percentile(std::vector<double> v, double q) {
   if (v.empty()) return NAN;
   std::sort(v.begin(), v.end());
@@ -62,6 +60,8 @@ double percentile(std::vector<double> v, double q) {
   const double f = pos - i;
   return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
 }
+
+namespace {
 
 std::string num(double v) { return std::isfinite(v) ? fmt::format("{:.4g}", v) : "null"; }
 
@@ -181,13 +181,15 @@ std::string to_text(const TrajectoryMetrics& m) {
       m.rpe_segments);
 }
 
-cv::Mat plot_trajectory(const TrajectoryMetrics& m, const GeoRaster* map, int size_px) {
+cv::Mat plot_tracks(const std::vector<PlotTrack>& tracks, const std::vector<PlotLegend>& legend, const GeoRaster* map,
+                    int size_px) {
   Eigen::Vector2d lo = Eigen::Vector2d::Constant(1e300), hi = -lo;
-  for (const auto* v : {&m.truth_en, &m.estimate_en})
-    for (const auto& p : *v) {
+  for (const auto& t : tracks)
+    for (const auto& p : t.en) {
       lo = lo.cwiseMin(p);
       hi = hi.cwiseMax(p);
     }
+  if (lo.x() > hi.x()) lo = hi = Eigen::Vector2d::Zero();
   // 5 % on each side; at least 20 m for a flight, less for a small one (a cage: half its size).
   const double extent = (hi - lo).maxCoeff();
   const double margin = std::max(0.05 * extent, std::min(20.0, 0.5 * extent + 0.5));
@@ -215,13 +217,11 @@ cv::Mat plot_trajectory(const TrajectoryMetrics& m, const GeoRaster* map, int si
     cv::remap(src, img, mx, my, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(255, 255, 255));
     img = img * 0.6 + cv::Scalar(102, 102, 102);  // lighten under the lines
   }
-  auto line = [&](const std::vector<Eigen::Vector2d>& v, const cv::Scalar& c, int w) {
+  for (const auto& t : tracks) {
     std::vector<cv::Point> pts;
-    for (const auto& p : v) pts.push_back(to_px(p));
-    if (pts.size() > 1) cv::polylines(img, pts, false, c, w, cv::LINE_AA);
-  };
-  line(m.truth_en, cv::Scalar(0, 160, 0), 3);
-  line(m.estimate_en, cv::Scalar(0, 0, 220), 2);
+    for (const auto& p : t.en) pts.push_back(to_px(p));
+    if (pts.size() > 1) cv::polylines(img, pts, false, t.color, t.width, cv::LINE_AA);
+  }
   // Legend and scale bar.
   const double bar = std::pow(10, std::floor(std::log10((hi.x() - lo.x()) / 4)));
   const cv::Point b0(20, size.height - 20), b1(20 + int(bar * scale), size.height - 20);
@@ -230,13 +230,30 @@ cv::Mat plot_trajectory(const TrajectoryMetrics& m, const GeoRaster* map, int si
               cv::LINE_AA);
   const double fs = std::clamp(size.width / 700.0, 0.35, 0.7);
   const int lh = static_cast<int>(40 * fs);
-  cv::putText(img, "truth", {10, lh}, cv::FONT_HERSHEY_SIMPLEX, fs, cv::Scalar(0, 160, 0), 2, cv::LINE_AA);
-  cv::putText(img, "estimate", {10, 2 * lh}, cv::FONT_HERSHEY_SIMPLEX, fs, cv::Scalar(0, 0, 220), 2, cv::LINE_AA);
-  cv::putText(img, fmt::format("ATE {:.2f} m, max {:.2f} m", m.ate_rmse_m, m.max_m), {10, 3 * lh},
-              cv::FONT_HERSHEY_SIMPLEX, fs, cv::Scalar(0, 0, 220), 1, cv::LINE_AA);
-  cv::putText(img, fmt::format("drift {:.2f} %", m.drift_pct), {10, 4 * lh}, cv::FONT_HERSHEY_SIMPLEX, fs,
-              cv::Scalar(0, 0, 220), 1, cv::LINE_AA);
+  if (map && !legend.empty()) {  // a pale box under the legend, so that it reads over the map
+    int w = 0;
+    for (const auto& l : legend) {
+      int base = 0;
+      w = std::max(w, cv::getTextSize(l.text, cv::FONT_HERSHEY_SIMPLEX, fs, 2, &base).width);
+    }
+    const cv::Rect box(0, 0, std::min(size.width, w + 20), std::min(size.height, int(legend.size()) * lh + lh / 2));
+    cv::Mat roi = img(box);
+    roi = roi * 0.3 + cv::Scalar(178, 178, 178);
+  }
+  int row = 1;
+  for (const auto& l : legend)
+    cv::putText(img, l.text, {10, row++ * lh}, cv::FONT_HERSHEY_SIMPLEX, fs, l.color, l.bold ? 2 : 1, cv::LINE_AA);
   return img;
+}
+
+cv::Mat plot_trajectory(const TrajectoryMetrics& m, const GeoRaster* map, int size_px) {
+  const cv::Scalar green(0, 160, 0), red(0, 0, 220);
+  return plot_tracks({{m.truth_en, green, 3}, {m.estimate_en, red, 2}},
+                     {{"truth", green, true},
+                      {"estimate", red, true},
+                      {fmt::format("ATE {:.2f} m, max {:.2f} m", m.ate_rmse_m, m.max_m), red, false},
+                      {fmt::format("drift {:.2f} %", m.drift_pct), red, false}},
+                     map, size_px);
 }
 
 }  // namespace skyfix

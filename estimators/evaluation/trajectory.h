@@ -71,4 +71,22 @@ std::string to_text(const TrajectoryMetrics& m);
 // raster in the same UTM zone), else on white; with a scale bar. About `size_px` on the long side.
 cv::Mat plot_trajectory(const TrajectoryMetrics& m, const GeoRaster* map = nullptr, int size_px = 1200);
 
+// The drawing under plot_trajectory: polylines in UTM metres (east, north), in order, over `map`
+// or white, framed to fit them all, with legend lines top left and a scale bar.
+struct PlotTrack {
+  std::vector<Eigen::Vector2d> en;
+  cv::Scalar color;  // BGR
+  int width = 2;
+};
+struct PlotLegend {
+  std::string text;
+  cv::Scalar color;
+  bool bold = false;
+};
+cv::Mat plot_tracks(const std::vector<PlotTrack>& tracks, const std::vector<PlotLegend>& legend, const GeoRaster* map,
+                    int size_px);
+
+// Linear-interpolated quantile q in [0, 1] of v; NaN when empty.
+double percentile(std::vector<double> v, double q);
+
 }  // namespace skyfix

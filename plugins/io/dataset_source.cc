@@ -29,10 +29,14 @@ class DatasetSource final : public Node {
   struct Options {
     std::filesystem::path path;
     bool grayscale = false;
+    bool images = true;
     int max_frames = 0;
     static void declare(Schema<Options>& s) {
       s.param("path", &Options::path).reads_dir().required().doc("the dataset folder (holding manifest.toml)");
       s.param("grayscale", &Options::grayscale).doc("decode frames as 8-bit gray");
+      s.param("images", &Options::images)
+          .doc("read and emit the frames (false: the other sensors only, e.g. when a video_capture node plays the "
+               "dataset's frames.avi as a live camera)");
       s.param("max_frames", &Options::max_frames).min(0).doc("stop after this many frames (0: all)");
     }
     void check_files(FileProblems& p) const {
@@ -144,6 +148,7 @@ class DatasetSource final : public Node {
   }
   void emit(const Event& e, Outputs& out) {
     if (e.kind == 0) {
+      if (!o_.images) return;
       const auto file = m_.frames.parent_path() / "frames" / frames_.cell(e.row, frame_col_);
       ImageFile f = read_image_file(file, o_.grayscale ? cv::IMREAD_GRAYSCALE : cv::IMREAD_COLOR);
       if (!f.problem.empty()) return bad_->report(f.problem, file.string());

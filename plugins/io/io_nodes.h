@@ -24,6 +24,7 @@ NodeType udp_sink_type();
 NodeType udp_source_type();
 NodeType ulog_source_type();
 NodeType dataset_source_type();
+NodeType health_type();
 
 // The cells `cols` of row r of a sensor log, for the output `output`: true when `v` holds them
 // all. False when one is empty (no sample in this row), and then also reported to `bad` when a

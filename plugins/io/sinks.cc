@@ -38,20 +38,27 @@ class CsvSink final : public Node {
     if (!t->csv_row) throw Error("csv_sink cannot write " + t->name + ": that message type has no tabular form");
     if (!type_) {
       type_ = t;
-      row_.clear();
-      t->csv_row(p.data(), row_);
-      if (o_.header) {
-        std::vector<std::string> h{"timestamp_ns"};
-        t->csv_header(h);
+      std::vector<std::string> h{"timestamp_ns"};
+      t->csv_header(h);
+      width_ = h.size();
+      if (!t->csv_multi_row) {  // a type with cells past its columns: numbered extra columns
+        row_.clear();
+        t->csv_row(p.data(), row_);
         for (std::size_t k = h.size() - 1; k < row_.size(); ++k) h.push_back("v" + std::to_string(k));
-        writer_.write(h);
       }
+      if (o_.header) writer_.write(h);
     } else if (t != type_) {
       throw Error("csv_sink got " + t->name + " after " + type_->name + "; one sink writes one message type");
     }
     row_.assign(1, std::to_string(p.timestamp()));
     t->csv_row(p.data(), row_);
-    writer_.write(row_);
+    if (t->csv_multi_row && width_ > 0 && row_.size() > width_) {  // k rows of width_ cells
+      for (std::size_t at = 0; at + width_ <= row_.size(); at += width_)
+        writer_.write(std::vector<std::string>(row_.begin() + static_cast<std::ptrdiff_t>(at),
+                                               row_.begin() + static_cast<std::ptrdiff_t>(at + width_)));
+    } else {
+      writer_.write(row_);
+    }
     if (o_.flush_every > 0 && ++rows_ % static_cast<std::uint64_t>(o_.flush_every) == 0) writer_.flush();
   }
 
@@ -65,6 +72,7 @@ class CsvSink final : public Node {
   std::string name_;
   CsvWriter writer_;
   const MessageType* type_ = nullptr;
+  std::size_t width_ = 0;  // cells per row, the timestamp included
   std::vector<std::string> row_;
   std::uint64_t rows_ = 0;
 };

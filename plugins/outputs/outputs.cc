@@ -8,6 +8,7 @@
 #include "skyfix/core/base/log.h"
 #include "skyfix/core/base/strings.h"
 #include "skyfix/core/msg/estimates.h"
+#include "skyfix/core/msg/sensors.h"
 #include "skyfix/core/plugin/plugin_abi.h"
 #include "skyfix/sensors/io/byte_stream.h"
 #include "skyfix/sensors/io/nmea.h"
@@ -62,7 +63,12 @@ class NmeaSink final : public Node {
         .description("Positions to 1e-7 minutes of arc, HDOP/VDOP from the covariance, speed and course from "
                      "consecutive estimates, time from the packet timestamp (Unix epoch, UTC). An estimate that is not "
                      "ok sends GGA quality 0 and RMC status V. See sensors/io/nmea.h.")
-        .input<msg::PoseEstimate>("in", InputPolicy::kAny, "position estimates (fusion.pose, tile_matcher.fix, ...)");
+        .input<msg::PoseEstimate>("in", InputPolicy::kAny, "position estimates (fusion.pose, tile_matcher.fix, ...)",
+                                  true)
+        .input<msg::GnssFix>("gnss", InputPolicy::kAny,
+                             "GNSS fixes, sent as they are (a GNSS log or a simulated receiver replayed into gpsd or an "
+                             "autopilot); h_std_m and v_std_m give HDOP and VDOP, a fix_type below 2 is no fix",
+                             true);
   }
   NmeaSink(const Options& o, const NodeContext& ctx)
       : o_(o), name_(ctx.name), bad_(ctx.bad_input), enc_(NmeaOptions{o.gsa, o.vtg, o.quality, o.satellites, o.uere_m, 0.5}) {}
@@ -72,12 +78,23 @@ class NmeaSink final : public Node {
     SKYFIX_LOG_INFO("{}: NMEA to {}", name_, out_->describe());
   }
   void process(const InputSet& in, Outputs&) override {
-    const auto& p = in.get<msg::PoseEstimate>(0);
+    const msg::PoseEstimate p = in.trigger_port() == 0 ? in.get<msg::PoseEstimate>(0) : as_pose(in.get<msg::GnssFix>(1));
     if (!usable(p, in.timestamp(), *bad_)) return;
     std::string bytes;
     for (const auto& s : enc_.encode(in.timestamp(), p)) bytes += s;
     out_->write(bytes);
     ++sent_;
+  }
+  static msg::PoseEstimate as_pose(const msg::GnssFix& f) {
+    msg::PoseEstimate p;
+    p.status = f.fix_type >= 2 ? msg::FixStatus::kOk : msg::FixStatus::kLost;
+    p.source = "gnss";
+    p.lat_deg = f.lat_deg;
+    p.lon_deg = f.lon_deg;
+    p.alt_m = f.alt_m;
+    const double h = f.h_std_m > 0 ? f.h_std_m : 2.5, v = f.v_std_m > 0 ? f.v_std_m : 2 * h;
+    p.covariance_enu = Eigen::Vector3d(h * h, h * h, v * v).asDiagonal();
+    return p;
   }
   void close(Outputs&) override {
     if (out_) SKYFIX_LOG_INFO("{}: {} epochs sent, {} dropped (no reader or a slow one)", name_, sent_, out_->dropped());

@@ -37,6 +37,17 @@ DatasetManifest read_dataset_manifest(const std::filesystem::path& dir) {
   m.origin_lon = t["dataset"]["origin"]["lon"].value_or(0.0);
   m.utm_zone = static_cast<int>(t["dataset"]["origin"]["utm_zone"].value_or(std::int64_t{0}));
   m.ground_alt_m = t["dataset"]["origin"]["ground_alt_m"].value_or(0.0);
+  auto numbers = [&](const char* key) {
+    std::vector<double> v;
+    if (auto* a = t["dataset"]["gnss"][key].as_array())
+      for (const auto& e : *a)
+        if (auto d = e.value<double>()) v.push_back(*d);
+    return v;
+  };
+  m.gnss_outages_s = numbers("outages_s");
+  m.gnss_spoofs = numbers("spoofs");
+  if (auto s = t["dataset"]["start_utc"].value<std::string>())
+    if (auto when = parse_iso8601_utc(*s)) m.start = *when;
   return m;
 }
 

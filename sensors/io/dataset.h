@@ -4,6 +4,9 @@
 
 #include <filesystem>
 #include <string>
+#include <vector>
+
+#include "skyfix/core/base/time.h"
 
 namespace skyfix {
 
@@ -14,6 +17,10 @@ struct DatasetManifest {
   double origin_lat = 0, origin_lon = 0, ground_alt_m = 0;
   int utm_zone = 0;
   int frames_count = 0;
+  // What the simulator did to GNSS ([dataset.gnss]), seconds after start_utc: outage start, end
+  // pairs; spoof start, end, east_m, north_m quadruples. Empty for other datasets.
+  std::vector<double> gnss_outages_s, gnss_spoofs;
+  Timestamp start = 0;  // start_utc (ns since the epoch); 0: not given
 };
 
 // Throws Error "dir/manifest.toml:line:col: ..." when the manifest is missing or malformed.

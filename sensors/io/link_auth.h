@@ -39,6 +39,9 @@ class LinkKey {
 
 // HMAC-SHA256 of `data` under `key` (32 bytes).
 std::string hmac_sha256(const std::string& key, const std::string& data);
+// SHA-256 of `data` as 64 lowercase hex digits, as sha256sum prints it (skyfix-deploy's
+// --expect-sha256 pins a config with it).
+std::string sha256_hex(const std::string& data);
 
 constexpr std::size_t kLinkTrailerBytes = 8 + 4 + 8 + 32;
 

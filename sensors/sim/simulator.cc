@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
 
 #include <cmath>
 #include <fstream>
@@ -45,6 +47,9 @@ void CameraSimOptions::declare(Schema<CameraSimOptions>& s) {
       .choices({"jpg", "png"})
       .doc("frame files: jpg (fast, small, like most drone cameras) or png (lossless, ~20x slower to write)");
   s.param("jpeg_quality", &CameraSimOptions::jpeg_quality).range(1, 100).doc("JPEG quality of frames");
+  s.param("video", &CameraSimOptions::video)
+      .doc("also write frames.avi: every frame, MJPEG at rate_hz, as a camera records it (for video_capture; its "
+           "stream time zero is start_utc)");
 }
 
 void ImuSimOptions::declare(Schema<ImuSimOptions>& s) {
@@ -278,6 +283,12 @@ class VehicleWriter {
     const bool jpg = o_.camera.format == "jpg";
     const std::vector<int> encode = jpg ? std::vector<int>{cv::IMWRITE_JPEG_QUALITY, o_.camera.jpeg_quality}
                                         : std::vector<int>{cv::IMWRITE_PNG_COMPRESSION, 1};
+    cv::VideoWriter video;
+    if (o_.camera.video) {
+      video.open((dir / "frames.avi").string(), cv::CAP_OPENCV_MJPEG, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'),
+                 o_.camera.rate_hz, cv::Size(cam_->width(), cam_->height()));
+      if (!video.isOpened()) throw Error("cannot write '" + (dir / "frames.avi").string() + "'");
+    }
     for (std::int64_t k = 0; k < total; ++k) {
       const Timestamp t = at_rate(k, o_.camera.rate_hz);
       const double ts = ns_to_seconds(t);
@@ -308,6 +319,15 @@ class VehicleWriter {
       if (!cv::imwrite((dir / "frames" / name).string(), img, encode))
         throw Error("cannot write frame '" + (dir / "frames" / name).string() + "'");
       frames.write({name, std::to_string(epoch_ + t)});
+      if (video.isOpened()) {
+        if (img.channels() == 3) {
+          video.write(img);
+        } else {
+          cv::Mat bgr;
+          cv::cvtColor(img, bgr, cv::COLOR_GRAY2BGR);
+          video.write(bgr);
+        }
+      }
       ++sum.frames;
       if (progress) progress(static_cast<int>(k + 1), static_cast<int>(total));
     }
@@ -382,7 +402,10 @@ void write_manifest(const fs::path& dir, const SimulationOptions& o, const GeoRa
     << "\ndistance_m = " << format_value(s.distance_m) << "\n\n[dataset.origin]\n# The world frame: the map's UTM grid "
     << "about its centre (east, north, up above the ground plane).\nlat = " << format_value(c.lat_deg)
     << "\nlon = " << format_value(c.lon_deg) << "\nutm_zone = " << map.utm_zone()
-    << "\nground_alt_m = " << format_value(o.map.ground_alt_m) << "\n";
+    << "\nground_alt_m = " << format_value(o.map.ground_alt_m) << "\n"
+    << "\n[dataset.gnss]\n# What the simulator did to GNSS, seconds after start_utc (for reports such as "
+    << "`skyfix report`).\noutages_s = " << format_value(o.gnss.outages) << "\nspoofs = " << format_value(o.gnss.spoofs)
+    << "\n";
 }
 
 }  // namespace

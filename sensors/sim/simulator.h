@@ -49,6 +49,7 @@ struct CameraSimOptions {
   double gain_step = 0.01;
   std::string format = "jpg";
   int jpeg_quality = 95;
+  bool video = false;  // also frames.avi: every frame as MJPEG at rate_hz (a camera's recording)
   static void declare(Schema<CameraSimOptions>& s);
 };
 

@@ -1,0 +1,1 @@
+skyfix_plugin(live SOURCES live.cc LIBS skyfix::sensors opencv_imgproc)
