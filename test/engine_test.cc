@@ -9,6 +9,7 @@
 
 #include "skyfix/core/config/config.h"
 #include "skyfix/core/graph/executor.h"
+#include "skyfix/core/msg/health.h"
 #include "skyfix/sensors/io/csv.h"
 #include "skyfix/sensors/io/udp.h"
 #include "skyfix/test/kit/node_runner.h"
@@ -624,6 +625,40 @@ inputs = { in = "health" }
   const CsvTable h = CsvTable::read(dir / "health.csv");
   EXPECT_EQ(h.rows(), 3u * 10) << "3 nodes (src, out, health_log) x (9 reports at 1..9 s of sensor time + 1 at the end)";
   EXPECT_EQ(node(rs, "health_log").packets_in, 10u);
+}
+
+// A report crosses a udp link (udp_sink/udp_source carry any type with a wire form) intact.
+TEST(Engine, HealthReportsHaveAWireForm) {
+  msg::Health h;
+  h.wall_s = 12.5;
+  h.status = "ok";
+  h.pose_node = "fusion";
+  h.late_batches = 3;
+  msg::NodeHealth n;
+  n.node = "camera";
+  n.rate_hz = 10;
+  n.in_hz = 0;
+  n.p50_ms = 5.1;
+  n.queued = 2;
+  n.drops = 7;
+  n.stalled = true;
+  h.nodes = {n, n};
+  h.nodes[1].node = "map";
+  const MessageType* t = message_type<msg::Health>();
+  ASSERT_TRUE(t->serialize && t->deserialize && t->csv_multi_row);
+  std::string bytes;
+  t->serialize(&h, bytes);
+  const auto back = std::static_pointer_cast<const msg::Health>(t->deserialize(bytes.data(), bytes.size()));
+  EXPECT_EQ(back->status, "ok");
+  EXPECT_EQ(back->pose_node, "fusion");
+  EXPECT_EQ(back->late_batches, 3u);
+  ASSERT_EQ(back->nodes.size(), 2u);
+  EXPECT_EQ(back->nodes[1].node, "map");
+  EXPECT_EQ(back->nodes[0].p50_ms, 5.1);
+  EXPECT_EQ(back->nodes[0].drops, 7u);
+  EXPECT_TRUE(back->nodes[0].stalled);
+  EXPECT_TRUE(std::isnan(back->nodes[0].since_output_s));
+  EXPECT_THROW(t->deserialize(bytes.data(), bytes.size() - 3), Error) << "a cut datagram";
 }
 
 TEST(Engine, ASecondHealthNodeIsRefused) {

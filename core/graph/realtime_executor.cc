@@ -46,7 +46,6 @@ RunStats run_realtime(Runtime& rt, const ExecutorOptions& opt) {
   std::exception_ptr failure;
   bool abort = false;
 
-  // All of these run with `m` held.
   // Health and the watchdog: a monitor thread reports and watches while the run goes on.
   RtNode* monitor = rt.monitor();
   const bool watch = monitor || opt.watchdog_s > 0;
