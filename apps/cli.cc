@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cctype>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
@@ -88,7 +89,6 @@ class Session {
   }
 
   static constexpr const char* kEmbedded = "\x01embedded";
-  bool has_embedded() const { return !setup_.embedded_config.empty(); }
   std::string embedded_name() const { return "embedded:" + setup_.embedded_config_path; }
   std::string display_name(const std::string& file) const { return file == kEmbedded ? embedded_name() : file; }
 
