@@ -19,7 +19,8 @@ skyfix_add_test(vgps_data_test SOURCES vgps_data_test.cc LIBS skyfix::sensors LA
 skyfix_add_test(bench_test SOURCES bench_test.cc LIBS skyfix::sensors LABELS cli)
 skyfix_add_test(odometry_plugins_test SOURCES odometry_plugins_test.cc LIBS skyfix_testkit LABELS plugins)
 skyfix_add_test(outputs_test SOURCES outputs_test.cc LIBS skyfix_testkit skyfix::sensors LABELS plugins)
-skyfix_add_test(live_test SOURCES live_test.cc LIBS skyfix_testkit skyfix::sensors opencv_videoio opencv_imgproc LABELS plugins)
+skyfix_add_test(live_test SOURCES live_test.cc LIBS skyfix_testkit skyfix::sensors opencv_videoio opencv_imgproc LABELS plugins
+  SANITIZE_ENV "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp")
 skyfix_add_test(georef_plugins_test SOURCES georef_plugins_test.cc LIBS skyfix_testkit opencv_imgproc LABELS plugins)
 skyfix_add_test(swarm_test SOURCES swarm_test.cc LIBS skyfix_testkit skyfix::sensors LABELS plugins)
 skyfix_add_test(ground_plugins_test SOURCES ground_plugins_test.cc LIBS skyfix_testkit skyfix::estimators LABELS plugins)
