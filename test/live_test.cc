@@ -85,7 +85,8 @@ inputs = { in = "cam" }
 TEST(Live, VideoCaptureNamesWhatItCannotOpen) {
   TempDir dir("live_missing");
   try {
-    testing::run_graph_text("[[node]]\nname = \"cam\"\ntype = \"video_capture\"\nsource = \"nope.avi\"\n", dir.path());
+    testing::run_graph_text("[[node]]\nname = \"cam\"\ntype = \"video_capture\"\nsource = \"nope.avi\"\nbackend = \"ffmpeg\"\n",
+                            dir.path());
     FAIL() << "opened a missing file";
   } catch (const std::exception& e) {
     EXPECT_NE(std::string(e.what()).find("cannot open 'nope.avi'"), std::string::npos) << e.what();
