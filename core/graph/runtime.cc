@@ -104,6 +104,9 @@ Runtime::Runtime(const Graph& graph, const RunOptions& options)
 }
 
 namespace {
+// Health figures to a thousandth: of a second, a hertz, a millisecond (a microsecond).
+double thousandths(double v) { return std::round(v * 1e3) / 1e3; }
+
 double param_number(const ParamMap& params, const std::string& key, double fallback) {
   auto it = params.find(key);
   if (it == params.end()) return fallback;
@@ -136,7 +139,7 @@ void Runtime::setup_monitor() {
 
 msg::Health Runtime::make_health(WallTime now) {
   msg::Health h;
-  h.wall_s = std::round(std::chrono::duration<double>(now - t0_).count() * 1e3) / 1e3;
+  h.wall_s = thousandths(std::chrono::duration<double>(now - t0_).count());
   const double dt = std::max(1e-9, std::chrono::duration<double>(now - last_report_).count());
   last_report_ = now;
   if (pose_node_ >= 0) {
@@ -149,7 +152,7 @@ msg::Health Runtime::make_health(WallTime now) {
     h.late_batches += n.late_batches;
     msg::NodeHealth r;
     r.node = n.info->spec.name;
-    r.rate_hz = std::round(double(n.packets_out - n.out_at_report) / dt * 1e3) / 1e3;
+    r.rate_hz = thousandths(double(n.packets_out - n.out_at_report) / dt);
     n.out_at_report = n.packets_out;
     if (!n.step_ms.empty()) {
       auto& v = n.step_ms;
@@ -158,10 +161,9 @@ msg::Health Runtime::make_health(WallTime now) {
         std::nth_element(v.begin(), k, v.end());
         return double(*k);
       };
-      auto us = [](double ms) { return std::round(ms * 1e3) / 1e3; };  // to the microsecond
-      r.p50_ms = us(at(0.5));
-      r.p99_ms = us(at(0.99));
-      r.max_ms = us(double(*std::max_element(v.begin(), v.end())));
+      r.p50_ms = thousandths(at(0.5));
+      r.p99_ms = thousandths(at(0.99));
+      r.max_ms = thousandths(double(*std::max_element(v.begin(), v.end())));
       v.clear();
     }
     std::uint64_t in = 0;
@@ -171,7 +173,7 @@ msg::Health Runtime::make_health(WallTime now) {
       r.drops += c.dropped_queue_full + c.dropped_sync_incomplete;
       in += c.received;
     }
-    r.in_hz = std::round(double(in - n.in_at_report) / dt * 1e3) / 1e3;
+    r.in_hz = thousandths(double(in - n.in_at_report) / dt);
     n.in_at_report = in;
     // A source's own drops (batches out of order) are counted by its thread outside the
     // realtime executor's lock: they show in --stats, not here.
@@ -179,7 +181,7 @@ msg::Health Runtime::make_health(WallTime now) {
       for (const auto& [_, k] : n.drops) r.drops += k;
     for (const auto& [_, k] : n.bad_input->counts()) r.skipped += k;
     if (n.last_output != WallTime{})
-      r.since_output_s = std::round(std::chrono::duration<double>(now - n.last_output).count() * 1e3) / 1e3;
+      r.since_output_s = thousandths(std::chrono::duration<double>(now - n.last_output).count());
     r.stalled = n.stalled;
     h.nodes.push_back(std::move(r));
   }

@@ -12,8 +12,7 @@ void MessageTraits<msg::Health>::csv_header(std::vector<std::string>& c) {
 // csv_sink writes a message whose cells are k times its columns as k rows (each after the
 // packet's timestamp); a report with no nodes is one row with empty node cells.
 void MessageTraits<msg::Health>::csv_row(const msg::Health& m, std::vector<std::string>& c) {
-  const std::size_t prefix = c.size();  // the sink's timestamp cell, when it put one there
-  const std::vector<std::string> lead(c.begin(), c.end());
+  const std::vector<std::string> lead(c.begin(), c.end());  // the sink's timestamp cell, when it put one there
   auto head = [&] {
     push_cells(c, {m.wall_s});
     c.push_back(m.status);
@@ -21,7 +20,7 @@ void MessageTraits<msg::Health>::csv_row(const msg::Health& m, std::vector<std::
   };
   bool first = true;
   for (const auto& n : m.nodes) {
-    if (!first) c.insert(c.end(), lead.begin(), lead.begin() + static_cast<std::ptrdiff_t>(prefix));
+    if (!first) c.insert(c.end(), lead.begin(), lead.end());
     first = false;
     head();
     c.push_back(n.node);
