@@ -144,8 +144,10 @@ TEST(OdometryRealData, SenecaPairsAgreeWithGpsAndTurnsCoastAlongTheHeading) {
   ASSERT_GE(a.size(), 30u) << "fewer than half the 59 pairs matched";
   std::printf("seneca: %zu of 59 pairs, median direction error %.1f deg\n", a.size(), a[a.size() / 2]);
   EXPECT_LT(a[a.size() / 2], 15.0);
-  // The failed pairs (the turns) coast along the heading (coast = "heading"): per step, nearer
-  // the GPS step than the naive script's reuse of the last step, in the same run.
+  // The failed pairs (the turns) coast along the heading (coast = "heading"), each end at the
+  // speed flown on its course (the wind's upwind and downwind legs): per step, nearer the GPS
+  // step than the naive script's reuse of the last step, and the whole line drifts less than
+  // the naive script's, in the same run (issue 11).
   const TrajectoryMetrics ours = against_gps(tmp, "odometry_log.csv"), naive = against_gps(tmp, "naive_log.csv");
   ASSERT_EQ(ours.times, naive.times);
   const CsvTable delta = CsvTable::read(tmp / "delta_log.csv");
@@ -166,8 +168,8 @@ TEST(OdometryRealData, SenecaPairsAgreeWithGpsAndTurnsCoastAlongTheHeading) {
               "(naive %.1f %%)\n",
               steps, ours_err, naive_err, ours.drift_pct, naive.drift_pct);
   EXPECT_GE(steps, 10);
-  EXPECT_LT(ours_err, 0.75 * naive_err);
-  EXPECT_LT(ours.drift_pct, 30.0) << "44 % when failed pairs coasted at the last velocity";
+  EXPECT_LT(ours_err, 0.5 * naive_err) << "706 m against 1283 m when the coast took the last speed";
+  EXPECT_LT(ours.drift_pct, naive.drift_pct) << "24.2 % against 22.5 % when the coast took the last speed";
 }
 
 // GNSS-denied over a real map of another year (issue 11): the simulator flies over the naip-nd

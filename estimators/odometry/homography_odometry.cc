@@ -174,16 +174,43 @@ Eigen::Vector2d coast_direction(double h0, double h1) {
   return 0.5 * (unit(h0) + unit(h1));
 }
 
-void DeadReckoning::add(const msg::Displacement& d, double coast_sigma_mps, const Eigen::Vector2d& coast_direction) {
+void CourseSpeeds::add(double course_deg, double speed_mps) {
+  seen_.emplace_back(course_deg, speed_mps);
+  if (seen_.size() > keep_) seen_.erase(seen_.begin());
+}
+
+double CourseSpeeds::speed(double course_deg) const {
+  double w_sum = 0, ws_sum = 0;
+  for (const auto& [c, v] : seen_) {
+    const double z = std::remainder(course_deg - c, 360.0) / kernel_deg_;
+    const double w = std::exp(-0.5 * z * z);
+    w_sum += w;
+    ws_sum += w * v;
+  }
+  return w_sum < std::exp(-0.5 * 3 * 3) ? NAN : ws_sum / w_sum;
+}
+
+void DeadReckoning::add(const msg::Displacement& d, double coast_sigma_mps, const std::optional<CoastHeadings>& headings) {
   if (d.valid) {
     position_ += d.delta_enu;
     sum_ += d.covariance;
     distance_m_ += d.delta_enu.head<2>().norm();
-    if (d.dt_s > 0) velocity_ = d.delta_enu / d.dt_s;
+    if (d.dt_s > 0) {
+      velocity_ = d.delta_enu / d.dt_s;
+      const Eigen::Vector2d v = velocity_.head<2>();
+      if (v.norm() > 0) courses_.add(geo::enu_yaw_rad_to_heading_deg(std::atan2(v.y(), v.x())), v.norm());
+    }
     return;
   }
   Eigen::Vector3d step = velocity_ * d.dt_s;
-  if (coast_direction.allFinite()) step.head<2>() = velocity_.head<2>().norm() * d.dt_s * coast_direction;
+  if (headings) {
+    const double last = velocity_.head<2>().norm();
+    auto velocity_on = [&](double heading_deg) -> Eigen::Vector2d {
+      const double s = courses_.speed(heading_deg);
+      return (std::isfinite(s) ? s : last) * coast_direction(heading_deg, heading_deg);
+    };
+    step.head<2>() = 0.5 * d.dt_s * (velocity_on(headings->before_deg) + velocity_on(headings->after_deg));
+  }
   position_ += step;
   sum_ += Eigen::Matrix3d::Identity() * std::pow(coast_sigma_mps * d.dt_s, 2);
   distance_m_ += step.head<2>().norm();

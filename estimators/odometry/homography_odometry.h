@@ -29,7 +29,9 @@
 #include <Eigen/Geometry>
 #include <opencv2/core.hpp>
 
+#include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "skyfix/core/msg/estimates.h"
@@ -132,22 +134,45 @@ class HeightFilter {
   double h_ = 0, sigma_eff_ = 0;
 };
 
-// Eq. 13: displacements summed from an anchor, with the covariance described above.
 // Where an aircraft that flies where it points went between two frames of compass headings
 // h0 and h1 turning at a constant rate: the mean of the two headings' unit vectors (ENU). Its
 // norm, cos of half the turn, shortens the chord of the arc (exact: sinc; within 10 % up to a
 // 90 deg turn); a U-turn gives about 0, no direction.
 Eigen::Vector2d coast_direction(double heading_before_deg, double heading_after_deg);
 
+// The ground speed flown on each course, learned from the valid steps: a fixed wing in wind
+// flies upwind slowly and downwind fast (seneca: 6 against 12 m/s), so the last speed is the
+// wrong one for a turn onto the other leg. speed(course) is the mean of the speeds seen on
+// courses near it (Gaussian weights over the course difference, `kernel_deg` wide), NaN when
+// no course within 3 kernels has been flown.
+class CourseSpeeds {
+ public:
+  explicit CourseSpeeds(double kernel_deg = 20, std::size_t keep = 200) : kernel_deg_(kernel_deg), keep_(keep) {}
+  void add(double course_deg, double speed_mps);
+  double speed(double course_deg) const;
+
+ private:
+  double kernel_deg_;
+  std::size_t keep_;
+  std::vector<std::pair<double, double>> seen_;  // (course deg, speed m/s), the last `keep_`
+};
+
+// The compass headings of the two frames of a failed pair, for a fixed wing's coast.
+struct CoastHeadings {
+  double before_deg, after_deg;
+};
+
+// Eq. 13: displacements summed from an anchor, with the covariance described above.
 class DeadReckoning {
  public:
   explicit DeadReckoning(double heading_sigma_deg = 0.3) : heading_sigma_rad_(heading_sigma_deg * M_PI / 180) {}
   void anchor(const Eigen::Vector3d& position, const Eigen::Matrix3d& covariance);
   // Adds a valid displacement; an invalid one coasts for `dt_s`, with its variance grown by
-  // (coast_sigma_mps dt)^2 per axis: at the last velocity, or, given `coast_direction` (a
-  // horizontal vector of norm <= 1, see coast_direction()), at the last horizontal speed along it.
-  void add(const msg::Displacement& d, double coast_sigma_mps = 2.0,
-           const Eigen::Vector2d& coast_direction = Eigen::Vector2d::Constant(NAN));
+  // (coast_sigma_mps dt)^2 per axis: at the last velocity or, given the frames' headings (a
+  // fixed wing), at the mean of the two headings' velocities, each at the speed flown on that
+  // course before (CourseSpeeds; the last horizontal speed where none was), so that a turn
+  // shortens the step as coast_direction() does and a turn onto the other leg takes its speed.
+  void add(const msg::Displacement& d, double coast_sigma_mps = 2.0, const std::optional<CoastHeadings>& headings = {});
   bool anchored() const { return anchored_; }
   const Eigen::Vector3d& position() const { return position_; }
   Eigen::Matrix3d covariance() const;
@@ -162,6 +187,7 @@ class DeadReckoning {
   Eigen::Matrix3d sum_ = Eigen::Matrix3d::Zero();
   double distance_m_ = 0;
   int coasted_ = 0;
+  CourseSpeeds courses_;
 };
 
 template <class O>

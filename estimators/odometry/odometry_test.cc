@@ -7,6 +7,7 @@
 
 #include <random>
 
+#include "skyfix/core/geo/geodesy.h"
 #include "skyfix/estimators/odometry/homography_odometry.h"
 #include "skyfix/estimators/odometry/klt_tracker.h"
 #include "skyfix/estimators/odometry/naive_odometry.h"
@@ -191,14 +192,52 @@ TEST(DeadReckoning, SumsDisplacementsAndGrowsTheCovarianceAcrossTrack) {
   dr.add(lost);  // coasts at 10 m/s
   EXPECT_NEAR(dr.position().x(), 1015, 1e-9);
   EXPECT_EQ(dr.coasted(), 1);
-  // Along the heading (a fixed wing): north at the same speed, then a 90 deg turn shortens it.
-  dr.add(lost, 2.0, coast_direction(0, 0));
+  // Along the heading (a fixed wing): north at the same speed (no northward course flown yet),
+  // then a 90 deg turn shortens it.
+  dr.add(lost, 2.0, CoastHeadings{0, 0});
   EXPECT_NEAR(dr.position().x(), 1015, 1e-9);
   EXPECT_NEAR(dr.position().y(), 25, 1e-9);
-  dr.add(lost, 2.0, coast_direction(0, 90));
+  dr.add(lost, 2.0, CoastHeadings{0, 90});
   EXPECT_NEAR(dr.position().x(), 1015 + 2.5, 1e-9);
   EXPECT_NEAR(dr.position().y(), 25 + 2.5, 1e-9);
   EXPECT_NEAR(coast_direction(45, 225).norm(), 0, 1e-12);  // a U-turn: no direction
+}
+
+// A fixed wing in wind: 6 m/s upwind (east), 12 m/s downwind (west). A failed pair on the
+// east leg coasts at the east leg's speed, not at the last (west) one, and a U-turn from the
+// west leg onto the east one drifts west by the difference, as the wind carries the turn.
+TEST(DeadReckoning, AFixedWingCoastsAtTheSpeedFlownOnEachCourse) {
+  DeadReckoning dr;
+  dr.anchor(Eigen::Vector3d::Zero(), Eigen::Matrix3d::Identity());
+  msg::Displacement d;
+  d.valid = true;
+  d.dt_s = 1;
+  d.covariance = Eigen::Matrix3d::Identity() * 0.01;
+  for (double course : {85.0, 90.0, 95.0}) {
+    const double yaw = geo::heading_deg_to_enu_yaw_rad(course);
+    d.delta_enu = {6 * std::cos(yaw), 6 * std::sin(yaw), 0};
+    dr.add(d);
+  }
+  d.delta_enu = {-12, 0, 0};
+  dr.add(d);
+  dr.add(d);
+  const Eigen::Vector3d p0 = dr.position();
+  msg::Displacement lost;
+  lost.dt_s = 2;
+  dr.add(lost, 2.0, CoastHeadings{90, 90});
+  EXPECT_NEAR(dr.position().x() - p0.x(), 12, 1e-6);  // 6 m/s, not the last 12 m/s
+  EXPECT_NEAR(dr.position().y() - p0.y(), 0, 1e-6);
+  dr.add(lost, 2.0, CoastHeadings{270, 90});
+  EXPECT_NEAR(dr.position().x() - p0.x(), 12 - 6, 1e-6);  // (12 west + 6 east) / 2 x 2 s
+  // A course never flown (north) takes the last speed.
+  dr.add(lost, 2.0, CoastHeadings{0, 0});
+  EXPECT_NEAR(dr.position().y() - p0.y(), 24, 1e-6);
+  CourseSpeeds c(20);
+  EXPECT_TRUE(std::isnan(c.speed(0)));
+  c.add(350, 5);
+  c.add(10, 7);
+  EXPECT_NEAR(c.speed(0), 6, 1e-9);  // across north
+  EXPECT_TRUE(std::isnan(c.speed(90)));
 }
 
 // The naive script's step: a pure image shift of the principal point, x height / f, turned

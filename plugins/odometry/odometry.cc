@@ -103,9 +103,10 @@ class HomographyOdometryNode final : public Node {
                "step; estimators/odometry/naive_odometry.h). The yaw check and coast apply to homography only");
       s.param("coast", &Options::coast)
           .choices({"velocity", "heading"})
-          .doc("how a failed frame pair coasts: at the last velocity (a multirotor), or at the last speed along the "
-               "camera's heading, the mean of the two frames' (a fixed wing, which flies where it points; a turn "
-               "between the frames shortens the step)");
+          .doc("how a failed frame pair coasts: at the last velocity (a multirotor), or along the camera's heading "
+               "(a fixed wing, which flies where it points): the mean of the two frames' heading velocities, each at "
+               "the ground speed flown on that course before (wind makes the legs' speeds differ; the last speed "
+               "where that course was not flown), so a turn between the frames shortens the step");
     }
   };
   static constexpr const char* kType = "homography_odometry";
@@ -212,10 +213,10 @@ class HomographyOdometryNode final : public Node {
     msg::Displacement d = metric_displacement(lm, prev_->g.height_m, g.height_m, height_.sigma_m(), o_);
     d.dt_s = dt;
     if (!d.valid) ++failed_;
-    dr_.add(d, o_.coast_sigma_mps,
-            o_.coast == "heading" ? coast_direction(camera_heading_deg(prev_->g.q_world_camera),
-                                                    camera_heading_deg(g.q_world_camera))
-                                  : Eigen::Vector2d::Constant(NAN));
+    std::optional<CoastHeadings> headings;
+    if (o_.coast == "heading")
+      headings = CoastHeadings{camera_heading_deg(prev_->g.q_world_camera), camera_heading_deg(g.q_world_camera)};
+    dr_.add(d, o_.coast_sigma_mps, headings);
     if (d.valid) last_valid_ = d;
     return d;
   }
