@@ -6,7 +6,7 @@
 #   make test-long             the long accuracy runs (label `long`, ~16 min): not in `make test`
 #   make test-asan             the unit, engine, plugin and CLI tests under ASan+UBSan (build-asan/)
 #   make test-tsan             the engine and realtime executor tests under ThreadSanitizer (build-tsan/)
-#   make fuzz                  each libFuzzer target for FUZZ_SECONDS (20; CI), clang build in build-fuzz/
+#   make fuzz                  each libFuzzer target for FUZZ_SECONDS (20), clang build in build-fuzz/ (not in CI)
 #   make soak                  a one-hour simulated flight in the realtime executor at speed 10 (~7 min)
 #   make live-run              10 min of flight at 10 Hz on one core: a video file, gpsd, the health report (~14 min)
 #   make bench                 micro benchmarks; figures go to docs/results.md by hand
@@ -52,7 +52,7 @@ test-asan: deps
 	  cmake -S . -B $(ASAN_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Debug -DSKYFIX_SANITIZE=ON -DSKYFIX_BUILD_BENCH=OFF; fi
 	cmake --build $(ASAN_BUILD) -j $(JOBS)
 	cd $(ASAN_BUILD) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-	  ctest --output-on-failure -j $(JOBS) -L 'unit|engine|plugins|cli' --timeout 900
+	  ctest --output-on-failure -j $(JOBS) -L 'unit|engine|plugins|cli' --timeout 900  # SKYFIX_SANITIZE_LABELS (cmake/SkyfixHelpers.cmake)
 
 # ThreadSanitizer over what runs threads: the graph engine (input states, feedback loops), both
 # executors with their worker pools and source threads, run_graphs, and the UDP link; only the

@@ -33,8 +33,24 @@ endfunction()
 # SERIAL: its tests run alone (ctest RUN_SERIAL): they pace themselves on the wall clock.
 # ONE_PROCESS: the whole binary is one ctest entry named NAME, so a suite's shared setup (a
 # simulated flight, a reference run) is made once for all its tests.
+# The labels `make test-asan` runs (its ctest -L). In a sanitizer build (SKYFIX_SANITIZE) a test
+# binary with none of them (accuracy, realtime, long: whole pipelines, run by `make test`) is
+# left out of `all` and registers no test, so the sanitizer build compiles only what it runs.
+set(SKYFIX_SANITIZE_LABELS unit engine plugins cli)
+
 function(skyfix_add_test NAME)
   cmake_parse_arguments(T "SERIAL;ONE_PROCESS" "" "SOURCES;LIBS;LABELS;SANITIZE_ENV" ${ARGN})
+  set(sanitized FALSE)
+  foreach(label ${T_LABELS})
+    if(label IN_LIST SKYFIX_SANITIZE_LABELS)
+      set(sanitized TRUE)
+    endif()
+  endforeach()
+  if(SKYFIX_SANITIZE AND NOT sanitized)
+    add_executable(${NAME} EXCLUDE_FROM_ALL ${T_SOURCES})  # still a target: others may name it
+    target_link_libraries(${NAME} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main GTest::gmock)
+    return()
+  endif()
   add_executable(${NAME} ${T_SOURCES})
   target_link_libraries(${NAME} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main GTest::gmock)
   set(env "SKYFIX_PLUGIN_PATH=${SKYFIX_TEST_PLUGIN_DIR}/good" "SKYFIX_LOG_LEVEL=warn")
