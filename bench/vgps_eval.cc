@@ -46,6 +46,7 @@ int main(int argc, char** argv) {
   bool naive = false, verbose = false;
   int count = 50, seed = 1, tile = 512, n_features = 2000, query_features = 1000;
   double overlap = 0.5, scale_min = 0.8, scale_max = 1.25, radius = 25, yaw_max = 360, tilt = 4;
+  double sift_contrast = FeatureOptions{}.sift_contrast_threshold;
   TileMatcherOptions tm;
   app.add_option("--map", map_path, "map raster (GeoTIFF), or a comma list of rasters (one map of several years)")->required();
   app.add_option("--queries-from", query_path, "raster the queries are rendered from (default: the map)");
@@ -58,6 +59,8 @@ int main(int argc, char** argv) {
   app.add_option("--overlap", overlap, "map tile overlap");
   app.add_option("--map-features", n_features, "features per map tile");
   app.add_option("--query-features", query_features, "features per query frame");
+  app.add_option("--sift-contrast", sift_contrast, "SIFT contrast threshold, map and queries (configs/vgps.toml: 0.03)")
+      ->check(CLI::Range(0.0, 1.0));
   app.add_option("--scale-min", scale_min, "query scale range (map px per frame px)");
   app.add_option("--scale-max", scale_max);
   app.add_option("--yaw-max", yaw_max, "query headings drawn from [0, this)");
@@ -126,7 +129,9 @@ int main(int argc, char** argv) {
     mo.map_features = n_features;
     mo.query_features = query_features;
     for (const std::string& f : split(features)) {
-      const FeatureSet fs = prepare_features(d, builtin_features(f), mo, naive);
+      BenchFeatures bf = builtin_features(f);
+      bf.builtin->sift_contrast_threshold = sift_contrast;
+      const FeatureSet fs = prepare_features(d, bf, mo, naive);
       for (const std::string& filter : split(filters)) row(run_cell(d, fs, tm.matcher, filter, tm, radius));
       if (naive) row(run_cell(d, fs, "naive", "ransac", tm, radius));
     }
