@@ -59,7 +59,7 @@ int main(int argc, char** argv) {
   app.add_option("--overlap", overlap, "map tile overlap");
   app.add_option("--map-features", n_features, "features per map tile");
   app.add_option("--query-features", query_features, "features per query frame");
-  app.add_option("--sift-contrast", sift_contrast, "SIFT contrast threshold, map and queries (configs/vgps.toml: 0.03)")
+  app.add_option("--sift-contrast", sift_contrast, "SIFT contrast threshold, map and queries (default OpenCV's 0.04)")
       ->check(CLI::Range(0.0, 1.0));
   app.add_option("--scale-min", scale_min, "query scale range (map px per frame px)");
   app.add_option("--scale-max", scale_max);

@@ -207,7 +207,7 @@ void DeadReckoning::add(const msg::Displacement& d, double coast_sigma_mps, cons
     const double last = velocity_.head<2>().norm();
     auto velocity_on = [&](double heading_deg) -> Eigen::Vector2d {
       const double s = courses_.speed(heading_deg);
-      return (std::isfinite(s) ? s : last) * coast_direction(heading_deg, heading_deg);
+      return (std::isfinite(s) ? s : last) * coast_direction(heading_deg, heading_deg);  // the unit vector
     };
     step.head<2>() = 0.5 * d.dt_s * (velocity_on(headings->before_deg) + velocity_on(headings->after_deg));
   }
