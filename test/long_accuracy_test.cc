@@ -1,7 +1,7 @@
 // The long accuracy runs (label `long`, `make test-long`; not in `make test`, which CI runs),
 // scored against the simulator's ground truth: the shipped fusion pipeline on the 10.9 km
 // flight (issue 5's acceptance, ~10 min on a 2-core VM) and the fisheye odometry against a
-// pinhole on one flight (~6 min).
+// pinhole on five seeds of one flight (~5 min).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -89,36 +89,51 @@ TEST(FusionAccuracy, TenKilometresBoundedThroughOutageAndSpoofing) {
 }
 
 // The same Z flight (configs/sim/fisheye.toml) with its Kannala-Brandt fisheye and with a
-// 640x480 pinhole: odometry alone. Rays past max_ray_angle_deg (45) are not used; with every
-// ray the fisheye drifted 0.79 % against the pinhole's 0.066 % (12x); now 0.125 % (1.9x; issue
-// 11 asks 1.5x, not met), and the worst drift along the way within 1.5x.
-TEST(OdometryAccuracy, FisheyeDriftsWithinTwiceThePinholeOnTheSameFlight) {
+// 640x480 pinhole: odometry alone, on five seeds of the sensor errors. Rays past
+// max_ray_angle_deg (45) are not used, and the fisheye's tracker is given the rig so that it
+// keeps its 300 tracks inside that cone (without: 56 of them, the median pair's inliers).
+// The end-of-flight drift of one flight is one draw of a random walk, led by the attitude and
+// barometer errors both cameras share (seed 1 alone: fisheye 0.126 %, pinhole 0.069 %;
+// seed 2: 0.136 % and 0.182 %), so the seeds' means are compared; and the cameras' own part,
+// the relative error over 100 m.
+TEST(OdometryAccuracy, FisheyeDriftsWithinOneAndAHalfTimesThePinholeOnTheSameFlights) {
   testing::TempDir tmp("vo_fisheye");
-  std::string log;
   const std::string pinhole =
       " --set camera.model=pinhole --set camera.width=640 --set camera.height=480 --set camera.fx=500 --set "
       "camera.fy=500 --set camera.cx=319.5 --set camera.cy=239.5 --set 'camera.distortion=[]'";
-  TrajectoryMetrics m[2];
-  for (int k = 0; k < 2; ++k) {
-    const std::string ds = (tmp / (k ? "pinhole" : "fisheye")).string();
-    ASSERT_EQ(sh(kBin + "/skyfix simulate -q " + kSrc + "/configs/sim/fisheye.toml --set output.path=" + ds +
-                     (k ? pinhole : ""),
+  constexpr int kSeeds = 5;
+  double drift[2] = {0, 0}, max_drift[2] = {0, 0}, rpe[2] = {0, 0};
+  for (int seed = 1; seed <= kSeeds; ++seed) {
+    std::string cmd[2], ds[2], log;
+    for (int k = 0; k < 2; ++k) {  // both cameras at once: one per core
+      ds[k] = (tmp / ((k ? "pinhole" : "fisheye") + std::to_string(seed))).string();
+      cmd[k] = "(" + kBin + "/skyfix simulate -q " + kSrc + "/configs/sim/fisheye.toml --set output.path=" + ds[k] +
+               " --set output.seed=" + std::to_string(seed) + (k ? pinhole : "") + " && " + kBin + "/skyfix run " +
+               kSrc + "/configs/vo_imu_baro.toml --set data.path=" + ds[k] + " --set odometry.rig=" + ds[k] +
+               "/rig.toml" + (k ? "" : " --set tracker.rig=" + ds[k] + "/rig.toml") +
+               " --set odometry.reanchor=false --set odometry_log.path=" + ds[k] + "/odo.csv --set fused_log.path=" +
+               ds[k] + "/fused.csv) > " + ds[k] + ".log 2>&1";
+    }
+    ASSERT_EQ(sh(cmd[0] + " & p=$!; " + cmd[1] + "; b=$?; wait $p && [ $b = 0 ] || { cat " + ds[0] + ".log " + ds[1] +
+                     ".log; exit 1; }",
                  log),
               0)
         << log;
-    ASSERT_EQ(sh(kBin + "/skyfix run " + kSrc + "/configs/vo_imu_baro.toml --set data.path=" + ds +
-                     " --set odometry.rig=" + ds + "/rig.toml --set odometry.reanchor=false --set odometry_log.path=" +
-                     ds + "/odo.csv --set fused_log.path=" + ds + "/fused.csv",
-                 log),
-              0)
-        << log;
-    m[k] = score(ds, std::filesystem::path(ds) / "odo.csv");
+    for (int k = 0; k < 2; ++k) {
+      const TrajectoryMetrics m = score(ds[k], std::filesystem::path(ds[k]) / "odo.csv");
+      ASSERT_GT(m.distance_m, 1000) << ds[k];
+      std::printf("seed %d %s: drift %.3f %% (max %.3f %%), RPE 100 m %.3f %%\n", seed, k ? "pinhole" : "fisheye",
+                  m.drift_pct, m.max_drift_pct, m.rpe_mean_pct);
+      drift[k] += m.drift_pct / kSeeds;
+      max_drift[k] += m.max_drift_pct / kSeeds;
+      rpe[k] += m.rpe_mean_pct / kSeeds;
+    }
   }
-  std::printf("fisheye: drift %.3f %% (max %.3f %%); pinhole: drift %.3f %% (max %.3f %%)\n", m[0].drift_pct,
-              m[0].max_drift_pct, m[1].drift_pct, m[1].max_drift_pct);
-  EXPECT_GT(m[0].distance_m, 1000);
-  EXPECT_LE(m[0].drift_pct, 2 * m[1].drift_pct);
-  EXPECT_LE(m[0].max_drift_pct, 1.5 * m[1].max_drift_pct);
+  std::printf("mean over %d seeds: fisheye drift %.3f %% (max %.3f %%, RPE %.3f %%); pinhole %.3f %% (%.3f %%, %.3f %%)\n",
+              kSeeds, drift[0], max_drift[0], rpe[0], drift[1], max_drift[1], rpe[1]);
+  EXPECT_LE(drift[0], 1.5 * drift[1]);
+  EXPECT_LE(max_drift[0], 1.5 * max_drift[1]);
+  EXPECT_LE(rpe[0], 1.5 * rpe[1]);
 }
 
 }  // namespace

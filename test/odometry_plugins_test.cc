@@ -52,6 +52,31 @@ TEST(OdometryPlugins, KltTrackerPairsTheFirstFrameWithNothingThenTracks) {
   EXPECT_GT(good, static_cast<int>(m.matches.size() * 9 / 10));
 }
 
+// With a fisheye rig the tracker keeps its tracks within max_ray_angle_deg (45) of the axis:
+// here the rig is 320x240 and the frames twice that, so the cone is a disc of 200 * pi/4 px.
+TEST(OdometryPlugins, KltTrackerWithAFisheyeRigKeepsItsTracksInsideTheCone) {
+  testing::TempDir tmp("klt_rig");
+  std::ofstream(tmp / "rig.toml") << "[camera.down]\nmodel = \"fisheye\"\nwidth = 320\nheight = 240\nfx = 100\n"
+                                     "fy = 100\ncx = 159.5\ncy = 119.5\ndistortion = []\n";
+  testing::NodeRunner r("type = \"klt_tracker\"\nmax_tracks = 200\nrig = \"" + (tmp / "rig.toml").string() + "\"");
+  r.feed("image", 0, textured_frame(0, 0));
+  r.feed("image", kSec / 10, textured_frame(5, -3));
+  r.run();
+  const auto& m = r.outputs("matches").at(1).get<msg::Matches>();
+  EXPECT_GT(m.matches.size(), 150u);  // the whole budget, inside the disc (a third of the frame)
+  const double radius = 200 * M_PI / 4;
+  for (const auto& k : m.query.keypoints) EXPECT_LE(std::hypot(k.pt.x - 319.5, k.pt.y - 239.5), radius + 1);
+  for (const auto& k : m.train.keypoints) EXPECT_LE(std::hypot(k.pt.x - 319.5, k.pt.y - 239.5), radius + 1);
+  testing::NodeRunner wrong("type = \"klt_tracker\"\ncamera = \"up\"\nrig = \"" + (tmp / "rig.toml").string() + "\"");
+  wrong.feed("image", 0, textured_frame(0, 0));
+  try {
+    wrong.run();
+    ADD_FAILURE() << "a rig without the camera named must not run";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("no [camera.up]"), std::string::npos) << e.what();
+  }
+}
+
 // A level camera at 100 m, flying north at 10 m/s: synthetic tracks of ground points.
 msg::Matches ground_tracks(const CameraModel& cam, double north_prev, double north_cur) {
   msg::Matches m;

@@ -24,19 +24,22 @@ LevelMatches level_matches(const std::vector<cv::Point2f>& previous, const std::
   up.reserve(m.matches);
   uc.reserve(m.matches);
   const double max_angle_cos = o.max_ray_angle_deg > 0 ? std::cos(o.max_ray_angle_deg * M_PI / 180) : 0;
+  // 0: used, 1: at or above the horizon, 2: too far off the vertical.
   auto level = [&](const cv::Point2f& p, const Eigen::Quaterniond& q, cv::Point2d& u) {
     const Eigen::Vector3d r = q * camera.unproject({p.x, p.y});
-    if (r.z() > -0.05) return false;  // at or above the horizon
-    if (max_angle_cos > 0 && -r.z() < max_angle_cos * r.norm()) return false;  // too far off the vertical
+    if (r.z() > -0.05) return 1;
+    if (max_angle_cos > 0 && -r.z() < max_angle_cos * r.norm()) return 2;
     u = {r.x() / -r.z(), r.y() / -r.z()};
-    return true;
+    return 0;
   };
   for (int i = 0; i < m.matches; ++i) {
     cv::Point2d a, b;
-    if (level(previous[i], q_before, a) && level(current[i], q_after, b)) {
+    const int ka = level(previous[i], q_before, a), kb = ka ? ka : level(current[i], q_after, b);
+    if (!ka && !kb) {
       up.push_back(a);
       uc.push_back(b);
     }
+    m.beyond_cone += ka == 2 || kb == 2;
   }
   if (static_cast<int>(up.size()) < std::max(4, o.min_inliers)) {
     m.reason = "too few tracked points (" + std::to_string(up.size()) + ")";

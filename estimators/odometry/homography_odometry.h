@@ -69,6 +69,7 @@ double camera_heading_deg(const Eigen::Quaterniond& q_world_camera);
 struct LevelMatches {
   std::vector<Eigen::Vector2d> previous, current;  // level, north-aligned image points (inliers)
   int matches = 0;
+  int beyond_cone = 0;       // matches dropped for a ray past max_ray_angle_deg (in either frame)
   double scale_ratio = NAN;  // h_prev / h_cur seen by the images
   // The rotation left between the level point sets (counter-clockwise, degrees): what the
   // images say the camera turned about the vertical beyond the attitude's yaw change. About 0

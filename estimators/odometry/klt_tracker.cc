@@ -4,6 +4,7 @@
 #include <opencv2/video/tracking.hpp>
 
 #include <algorithm>
+#include <numeric>
 
 #include "skyfix/core/base/diagnostics.h"
 
@@ -13,8 +14,30 @@ KltTracker::KltTracker(const KltOptions& o) : o_(o) {
   if (o_.window_px % 2 == 0) ++o_.window_px;
 }
 
+void KltTracker::set_mask(cv::Mat mask) {
+  if (!mask.empty() && mask.type() != CV_8UC1) throw Error("klt: the mask must be an 8-bit single-channel image");
+  mask_ = std::move(mask);
+  cell_budget_.clear();
+  if (mask_.empty()) return;
+  // Each cell's share of max_tracks is its share of the mask's area.
+  const int g = std::max(1, o_.grid);
+  const int cw = (mask_.cols + g - 1) / g, ch = (mask_.rows + g - 1) / g;
+  std::vector<double> area(g * g, 0);
+  for (int cy = 0; cy < g; ++cy)
+    for (int cx = 0; cx < g; ++cx) {
+      const cv::Rect cell = cv::Rect(cx * cw, cy * ch, cw, ch) & cv::Rect(0, 0, mask_.cols, mask_.rows);
+      area[cy * g + cx] = cell.area() > 0 ? cv::countNonZero(mask_(cell)) : 0;
+    }
+  const double total = std::accumulate(area.begin(), area.end(), 0.0);
+  if (total <= 0) throw Error("klt: the mask keeps no pixel");
+  for (double a : area) cell_budget_.push_back(a > 0 ? std::max(1, static_cast<int>(o_.max_tracks * a / total)) : 0);
+}
+
 KltResult KltTracker::track(const cv::Mat& gray) {
   if (gray.empty() || gray.type() != CV_8UC1) throw Error("klt: frames must be 8-bit single-channel images");
+  if (!mask_.empty() && mask_.size() != gray.size())
+    throw Error("klt: frames are " + std::to_string(gray.cols) + "x" + std::to_string(gray.rows) + " but the mask is " +
+                std::to_string(mask_.cols) + "x" + std::to_string(mask_.rows));
   KltResult r;
   std::vector<cv::Mat> pyramid;
   const cv::Size win(o_.window_px, o_.window_px);
@@ -41,6 +64,10 @@ KltResult KltTracker::track(const cv::Mat& gray) {
       const cv::Point2f d = back[i] - points_[i];
       if (!st_b[i] || d.x * d.x + d.y * d.y > o_.fb_max_px * o_.fb_max_px) {
         ++r.lost_fb;
+        continue;
+      }
+      if (!mask_.empty() && !mask_.at<unsigned char>(static_cast<int>(fwd[i].y + 0.5f), static_cast<int>(fwd[i].x + 0.5f))) {
+        ++r.lost_mask;
         continue;
       }
       r.previous.push_back(points_[i]);
@@ -71,15 +98,17 @@ void KltTracker::detect(const cv::Mat& gray, KltResult& r) {
   for (int cy = 0; cy < g; ++cy)
     for (int cx = 0; cx < g; ++cx) {
       const int have = count[cy * g + cx];
-      if (have * 2 >= per_cell) continue;
+      const int budget = cell_budget_.empty() ? per_cell : cell_budget_[cy * g + cx];
+      if (budget == 0 || have * 2 >= budget) continue;
       if (mask.empty()) {
         mask = cv::Mat(gray.size(), CV_8U, cv::Scalar(0));
         cv::rectangle(mask, cv::Rect(border, border, gray.cols - 2 * border, gray.rows - 2 * border), 255, cv::FILLED);
+        if (!mask_.empty()) cv::bitwise_and(mask, mask_, mask);
         for (const auto& p : points_) cv::circle(mask, p, static_cast<int>(o_.min_distance_px), 0, cv::FILLED);
       }
       const cv::Rect cell = cv::Rect(cx * cw, cy * ch, cw, ch) & cv::Rect(0, 0, gray.cols, gray.rows);
       std::vector<cv::Point2f> corners;
-      cv::goodFeaturesToTrack(gray(cell), corners, per_cell - have, o_.quality, o_.min_distance_px, mask(cell));
+      cv::goodFeaturesToTrack(gray(cell), corners, budget - have, o_.quality, o_.min_distance_px, mask(cell));
       for (auto c : corners) {
         c += cv::Point2f(static_cast<float>(cell.x), static_cast<float>(cell.y));
         points_.push_back(c);

@@ -10,6 +10,11 @@
 // Spread: the image is cut into grid x grid cells and each cell holds at most
 // max_tracks / grid^2 tracks; cells that fell below half of that are refilled with the
 // strongest corners at least min_distance_px from every live track.
+//
+// A mask (set_mask: 0 = not used) keeps the tracks where the method downstream uses them, e.g.
+// the cone of a fisheye that a ground-plane odometry keeps (ray_cone_mask): corners are
+// detected only inside it, tracks that leave it are dropped, and the max_tracks budget is
+// shared among the cells by their area inside it.
 #pragma once
 
 #include <opencv2/core.hpp>
@@ -40,6 +45,7 @@ struct KltResult {
   int tracked = 0;     // tracks that entered this frame
   int lost_flow = 0;   // LK found no solution or left the image
   int lost_fb = 0;     // failed the forward–backward check
+  int lost_mask = 0;   // left the mask
   int detected = 0;    // new tracks started on this frame
   bool first = false;  // no previous frame: nothing to pair
 };
@@ -49,12 +55,17 @@ class KltTracker {
   explicit KltTracker(const KltOptions& o);
   // Tracks the previous frame's points into `gray` (8-bit, one channel), then re-detects.
   KltResult track(const cv::Mat& gray);
+  // Where tracks are kept (8-bit, the frames' size, non-zero = kept); empty: the whole image.
+  // Throws on another type; a frame of another size than a non-empty mask throws in track().
+  void set_mask(cv::Mat mask);
   int live_tracks() const { return static_cast<int>(points_.size()); }
 
  private:
   void detect(const cv::Mat& gray, KltResult& r);
 
   KltOptions o_;
+  cv::Mat mask_;                  // where tracks are kept (empty: everywhere)
+  std::vector<int> cell_budget_;  // tracks per grid cell (from the mask's area in each)
   std::vector<cv::Mat> pyramid_;  // previous frame
   std::vector<cv::Point2f> points_;
   std::vector<long> ids_;

@@ -7,6 +7,7 @@
 
 #include <random>
 
+#include "skyfix/core/base/diagnostics.h"
 #include "skyfix/core/geo/geodesy.h"
 #include "skyfix/estimators/odometry/homography_odometry.h"
 #include "skyfix/estimators/odometry/klt_tracker.h"
@@ -300,6 +301,38 @@ TEST(KltTracker, ForwardBackwardCheckDropsTracksOnAChangedImage) {
   EXPECT_LT(r.current.size(), r.tracked / 5 + 1u);
   EXPECT_GT(r.lost_fb + r.lost_flow, r.tracked * 4 / 5);
   EXPECT_GT(r.detected, 0);  // refilled
+}
+
+// A fisheye whose ground-plane odometry keeps rays within 45 deg of the axis: the cone is a
+// disc of radius f * theta_d(45 deg) about the principal point, and with it as the mask the
+// tracker spends its whole budget there (without: about a fifth of it, the inner 4 cells of 16).
+TEST(KltTracker, AMaskKeepsTheTrackBudgetInsideAFisheyeCone) {
+  const auto fe = FisheyeCamera::make(800, 800, 260, 260, 399.5, 399.5, {0.05, -0.01, 0.002, -0.0005});
+  const cv::Mat cone = ray_cone_mask(*fe, 45);
+  const double t = M_PI / 4, r = 260 * (t + 0.05 * std::pow(t, 3) - 0.01 * std::pow(t, 5) + 0.002 * std::pow(t, 7) -
+                                        0.0005 * std::pow(t, 9));
+  EXPECT_NEAR(cv::countNonZero(cone), M_PI * r * r, 2 * M_PI * r);  // the disc, to a pixel of its rim
+  EXPECT_EQ(cone.at<unsigned char>(400, 400 + static_cast<int>(r) - 2), 255);
+  EXPECT_EQ(cone.at<unsigned char>(400, 400 + static_cast<int>(r) + 2), 0);
+
+  const cv::Mat big = textured(900, 900, 11);
+  const cv::Mat a = big(cv::Rect(50, 50, 800, 800)).clone(), b = big(cv::Rect(56, 47, 800, 800)).clone();
+  const auto inside = [&](const std::vector<cv::Point2f>& pts) {
+    int n = 0;
+    for (const auto& p : pts) n += cone.at<unsigned char>(static_cast<int>(p.y + 0.5f), static_cast<int>(p.x + 0.5f)) > 0;
+    return n;
+  };
+  KltTracker plain(KltOptions{}), masked(KltOptions{});
+  masked.set_mask(cone);
+  plain.track(a);
+  masked.track(a);
+  const KltResult rp = plain.track(b), rm = masked.track(b);
+  EXPECT_LT(inside(rp.current), 100);  // the default's 300 spread over the whole frame
+  EXPECT_GE(static_cast<int>(rm.current.size()), 250);
+  EXPECT_EQ(inside(rm.current), static_cast<int>(rm.current.size()));  // every track in the cone
+  EXPECT_EQ(inside(rm.previous), static_cast<int>(rm.previous.size()));
+  EXPECT_THROW(masked.track(textured(640, 480, 3)), Error);  // not the mask's size
+  EXPECT_THROW(masked.set_mask(cv::Mat(800, 800, CV_8U, cv::Scalar(0))), Error);  // keeps nothing
 }
 
 TEST(HomographyOdometry, RenderedFramesGiveTheDisplacementWithinOnePercent) {

@@ -20,24 +20,51 @@ namespace {
 class KltTrackerNode final : public Node {
  public:
   struct Options : KltOptions {
-    static void declare(Schema<Options>& s) { KltOptions::declare_fields(s); }
+    std::filesystem::path rig;
+    std::string camera = "down";
+    double max_ray_angle_deg = HomographyOdometryOptions{}.max_ray_angle_deg;
+    static void declare(Schema<Options>& s) {
+      KltOptions::declare_fields(s);
+      s.param("rig", &Options::rig).reads_file()
+          .doc("rig file with [camera.NAME] intrinsics: tracks are kept within max_ray_angle_deg of the optical axis "
+               "(give a fisheye rig; without it, the whole image)");
+      s.param("camera", &Options::camera).doc("which camera of the rig");
+      s.param("max_ray_angle_deg", &Options::max_ray_angle_deg)
+          .range(0, 180)
+          .unit("deg")
+          .doc("with a rig: corners are detected, tracks kept and max_tracks shared only where the ray is at most "
+               "this far from the optical axis; the homography_odometry's max_ray_angle_deg, so a fisheye spends its "
+               "tracks where the odometry uses them (0: the whole image)");
+    }
   };
   static constexpr const char* kType = "klt_tracker";
   static void declare(ContractBuilder& c) {
     c.doc("tracks corners frame to frame: good-features-to-track, pyramidal Lucas-Kanade, forward-backward check")
         .description("Each frame's output pairs the previous frame's points (train) with where they are now (query), "
                      "match i <-> i, extractor \"klt\". The first frame gives an empty set. Lost tracks are replaced "
-                     "so that tracks stay spread over a grid x grid layout. See estimators/odometry/klt_tracker.h.")
+                     "so that tracks stay spread over a grid x grid layout; with a rig, only within max_ray_angle_deg "
+                     "of the optical axis. See estimators/odometry/klt_tracker.h.")
         .input<msg::Image>("image", InputPolicy::kAny, "frames (gray or BGR)")
         .output<msg::Matches>("matches", "tracks previous -> this frame, at the frame's timestamp");
   }
-  KltTrackerNode(const Options& o, const NodeContext&) : klt_(o) {}
+  KltTrackerNode(const Options& o, const NodeContext& ctx) : o_(o), name_(ctx.name), klt_(o) {
+    if (!o_.rig.empty()) {
+      const auto cams = load_rig_cameras(o_.rig);
+      if (!cams.count(o_.camera)) throw Error(o_.rig.string() + ": no [camera." + o_.camera + "] (set `camera`)");
+      rig_camera_ = cams.at(o_.camera);
+    }
+  }
 
   void process(const InputSet& in, Outputs& out) override {
     const auto& img = in.get<msg::Image>(0);
     cv::Mat gray = img.pixels;
     if (gray.channels() == 3) cv::cvtColor(img.pixels, gray, cv::COLOR_BGR2GRAY);
     if (gray.channels() == 4) cv::cvtColor(img.pixels, gray, cv::COLOR_BGRA2GRAY);
+    if (rig_camera_ && o_.max_ray_angle_deg > 0 && gray.size() != mask_size_) {
+      mask_size_ = gray.size();
+      klt_.set_mask(ray_cone_mask(*camera_for_frames(rig_camera_, gray.size(), name_ + ": camera." + o_.camera),
+                                  o_.max_ray_angle_deg));
+    }
     const KltResult r = klt_.track(gray);
     msg::Matches m;
     m.query.extractor = m.train.extractor = "klt";
@@ -54,7 +81,11 @@ class KltTrackerNode final : public Node {
   }
 
  private:
+  Options o_;
+  std::string name_;
   KltTracker klt_;
+  std::shared_ptr<const CameraModel> rig_camera_;
+  cv::Size mask_size_;
 };
 
 class HomographyOdometryNode final : public Node {
@@ -208,6 +239,7 @@ class HomographyOdometryNode final : public Node {
                                const std::vector<cv::Point2f>& b, const CameraModel& cam, FrameGeometry& g,
                                double dt) {
     LevelMatches lm = level_matches(a, b, cam, prev_->g.q_world_camera, g.q_world_camera, o_);
+    warn_if_tracks_wasted(lm);
     if (yaw_.contradicts(lm)) check_yaw(t, q_attitude, a, b, cam, g, lm);
     g.height_m = height_.update(g.height_m, lm.reason.empty() ? lm.scale_ratio : NAN, dt);
     msg::Displacement d = metric_displacement(lm, prev_->g.height_m, g.height_m, height_.sigma_m(), o_);
@@ -219,6 +251,20 @@ class HomographyOdometryNode final : public Node {
     dr_.add(d, o_.coast_sigma_mps, headings);
     if (d.valid) last_valid_ = d;
     return d;
+  }
+
+  // Most tracks past max_ray_angle_deg (a fisheye whose tracker spreads them over the whole
+  // frame): said once, after 20 pairs, with the fix.
+  void warn_if_tracks_wasted(const LevelMatches& lm) {
+    if (cone_warned_) return;
+    tracks_seen_ += lm.matches;
+    tracks_beyond_ += lm.beyond_cone;
+    if (++pairs_seen_ < 20) return;
+    cone_warned_ = true;
+    if (tracks_beyond_ > 0.3 * tracks_seen_)
+      SKYFIX_LOG_WARN("{}: {:.0f} % of the tracked points are more than max_ray_angle_deg = {} from the vertical and "
+                      "not used; give the tracker this rig (klt_tracker `rig`) so it keeps its tracks inside that cone",
+                      name_, 100.0 * tracks_beyond_ / std::max(tracks_seen_, 1L), o_.max_ray_angle_deg);
   }
 
   // method = "naive": the reference script's step; a failed pair reuses the last step.
@@ -265,18 +311,7 @@ class HomographyOdometryNode final : public Node {
     camera_size_ = size;
     if (rig_camera_) {
       // Frames downscaled from the rig's resolution (image_folder max_size_px) scale the intrinsics.
-      const double s = double(size.width) / rig_camera_->width();
-      if (std::abs(s - 1) < 1e-9) {
-        camera_ = rig_camera_;
-      } else {
-        if (std::abs(double(size.height) / rig_camera_->height() - s) > 0.01)
-          throw Error(name_ + ": frames are " + std::to_string(size.width) + "x" + std::to_string(size.height) +
-                      ", not a scaled " + std::to_string(rig_camera_->width()) + "x" +
-                      std::to_string(rig_camera_->height()) + " of camera." + o_.camera);
-        camera_ = make_camera(rig_camera_->model(), size.width, size.height, rig_camera_->fx() * s,
-                              rig_camera_->fy() * s, (rig_camera_->cx() + 0.5) * s - 0.5,
-                              (rig_camera_->cy() + 0.5) * s - 0.5, rig_camera_->distortion());
-      }
+      camera_ = camera_for_frames(rig_camera_, size, name_ + ": camera." + o_.camera);
     } else {
       camera_ = make_camera("pinhole", size.width, size.height, o_.fx, o_.fy > 0 ? o_.fy : o_.fx,
                             o_.cx >= 0 ? o_.cx : (size.width - 1) / 2.0, o_.cy >= 0 ? o_.cy : (size.height - 1) / 2.0,
@@ -328,6 +363,9 @@ class HomographyOdometryNode final : public Node {
   Options o_;
   std::string name_;
   std::shared_ptr<const CameraModel> rig_camera_, camera_;
+  long tracks_seen_ = 0, tracks_beyond_ = 0;
+  int pairs_seen_ = 0;
+  bool cone_warned_ = false;
   cv::Size camera_size_;
   Eigen::Quaterniond mount_ = downward_camera_mount();
   DeadReckoning dr_;

@@ -351,4 +351,27 @@ std::shared_ptr<const CameraModel> camera_from_exif(const ExifOptics& e, int wid
   return PinholeCamera::make(width, height, f_px, f_px, (width - 1) / 2.0, (height - 1) / 2.0);
 }
 
+std::shared_ptr<const CameraModel> camera_for_frames(const std::shared_ptr<const CameraModel>& camera, cv::Size size,
+                                                     const std::string& what) {
+  const double s = double(size.width) / camera->width();
+  if (std::abs(s - 1) < 1e-9 && size.height == camera->height()) return camera;
+  if (std::abs(double(size.height) / camera->height() - s) > 0.01)
+    throw Error(what + ": frames are " + std::to_string(size.width) + "x" + std::to_string(size.height) +
+                ", not a scaled " + std::to_string(camera->width()) + "x" + std::to_string(camera->height()) +
+                " of the camera (another aspect ratio: a cropped image or another camera)");
+  // Pixel centres: u' = s (u + 0.5) - 0.5; the frame's own size (scaled() rounds).
+  return make_camera(camera->model(), size.width, size.height, camera->fx() * s, camera->fy() * s,
+                     (camera->cx() + 0.5) * s - 0.5, (camera->cy() + 0.5) * s - 0.5, camera->distortion());
+}
+
+cv::Mat ray_cone_mask(const CameraModel& camera, double max_angle_deg) {
+  cv::Mat mask(camera.height(), camera.width(), CV_8U);
+  const double min_cos = std::cos(max_angle_deg * M_PI / 180);
+  for (int y = 0; y < mask.rows; ++y) {
+    auto* row = mask.ptr<unsigned char>(y);
+    for (int x = 0; x < mask.cols; ++x) row[x] = camera.unproject({double(x), double(y)}).z() >= min_cos ? 255 : 0;
+  }
+  return mask;
+}
+
 }  // namespace skyfix

@@ -142,6 +142,16 @@ struct PosedCamera {
 std::vector<PosedCamera> load_posed_cameras(const std::filesystem::path& file,
                                             const std::vector<std::string>& names = {});
 
+// The camera for frames of `size`: `camera` itself, or the same camera scaled when the frames
+// were downscaled from its resolution (image_folder max_size_px). Throws, naming `what`, when
+// `size` is not a scaling of the camera's resolution (another aspect ratio).
+std::shared_ptr<const CameraModel> camera_for_frames(const std::shared_ptr<const CameraModel>& camera, cv::Size size,
+                                                     const std::string& what);
+
+// The pixels whose ray is at most max_angle_deg from the optical axis: 255 there, 0 elsewhere
+// (8-bit, the camera's resolution). For a fisheye, the cone that a ground-plane method uses.
+cv::Mat ray_cone_mask(const CameraModel& camera, double max_angle_deg);
+
 // An OpenCV calibration written by cv::FileStorage (YAML, XML or JSON): camera_matrix (or
 // K-matrix), distortion_coefficients (or distCoeff), image_width/image_height (or resolution
 // [w, h]); distortion_model "fisheye"/"equidistant" selects the fisheye model.
