@@ -72,7 +72,7 @@ int main(int argc, char** argv) {
   app.add_option("--candidates", tm.candidates, "tile_matcher candidates");
   app.add_option("--fit-method", tm.fit_method, "tile_matcher fit_method");
   app.add_option("--fit-model", tm.fit_model, "tile_matcher fit_model");
-  app.add_flag("--verbose", verbose, "one line per frame: status, error, reason");
+  app.add_flag("--verbose", verbose, "one line per frame: status, error, horizontal sigma (radial), reason");
   app.add_option("--guided-rounds", tm.guided_rounds, "tile_matcher guided_rounds");
   app.add_option("--guided-radius", tm.guided_radius_px, "tile_matcher guided_radius_px");
   app.add_option("--guided-ratio", tm.guided_ratio, "tile_matcher guided_ratio");
@@ -113,8 +113,10 @@ int main(int argc, char** argv) {
                   c.extract_ms);
       if (verbose)
         for (std::size_t i = 0; i < c.fixes.size(); ++i)
-          std::printf("  %3zu %-8s %4d inl err %8.1f m  %s\n", i, msg::to_string(c.fixes[i].status), c.fixes[i].inliers,
+          std::printf("  %3zu %-8s %4d inl err %8.1f m  sigma %6.1f m  %s\n", i, msg::to_string(c.fixes[i].status),
+                      c.fixes[i].inliers,
                       std::hypot(c.fixes[i].east_m - d.truth_en[i].first, c.fixes[i].north_m - d.truth_en[i].second),
+                      std::sqrt(c.fixes[i].covariance_enu(0, 0) + c.fixes[i].covariance_enu(1, 1)),
                       c.fixes[i].reason.c_str());
       std::fflush(stdout);
       if (csv.is_open())
