@@ -2,6 +2,8 @@
 // estimators/odometry (KltTracker, homography_displacement, DeadReckoning).
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
+#include <cmath>
 #include <optional>
 
 #include "skyfix/core/base/log.h"
@@ -239,7 +241,7 @@ class HomographyOdometryNode final : public Node {
                                const std::vector<cv::Point2f>& b, const CameraModel& cam, FrameGeometry& g,
                                double dt) {
     LevelMatches lm = level_matches(a, b, cam, prev_->g.q_world_camera, g.q_world_camera, o_);
-    warn_if_tracks_wasted(lm);
+    warn_if_tracks_wasted(lm, cam);
     if (yaw_.contradicts(lm)) check_yaw(t, q_attitude, a, b, cam, g, lm);
     g.height_m = height_.update(g.height_m, lm.reason.empty() ? lm.scale_ratio : NAN, dt);
     msg::Displacement d = metric_displacement(lm, prev_->g.height_m, g.height_m, height_.sigma_m(), o_);
@@ -253,18 +255,27 @@ class HomographyOdometryNode final : public Node {
     return d;
   }
 
-  // Most tracks past max_ray_angle_deg (a fisheye whose tracker spreads them over the whole
-  // frame): said once, after 20 pairs, with the fix.
-  void warn_if_tracks_wasted(const LevelMatches& lm) {
+  // Most tracks past max_ray_angle_deg: said once, after 20 pairs, with the likely cause. A
+  // camera that sees past the cone (a fisheye) wants its tracker to keep inside it; one that
+  // does not looks too far from the vertical (an oblique mount, or the first pairs banked).
+  void warn_if_tracks_wasted(const LevelMatches& lm, const CameraModel& cam) {
     if (cone_warned_) return;
     tracks_seen_ += lm.matches;
     tracks_beyond_ += lm.beyond_cone;
     if (++pairs_seen_ < 20) return;
     cone_warned_ = true;
-    if (tracks_beyond_ > 0.3 * tracks_seen_)
-      SKYFIX_LOG_WARN("{}: {:.0f} % of the tracked points are more than max_ray_angle_deg = {} from the vertical and "
-                      "not used; give the tracker this rig (klt_tracker `rig`) so it keeps its tracks inside that cone",
-                      name_, 100.0 * tracks_beyond_ / std::max(tracks_seen_, 1L), o_.max_ray_angle_deg);
+    if (!(tracks_beyond_ > 0.3 * tracks_seen_)) return;
+    const double cut = o_.max_ray_angle_deg;
+    bool sees_past = false;
+    for (double x : {0.0, cam.width() - 1.0})
+      for (double y : {0.0, cam.height() - 1.0})
+        sees_past = sees_past || std::acos(std::clamp(cam.unproject({x, y}).z(), -1.0, 1.0)) * 180 / M_PI > cut;
+    SKYFIX_LOG_WARN("{}: {:.0f} % of the tracked points are more than max_ray_angle_deg = {} from the vertical and not "
+                    "used; {}",
+                    name_, 100.0 * tracks_beyond_ / std::max(tracks_seen_, 1L), cut,
+                    sees_past ? "give the tracker this rig (klt_tracker `rig`) so it keeps its tracks inside that cone"
+                              : "the camera looks that far from the vertical: check the rig's q_body_camera and the "
+                                "attitude, or raise max_ray_angle_deg for an oblique camera");
   }
 
   // method = "naive": the reference script's step; a failed pair reuses the last step.
