@@ -359,9 +359,12 @@ std::shared_ptr<const CameraModel> camera_for_frames(const std::shared_ptr<const
     throw Error(what + ": frames are " + std::to_string(size.width) + "x" + std::to_string(size.height) +
                 ", not a scaled " + std::to_string(camera->width()) + "x" + std::to_string(camera->height()) +
                 " of the camera (another aspect ratio: a cropped image or another camera)");
-  // Pixel centres: u' = s (u + 0.5) - 0.5; the frame's own size (scaled() rounds).
-  return make_camera(camera->model(), size.width, size.height, camera->fx() * s, camera->fy() * s,
-                     (camera->cx() + 0.5) * s - 0.5, (camera->cy() + 0.5) * s - 0.5, camera->distortion());
+  // scaled() keeps every parameter of the model (a fisheye's field); its size is rounded, so a
+  // frame a pixel off the exact aspect gets the same intrinsics at the frame's own size.
+  auto scaled = camera->scaled(s);
+  if (scaled->width() == size.width && scaled->height() == size.height) return scaled;
+  return make_camera(camera->model(), size.width, size.height, scaled->fx(), scaled->fy(), scaled->cx(), scaled->cy(),
+                     camera->distortion());
 }
 
 cv::Mat ray_cone_mask(const CameraModel& camera, double max_angle_deg) {

@@ -86,6 +86,33 @@ TEST(CameraModel, ScaledCameraSeesTheSameRaysInTheResizedImage) {
   EXPECT_NEAR(b->y(), 0.3 * (a->y() + 0.5) - 0.5, 1e-9);
 }
 
+// A rig camera for frames downscaled from it: the same camera at the frames' own size; another
+// aspect ratio is an error that names the camera.
+TEST(CameraModel, CameraForFramesScalesTheRigOrRefusesAnotherAspect) {
+  const std::shared_ptr<const CameraModel> fe =
+      FisheyeCamera::make(800, 800, 260, 260, 399.5, 399.5, {0.05, -0.01, 0.002, -0.0005});
+  EXPECT_EQ(camera_for_frames(fe, {800, 800}, "cam").get(), fe.get());
+  const auto half = camera_for_frames(fe, {400, 400}, "cam");
+  EXPECT_EQ(half->model(), "fisheye");
+  EXPECT_EQ(half->width(), 400);
+  EXPECT_NEAR(half->fx(), 130, 1e-9);
+  EXPECT_NEAR(half->cx(), 199.5, 1e-9);
+  const Eigen::Vector3d ray(0.9, -0.3, 0.4);  // 66 deg off the axis
+  EXPECT_NEAR((half->unproject(*half->project(ray)) - ray.normalized()).norm(), 0, 1e-9);
+  const std::shared_ptr<const CameraModel> ph = PinholeCamera::make(1600, 901, 889, 889, 799.5, 450, {});
+  const auto ph_half = camera_for_frames(ph, {800, 450}, "cam");  // scaled() would round 450.5 to 451
+  EXPECT_EQ(ph_half->height(), 450);
+  EXPECT_NEAR(ph_half->fx(), 444.5, 1e-9);
+  try {
+    camera_for_frames(fe, {640, 480}, "odometry: camera.down");
+    ADD_FAILURE() << "another aspect ratio must throw";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("odometry: camera.down: frames are 640x480, not a scaled 800x800"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(CameraModel, LoadsRigTomlAndOpenCvCalibrations) {
   testing::TempDir dir("camera");
   dir.write("rig.toml", R"([camera.down]
