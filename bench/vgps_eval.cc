@@ -77,6 +77,8 @@ int main(int argc, char** argv) {
   app.add_option("--guided-radius", tm.guided_radius_px, "tile_matcher guided_radius_px");
   app.add_option("--guided-ratio", tm.guided_ratio, "tile_matcher guided_ratio");
   app.add_option("--refine-method", tm.refine_method, "tile_matcher refine_method");
+  app.add_option("--refine-homography", tm.refine_homography,
+                 "tile_matcher refine_homography: a homography through the final matches (true, false)");
   app.add_option("--csv", csv_path, "append one row per cell to this CSV");
   CLI11_PARSE(app, argc, argv);
 

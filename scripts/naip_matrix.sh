@@ -5,6 +5,7 @@
 #   scripts/naip_matrix.sh [COUNT] [OUT.csv]     # defaults: 30 frames per cell, out/bench/naip_matrix.csv
 #   FEATURES=sift FILTERS=ransac NAIVE=0 scripts/naip_matrix.sh 20    # one method (2.5 min)
 #   CONTRAST=0.03 ...                                 # SIFT contrast threshold (default OpenCV's 0.04)
+#   REFINE=false ...                                  # no homography refinement (tile_matcher refine_homography)
 #   python3 scripts/naip_table.py out/bench/naip_matrix.csv   # the Markdown tables of docs/results.md
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
@@ -12,8 +13,9 @@ data=${SKYFIX_DATA:-$here/../shared/data}/naip-nd
 count=${1:-30}
 features=${FEATURES:-sift,orb,akaze}
 filters=${FILTERS:-ransac,fgm}
-contrast=()
-[[ -n ${CONTRAST:-} ]] && contrast=(--sift-contrast "$CONTRAST")
+extra=()
+[[ -n ${CONTRAST:-} ]] && extra+=(--sift-contrast "$CONTRAST")
+[[ -n ${REFINE:-} ]] && extra+=(--refine-homography "$REFINE")
 naive=--naive
 [[ ${NAIVE:-1} == 0 ]] && naive=
 out=${2:-$here/out/bench/naip_matrix.csv}
@@ -26,7 +28,7 @@ for m in "${years[@]}"; do
     [[ $m == "$q" ]] && continue
     echo "== map $m queries $q" >&2
     "$here/build/bin/vgps_eval" --map "$data/m_4709963_se_14_1_$m.tif" --queries-from "$data/m_4709963_se_14_1_$q.tif" \
-      --features "$features" --filters "$filters" $naive "${contrast[@]}" --count "$count" --csv "$out" 2>/dev/null
+      --features "$features" --filters "$filters" $naive "${extra[@]}" --count "$count" --csv "$out" 2>/dev/null
   done
 done
 echo "naip_matrix: wrote $out" >&2
