@@ -73,7 +73,8 @@ TEST(OdometryPlugins, KltTrackerWithAFisheyeRigKeepsItsTracksInsideTheCone) {
     wrong.run();
     ADD_FAILURE() << "a rig without the camera named must not run";
   } catch (const std::exception& e) {
-    EXPECT_NE(std::string(e.what()).find("no [camera.up]"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("no [camera.up] (set `camera` to one of: down)"), std::string::npos)
+        << e.what();
   }
 }
 

@@ -50,11 +50,7 @@ class KltTrackerNode final : public Node {
         .output<msg::Matches>("matches", "tracks previous -> this frame, at the frame's timestamp");
   }
   KltTrackerNode(const Options& o, const NodeContext& ctx) : o_(o), name_(ctx.name), klt_(o) {
-    if (!o_.rig.empty()) {
-      const auto cams = load_rig_cameras(o_.rig);
-      if (!cams.count(o_.camera)) throw Error(o_.rig.string() + ": no [camera." + o_.camera + "] (set `camera`)");
-      rig_camera_ = cams.at(o_.camera);
-    }
+    if (!o_.rig.empty()) rig_camera_ = load_rig_camera(o_.rig, o_.camera);
   }
 
   void process(const InputSet& in, Outputs& out) override {
@@ -165,11 +161,8 @@ class HomographyOdometryNode final : public Node {
         height_(o.height_smoothing_s, o.height_sigma_m),
         yaw_(o) {
     if (!o_.rig.empty()) {
-      const auto cams = load_rig_cameras(o_.rig);
-      const auto mounts = load_rig_mounts(o_.rig);
-      if (!cams.count(o_.camera)) throw Error(o_.rig.string() + ": no [camera." + o_.camera + "] (set `camera`)");
-      rig_camera_ = cams.at(o_.camera);
-      mount_ = mounts.at(o_.camera);
+      rig_camera_ = load_rig_camera(o_.rig, o_.camera);
+      mount_ = load_rig_mounts(o_.rig).at(o_.camera);
     } else if (o_.fx <= 0) {
       throw Error("homography_odometry needs the camera: set `rig` (a rig file) or `fx` (pinhole focal length, px)");
     }

@@ -132,10 +132,7 @@ class VehicleSim final : public Node {
 
   VehicleSim(const Options& o, const NodeContext& ctx) : o_(o), name_(ctx.name), rng_(std::uint64_t(o.seed) + 101) {
     map_ = std::make_shared<const GeoRaster>(GeoRaster::load(o.world));
-    const auto cams = load_rig_cameras(o.rig);
-    const auto it = cams.find(o.camera);
-    if (it == cams.end()) throw Error("rig '" + o.rig.string() + "' has no [camera." + o.camera + "]");
-    cam_ = it->second;
+    cam_ = load_rig_camera(o.rig, o.camera);
     mount_ = load_rig_mounts(o.rig).at(o.camera);
     renderer_ = std::make_unique<Renderer>(map_, cam_);
     center_ = map_->pixel_to_crs({(map_->width() - 1) / 2.0, (map_->height() - 1) / 2.0});

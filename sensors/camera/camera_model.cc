@@ -271,6 +271,15 @@ std::map<std::string, std::shared_ptr<const CameraModel>> load_rig_cameras(const
   return out;
 }
 
+std::shared_ptr<const CameraModel> load_rig_camera(const std::filesystem::path& file, const std::string& name) {
+  const auto cams = load_rig_cameras(file);
+  const auto it = cams.find(name);
+  if (it != cams.end()) return it->second;
+  std::string have;
+  for (const auto& [n, c] : cams) have += (have.empty() ? "" : ", ") + n;
+  throw Error(file.string() + ": no [camera." + name + "] (set `camera` to one of: " + have + ")");
+}
+
 std::shared_ptr<const CameraModel> load_opencv_calibration(const std::filesystem::path& file) {
   cv::FileStorage fs;
   try {

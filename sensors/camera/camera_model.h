@@ -107,6 +107,8 @@ std::shared_ptr<const CameraModel> make_camera(const std::string& model, int wid
 // Cameras of a TOML rig file: one [camera.NAME] table each, with model, width, height, fx, fy,
 // cx, cy and optional distortion. Throws Error "file:line:col: ..." on problems.
 std::map<std::string, std::shared_ptr<const CameraModel>> load_rig_cameras(const std::filesystem::path& file);
+// The camera `name` of a rig file. Throws Error naming the file, the camera and the ones it has.
+std::shared_ptr<const CameraModel> load_rig_camera(const std::filesystem::path& file, const std::string& name);
 
 // The mount of a downward camera: image up = vehicle forward, image right = vehicle right,
 // optical axis = vehicle down. Returns q_body_camera (body FRD <- camera).
