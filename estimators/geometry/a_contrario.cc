@@ -74,13 +74,21 @@ AContrarioResult a_contrario_nfa(std::vector<double> e, int s, int n_out, double
 
 AContrarioResult a_contrario_nfa(const std::vector<double>& e, const std::vector<cv::Point2f>& targets,
                                  const std::vector<cv::Point2f>& predicted, int s, int n_out, double area,
-                                 double tests, double floor_log10) {
+                                 double tests, double floor_log10, const std::vector<unsigned char>& counted) {
   const std::size_t n = e.size();
-  if (area <= 0 || targets.size() != n || predicted.size() != n)
+  if (area <= 0 || targets.size() != n || predicted.size() != n || (!counted.empty() && counted.size() != n))
     return minimise_nfa({}, s, n_out, tests, [](int, double) { return 1.0; });
-  const std::vector<std::size_t> order = by_residual(e);
+  // Matches not counted take no part in the ranking (an infinite residual is never an inlier)
+  // and leave n; their targets still tell where matches land.
+  std::vector<double> ranked = e;
+  for (std::size_t i = 0; i < counted.size(); ++i)
+    if (!counted[i]) ranked[i] = std::numeric_limits<double>::infinity();
+  std::vector<std::size_t> order = by_residual(ranked);
+  const std::size_t n_counted =
+      counted.empty() ? n : static_cast<std::size_t>(std::count(counted.begin(), counted.end(), 1));
+  order.resize(n_counted);
   std::vector<double> sorted;
-  for (std::size_t i : order) sorted.push_back(e[i]);
+  for (std::size_t i : order) sorted.push_back(ranked[i]);
   const auto uniform = [&](int, double ek) { return M_PI * ek * ek / area; };
   // The empirical alpha is never below the uniform one, so the uniform NFA at each k bounds the
   // data-driven one from below: k is evaluated only where that bound is meaningful (< 1) and
@@ -112,14 +120,15 @@ AContrarioResult a_contrario_nfa(const std::vector<double>& e, const std::vector
   if (!(bound.log10_nfa < 0)) return bound;  // not meaningful even against a uniform background
   AContrarioResult best;
   best.log10_nfa = 0;
-  const int ni = static_cast<int>(n);
+  const int ni = static_cast<int>(n_counted), n_all = static_cast<int>(n);
   for (int k = s + 1; k <= ni; ++k) {
     const double ek = std::max(sorted[k - 1], kMinResidualPx);
     if (!std::isfinite(sorted[k - 1])) break;
     const double lower = nfa_at(ni, k, s, n_out, tests, std::min(1.0, uniform(k, ek)));
     if (!(lower < best.log10_nfa)) continue;
     double empirical = 0;
-    for (int r = 0; r < k; ++r) empirical += double(count_near(order[r], predicted[order[r]], ek)) / std::max(ni - 1, 1);
+    for (int r = 0; r < k; ++r)
+      empirical += double(count_near(order[r], predicted[order[r]], ek)) / std::max(n_all - 1, 1);
     const double v = nfa_at(ni, k, s, n_out, tests, std::min(1.0, std::max(uniform(k, ek), empirical / k)));
     if (v < best.log10_nfa) {
       best.log10_nfa = v;

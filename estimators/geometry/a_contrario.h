@@ -54,8 +54,12 @@ AContrarioResult a_contrario_nfa(std::vector<double> residuals_px, int sample_si
 // sample_size = 0: the model is fixed (the binomial-tail form above). The search over k stops
 // once the NFA is below 10^floor_log10 (that value is then an upper bound): a verdict needs
 // the NFA only down to well below the threshold, and strong fixes would cost O(n^2) more.
+// `counted` (empty: all): the matches that count, n being their number; the others' targets
+// still estimate the background (a choice made from the source points alone, such as the
+// part of the frame the model puts on the map, keeps the test exact under the null).
 AContrarioResult a_contrario_nfa(const std::vector<double>& residuals_px, const std::vector<cv::Point2f>& targets,
                                  const std::vector<cv::Point2f>& predicted, int sample_size, int models_per_sample,
-                                 double target_area_px2, double tests, double floor_log10 = -20);
+                                 double target_area_px2, double tests, double floor_log10 = -20,
+                                 const std::vector<unsigned char>& counted = {});
 
 }  // namespace skyfix

@@ -60,6 +60,48 @@ TEST(AContrario, MoreTestsOrMoreMatchesMakeTheSameInliersLessMeaningful) {
   EXPECT_LT(a_contrario_nfa(tighter, 4, 1, 512.0 * 512.0, 1).log10_nfa, base);
 }
 
+// A frame of which a fifth lies on the map: 200 matches, their targets anywhere in the
+// 512 px tile; the model puts 40 frame points on the tile, 10 of them true (0.7 px), and the
+// other 160 off it. Counting only the 40 (the matches the model puts where the map has data)
+// makes the 10 meaningful; counting all 200 dilutes them. Random matches stay below the bound
+// whichever subset counts, as long as the subset is chosen from the frame points alone.
+TEST(AContrario, CountingOnlyTheMatchesTheModelPutsOnTheMapKeepsThemMeaningful) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> in(0, 512), off(600, 2500);
+  std::normal_distribution<float> noise(0, 0.7f);
+  auto draw = [&](int true_matches, std::vector<double>& e, std::vector<cv::Point2f>& targets,
+                  std::vector<cv::Point2f>& predicted, std::vector<unsigned char>& counted) {
+    e.clear(), targets.clear(), predicted.clear(), counted.clear();
+    for (int i = 0; i < 200; ++i) {
+      const bool on_map = i < 40;
+      const cv::Point2f p = on_map ? cv::Point2f(in(rng), in(rng)) : cv::Point2f(off(rng), in(rng));
+      const cv::Point2f t = i < true_matches ? p + cv::Point2f(noise(rng), noise(rng)) : cv::Point2f(in(rng), in(rng));
+      predicted.push_back(p);
+      targets.push_back(t);
+      e.push_back(std::hypot(double(p.x - t.x), double(p.y - t.y)));
+      counted.push_back(on_map);
+    }
+  };
+  std::vector<double> e;
+  std::vector<cv::Point2f> targets, predicted;
+  std::vector<unsigned char> counted;
+  draw(10, e, targets, predicted, counted);
+  const double area = 512.0 * 512.0;
+  const double all = a_contrario_nfa(e, targets, predicted, 4, 1, area, 1).log10_nfa;
+  const double on_map = a_contrario_nfa(e, targets, predicted, 4, 1, area, 1, -20, counted).log10_nfa;
+  EXPECT_LT(on_map, -3) << "10 true matches among the 40 on the map";
+  EXPECT_LT(on_map, all - 2);
+  int below_eps = 0;
+  for (int trial = 0; trial < 1000; ++trial) {
+    draw(0, e, targets, predicted, counted);
+    below_eps += a_contrario_nfa(e, targets, predicted, 4, 1, area, 1, -20, counted).log10_nfa <= -3;
+  }
+  EXPECT_LE(below_eps, 1) << "NFA <= 1e-3: at most 1 of 1000 by chance";
+  EXPECT_TRUE(std::isinf(a_contrario_nfa(e, targets, predicted, 4, 1, area, 1, -20,
+                                         std::vector<unsigned char>(200, 0)).log10_nfa))
+      << "none counted";
+}
+
 TEST(AContrario, TooFewMatchesAreNeverMeaningful) {
   EXPECT_TRUE(std::isinf(a_contrario_nfa({0.1, 0.1, 0.1, 0.1}, 4, 1, 1e5, 1).log10_nfa));
   EXPECT_TRUE(std::isinf(a_contrario_nfa({}, 4, 1, 1e5, 1).log10_nfa));

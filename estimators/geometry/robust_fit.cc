@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <opencv2/calib3d.hpp>
 
+#include <algorithm>
 #include <cmath>
 
 #include "skyfix/core/base/diagnostics.h"
@@ -50,6 +51,33 @@ FitResult robust_fit_subset(const std::vector<cv::Point2f>& a, const std::vector
 double transfer_error(const cv::Matx33d& H, const cv::Point2f& a, const cv::Point2f& b) {
   const cv::Vec3d p = H * cv::Vec3d(a.x, a.y, 1);
   return std::hypot(p[0] / p[2] - b.x, p[1] / p[2] - b.y);
+}
+
+double f_test_p_value(double rss_simple, double rss_full, int extra, int dof) {
+  if (extra <= 0 || extra % 2 || dof <= 0) throw Error("f_test_p_value: extra must be even and positive, dof positive");
+  if (!(rss_full < rss_simple)) return 1;
+  if (!(rss_full > 0)) return 0;
+  // P(F > f) = I_x(dof/2, extra/2) with x = dof / (dof + extra f) = rss_full / rss_simple; for
+  // an integer b = extra/2, I_x(a, b) = sum_{j<b} Gamma(a+j) / (Gamma(a) j!) x^a (1-x)^j.
+  const double x = rss_full / rss_simple, a = dof / 2.0;
+  double p = 0;
+  for (int j = 0; j < extra / 2; ++j)
+    p += std::exp(a * std::log(x) + j * std::log1p(-x) + std::lgamma(a + j) - std::lgamma(a) - std::lgamma(j + 1.0));
+  return std::min(1.0, p);
+}
+
+double homography_over_similarity_p(const cv::Matx33d& S, const cv::Matx33d& H, const std::vector<cv::Point2f>& from,
+                                    const std::vector<cv::Point2f>& to, const std::vector<unsigned char>& s_in,
+                                    const std::vector<unsigned char>& h_in) {
+  double rs = 0, rh = 0;
+  int n = 0;
+  for (std::size_t i = 0; i < from.size() && i < to.size() && i < s_in.size() && i < h_in.size(); ++i)
+    if (s_in[i] && h_in[i]) {
+      rs += std::pow(transfer_error(S, from[i], to[i]), 2);
+      rh += std::pow(transfer_error(H, from[i], to[i]), 2);
+      ++n;
+    }
+  return n < 5 ? 1.0 : f_test_p_value(rs, rh, 4, 2 * n - 8);
 }
 
 FitResult robust_fit(const std::vector<cv::Point2f>& from, const std::vector<cv::Point2f>& to, const RobustFitOptions& o) {

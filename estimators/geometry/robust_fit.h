@@ -54,4 +54,18 @@ Eigen::Matrix2d mapped_point_covariance(const cv::Matx33d& H, const std::vector<
                                         const std::vector<cv::Point2f>& to, const std::vector<unsigned char>& inliers,
                                         const cv::Point2d& point);
 
+// F-test of nested least-squares models: the probability, were the simpler model true with
+// Gaussian residuals, that `extra` more parameters lower the residual sum of squares from
+// rss_simple to rss_full or below, the fuller model keeping `dof` residual degrees of
+// freedom. `extra` must be even (the F distribution's tail then has a closed form). 1 when
+// the fuller model fits no better.
+double f_test_p_value(double rss_simple, double rss_full, int extra, int dof);
+
+// That F-test for a homography (8 parameters) against the similarity (4) it refines, over the
+// pairs both call inliers (two residuals each). 1 with fewer than 5 such pairs.
+double homography_over_similarity_p(const cv::Matx33d& similarity, const cv::Matx33d& homography,
+                                    const std::vector<cv::Point2f>& from, const std::vector<cv::Point2f>& to,
+                                    const std::vector<unsigned char>& similarity_inliers,
+                                    const std::vector<unsigned char>& homography_inliers);
+
 }  // namespace skyfix

@@ -110,6 +110,45 @@ TEST(MapStore, RoundTripsEveryTileAndAnswersSpatialQueries) {
             kDefaultMapSigmaM);
 }
 
+// A raster whose alpha marks its left 300 px as no-data (an orthophoto's edge): each tile
+// knows where it has data, in 8 px cells, and keeps it through the tile database. Tiles wholly
+// on the data keep no cells (all of the tile).
+TEST(MapStore, TilesKnowWhereTheRasterHasDataThroughTheDatabase) {
+  testing::TempDir tmp("mapstore_alpha");
+  const GeoRaster w = small_world();
+  cv::Mat mask(w.image().size(), CV_8U, cv::Scalar(255));
+  mask.colRange(0, 300).setTo(0);
+  const GeoRaster edged(w.image(), mask, w.geotransform(), w.crs_wkt());
+  const MapDatabase mem = build_map({{"edged.tif", edged}}, small_build());
+  build_map_store({{"edged.tif", edged}}, small_build(), tmp / "m.db");
+  const MapDatabase db = load_map_store(tmp / "m.db");
+  ASSERT_EQ(db.tiles.size(), mem.tiles.size());
+  int straddling = 0;
+  for (std::size_t i = 0; i < db.tiles.size(); ++i) {
+    const MapTile& t = db.tiles[i];
+    EXPECT_EQ(cv::norm(t.data_cells, mem.tiles[i].data_cells, cv::NORM_INF), 0.0);
+    const int x0 = t.rect.x, x1 = t.rect.x + t.rect.width;
+    if (x0 >= 300) {
+      EXPECT_TRUE(t.data_cells.empty()) << "tile " << i << " lies wholly on the data";
+      EXPECT_DOUBLE_EQ(t.data_area_px2(), double(t.rect.area()));
+      EXPECT_TRUE(t.has_data({-1, 100}, edged.image().size())) << "another tile's pixels: taken as data";
+      continue;
+    }
+    EXPECT_FALSE(t.data_cells.empty());
+    EXPECT_FALSE(t.has_data({5, 100}));
+    if (x1 > 310) {
+      ++straddling;
+      EXPECT_TRUE(t.has_data({static_cast<float>(305 - x0), 100}));
+      EXPECT_FALSE(t.has_data({static_cast<float>(295 - x0), 100}));
+      EXPECT_NEAR(t.data_area_px2(), double(x1 - 300) * t.rect.height, 8.0 * t.rect.height);
+    } else {
+      EXPECT_EQ(t.data_area_px2(), 0.0);
+    }
+    EXPECT_FALSE(t.has_data({static_cast<float>(-x0 - 1), 100}, edged.image().size())) << "off the raster";
+  }
+  EXPECT_GT(straddling, 0);
+}
+
 // A map of several files (years, sources): one database, every file's tiles; a name twice or
 // another UTM zone is refused with the file named.
 TEST(MapStore, SeveralFilesMakeOneMap) {

@@ -50,6 +50,36 @@ void MapTile::set_projective(const Eigen::Matrix3d& H) {
   px_to_utm.col(2) = utm_of(c) - J * c;
 }
 
+bool MapTile::has_data(const cv::Point2f& p, cv::Size source) const {
+  const cv::Point2f r = p + cv::Point2f(static_cast<float>(rect.x), static_cast<float>(rect.y));
+  if (source.area() > 0 && !(r.x >= -0.5f && r.y >= -0.5f && r.x < source.width - 0.5f && r.y < source.height - 0.5f))
+    return false;
+  if (!(p.x >= -0.5f && p.y >= -0.5f && p.x < rect.width - 0.5f && p.y < rect.height - 0.5f)) return true;
+  if (data_cells.empty()) return true;
+  const int x = std::min(data_cells.cols - 1, static_cast<int>((p.x + 0.5f) / kDataCellPx));
+  const int y = std::min(data_cells.rows - 1, static_cast<int>((p.y + 0.5f) / kDataCellPx));
+  return data_cells.at<unsigned char>(y, x) != 0;
+}
+
+double MapTile::data_area_px2() const {
+  if (data_cells.empty()) return double(rect.width) * rect.height;
+  return std::min(double(rect.width) * rect.height,
+                  double(cv::countNonZero(data_cells)) * kDataCellPx * kDataCellPx);
+}
+
+void MapTile::set_data_cells(const cv::Mat& valid) {
+  data_cells.release();
+  if (valid.empty() || cv::countNonZero(valid) == static_cast<int>(valid.total())) return;
+  const int cols = (valid.cols + kDataCellPx - 1) / kDataCellPx, rows = (valid.rows + kDataCellPx - 1) / kDataCellPx;
+  data_cells = cv::Mat::zeros(rows, cols, CV_8U);
+  for (int y = 0; y < rows; ++y)
+    for (int x = 0; x < cols; ++x) {
+      const cv::Rect cell = cv::Rect(x * kDataCellPx, y * kDataCellPx, kDataCellPx, kDataCellPx) &
+                            cv::Rect(0, 0, valid.cols, valid.rows);
+      data_cells.at<unsigned char>(y, x) = 2 * cv::countNonZero(valid(cell)) >= cell.area();
+    }
+}
+
 void MapTile::update_bounds() {
   bounds.setEmpty();
   for (double x : {-0.5, rect.width - 0.5})
@@ -172,6 +202,7 @@ MapTile make_map_tile(const NamedRaster& r, int source, const Tile& t, int zone,
   const cv::Mat pixels = r.raster.image()(t.rect);
   const cv::Mat mask = r.raster.mask().empty() ? cv::Mat() : r.raster.mask()(t.rect);
   m.features = extract(pixels, mask);
+  m.set_data_cells(mask);
   if (keep_image) m.image = pixels.clone();
   return m;
 }

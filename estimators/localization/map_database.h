@@ -56,6 +56,17 @@ struct MapTile {
   Eigen::AlignedBox2d bounds;  // UTM extent (E, N)
   msg::Features features;      // keypoints in tile pixels
   cv::Mat image;               // tile pixels; empty when not kept
+  // Where the tile has data: the raster's alpha (an orthophoto's edge, a no-data corner), one
+  // cell of kDataCellPx x kDataCellPx tile pixels each, 1 where at least half its pixels are
+  // valid. Empty: all of the tile (a raster without alpha, a database built before it).
+  cv::Mat data_cells;
+  static constexpr int kDataCellPx = 8;
+  // Whether the map has data at a point in tile pixels: off the source raster (`source`: its
+  // size; empty: unknown) it has none; on the tile, as data_cells says; on the raster beyond
+  // the tile, it is taken to have data (another tile's pixels).
+  bool has_data(const cv::Point2f& tile_px, cv::Size source = {}) const;
+  double data_area_px2() const;  // the area with data, tile px^2
+  void set_data_cells(const cv::Mat& valid_pixels);  // from a CV_8U mask of the tile (nonzero: valid)
 
   // A projective georeference (a reference view of a tilted photo, reference_views.h): tile px
   // -> UTM as a homography. When set, utm_of applies it, and px_to_utm is its affine at the

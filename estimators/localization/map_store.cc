@@ -108,6 +108,12 @@ bool has_table(Db& db, const char* name) {
   return s.step();
 }
 
+bool has_column(Db& db, const char* table, const char* column) {
+  Stmt s(db, std::string("SELECT 1 FROM pragma_table_info('") + table + "') WHERE name = ?");
+  s.bind(1, std::string(column));
+  return s.step();
+}
+
 void put_meta(Db& db, const std::string& k, const std::string& v) {
   Stmt s(db, "INSERT OR REPLACE INTO meta(key, value) VALUES (?, ?)");
   s.bind(1, k).bind(2, v);
@@ -120,7 +126,7 @@ void create_schema(Db& db) {
       "CREATE TABLE IF NOT EXISTS sources(id INTEGER PRIMARY KEY, name TEXT NOT NULL, width INTEGER, height INTEGER);"
       "CREATE TABLE IF NOT EXISTS tiles(id INTEGER PRIMARY KEY, source INTEGER NOT NULL, x INTEGER, y INTEGER,"
       " w INTEGER, h INTEGER, affine BLOB NOT NULL, gsd_m REAL, extractor TEXT, n_features INTEGER,"
-      " keypoints BLOB, desc_type INTEGER, desc_cols INTEGER, descriptors BLOB, image BLOB);"
+      " keypoints BLOB, desc_type INTEGER, desc_cols INTEGER, descriptors BLOB, image BLOB, data_cells BLOB);"
       "CREATE VIRTUAL TABLE IF NOT EXISTS tile_rtree USING rtree(id, min_e, max_e, min_n, max_n);"
       "CREATE TABLE IF NOT EXISTS views(id INTEGER PRIMARY KEY, name TEXT NOT NULL, lat_deg REAL, lon_deg REAL,"
       " alt_m REAL, heading_deg REAL, height_m REAL, gsd_m REAL, georeference TEXT);");
@@ -138,6 +144,8 @@ void write_tile(Db& db, const MapTile& t, bool with_image, const ReferenceView* 
   const cv::Mat d = t.features.descriptors.isContinuous() ? t.features.descriptors : t.features.descriptors.clone();
   std::vector<unsigned char> jpg;
   if (with_image && !t.image.empty()) cv::imencode(".jpg", t.image, jpg, {cv::IMWRITE_JPEG_QUALITY, 92});
+  std::vector<unsigned char> cells;  // PNG of the 0/1 cells; empty: all of the tile has data
+  if (!t.data_cells.empty()) cv::imencode(".png", t.data_cells, cells);
   // 6 float64 (the affine), or 9 (a projective georeference, row-major 3x3).
   double aff[9];
   std::size_t n_aff = 6;
@@ -153,12 +161,13 @@ void write_tile(Db& db, const MapTile& t, bool with_image, const ReferenceView* 
   {
     Stmt s(db,
            "INSERT OR REPLACE INTO tiles(id, source, x, y, w, h, affine, gsd_m, extractor, n_features, keypoints,"
-           " desc_type, desc_cols, descriptors, image) VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)");
+           " desc_type, desc_cols, descriptors, image, data_cells) VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)");
     s.bind(1, (long long)t.id).bind(2, (long long)t.source).bind(3, (long long)t.rect.x).bind(4, (long long)t.rect.y);
     s.bind(5, (long long)t.rect.width).bind(6, (long long)t.rect.height).bind_blob(7, aff, n_aff * sizeof(double));
     s.bind(8, t.gsd_m).bind(9, t.features.extractor).bind(10, (long long)t.features.keypoints.size());
     s.bind_blob(11, kp.data(), kp.size()).bind(12, (long long)d.type()).bind(13, (long long)d.cols);
     s.bind_blob(14, d.data, d.total() * d.elemSize()).bind_blob(15, jpg.data(), jpg.size());
+    s.bind_blob(16, cells.data(), cells.size());
     s.step();
     Stmt r(db, "INSERT OR REPLACE INTO tile_rtree(id, min_e, max_e, min_n, max_n) VALUES (?,?,?,?,?)");
     r.bind(1, (long long)t.id).bind(2, t.bounds.min().x()).bind(3, t.bounds.max().x());
@@ -213,6 +222,7 @@ MapStoreBuildReport write_map_store(const MapBuildPlan& plan, const MapBuildOpti
   Db db(out, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE);
   db.exec("PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL;");
   create_schema(db);
+  if (!has_column(db, "tiles", "data_cells")) db.exec("ALTER TABLE tiles ADD COLUMN data_cells BLOB");  // resumed older build
 
   db.exec("BEGIN");
   for (const auto& [k, v] : want) put_meta(db, k, v);
@@ -334,7 +344,8 @@ MapDatabase load_map_store(const std::filesystem::path& file, bool with_images) 
   }
   Stmt s(db, std::string("SELECT id, source, x, y, w, h, affine, gsd_m, extractor, keypoints, desc_type, desc_cols, "
                          "descriptors, ") +
-                 (with_images ? "image" : "NULL") + " FROM tiles ORDER BY id");
+                 (with_images ? "image" : "NULL") + (has_column(db, "tiles", "data_cells") ? ", data_cells" : ", NULL") +
+                 " FROM tiles ORDER BY id");
   while (s.step()) {
     MapTile t;
     t.id = static_cast<int>(s.i64(0));
@@ -390,6 +401,15 @@ MapDatabase load_map_store(const std::filesystem::path& file, bool with_images) 
       } catch (const cv::Exception&) {
         throw Error(tile + " has an image that does not decode");
       }
+    }
+    auto [cp, cn] = s.blob(14);
+    if (cn) {
+      try {
+        t.data_cells = cv::imdecode(cv::Mat(1, static_cast<int>(cn), CV_8U, const_cast<unsigned char*>(cp)),
+                                    cv::IMREAD_GRAYSCALE);
+      } catch (const cv::Exception&) {
+      }
+      if (t.data_cells.empty()) throw Error(tile + " has data cells that do not decode");
     }
     m.tiles.push_back(std::move(t));
   }

@@ -2,6 +2,7 @@
 
 #include <Eigen/Dense>
 #include <opencv2/core/eigen.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -137,7 +138,7 @@ namespace {
 
 // log10 NFA of the pairs (from -> to) under H, with the data-driven background (a_contrario.h).
 double nfa_of(const cv::Matx33d& H, const std::vector<cv::Point2f>& from, const std::vector<cv::Point2f>& to,
-              int sample_size, double area) {
+              int sample_size, double area, const std::vector<unsigned char>& counted = {}) {
   std::vector<double> e(from.size());
   std::vector<cv::Point2f> predicted(e.size());
   for (std::size_t i = 0; i < e.size(); ++i) {
@@ -145,7 +146,20 @@ double nfa_of(const cv::Matx33d& H, const std::vector<cv::Point2f>& from, const 
     predicted[i] = cv::Point2f(static_cast<float>(p.x()), static_cast<float>(p.y()));
     e[i] = std::hypot(p.x() - to[i].x, p.y() - to[i].y);
   }
-  return a_contrario_nfa(e, to, predicted, sample_size, 1, area, 1).log10_nfa;
+  return a_contrario_nfa(e, to, predicted, sample_size, 1, area, 1, -20, counted).log10_nfa;
+}
+
+// Whether frame point p lies within the convex hull of the inlier frame points: a homography's
+// perspective terms are pinned down only over the points that fit it, and beyond them they
+// bend the frame's centre off faster than a similarity does.
+bool inside_inliers(const std::vector<cv::Point2f>& from, const std::vector<unsigned char>& inliers,
+                    const Eigen::Vector2d& p) {
+  std::vector<cv::Point2f> in, hull;
+  for (std::size_t i = 0; i < from.size(); ++i)
+    if (inliers[i]) in.push_back(from[i]);
+  if (in.size() < 3) return false;
+  cv::convexHull(in, hull);
+  return cv::pointPolygonTest(hull, cv::Point2f(static_cast<float>(p.x()), static_cast<float>(p.y())), false) >= 0;
 }
 
 }  // namespace
@@ -219,18 +233,33 @@ CandidateResult TileMatcher::verify_tile(const msg::Features& q, int tile, std::
     h.model = "homography";
     h.method = o_.refine_method;
     FitResult f = robust_fit_subset(ga, gb, c.fit.inliers, h);
-    if (f.ok && f.n_inliers >= c.fit.n_inliers * 0.9) c.fit = std::move(f);
+    // Beyond its inliers it is kept only where the matches show the perspective (an F-test).
+    if (f.ok && f.n_inliers >= c.fit.n_inliers * 0.9 &&
+        (inside_inliers(ga, f.inliers, frame_centre(q.image_size)) ||
+         homography_over_similarity_p(c.fit.H, f.H, ga, gb, c.fit.inliers, f.inliers) < o_.refine_significance))
+      c.fit = std::move(f);
   }
   if (c.fit.ok) {
     c.center_utm = t.utm_of(apply_homography(c.fit.H, frame_centre(q.image_size)));
     // A contrario: the descriptor matches under the final model (AC-RANSAC: the model came
-    // from them; background: anywhere in the tile, or as crowded as the matched map features
-    // are there), and each round's fresh guided matches under the model that drew them (fixed
-    // before they were drawn; background: anywhere within guided_radius_px, where they were
-    // looked for). The best of them, each counted as a test.
-    c.log10_nfa = std::min(nfa_of(c.fit.H, a, b, 4, double(t.rect.width) * t.rect.height),
-                           fresh_nfa) +
-                  std::log10(1.0 + fresh_tests);
+    // from them; background: anywhere the tile has data, or as crowded as the matched map
+    // features are there), and each round's fresh guided matches under the model that drew
+    // them (fixed before they were drawn; background: anywhere within guided_radius_px, where
+    // they were looked for). The best of them, each counted as a test. Of the descriptor
+    // matches only those the model puts where the map has data count: under that model the
+    // rest of the frame lies off the map (past the raster's edge, on its no-data pixels),
+    // where no match can be right, and would dilute the evidence of the part on it. Which matches count
+    // depends on their frame points, not on where they landed, so the test stays exact under
+    // the null hypothesis; the others' targets still estimate the background.
+    const cv::Size source = t.source < static_cast<int>(db_->sources.size())
+                                ? cv::Size(db_->sources[t.source].width, db_->sources[t.source].height)
+                                : cv::Size();
+    std::vector<unsigned char> counted(a.size());
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      const Eigen::Vector2d p = apply_homography(c.fit.H, {a[i].x, a[i].y});
+      counted[i] = t.has_data(cv::Point2f(static_cast<float>(p.x()), static_cast<float>(p.y())), source);
+    }
+    c.log10_nfa = std::min(nfa_of(c.fit.H, a, b, 4, t.data_area_px2(), counted), fresh_nfa) + std::log10(1.0 + fresh_tests);
   }
   return c;
 }

@@ -66,6 +66,7 @@ struct TileMatcherOptions {
   std::string fit_model = "similarity";
   bool refine_homography = true;
   std::string refine_method = "usac_magsac";
+  double refine_significance = 1e-4;
   double threshold_px = 4.0;
   int guided_rounds = 2;
   double guided_radius_px = 12;
@@ -225,10 +226,15 @@ void TileMatcherOptions::declare_fields(Schema<O>& s) {
       .choices({"homography", "affine", "similarity"})
       .doc("model searched for frame -> tile: similarity (2-point samples, robust to heavy outliers), affine, homography");
   s.template param<bool>("refine_homography", &T::refine_homography)
-      .doc("after the search, fit a homography to the inliers (tilted frames)");
+      .doc("after the search, fit a homography to the inliers (tilted frames); see refine_significance");
   s.template param<std::string>("refine_method", &T::refine_method)
       .choices({"ransac", "rho", "lmeds", "usac_default", "usac_magsac", "usac_accurate"})
       .doc("estimator of that homography");
+  s.template param<double>("refine_significance", &T::refine_significance)
+      .range(0, 1)
+      .doc("that homography replaces the similarity when the frame centre lies inside its inliers' convex hull, "
+           "or, beyond them, when an F-test rejects the similarity at this level (1: whenever it fits better; "
+           "0: never beyond the hull)");
   s.template param<double>("threshold_px", &T::threshold_px).range(0.1, 50).unit("px").doc("inlier threshold (map tile pixels)");
   s.template param<int>("guided_rounds", &T::guided_rounds)
       .range(0, 10)
