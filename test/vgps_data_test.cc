@@ -66,10 +66,10 @@ TEST(VgpsData, AeroVlocLocateDefaultsGiveNoFalseFixAndRejectTheOutsideQuery) {
 // brighton-beach: 18 DJI photos at 40 m against ODM's 0.3 m orthophoto of them, with nothing
 // but the three paths: frames come to the map's scale from EXIF focal length and XMP height.
 // The first flight line (DJI_0018-0023) lies mostly off the orthophoto (13-27 % of each
-// footprint on it); the twelve frames of the other two lines and two of the first are
+// footprint on it); the twelve frames of the other two lines and three of the first are
 // localized, and none wrongly. (Before scale-aware matching: 1 of 18; before the a contrario
-// test counted only the matches on the map's data and the homography refinement was kept
-// inside its inliers: 12.)
+// test counted only the matches on the map's data, the homography refinement was kept inside
+// its inliers and min_inliers was 8: 12.)
 TEST(VgpsData, BrightonBeachLocateDefaultsLocalizeTheTwoLinesOverTheMap) {
   SKYFIX_REQUIRE_DATA(dir, "brighton-beach");
   testing::TempDir tmp("vgps_brighton_locate");
@@ -100,8 +100,8 @@ TEST(VgpsData, BrightonBeachLocateDefaultsLocalizeTheTwoLinesOverTheMap) {
   std::sort(errors.begin(), errors.end());
   std::printf("brighton-beach: %d of 18 within 5 m of EXIF GPS, %d farther; median %.2f m\n", within, wrong,
               errors.empty() ? NAN : errors[errors.size() / 2]);
-  // Issue 11 asks 80 % (15 of 18); 14 is what these defaults reach.
-  EXPECT_GE(within, 14) << "12 with every match counted and the refinement beyond its inliers";
+  // Issue 11: at least 80 % within 5 m (15 of 18) with no option.
+  EXPECT_GE(within, 15) << "12 with every match counted, the refinement beyond its inliers and min_inliers 8";
   EXPECT_EQ(wrong, 0);
 }
 

@@ -83,7 +83,7 @@ struct TileMatcherOptions {
   int lost_after = 3;
   // gates
   double expected_false_fixes = 1e-3;
-  int min_inliers = 8;
+  int min_inliers = 6;
   double max_anisotropy = 1.6;
   double min_scale = 0.1, max_scale = 10.0;
   double scale_tolerance = 1.5;
@@ -266,7 +266,10 @@ void TileMatcherOptions::declare_fields(Schema<O>& s) {
       .range(1e-30, 1)
       .doc("gate (a contrario): a fix is kept when fewer than this many false fixes per frame are expected of "
            "random matches as good as its own (NFA over every tile and pyramid level tried; docs/localization.md)");
-  s.template param<int>("min_inliers", &T::min_inliers).range(5, 100000).doc("gate: fewest inliers for a fix (a floor under the a contrario test)");
+  s.template param<int>("min_inliers", &T::min_inliers)
+      .range(5, 100000)
+      .doc("gate: fewest inliers for a fix, a floor under the a contrario test (at 6 the fix's covariance has 4 "
+           "residual degrees of freedom: 2 per inlier, less the homography's 8)");
   s.template param<double>("max_anisotropy", &T::max_anisotropy).range(1, 100).doc("gate: largest singular-value ratio of the local map");
   s.template param<double>("min_scale", &T::min_scale).range(0.001, 1000).doc("gate: fewest map pixels per frame pixel");
   s.template param<double>("max_scale", &T::max_scale).range(0.001, 1000).doc("gate: most map pixels per frame pixel");
