@@ -251,7 +251,7 @@ CandidateResult TileMatcher::verify_tile(const msg::Features& q, int tile, std::
     // where no match can be right, and would dilute the evidence of the part on it. Which matches count
     // depends on their frame points, not on where they landed, so the test stays exact under
     // the null hypothesis; the others' targets still estimate the background.
-    const cv::Size source = t.source < static_cast<int>(db_->sources.size())
+    const cv::Size source = t.source >= 0 && t.source < static_cast<int>(db_->sources.size())
                                 ? cv::Size(db_->sources[t.source].width, db_->sources[t.source].height)
                                 : cv::Size();
     std::vector<unsigned char> counted(a.size());
