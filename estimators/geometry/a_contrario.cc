@@ -85,7 +85,7 @@ AContrarioResult a_contrario_nfa(const std::vector<double>& e, const std::vector
     if (!counted[i]) ranked[i] = std::numeric_limits<double>::infinity();
   std::vector<std::size_t> order = by_residual(ranked);
   const std::size_t n_counted =
-      counted.empty() ? n : static_cast<std::size_t>(std::count(counted.begin(), counted.end(), 1));
+      counted.empty() ? n : n - static_cast<std::size_t>(std::count(counted.begin(), counted.end(), 0));
   order.resize(n_counted);
   std::vector<double> sorted;
   for (std::size_t i : order) sorted.push_back(ranked[i]);

@@ -114,6 +114,20 @@ bool has_column(Db& db, const char* table, const char* column) {
   return s.step();
 }
 
+// An encoded picture column (JPEG, PNG); empty for an empty blob. Throws `what` when the blob
+// holds bytes that do not decode.
+cv::Mat decode_blob(const std::pair<const unsigned char*, std::size_t>& blob, int flags, const std::string& what) {
+  const auto [p, n] = blob;
+  if (!n) return {};
+  cv::Mat m;
+  try {
+    m = cv::imdecode(cv::Mat(1, static_cast<int>(n), CV_8U, const_cast<unsigned char*>(p)), flags);
+  } catch (const cv::Exception&) {
+  }
+  if (m.empty()) throw Error(what);
+  return m;
+}
+
 void put_meta(Db& db, const std::string& k, const std::string& v) {
   Stmt s(db, "INSERT OR REPLACE INTO meta(key, value) VALUES (?, ?)");
   s.bind(1, k).bind(2, v);
@@ -394,23 +408,8 @@ MapDatabase load_map_store(const std::filesystem::path& file, bool with_images) 
       t.features.descriptors = d;
     }
     t.features.image_size = t.rect.size();
-    if (with_images) {
-      auto [ip, in] = s.blob(13);
-      try {
-        if (in) t.image = cv::imdecode(cv::Mat(1, static_cast<int>(in), CV_8U, const_cast<unsigned char*>(ip)), cv::IMREAD_UNCHANGED);
-      } catch (const cv::Exception&) {
-        throw Error(tile + " has an image that does not decode");
-      }
-    }
-    auto [cp, cn] = s.blob(14);
-    if (cn) {
-      try {
-        t.data_cells = cv::imdecode(cv::Mat(1, static_cast<int>(cn), CV_8U, const_cast<unsigned char*>(cp)),
-                                    cv::IMREAD_GRAYSCALE);
-      } catch (const cv::Exception&) {
-      }
-      if (t.data_cells.empty()) throw Error(tile + " has data cells that do not decode");
-    }
+    if (with_images) t.image = decode_blob(s.blob(13), cv::IMREAD_UNCHANGED, tile + " has an image that does not decode");
+    t.data_cells = decode_blob(s.blob(14), cv::IMREAD_GRAYSCALE, tile + " has data cells that do not decode");
     m.tiles.push_back(std::move(t));
   }
   const int expected = meta.count("tiles") ? meta_number<int>(file, meta, "tiles") : -1;

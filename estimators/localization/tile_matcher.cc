@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <map>
 #include <sstream>
 
@@ -137,14 +138,18 @@ std::vector<std::pair<int, double>> TileMatcher::rank_tiles(const msg::Features&
 namespace {
 
 // log10 NFA of the pairs (from -> to) under H, with the data-driven background (a_contrario.h).
+// `counts` (none: all): whether a pair counts, from where H puts its source point.
 double nfa_of(const cv::Matx33d& H, const std::vector<cv::Point2f>& from, const std::vector<cv::Point2f>& to,
-              int sample_size, double area, const std::vector<unsigned char>& counted = {}) {
+              int sample_size, double area, const std::function<bool(const cv::Point2f&)>& counts = nullptr) {
   std::vector<double> e(from.size());
   std::vector<cv::Point2f> predicted(e.size());
+  std::vector<unsigned char> counted;
+  if (counts) counted.resize(e.size());
   for (std::size_t i = 0; i < e.size(); ++i) {
     const Eigen::Vector2d p = apply_homography(H, {from[i].x, from[i].y});
     predicted[i] = cv::Point2f(static_cast<float>(p.x()), static_cast<float>(p.y()));
     e[i] = std::hypot(p.x() - to[i].x, p.y() - to[i].y);
+    if (counts) counted[i] = counts(predicted[i]);
   }
   return a_contrario_nfa(e, to, predicted, sample_size, 1, area, 1, -20, counted).log10_nfa;
 }
@@ -254,12 +259,8 @@ CandidateResult TileMatcher::verify_tile(const msg::Features& q, int tile, std::
     const cv::Size source = t.source >= 0 && t.source < static_cast<int>(db_->sources.size())
                                 ? cv::Size(db_->sources[t.source].width, db_->sources[t.source].height)
                                 : cv::Size();
-    std::vector<unsigned char> counted(a.size());
-    for (std::size_t i = 0; i < a.size(); ++i) {
-      const Eigen::Vector2d p = apply_homography(c.fit.H, {a[i].x, a[i].y});
-      counted[i] = t.has_data(cv::Point2f(static_cast<float>(p.x()), static_cast<float>(p.y())), source);
-    }
-    c.log10_nfa = std::min(nfa_of(c.fit.H, a, b, 4, t.data_area_px2(), counted), fresh_nfa) + std::log10(1.0 + fresh_tests);
+    const auto on_data = [&](const cv::Point2f& p) { return t.has_data(p, source); };
+    c.log10_nfa = std::min(nfa_of(c.fit.H, a, b, 4, t.data_area_px2(), on_data), fresh_nfa) + std::log10(1.0 + fresh_tests);
   }
   return c;
 }
