@@ -12,11 +12,13 @@
 #include <benchmark/benchmark.h>
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include <filesystem>
 
 #include <map>
 
+#include "skyfix/estimators/geometry/gradient_alignment.h"
 #include "skyfix/estimators/localization/reference_views.h"
 #include "skyfix/estimators/localization/tile_matcher.h"
 #include "skyfix/sensors/camera/camera_model.h"
@@ -38,8 +40,7 @@ std::shared_ptr<const MapDatabase> flight_map(const std::string& kind) {
   auto& db = cache[kind];
   if (!db) {
     MapBuildOptions b;
-    b.features.kind = kind;
-    b.keep_images = false;
+    b.features.kind = kind;  // tile images kept (the default): the dense check reads them
     db = std::make_shared<const MapDatabase>(build_map({{"world", *default_world()}}, b));
   }
   return db;
@@ -71,7 +72,10 @@ std::vector<msg::Features> flight_features(const std::string& kind) {
   fo.n_features = 1500;
   const FeatureExtractor ex(fo);
   std::vector<msg::Features> out;
-  for (const auto& f : flight_frames()) out.push_back(ex.extract(f));
+  for (const auto& f : flight_frames()) {
+    out.push_back(ex.extract(f));
+    out.back().image.pixels = f;  // as a camera node attaches it (the dense check reads it)
+  }
   return out;
 }
 
@@ -96,18 +100,37 @@ void localize(benchmark::State& state, const std::string& kind, const std::strin
   o.mode = mode;
   TileMatcher m(db, o);
   std::size_t i = 0;
-  double ok = 0, n = 0, tiles = 0, tracked = 0;
+  double ok = 0, n = 0, tiles = 0, tracked = 0, dense = 0;
   for (auto _ : state) {
     const LocalizeResult r = m.localize(features[i % features.size()], 0.1 * static_cast<double>(i));
     ok += r.pose.status == msg::FixStatus::kOk;
     tiles += static_cast<double>(r.candidates.size());
     tracked += r.search == "tracking";
+    dense += r.dense.ok;
     ++n, ++i;
   }
+  state.counters["dense"] = dense / n;  // frames the dense check judged
   state.counters["ok_rate"] = ok / n;
   state.counters["tiles_verified"] = tiles / n;
   state.counters["tracked"] = tracked / n;
 }
+
+// The dense check alone (gradient_alignment.h), per call, on the first flight frame cropped to
+// a side of range(0) px (640: the whole 640x480 frame), against the world raster (the cost does
+// not depend on where the model puts the frame).
+void BM_DenseCheck(benchmark::State& state) {
+  cv::setNumThreads(1);
+  const cv::Mat& frame = flight_frames().front();
+  cv::Mat gray;
+  cv::cvtColor(frame, gray, cv::COLOR_BGR2GRAY);
+  const int side = static_cast<int>(state.range(0));
+  if (side < gray.cols) gray = gray(cv::Rect(0, 0, side, std::min(side, gray.rows))).clone();
+  cv::Mat map = default_world()->image();
+  if (map.channels() == 3) cv::cvtColor(map, map, cv::COLOR_BGR2GRAY);
+  const cv::Matx33d H(0.4, 0, 1500, 0, 0.4, 1500, 0, 0, 1);
+  for (auto _ : state) benchmark::DoNotOptimize(gradient_alignment(gray, {}, map, {}, H));
+}
+BENCHMARK(BM_DenseCheck)->Arg(256)->Arg(640)->Unit(benchmark::kMillisecond);
 
 void BM_ExtractSift(benchmark::State& s) { extract(s, "sift"); }
 void BM_ExtractOrb(benchmark::State& s) { extract(s, "orb"); }
@@ -136,7 +159,6 @@ void BM_GlobalSearchVsTiles(benchmark::State& state) {
   MapBuildOptions b;
   b.tile_px = 256;
   b.features.n_features = 500;
-  b.keep_images = false;
   auto db = std::make_shared<const MapDatabase>(build_map({{"world", world}}, b));
   sim::QueryOptions qo;
   qo.count = 20;
@@ -146,7 +168,10 @@ void BM_GlobalSearchVsTiles(benchmark::State& state) {
   fo.n_features = 800;
   const FeatureExtractor ex(fo);
   std::vector<msg::Features> qf;
-  for (const auto& q : queries) qf.push_back(ex.extract(q.image));
+  for (const auto& q : queries) {
+    qf.push_back(ex.extract(q.image));
+    qf.back().image.pixels = q.image;
+  }
   TileMatcherOptions o;
   o.mode = "global";
   TileMatcher m(db, o);
@@ -197,7 +222,6 @@ std::shared_ptr<const MapDatabase> reference_views_28() {
         flight.photos.push_back(ph);
       }
     MapBuildOptions b;
-    b.keep_images = false;
     return std::make_shared<const MapDatabase>(build_reference_views(flight, b, ReferenceViewOptions{}));
   }();
   return db;

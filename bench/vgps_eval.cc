@@ -10,6 +10,11 @@
 // one line and appends one CSV row: map, queries, features, filter, frames, localized, rate,
 // false_fixes, rejected, lost, median_m, p90_m, ms_per_frame (localization only, features
 // excluded), extract_ms (per frame).
+//
+// --truth-alignment: for each frame, where the frame's own pixels line up best on the map
+// around its true place (gradient_alignment.h, +-64 px): how far apart the two rasters are
+// there. Two years of an orthophoto disagree by metres, and at a seam by more; a fix "false"
+// by the query raster's georeference may sit where the map's pixels put it.
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
@@ -18,6 +23,9 @@
 #include <iostream>
 
 #include "skyfix/estimators/evaluation/map_benchmark.h"
+#include "skyfix/estimators/geometry/gradient_alignment.h"
+
+#include <opencv2/imgproc.hpp>
 
 namespace {
 
@@ -43,7 +51,7 @@ std::vector<std::string> split(const std::string& s) {
 int main(int argc, char** argv) {
   CLI::App app{"visual GPS accuracy on rendered queries, against the naive approach"};
   std::string map_path, query_path, features = "sift", filters = "ransac", csv_path;
-  bool naive = false, verbose = false;
+  bool naive = false, verbose = false, truth_alignment = false;
   int count = 50, seed = 1, tile = 512, n_features = 2000, query_features = 1000;
   double overlap = 0.5, scale_min = 0.8, scale_max = 1.25, radius = 25, yaw_max = 360, tilt = 4;
   double sift_contrast = FeatureOptions{}.sift_contrast_threshold;
@@ -79,7 +87,10 @@ int main(int argc, char** argv) {
   app.add_option("--refine-method", tm.refine_method, "tile_matcher refine_method");
   app.add_option("--refine-homography", tm.refine_homography,
                  "tile_matcher refine_homography: a homography through the final matches (true, false)");
+  app.add_option("--dense-check", tm.dense_check, "tile_matcher dense_check: the gradient alignment test (true, false)");
   app.add_option("--csv", csv_path, "append one row per cell to this CSV");
+  app.add_flag("--truth-alignment", truth_alignment,
+               "per frame: how far from its true place the frame's pixels line up best on the map (metres)");
   CLI11_PARSE(app, argc, argv);
 
   try {
@@ -100,6 +111,31 @@ int main(int argc, char** argv) {
     for (const auto& r : rasters) map_name += (map_name.empty() ? "" : "+") + r.name;
     const std::string q_name = std::filesystem::path(query_path.empty() ? map_path : query_path).filename().string();
     const BenchDataset d = make_bench_dataset(map_name, rasters, src, qo);
+    if (truth_alignment) {
+      cv::Mat map_gray = map.image();
+      if (map_gray.channels() == 3) cv::cvtColor(map_gray, map_gray, cv::COLOR_BGR2GRAY);
+      GradientAlignmentOptions ga;
+      ga.search_px = 64;
+      for (std::size_t i = 0; i < d.queries.size(); ++i) {
+        const sim::QueryFrame& q = d.queries[i];
+        // Frame px -> source px -> UTM -> map px, through the frame's corners.
+        std::vector<cv::Point2f> from, to;
+        for (const cv::Point2f c : {cv::Point2f(0, 0), cv::Point2f(q.image.cols - 1.f, 0),
+                                    cv::Point2f(q.image.cols - 1.f, q.image.rows - 1.f), cv::Point2f(0, q.image.rows - 1.f)}) {
+          const cv::Vec3d s = q.frame_to_map * cv::Vec3d(c.x, c.y, 1);
+          const Eigen::Vector2d m = map.utm_to_pixel(src.pixel_to_utm({s[0] / s[2], s[1] / s[2]}, map.utm_zone()));
+          from.push_back(c);
+          to.emplace_back(static_cast<float>(m.x()), static_cast<float>(m.y()));
+        }
+        cv::Mat gray = q.image;
+        if (gray.channels() == 3) cv::cvtColor(gray, gray, cv::COLOR_BGR2GRAY);
+        const GradientAlignment a = gradient_alignment(gray, gray > 8, map_gray, map.mask(),
+                                                       cv::Matx33d(cv::getPerspectiveTransform(from, to)), ga);
+        std::printf("  %3zu truth alignment: peak %.1f m from the true place (%+.0f, %+.0f frame px), margin %.2f, z %.2f\n",
+                    i, std::hypot(a.shift_px.x, a.shift_px.y) * q.scale * src.gsd_m(), a.shift_px.x, a.shift_px.y,
+                    a.margin_z, a.z);
+      }
+    }
     const bool new_csv = !csv_path.empty() && !std::filesystem::exists(csv_path);
     std::ofstream csv;
     if (!csv_path.empty()) {

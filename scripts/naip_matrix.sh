@@ -7,6 +7,7 @@
 #   CONTRAST=0.03 ...                                 # SIFT contrast threshold (default OpenCV's 0.04)
 #   REFINE=false ...                                  # no homography refinement (tile_matcher refine_homography)
 #   MIN_INLIERS=8 ...                                 # tile_matcher min_inliers (the floor under the a contrario test)
+#   DENSE=false ...                                   # no dense check (tile_matcher dense_check)
 #   python3 scripts/naip_table.py out/bench/naip_matrix.csv   # the Markdown tables of docs/results.md
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
@@ -18,6 +19,7 @@ extra=()
 [[ -n ${CONTRAST:-} ]] && extra+=(--sift-contrast "$CONTRAST")
 [[ -n ${REFINE:-} ]] && extra+=(--refine-homography "$REFINE")
 [[ -n ${MIN_INLIERS:-} ]] && extra+=(--min-inliers "$MIN_INLIERS")
+[[ -n ${DENSE:-} ]] && extra+=(--dense-check "$DENSE")
 naive=--naive
 [[ ${NAIVE:-1} == 0 ]] && naive=
 out=${2:-$here/out/bench/naip_matrix.csv}

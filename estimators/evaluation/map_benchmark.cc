@@ -129,7 +129,7 @@ FeatureSet prepare_features(const BenchDataset& d, const BenchFeatures& features
   bo.tile_px = o.tile_px;
   bo.overlap = o.overlap;
   features.apply(bo, o.map_features);
-  bo.keep_images = false;
+  bo.keep_images = true;  // the tile matcher's dense check reads them
   const auto t0 = Clock::now();
   f.db = std::make_shared<const MapDatabase>(build_map(d.map, bo));
   if (naive) {
@@ -139,7 +139,10 @@ FeatureSet prepare_features(const BenchDataset& d, const BenchFeatures& features
   f.map_build_s = ms_since(t0) / 1000;
   const ImageFeaturesFn ex = features.extractor(o.query_features);
   const auto t1 = Clock::now();
-  for (const auto& q : d.queries) f.queries.push_back(ex(q.image, cv::Mat()));
+  for (const auto& q : d.queries) {
+    f.queries.push_back(ex(q.image, cv::Mat()));
+    f.queries.back().image.pixels = q.image;  // for the dense check
+  }
   f.extract_ms = d.queries.empty() ? 0 : ms_since(t1) / d.queries.size();
   return f;
 }

@@ -14,6 +14,7 @@
 #include "skyfix/core/geo/frames.h"
 #include "skyfix/core/geo/geodesy.h"
 #include "skyfix/estimators/geometry/a_contrario.h"
+#include "skyfix/estimators/geometry/gradient_alignment.h"
 #include "skyfix/estimators/geometry/plane_pose.h"
 #include "skyfix/sensors/camera/camera_model.h"
 
@@ -315,6 +316,45 @@ std::string gate(const TileMatcherOptions& o, const cv::Matx33d& H, cv::Size fra
   return "";
 }
 
+cv::Mat gray_of(const cv::Mat& m) {
+  cv::Mat g;
+  if (m.channels() == 3) cv::cvtColor(m, g, cv::COLOR_BGR2GRAY);
+  else if (m.channels() == 4) cv::cvtColor(m, g, cv::COLOR_BGRA2GRAY);
+  else g = m;
+  return g;
+}
+
+// Frame pixels at or below this are a black border (rotated or warped frames), not image.
+constexpr int kBlackLevel = 8;
+
+// The dense check of H (frame px of a level of `size` -> tile px): the frame's pixels brought
+// to that level, against the tile's image where the tile has data. Not ok without pixels.
+GradientAlignment dense_check(const msg::Image& frame, cv::Size size, const MapTile& t, const cv::Matx33d& H,
+                              int search_px) {
+  if (frame.pixels.empty() || t.image.empty() || size.area() == 0) return {};
+  cv::Mat g = gray_of(frame.pixels);
+  if (g.size() != size) cv::resize(g, g, size, 0, 0, cv::INTER_AREA);
+  cv::Mat frame_valid = g > kBlackLevel;
+  if (!frame.mask.empty()) {
+    cv::Mat m;
+    cv::resize(frame.mask, m, size, 0, 0, cv::INTER_NEAREST);
+    frame_valid &= m != 0;
+  }
+  const cv::Mat map = gray_of(t.image);
+  cv::Mat map_valid;
+  if (!t.data_cells.empty()) {
+    const int k = MapTile::kDataCellPx;
+    cv::Mat cells;
+    cv::resize(t.data_cells, cells, cv::Size(t.data_cells.cols * k, t.data_cells.rows * k), 0, 0, cv::INTER_NEAREST);
+    map_valid = cv::Mat::zeros(map.size(), CV_8U);
+    const cv::Rect common(0, 0, std::min(map.cols, cells.cols), std::min(map.rows, cells.rows));
+    cells(common).copyTo(map_valid(common));
+  }
+  GradientAlignmentOptions o;
+  o.search_px = search_px;
+  return gradient_alignment(g, frame_valid, map, map_valid, H, o);
+}
+
 }  // namespace
 
 LocalizeResult TileMatcher::verify(const msg::Features& q, const std::vector<std::pair<int, double>>& tiles,
@@ -433,6 +473,32 @@ LocalizeResult TileMatcher::verify(const msg::Features& q, const std::vector<std
   const double frame_gsd = q.image.gsd_m;  // 0 on pyramid levels: their scale is what is searched
   const double expected_scale = frame_gsd > 0 && t.gsd_m > 0 ? frame_gsd / t.gsd_m : 0;
   std::string why = gate(o_, c.fit.H, q.image_size, centre, c.fit.n_inliers, r.log10_nfa, expected_scale);
+  // The dense check (gradient_alignment.h), where the matches alone are not conclusive: it
+  // keeps a model that fails the a contrario test alone, and rejects a fix that passes it
+  // narrowly (within 1e3 of the bound) when the frame's pixels contradict it.
+  std::string kept_by;
+  const double bound = std::log10(o_.expected_false_fixes);
+  const bool doubt = !why.empty() && !(r.log10_nfa <= bound) &&
+                     gate(o_, c.fit.H, q.image_size, centre, c.fit.n_inliers, -INFINITY, expected_scale).empty();
+  const bool narrow = why.empty() && o_.dense_veto_margin > 0 && r.log10_nfa > bound - 3;
+  if (o_.dense_check && frame_ && (doubt || narrow)) {
+    r.dense = dense_check(*frame_, q.image_size, t, c.fit.H, o_.dense_search_px);
+    if (r.dense.ok) {
+      const double shift = std::hypot(r.dense.shift_px.x, r.dense.shift_px.y);
+      std::ostringstream s;
+      s.precision(3);
+      s << "dense check: margin " << r.dense.margin_z << ", z " << r.dense.z << ", peak " << shift << " px from the model";
+      if (doubt && r.dense.margin_z >= o_.dense_min_margin && shift <= o_.dense_max_shift_px) {
+        why.clear();
+        kept_by = "kept by the " + s.str();
+      } else if (doubt) {
+        why += "; " + s.str();
+      } else if (r.dense.margin_z < o_.dense_veto_margin) {
+        why = "contradicted by the " + s.str() + " (NFA 1e" + std::to_string(r.log10_nfa).substr(0, 5) +
+              ", margin < dense_veto_margin)";
+      }
+    }
+  }
   if (why.empty() && o_.ambiguity_ratio < 1) {
     for (const auto& other : r.candidates)
       if (other.fit.ok && &other != &c && (other.center_utm - c.center_utm).norm() > o_.ambiguity_distance_m &&
@@ -448,7 +514,7 @@ LocalizeResult TileMatcher::verify(const msg::Features& q, const std::vector<std
       }
   }
   r.pose.status = why.empty() ? msg::FixStatus::kOk : msg::FixStatus::kRejected;
-  r.pose.reason = why;
+  r.pose.reason = why.empty() ? kept_by : why;
   return r;
 }
 
@@ -480,9 +546,17 @@ bool better(const LocalizeResult& a, const LocalizeResult& b) {
   return a.pose.inliers > b.pose.inliers;
 }
 
+// Points `slot` at a frame for the length of a scope.
+struct FrameScope {
+  FrameScope(const msg::Image*& slot, const msg::Image* frame) : slot_(slot) { slot_ = frame; }
+  ~FrameScope() { slot_ = nullptr; }
+  const msg::Image*& slot_;
+};
+
 }  // namespace
 
 LocalizeResult TileMatcher::localize_global(const msg::Features& q, const std::optional<Eigen::Vector2d>& nadir_px) {
+  const FrameScope frame(frame_, &q.image);
   LocalizeResult best = global(q, nadir_px, level_focal_px(q, q, o_.focal_px), 0);
   double tests = best.candidates.size();
   for (const auto& l : q.levels) {
@@ -533,6 +607,7 @@ LocalizeResult TileMatcher::localize(const msg::Features& q, double t_s, const s
   // first, then the others from the finest; the first fix ends the search (every level tried
   // counts in the NFA, so stopping early keeps the false-fix bound).
   const int n_levels = 1 + static_cast<int>(q.levels.size());
+  const FrameScope frame(frame_, &q.image);
   std::vector<int> order{std::clamp(last_level_, 0, n_levels - 1)};
   for (int l = 0; l < n_levels; ++l)
     if (l != order.front()) order.push_back(l);

@@ -19,6 +19,12 @@
 //   scale when the frame's ground resolution is known (Image::gsd_m); perspective (how far the projective
 //   divisor strays from 1 over the frame's corners) <= max_perspective; and no other place on
 //   the map with ambiguity_ratio x as many inliers (repetitive texture).
+// A model that fails the a contrario test alone (every other gate passes) is kept by the dense
+// check when the frame's pixels and the tile's image are there: the frame's gradient
+// orientations must line up with the map's at the model, by a margin of dense_min_margin over
+// every other placement within dense_search_px, and no more than dense_max_shift_px from it
+// (gradient_alignment.h; docs/localization.md). A fix that passes the a contrario test
+// narrowly (NFA within 1e3 of the bound) is rejected when that margin is below dense_veto_margin.
 // Frames with no tile to verify, or no model, are `lost`.
 //
 // The pose is that of the frame centre (or of `nadir_px` when the caller knows where the
@@ -43,6 +49,7 @@
 #include "skyfix/core/msg/estimates.h"
 #include "skyfix/core/msg/vision.h"
 #include "skyfix/estimators/fgm/fgm.h"
+#include "skyfix/estimators/geometry/gradient_alignment.h"
 #include "skyfix/estimators/geometry/robust_fit.h"
 #include "skyfix/estimators/localization/map_database.h"
 #include "skyfix/estimators/matching/matching_stages.h"
@@ -83,6 +90,11 @@ struct TileMatcherOptions {
   int lost_after = 3;
   // gates
   double expected_false_fixes = 1e-3;
+  bool dense_check = true;
+  double dense_min_margin = 5;
+  double dense_max_shift_px = 2;
+  double dense_veto_margin = 2;
+  int dense_search_px = 48;
   int min_inliers = 6;
   double max_anisotropy = 1.6;
   double min_scale = 0.1, max_scale = 10.0;
@@ -129,6 +141,7 @@ struct LocalizeResult {
   std::vector<CandidateResult> candidates;  // every tile verified, in search order
   double scale = 1;                         // the pyramid level matched (its px per frame px)
   double log10_nfa = INFINITY;              // a contrario NFA of the fix, over every test of the frame
+  GradientAlignment dense;                  // the dense check, when it ran (dense.ok; see dense_check)
   // The camera's orientation from the homography (UTM grid ENU <- camera; geometry/plane_pose.h),
   // when the focal length is known. pose.pitch_deg/roll_deg are the vehicle's under
   // downward_camera_mount().
@@ -192,6 +205,7 @@ class TileMatcher {
   double last_fix_t_ = 0;
   int failures_ = 0;
   int last_level_ = 0;  // the pyramid level of the last fix
+  const msg::Image* frame_ = nullptr;  // the frame being localized (its pixels, for the dense check)
 };
 
 // Where the nadir (the ground point straight below the camera) is in a frame, for a camera
@@ -266,6 +280,26 @@ void TileMatcherOptions::declare_fields(Schema<O>& s) {
       .range(1e-30, 1)
       .doc("gate (a contrario): a fix is kept when fewer than this many false fixes per frame are expected of "
            "random matches as good as its own (NFA over every tile and pyramid level tried; docs/localization.md)");
+  s.template param<bool>("dense_check", &T::dense_check)
+      .doc("a model the matches alone leave in doubt (only the a contrario test failed) is kept when the frame's "
+           "gradient orientations line up with the map's there (needs the frame's pixels and the tiles' images; "
+           "docs/localization.md)");
+  s.template param<double>("dense_min_margin", &T::dense_min_margin)
+      .range(0, 1000)
+      .doc("dense check: the alignment at the model must beat the best placement more than 6 px from it by this "
+           "many standard deviations of the placements' scores (a look-alike or a lone straight edge does not)");
+  s.template param<double>("dense_max_shift_px", &T::dense_max_shift_px)
+      .range(0, 100)
+      .unit("px")
+      .doc("dense check: and lie within this of where the model puts the frame (frame px of the level matched)");
+  s.template param<double>("dense_veto_margin", &T::dense_veto_margin)
+      .range(0, 1000)
+      .doc("dense check: a fix the a contrario test passes narrowly (NFA within 1e3 of expected_false_fixes) is "
+           "rejected when its alignment margin is below this (the pixels contradict the matches; 0: never)");
+  s.template param<int>("dense_search_px", &T::dense_search_px)
+      .range(4, 500)
+      .unit("px")
+      .doc("dense check: shifts tried each way (frame px), the null the peak is judged against");
   s.template param<int>("min_inliers", &T::min_inliers)
       .range(5, 100000)
       .doc("gate: fewest inliers for a fix, a floor under the a contrario test (at 6 the fix's covariance has 4 "

@@ -2,6 +2,7 @@
 // estimators/localization (TileMatcher, MapDatabase, map_store, draw).
 #include <opencv2/imgcodecs.hpp>
 
+#include <algorithm>
 #include <memory>
 #include <mutex>
 
@@ -161,6 +162,10 @@ class TileMatcherNode final : public Node {
   void use(MapDatabase db) {
     const std::size_t tiles = db.tiles.size(), features = db.feature_count();
     const std::string extractor = db.extractor;
+    const bool images = std::all_of(db.tiles.begin(), db.tiles.end(), [](const MapTile& t) { return !t.image.empty(); });
+    if (o_.dense_check && !images)
+      SKYFIX_LOG_INFO("{}: dense check off: the map {} keeps no tile images (a database built with --no-images); "
+                      "models the matches alone leave in doubt are rejected", name_, o_.path.string());
     matcher_ = std::make_unique<TileMatcher>(std::make_shared<const MapDatabase>(std::move(db)), o_, stages_);
     SKYFIX_LOG_INFO("{}: map {} ({} tiles, {} features, {}; map accuracy {} m 1-sigma in every fix)", name_,
                  o_.path.string(), tiles, features, extractor, matcher_->map_sigma_m());
@@ -191,7 +196,7 @@ class TileMatcherNode final : public Node {
       b.features.n_features = n_features;
       stage_text = extractor_name(b.features);
     }
-    b.keep_images = !o_.draw_dir.empty();
+    b.keep_images = !o_.draw_dir.empty() || o_.dense_check;  // match pictures; the dense check
     SKYFIX_LOG_INFO("{}: tiling {} ({} px tiles, {} features each: {})", name_, o_.path.string(), b.tile_px, n_features,
                  stage_text);
     use(build_map(rasters, b));
