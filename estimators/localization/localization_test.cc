@@ -136,6 +136,12 @@ TEST(MapStore, TilesKnowWhereTheRasterHasDataThroughTheDatabase) {
     }
     EXPECT_FALSE(t.data_cells.empty());
     EXPECT_FALSE(t.has_data({5, 100}));
+    // The per-pixel mask (the dense check's) says what has_data says, pixel for pixel.
+    const cv::Mat m = t.data_mask();
+    ASSERT_EQ(m.size(), t.rect.size());
+    for (int y = 0; y < m.rows; y += 7)
+      for (int x = 0; x < m.cols; ++x)
+        ASSERT_EQ(m.at<unsigned char>(y, x) != 0, t.has_data(cv::Point2f(float(x), float(y)))) << x << ", " << y;
     if (x1 > 310) {
       ++straddling;
       EXPECT_TRUE(t.has_data({static_cast<float>(305 - x0), 100}));

@@ -1,6 +1,7 @@
 #include "skyfix/estimators/localization/map_database.h"
 
 #include <Eigen/Dense>
+#include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <atomic>
@@ -65,6 +66,17 @@ double MapTile::data_area_px2() const {
   if (data_cells.empty()) return double(rect.width) * rect.height;
   return std::min(double(rect.width) * rect.height,
                   double(cv::countNonZero(data_cells)) * kDataCellPx * kDataCellPx);
+}
+
+cv::Mat MapTile::data_mask() const {
+  if (data_cells.empty()) return {};
+  cv::Mat cells;  // one cell per kDataCellPx x kDataCellPx pixels, as has_data reads them
+  cv::resize(data_cells, cells, cv::Size(data_cells.cols * kDataCellPx, data_cells.rows * kDataCellPx), 0, 0,
+             cv::INTER_NEAREST);
+  cv::Mat mask = cv::Mat::zeros(rect.height, rect.width, CV_8U);
+  const cv::Rect common(0, 0, std::min(rect.width, cells.cols), std::min(rect.height, cells.rows));
+  cells(common).copyTo(mask(common));
+  return mask;
 }
 
 void MapTile::set_data_cells(const cv::Mat& valid) {

@@ -66,6 +66,7 @@ struct MapTile {
   // the tile, it is taken to have data (another tile's pixels).
   bool has_data(const cv::Point2f& tile_px, cv::Size source = {}) const;
   double data_area_px2() const;  // the area with data, tile px^2
+  cv::Mat data_mask() const;     // CV_8U per tile pixel, nonzero where data_cells say data; empty: all
   void set_data_cells(const cv::Mat& valid_pixels);  // from a CV_8U mask of the tile (nonzero: valid)
 
   // A projective georeference (a reference view of a tilted photo, reference_views.h): tile px

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <iomanip>
 #include <map>
 #include <sstream>
 
@@ -324,9 +325,6 @@ cv::Mat gray_of(const cv::Mat& m) {
   return g;
 }
 
-// Frame pixels at or below this are a black border (rotated or warped frames), not image.
-constexpr int kBlackLevel = 8;
-
 // The dense check of H (frame px of a level of `size` -> tile px): the frame's pixels brought
 // to that level, against the tile's image where the tile has data. Not ok without pixels.
 GradientAlignment dense_check(const msg::Image& frame, cv::Size size, const MapTile& t, const cv::Matx33d& H,
@@ -334,22 +332,14 @@ GradientAlignment dense_check(const msg::Image& frame, cv::Size size, const MapT
   if (frame.pixels.empty() || t.image.empty() || size.area() == 0) return {};
   cv::Mat g = gray_of(frame.pixels);
   if (g.size() != size) cv::resize(g, g, size, 0, 0, cv::INTER_AREA);
-  cv::Mat frame_valid = g > kBlackLevel;
+  cv::Mat frame_valid = g > FeatureOptions{}.black_level;  // a black border is not image (as the extractor)
   if (!frame.mask.empty()) {
     cv::Mat m;
     cv::resize(frame.mask, m, size, 0, 0, cv::INTER_NEAREST);
     frame_valid &= m != 0;
   }
-  const cv::Mat map = gray_of(t.image);
-  cv::Mat map_valid;
-  if (!t.data_cells.empty()) {
-    const int k = MapTile::kDataCellPx;
-    cv::Mat cells;
-    cv::resize(t.data_cells, cells, cv::Size(t.data_cells.cols * k, t.data_cells.rows * k), 0, 0, cv::INTER_NEAREST);
-    map_valid = cv::Mat::zeros(map.size(), CV_8U);
-    const cv::Rect common(0, 0, std::min(map.cols, cells.cols), std::min(map.rows, cells.rows));
-    cells(common).copyTo(map_valid(common));
-  }
+  const cv::Mat map = gray_of(t.image), map_valid = t.data_mask();
+  if (!map_valid.empty() && map_valid.size() != map.size()) return {};  // an image not of this tile
   GradientAlignmentOptions o;
   o.search_px = search_px;
   return gradient_alignment(g, frame_valid, map, map_valid, H, o);
@@ -494,8 +484,8 @@ LocalizeResult TileMatcher::verify(const msg::Features& q, const std::vector<std
       } else if (doubt) {
         why += "; " + s.str();
       } else if (r.dense.margin_z < o_.dense_veto_margin) {
-        why = "contradicted by the " + s.str() + " (NFA 1e" + std::to_string(r.log10_nfa).substr(0, 5) +
-              ", margin < dense_veto_margin)";
+        s << " (NFA 1e" << std::fixed << std::setprecision(2) << r.log10_nfa << ", margin < dense_veto_margin)";
+        why = "contradicted by the " + s.str();
       }
     }
   }
