@@ -20,8 +20,7 @@ using testing::sh;
 
 // Query 0 is a real UAV photo of another season over the map; query 1 lies elsewhere. Ground
 // truth: queries/queries.txt (lon lat). A fix must never be false: query 1 is rejected, and
-// query 0, when it is reported, is within 5 m. (Its evidence, about 1e-1 expected false fixes,
-// is short of the a contrario bound of 1e-3 in the shipped configs: docs/results.md.)
+// query 0, when it is reported, is within 5 m.
 void expect_aero_vloc_never_false(const CsvTable& f, const CsvTable& truth) {
   ASSERT_EQ(f.rows(), 2u);
   EXPECT_EQ(f.cell(0, f.column("image")), "0.jpg");
@@ -51,8 +50,10 @@ TEST(VgpsData, AeroVlocHandTunedConfigGivesNoFalseFixAndRejectsTheOutsideQuery) 
   expect_aero_vloc_never_false(CsvTable::read(tmp / "fixes.csv"), CsvTable::read(dir / "queries" / "queries.txt", ' '));
 }
 
-// `skyfix locate` with nothing but the three paths: no EXIF, so the scale is searched.
-TEST(VgpsData, AeroVlocLocateDefaultsGiveNoFalseFixAndRejectTheOutsideQuery) {
+// `skyfix locate` with nothing but the three paths: no EXIF, so the scale is searched. Query 0
+// is localized within 5 m: a single-match hypothesis finds its model at the 400 px level, and
+// its guided matches' keypoint agreement is the evidence (docs/localization.md).
+TEST(VgpsData, AeroVlocLocateDefaultsLocalizeQuery0Within5mAndRejectTheOutsideQuery) {
   SKYFIX_REQUIRE_DATA(dir, "aero-vloc");
   testing::TempDir tmp("vgps_aero_locate");
   std::string out;
@@ -60,7 +61,9 @@ TEST(VgpsData, AeroVlocLocateDefaultsGiveNoFalseFixAndRejectTheOutsideQuery) {
                         " --images " + (dir / "queries").string() + " --out " + (tmp / "fixes.csv").string(),
                     out);
   ASSERT_EQ(rc, 0) << out;
-  expect_aero_vloc_never_false(CsvTable::read(tmp / "fixes.csv"), CsvTable::read(dir / "queries" / "queries.txt", ' '));
+  const CsvTable f = CsvTable::read(tmp / "fixes.csv");
+  expect_aero_vloc_never_false(f, CsvTable::read(dir / "queries" / "queries.txt", ' '));
+  EXPECT_EQ(f.cell(0, f.column("status")), "ok") << f.cell(0, f.column("reason"));
 }
 
 // brighton-beach: 18 DJI photos at 40 m against ODM's 0.3 m orthophoto of them, with nothing

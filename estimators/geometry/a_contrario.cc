@@ -74,7 +74,8 @@ AContrarioResult a_contrario_nfa(std::vector<double> e, int s, int n_out, double
 
 AContrarioResult a_contrario_nfa(const std::vector<double>& e, const std::vector<cv::Point2f>& targets,
                                  const std::vector<cv::Point2f>& predicted, int s, int n_out, double area,
-                                 double tests, double floor_log10, const std::vector<unsigned char>& counted) {
+                                 double tests, double floor_log10, const std::vector<unsigned char>& counted,
+                                 double agree_probability) {
   const std::size_t n = e.size();
   if (area <= 0 || targets.size() != n || predicted.size() != n || (!counted.empty() && counted.size() != n))
     return minimise_nfa({}, s, n_out, tests, [](int, double) { return 1.0; });
@@ -89,7 +90,8 @@ AContrarioResult a_contrario_nfa(const std::vector<double>& e, const std::vector
   order.resize(n_counted);
   std::vector<double> sorted;
   for (std::size_t i : order) sorted.push_back(ranked[i]);
-  const auto uniform = [&](int, double ek) { return M_PI * ek * ek / area; };
+  const double pa = std::clamp(agree_probability, 1e-12, 1.0);
+  const auto uniform = [&](int, double ek) { return pa * M_PI * ek * ek / area; };
   // The empirical alpha is never below the uniform one, so the uniform NFA at each k bounds the
   // data-driven one from below: k is evaluated only where that bound is meaningful (< 1) and
   // below the best so far. A grid over the targets counts those near a prediction.
@@ -129,7 +131,7 @@ AContrarioResult a_contrario_nfa(const std::vector<double>& e, const std::vector
     double empirical = 0;
     for (int r = 0; r < k; ++r)
       empirical += double(count_near(order[r], predicted[order[r]], ek)) / std::max(n_all - 1, 1);
-    const double v = nfa_at(ni, k, s, n_out, tests, std::min(1.0, std::max(uniform(k, ek), empirical / k)));
+    const double v = nfa_at(ni, k, s, n_out, tests, std::min(1.0, std::max(uniform(k, ek), pa * empirical / k)));
     if (v < best.log10_nfa) {
       best.log10_nfa = v;
       best.k = k;

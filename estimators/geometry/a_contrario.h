@@ -57,9 +57,13 @@ AContrarioResult a_contrario_nfa(std::vector<double> residuals_px, int sample_si
 // `counted` (empty: all): the matches that count, n being their number; the others' targets
 // still estimate the background (a choice made from the source points alone, such as the
 // part of the frame the model puts on the map, keeps the test exact under the null).
+// `agree_probability` (1: none): the chance, under the null hypothesis, that a match also
+// agrees with the model in something independent of where it lands (its keypoints' orientation
+// and scale); the caller gives the matches that do not agree an infinite residual, and every
+// alpha is multiplied by it.
 AContrarioResult a_contrario_nfa(const std::vector<double>& residuals_px, const std::vector<cv::Point2f>& targets,
                                  const std::vector<cv::Point2f>& predicted, int sample_size, int models_per_sample,
                                  double target_area_px2, double tests, double floor_log10 = -20,
-                                 const std::vector<unsigned char>& counted = {});
+                                 const std::vector<unsigned char>& counted = {}, double agree_probability = 1);
 
 }  // namespace skyfix

@@ -102,6 +102,42 @@ TEST(AContrario, CountingOnlyTheMatchesTheModelPutsOnTheMapKeepsThemMeaningful) 
       << "none counted";
 }
 
+// Fixed-model (guided) matches in a 12 px disc, judged with their keypoints' agreement: a match
+// counts only if it agrees, which under the null hypothesis it does with probability p. Random
+// matches whose agreement is drawn at that p stay below the bound; 20 of 40 that land anywhere
+// in the disc but agree are meaningful at p = 0.1, and not when they agree no more often than
+// chance says (p = 0.4).
+TEST(AContrario, KeypointAgreementIsEvidenceOnlyBeyondItsChance) {
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<float> disc(-12, 12);
+  std::uniform_real_distribution<double> u(0, 1);
+  const double area = M_PI * 12 * 12;
+  auto draw = [&](int n, double p_agree, int forced_agree, std::vector<double>& e, std::vector<cv::Point2f>& targets,
+                  std::vector<cv::Point2f>& predicted) {
+    e.clear(), targets.clear(), predicted.clear();
+    for (int i = 0; i < n; ++i) {
+      cv::Point2f d;
+      do d = cv::Point2f(disc(rng), disc(rng)); while (std::hypot(d.x, d.y) > 12);
+      const cv::Point2f p(40.0f * i, 0);
+      predicted.push_back(p);
+      targets.push_back(p + d);
+      const bool agrees = i < forced_agree || u(rng) < p_agree;
+      e.push_back(agrees ? std::hypot(double(d.x), double(d.y)) : INFINITY);
+    }
+  };
+  std::vector<double> e;
+  std::vector<cv::Point2f> targets, predicted;
+  int below_eps = 0;
+  for (int trial = 0; trial < 1000; ++trial) {
+    draw(40, 0.1, 0, e, targets, predicted);
+    below_eps += a_contrario_nfa(e, targets, predicted, 0, 1, area, 1, -20, {}, 0.1).log10_nfa <= -3;
+  }
+  EXPECT_LE(below_eps, 1) << "NFA <= 1e-3: at most 1 of 1000 by chance";
+  draw(40, 0, 20, e, targets, predicted);
+  EXPECT_LT(a_contrario_nfa(e, targets, predicted, 0, 1, area, 1, -20, {}, 0.1).log10_nfa, -5);
+  EXPECT_GT(a_contrario_nfa(e, targets, predicted, 0, 1, area, 1, -20, {}, 0.4).log10_nfa, -3);
+}
+
 TEST(AContrario, TooFewMatchesAreNeverMeaningful) {
   EXPECT_TRUE(std::isinf(a_contrario_nfa({0.1, 0.1, 0.1, 0.1}, 4, 1, 1e5, 1).log10_nfa));
   EXPECT_TRUE(std::isinf(a_contrario_nfa({}, 4, 1, 1e5, 1).log10_nfa));

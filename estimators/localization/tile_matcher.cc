@@ -17,6 +17,7 @@
 #include "skyfix/estimators/geometry/a_contrario.h"
 #include "skyfix/estimators/geometry/gradient_alignment.h"
 #include "skyfix/estimators/geometry/plane_pose.h"
+#include "skyfix/estimators/geometry/single_match_fit.h"
 #include "skyfix/sensors/camera/camera_model.h"
 
 namespace skyfix {
@@ -140,9 +141,12 @@ std::vector<std::pair<int, double>> TileMatcher::rank_tiles(const msg::Features&
 namespace {
 
 // log10 NFA of the pairs (from -> to) under H, with the data-driven background (a_contrario.h).
-// `counts` (none: all): whether a pair counts, from where H puts its source point.
+// `counts` (none: all): whether a pair counts, from where H puts its source point. `agree`
+// (none: all): whether a pair's keypoints agree with H, which a pair must to be an inlier; a
+// pair of the null hypothesis does with probability p_agree.
 double nfa_of(const cv::Matx33d& H, const std::vector<cv::Point2f>& from, const std::vector<cv::Point2f>& to,
-              int sample_size, double area, const std::function<bool(const cv::Point2f&)>& counts = nullptr) {
+              int sample_size, double area, const std::function<bool(const cv::Point2f&)>& counts = nullptr,
+              const std::vector<unsigned char>* agree = nullptr, double p_agree = 1) {
   std::vector<double> e(from.size());
   std::vector<cv::Point2f> predicted(e.size());
   std::vector<unsigned char> counted;
@@ -150,10 +154,10 @@ double nfa_of(const cv::Matx33d& H, const std::vector<cv::Point2f>& from, const 
   for (std::size_t i = 0; i < e.size(); ++i) {
     const Eigen::Vector2d p = apply_homography(H, {from[i].x, from[i].y});
     predicted[i] = cv::Point2f(static_cast<float>(p.x()), static_cast<float>(p.y()));
-    e[i] = std::hypot(p.x() - to[i].x, p.y() - to[i].y);
+    e[i] = agree && !(*agree)[i] ? INFINITY : std::hypot(p.x() - to[i].x, p.y() - to[i].y);
     if (counts) counted[i] = counts(predicted[i]);
   }
-  return a_contrario_nfa(e, to, predicted, sample_size, 1, area, 1, -20, counted).log10_nfa;
+  return a_contrario_nfa(e, to, predicted, sample_size, 1, area, 1, -20, counted, p_agree).log10_nfa;
 }
 
 // Whether frame point p lies within the convex hull of the inlier frame points: a homography's
@@ -171,7 +175,8 @@ bool inside_inliers(const std::vector<cv::Point2f>& from, const std::vector<unsi
 
 }  // namespace
 
-CandidateResult TileMatcher::verify_tile(const msg::Features& q, int tile, std::vector<cv::DMatch>& matches) const {
+CandidateResult TileMatcher::verify_tile(const msg::Features& q, int tile, std::vector<cv::DMatch>& matches,
+                                         bool settled) const {
   CandidateResult c;
   c.tile = tile;
   const MapTile& t = db_->tiles[tile];
@@ -185,11 +190,34 @@ CandidateResult TileMatcher::verify_tile(const msg::Features& q, int tile, std::
   c.matches = static_cast<int>(matches.size());
   if (c.matches < 8) return c;
   const auto [a, b] = matched_points(q, t.features, matches);  // also judged by the a contrario test below
+  // The rotation and scale each match's keypoints imply (NaN: unknown): the single-match
+  // search's hypotheses, and the agreement the a contrario test counts in guided matches.
+  const bool oriented = keypoint_angles_known(t.features.extractor);
+  const auto motion = [&](const cv::DMatch& m) {
+    const cv::KeyPoint& kq = q.keypoints[m.queryIdx];
+    const cv::KeyPoint& kt = t.features.keypoints[m.trainIdx];
+    return std::pair<double, double>(kq.angle >= 0 && kt.angle >= 0 ? (kt.angle - kq.angle) * M_PI / 180 : NAN,
+                                     kq.size > 0 && kt.size > 0 ? std::log(kt.size / kq.size) : NAN);
+  };
+  std::vector<double> rot(matches.size(), NAN), log_scale(matches.size(), NAN);
+  if (oriented)
+    for (std::size_t i = 0; i < matches.size(); ++i) std::tie(rot[i], log_scale[i]) = motion(matches[i]);
+  SingleMatchFitOptions single;
+  single.threshold_px = o_.threshold_px;
   if (stages_.filter) {
     c.fit = stages_.filter(q, t.features, matches);
     if (c.fit.inliers.size() != matches.size()) c.fit = FitResult{};  // a mask that is not one per match
   } else if (o_.filter == "ransac") {
     c.fit = robust_fit(a, b, o_.fit_options());
+    if (o_.single_match_search && o_.fit_model == "similarity" && oriented && !settled &&
+        c.fit.n_inliers < o_.track_accept_inliers) {
+      // RANSAC's two-point samples rarely hold two right matches when a few percent are right
+      // (another season); each single match still implies the model by its keypoints. Not
+      // needed, nor paid for, when RANSAC's model is already clear (track_accept_inliers), or
+      // another tile's is.
+      FitResult s = fit_similarity_from_single_matches(a, b, rot, log_scale, single);
+      if (s.ok && s.n_inliers > c.fit.n_inliers) c.fit = std::move(s);
+    }
   } else {
     const std::vector<unsigned char> keep = fgm_filter(a, b, o_.fgm_options());
     RobustFitOptions f = o_.fit_options();
@@ -217,13 +245,73 @@ CandidateResult TileMatcher::verify_tile(const msg::Features& q, int tile, std::
       for (std::size_t i = 0; i < matches.size(); ++i)
         if (c.fit.inliers[i]) built[matches[i].queryIdx] = 1;
       std::vector<cv::Point2f> from, to;
+      std::vector<unsigned char> agree;
+      std::vector<int> fresh_query;
       for (const auto& m : g)
         if (!built[m.queryIdx]) {
+          fresh_query.push_back(m.queryIdx);
           from.push_back(q.keypoints[m.queryIdx].pt);
           to.push_back(t.features.keypoints[m.trainIdx].pt);
+          if (oriented) {
+            const auto [r, l] = motion(m);
+            agree.push_back(keypoints_agree(c.fit.H, from.back(), r, l, single));
+          }
         }
       fresh_nfa = std::min(fresh_nfa, nfa_of(c.fit.H, from, to, 0, disc));
       ++fresh_tests;
+      // Evidence matters near the bound: 1e6 below it, no verdict (nor the dense check's
+      // window) can change.
+      if (oriented && !(fresh_nfa <= std::log10(o_.expected_false_fixes) - 6)) {
+        // The same matches, each an inlier only if its keypoints' rotation and scale also
+        // agree with the model. Under the null hypothesis (a wrong model) that is chance,
+        // but not a small chance where the map's structure is aligned (section roads, crop
+        // rows) and the model's rotation and scale happen to be right: descriptor-alike
+        // features there agree in orientation too. So the chance is measured where the model
+        // is wrong by construction: guided matching again with the model moved by 4 guided
+        // radii in 8 directions, and the share of those matches that agree. It is at least
+        // the share of the tile's descriptor matches that agree (right ones among them, so
+        // that share errs high), and the share of the map features guided matching looked at
+        // (within 3 guided radii of where the model puts each fresh match's frame feature)
+        // that agree with that feature. Each dearer measurement runs only while agreement at
+        // the chance measured so far would beat the evidence so far.
+        int n_agree = 0;
+        for (std::size_t i = 0; i < a.size(); ++i) n_agree += keypoints_agree(c.fit.H, a[i], rot[i], log_scale[i], single);
+        double v = nfa_of(c.fit.H, from, to, 0, disc, nullptr, &agree, (n_agree + 1.0) / (a.size() + 2.0));
+        if (v < fresh_nfa) {
+          long long near = 0, near_agree = 0;
+          const double outer2 = 9 * o_.guided_radius_px * o_.guided_radius_px;
+          for (std::size_t k = 0; k < from.size(); ++k) {
+            const cv::KeyPoint& kq = q.keypoints[fresh_query[k]];
+            const Eigen::Vector2d p = apply_homography(c.fit.H, {from[k].x, from[k].y});
+            for (const cv::KeyPoint& kt : t.features.keypoints) {
+              const double dx = kt.pt.x - p.x(), dy = kt.pt.y - p.y();
+              if (dx * dx + dy * dy > outer2 || !(kq.angle >= 0 && kt.angle >= 0 && kq.size > 0 && kt.size > 0)) continue;
+              ++near;
+              near_agree += keypoints_agree(c.fit.H, from[k], (kt.angle - kq.angle) * M_PI / 180,
+                                            std::log(kt.size / kq.size), single);
+            }
+          }
+          const double p_agree = std::max((n_agree + 1.0) / (a.size() + 2.0), (near_agree + 1.0) / (near + 2.0));
+          v = nfa_of(c.fit.H, from, to, 0, disc, nullptr, &agree, p_agree);
+        }
+        if (v < fresh_nfa) {
+          long long moved = 0, moved_agree = 0;
+          const double step = 4 * o_.guided_radius_px;
+          for (int d = 0; d < 8; ++d) {
+            const cv::Matx33d T(1, 0, step * std::cos(d * M_PI / 4), 0, 1, step * std::sin(d * M_PI / 4), 0, 0, 1);
+            const cv::Matx33d Hd = T * c.fit.H;
+            for (const auto& m : guided_matches(q, t.features, Hd, o_.guided_radius_px, o_.guided_ratio)) {
+              const auto [r, l] = motion(m);
+              ++moved;
+              moved_agree += keypoints_agree(Hd, q.keypoints[m.queryIdx].pt, r, l, single);
+            }
+          }
+          const double p_moved = (moved_agree + 1.0) / (moved + 2.0);
+          v = std::max(v, nfa_of(c.fit.H, from, to, 0, disc, nullptr, &agree, p_moved));
+        }
+        fresh_nfa = std::min(fresh_nfa, v);
+        ++fresh_tests;
+      }
     }
     if (g.size() < 8) break;
     const auto [ga, gb] = matched_points(q, t.features, g);
@@ -363,7 +451,7 @@ LocalizeResult TileMatcher::verify(const msg::Features& q, const std::vector<std
   int best = -1;
   std::vector<cv::DMatch> best_matches, m;
   for (const auto& [tile, vote] : tiles) {
-    CandidateResult c = verify_tile(q, tile, m);
+    CandidateResult c = verify_tile(q, tile, m, best >= 0 && r.candidates[best].fit.n_inliers >= o_.track_accept_inliers);
     c.vote = vote;
     r.candidates.push_back(std::move(c));
     const int k = static_cast<int>(r.candidates.size()) - 1;
@@ -485,6 +573,11 @@ LocalizeResult TileMatcher::verify(const msg::Features& q, const std::vector<std
         why += "; " + s.str();
       } else if (r.dense.margin_z < o_.dense_veto_margin) {
         s << " (NFA 1e" << std::fixed << std::setprecision(2) << r.log10_nfa << ", margin < dense_veto_margin)";
+        why = "contradicted by the " + s.str();
+      } else if (r.dense.margin_z >= o_.dense_min_margin && shift > o_.dense_max_shift_px) {
+        // The frame's pixels line up clearly, but elsewhere: a look-alike placement near the
+        // true one (a model right in rotation and scale, off by a field's width).
+        s << " (NFA 1e" << std::fixed << std::setprecision(2) << r.log10_nfa << ", lined up clearly elsewhere)";
         why = "contradicted by the " + s.str();
       }
     }

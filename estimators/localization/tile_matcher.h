@@ -9,7 +9,8 @@
 // descriptors, in one FLANN index over all tiles, vote for their tiles; each tile's score is
 // its votes minus the votes it would get by chance for its share of the map's descriptors),
 // then verifies the best `candidates` tiles: descriptor matching (ratio test), the outlier
-// filter (RANSAC, FGM, or FGM then RANSAC) and a homography. Maps of at most
+// filter (RANSAC, FGM, or FGM then RANSAC; RANSAC also tries a similarity from every single
+// match while no model of the frame is clear: single_match_search) and a homography. Maps of at most
 // `exhaustive_tiles` tiles are verified in full, without the vote.
 //
 // A fix must pass every gate, or it is `rejected` with the reason:
@@ -71,6 +72,7 @@ struct TileMatcherOptions {
   std::string filter = "ransac";
   std::string fit_method = "ransac";
   std::string fit_model = "similarity";
+  bool single_match_search = true;
   bool refine_homography = true;
   std::string refine_method = "usac_magsac";
   double refine_significance = 1e-4;
@@ -189,7 +191,10 @@ class TileMatcher {
   LocalizeResult global(const msg::Features& query, const std::optional<Eigen::Vector2d>& nadir_px, double focal_px,
                         double tests) const;
   void check_features(const msg::Features& q) const;  // throws Error on a feature kind the map lacks
-  CandidateResult verify_tile(const msg::Features& query, int tile, std::vector<cv::DMatch>& matches) const;
+  // `settled`: another tile of this frame already has a clear model (track_accept_inliers), so
+  // the single-match search is not run on this one.
+  CandidateResult verify_tile(const msg::Features& query, int tile, std::vector<cv::DMatch>& matches,
+                              bool settled = false) const;
 
   std::shared_ptr<const MapDatabase> db_;
   TileMatcherOptions o_;
@@ -239,6 +244,11 @@ void TileMatcherOptions::declare_fields(Schema<O>& s) {
   s.template param<std::string>("fit_model", &T::fit_model)
       .choices({"homography", "affine", "similarity"})
       .doc("model searched for frame -> tile: similarity (2-point samples, robust to heavy outliers), affine, homography");
+  s.template param<bool>("single_match_search", &T::single_match_search)
+      .doc("with filter ransac and the similarity model, also hypothesise a model from every single match (its "
+           "keypoints' scale and orientation) and keep it when it explains more matches: finds the model where few "
+           "matches are right (geometry/single_match_fit.h); runs when neither RANSAC's model nor another tile's "
+           "of the frame has track_accept_inliers inliers");
   s.template param<bool>("refine_homography", &T::refine_homography)
       .doc("after the search, fit a homography to the inliers (tilted frames); see refine_significance");
   s.template param<std::string>("refine_method", &T::refine_method)
