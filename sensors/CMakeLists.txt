@@ -1,6 +1,6 @@
 # skyfix::sensors — what sensor data means physically and how it is read.
 skyfix_add_module(sensors
-  SOURCES io/csv.cc io/image_folder.cc io/udp.cc io/link_auth.cc io/link_datagram.cc io/photo_metadata.cc io/ulog.cc io/dataset.cc io/nmea.cc io/track_files.cc io/byte_stream.cc io/point_files.cc io/multiview_dataset.cc io/gpsd.cc io/video_capture.cc camera/camera_model.cc map/geo_raster.cc map/dem.cc
+  SOURCES io/csv.cc io/image_folder.cc io/udp.cc io/link_auth.cc io/link_datagram.cc io/photo_metadata.cc io/ulog.cc io/dataset.cc io/nmea.cc io/track_files.cc io/byte_stream.cc io/point_files.cc io/multiview_dataset.cc io/gpsd.cc io/video_capture.cc camera/camera_model.cc camera/gray_image.cc map/geo_raster.cc map/dem.cc
     gnss/gnss_track.cc gnss/lever_arm.cc
     sim/world.cc sim/trajectory.cc sim/renderer.cc sim/simulator.cc sim/query_frames.cc sim/vehicle.cc sim/cage.cc sim/cage_render.cc
   PUBLIC_LIBS skyfix::core opencv_imgproc opencv_imgcodecs

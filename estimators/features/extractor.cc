@@ -7,6 +7,7 @@
 #include <numeric>
 
 #include "skyfix/core/base/diagnostics.h"
+#include "skyfix/sensors/camera/gray_image.h"
 
 namespace skyfix {
 
@@ -108,10 +109,7 @@ void to_rootsift(cv::Mat& d) {
 
 msg::Features FeatureExtractor::extract(const cv::Mat& image, const cv::Mat& user_mask) const {
   if (image.empty()) throw Error("feature extraction on an empty image");
-  cv::Mat gray;
-  if (image.channels() == 3) cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
-  else if (image.channels() == 4) cv::cvtColor(image, gray, cv::COLOR_BGRA2GRAY);
-  else gray = image;
+  const cv::Mat gray = gray_image(image);
   cv::Mat mask = user_mask.empty() ? cv::Mat() : user_mask.clone();
   if (o_.mask_black_borders) {
     cv::Mat valid = gray > o_.black_level;

@@ -102,6 +102,11 @@ FitResult fit_similarity_from_single_matches(const std::vector<cv::Point2f>& fro
   return best;
 }
 
+std::pair<double, double> keypoint_motion(const cv::KeyPoint& from, const cv::KeyPoint& to) {
+  return {from.angle >= 0 && to.angle >= 0 ? (to.angle - from.angle) * M_PI / 180 : NAN,
+          from.size > 0 && to.size > 0 ? std::log(to.size / from.size) : NAN};
+}
+
 bool keypoints_agree(const cv::Matx33d& H, const cv::Point2f& p, double rot, double log_scale,
                      const SingleMatchFitOptions& o) {
   if (!std::isfinite(rot) || !std::isfinite(log_scale)) return false;

@@ -26,6 +26,7 @@
 #include <opencv2/core.hpp>
 
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "skyfix/estimators/geometry/robust_fit.h"
@@ -46,6 +47,11 @@ struct SingleMatchFitOptions {
 FitResult fit_similarity_from_single_matches(const std::vector<cv::Point2f>& from, const std::vector<cv::Point2f>& to,
                                              const std::vector<double>& rotation_rad,
                                              const std::vector<double>& log_scale, const SingleMatchFitOptions& o);
+
+// The rotation (radians, image axes) and log scale (log(to size / from size)) that a match of
+// keypoints `from` -> `to` implies, by the convention keypoint_angles_known() states; NaN where
+// a keypoint has no angle (< 0) or no size.
+std::pair<double, double> keypoint_motion(const cv::KeyPoint& from, const cv::KeyPoint& to);
 
 // Whether match i's keypoints agree with model H (any homography) where it puts from[i]: their
 // rotation within angle_tolerance_deg and their scale within scale_tolerance of H's local ones.

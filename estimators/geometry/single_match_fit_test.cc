@@ -85,8 +85,8 @@ TEST(SingleMatchFit, MatchesWhoseKeypointsDisagreeDoNotMakeAModel) {
 }
 
 // A textured image and its copy rotated by `deg` (OpenCV's sense: counter-clockwise on screen)
-// and scaled by 1.2: the median rotation the keypoint angles imply (angle_to - angle_from),
-// against the rotation of the warp in image axes.
+// and scaled by 1.2: the median rotation the keypoint angles imply (keypoint_motion), against
+// the rotation of the warp in image axes.
 double implied_minus_true_deg(const cv::Ptr<cv::Feature2D>& det, const std::string& extractor, double deg) {
   cv::Mat noise(480, 480, CV_8U);
   cv::RNG rng(11);
@@ -111,7 +111,7 @@ double implied_minus_true_deg(const cv::Ptr<cv::Feature2D>& det, const std::stri
     const cv::Point2d q(M.at<double>(0, 0) * p.x + M.at<double>(0, 1) * p.y + M.at<double>(0, 2),
                         M.at<double>(1, 0) * p.x + M.at<double>(1, 1) * p.y + M.at<double>(1, 2));
     if (std::hypot(q.x - kb[d.trainIdx].pt.x, q.y - kb[d.trainIdx].pt.y) > 3) continue;  // a wrong match
-    const double implied = (kb[d.trainIdx].angle - ka[d.queryIdx].angle) * M_PI / 180;
+    const double implied = keypoint_motion(ka[d.queryIdx], kb[d.trainIdx]).first;
     err.push_back(std::remainder(implied - truth, 2 * M_PI) * 180 / M_PI);
   }
   EXPECT_GE(err.size(), 20u) << extractor;

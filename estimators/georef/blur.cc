@@ -5,6 +5,7 @@
 #include <string>
 
 #include "skyfix/core/base/diagnostics.h"
+#include "skyfix/sensors/camera/gray_image.h"
 
 namespace skyfix {
 namespace {
@@ -39,13 +40,7 @@ BlurScore crete_blur_score(const cv::Mat& image) {
   if (image.empty() || image.rows < 2 * kTaps || image.cols < 2 * kTaps)
     throw Error("blur metric: the image is " + std::to_string(image.cols) + "x" + std::to_string(image.rows) +
                 " pixels; it needs at least 18x18");
-  cv::Mat gray;
-  if (image.channels() == 3)
-    cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
-  else if (image.channels() == 4)
-    cv::cvtColor(image, gray, cv::COLOR_BGRA2GRAY);
-  else
-    gray = image;
+  const cv::Mat gray = gray_image(image);
   cv::Mat F;
   gray.convertTo(F, CV_64F, image.depth() == CV_16U ? 255.0 / 65535.0 : 1.0);
   // The 9-tap means. Pixels within 4 of the border see the padding; their differences are

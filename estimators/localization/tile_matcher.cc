@@ -19,6 +19,7 @@
 #include "skyfix/estimators/geometry/plane_pose.h"
 #include "skyfix/estimators/geometry/single_match_fit.h"
 #include "skyfix/sensors/camera/camera_model.h"
+#include "skyfix/sensors/camera/gray_image.h"
 
 namespace skyfix {
 
@@ -194,10 +195,7 @@ CandidateResult TileMatcher::verify_tile(const msg::Features& q, int tile, std::
   // search's hypotheses, and the agreement the a contrario test counts in guided matches.
   const bool oriented = keypoint_angles_known(t.features.extractor);
   const auto motion = [&](const cv::DMatch& m) {
-    const cv::KeyPoint& kq = q.keypoints[m.queryIdx];
-    const cv::KeyPoint& kt = t.features.keypoints[m.trainIdx];
-    return std::pair<double, double>(kq.angle >= 0 && kt.angle >= 0 ? (kt.angle - kq.angle) * M_PI / 180 : NAN,
-                                     kq.size > 0 && kt.size > 0 ? std::log(kt.size / kq.size) : NAN);
+    return keypoint_motion(q.keypoints[m.queryIdx], t.features.keypoints[m.trainIdx]);
   };
   std::vector<double> rot(matches.size(), NAN), log_scale(matches.size(), NAN);
   if (oriented)
@@ -276,7 +274,8 @@ CandidateResult TileMatcher::verify_tile(const msg::Features& q, int tile, std::
         // the chance measured so far would beat the evidence so far.
         int n_agree = 0;
         for (std::size_t i = 0; i < a.size(); ++i) n_agree += keypoints_agree(c.fit.H, a[i], rot[i], log_scale[i], single);
-        double v = nfa_of(c.fit.H, from, to, 0, disc, nullptr, &agree, (n_agree + 1.0) / (a.size() + 2.0));
+        const double p_descriptor = (n_agree + 1.0) / (a.size() + 2.0);
+        double v = nfa_of(c.fit.H, from, to, 0, disc, nullptr, &agree, p_descriptor);
         if (v < fresh_nfa) {
           long long near = 0, near_agree = 0;
           const double outer2 = 9 * o_.guided_radius_px * o_.guided_radius_px;
@@ -285,14 +284,14 @@ CandidateResult TileMatcher::verify_tile(const msg::Features& q, int tile, std::
             const Eigen::Vector2d p = apply_homography(c.fit.H, {from[k].x, from[k].y});
             for (const cv::KeyPoint& kt : t.features.keypoints) {
               const double dx = kt.pt.x - p.x(), dy = kt.pt.y - p.y();
-              if (dx * dx + dy * dy > outer2 || !(kq.angle >= 0 && kt.angle >= 0 && kq.size > 0 && kt.size > 0)) continue;
+              if (dx * dx + dy * dy > outer2) continue;
+              const auto [r, l] = keypoint_motion(kq, kt);
+              if (!std::isfinite(r) || !std::isfinite(l)) continue;
               ++near;
-              near_agree += keypoints_agree(c.fit.H, from[k], (kt.angle - kq.angle) * M_PI / 180,
-                                            std::log(kt.size / kq.size), single);
+              near_agree += keypoints_agree(c.fit.H, from[k], r, l, single);
             }
           }
-          const double p_agree = std::max((n_agree + 1.0) / (a.size() + 2.0), (near_agree + 1.0) / (near + 2.0));
-          v = nfa_of(c.fit.H, from, to, 0, disc, nullptr, &agree, p_agree);
+          v = nfa_of(c.fit.H, from, to, 0, disc, nullptr, &agree, std::max(p_descriptor, (near_agree + 1.0) / (near + 2.0)));
         }
         if (v < fresh_nfa) {
           long long moved = 0, moved_agree = 0;
@@ -405,20 +404,12 @@ std::string gate(const TileMatcherOptions& o, const cv::Matx33d& H, cv::Size fra
   return "";
 }
 
-cv::Mat gray_of(const cv::Mat& m) {
-  cv::Mat g;
-  if (m.channels() == 3) cv::cvtColor(m, g, cv::COLOR_BGR2GRAY);
-  else if (m.channels() == 4) cv::cvtColor(m, g, cv::COLOR_BGRA2GRAY);
-  else g = m;
-  return g;
-}
-
 // The dense check of H (frame px of a level of `size` -> tile px): the frame's pixels brought
 // to that level, against the tile's image where the tile has data. Not ok without pixels.
 GradientAlignment dense_check(const msg::Image& frame, cv::Size size, const MapTile& t, const cv::Matx33d& H,
                               int search_px) {
   if (frame.pixels.empty() || t.image.empty() || size.area() == 0) return {};
-  cv::Mat g = gray_of(frame.pixels);
+  cv::Mat g = gray_image(frame.pixels);
   if (g.size() != size) cv::resize(g, g, size, 0, 0, cv::INTER_AREA);
   cv::Mat frame_valid = g > FeatureOptions{}.black_level;  // a black border is not image (as the extractor)
   if (!frame.mask.empty()) {
@@ -426,7 +417,7 @@ GradientAlignment dense_check(const msg::Image& frame, cv::Size size, const MapT
     cv::resize(frame.mask, m, size, 0, 0, cv::INTER_NEAREST);
     frame_valid &= m != 0;
   }
-  const cv::Mat map = gray_of(t.image), map_valid = t.data_mask();
+  const cv::Mat map = gray_image(t.image), map_valid = t.data_mask();
   if (!map_valid.empty() && map_valid.size() != map.size()) return {};  // an image not of this tile
   GradientAlignmentOptions o;
   o.search_px = search_px;
@@ -571,14 +562,18 @@ LocalizeResult TileMatcher::verify(const msg::Features& q, const std::vector<std
         kept_by = "kept by the " + s.str();
       } else if (doubt) {
         why += "; " + s.str();
-      } else if (r.dense.margin_z < o_.dense_veto_margin) {
-        s << " (NFA 1e" << std::fixed << std::setprecision(2) << r.log10_nfa << ", margin < dense_veto_margin)";
-        why = "contradicted by the " + s.str();
-      } else if (r.dense.margin_z >= o_.dense_min_margin && shift > o_.dense_max_shift_px) {
-        // The frame's pixels line up clearly, but elsewhere: a look-alike placement near the
-        // true one (a model right in rotation and scale, off by a field's width).
-        s << " (NFA 1e" << std::fixed << std::setprecision(2) << r.log10_nfa << ", lined up clearly elsewhere)";
-        why = "contradicted by the " + s.str();
+      } else {
+        // The pixels contradict the matches: they line up too little, or clearly but
+        // elsewhere (a look-alike placement near the true one: a model right in rotation and
+        // scale, off by a field's width).
+        const char* contradiction = r.dense.margin_z < o_.dense_veto_margin ? "margin < dense_veto_margin"
+                                    : r.dense.margin_z >= o_.dense_min_margin && shift > o_.dense_max_shift_px
+                                        ? "lined up clearly elsewhere"
+                                        : nullptr;
+        if (contradiction) {
+          s << " (NFA 1e" << std::fixed << std::setprecision(2) << r.log10_nfa << ", " << contradiction << ")";
+          why = "contradicted by the " + s.str();
+        }
       }
     }
   }

@@ -15,6 +15,7 @@
 #include "skyfix/estimators/odometry/homography_odometry.h"
 #include "skyfix/estimators/odometry/klt_tracker.h"
 #include "skyfix/estimators/odometry/naive_odometry.h"
+#include "skyfix/sensors/camera/gray_image.h"
 
 namespace skyfix::odometry {
 namespace {
@@ -55,9 +56,7 @@ class KltTrackerNode final : public Node {
 
   void process(const InputSet& in, Outputs& out) override {
     const auto& img = in.get<msg::Image>(0);
-    cv::Mat gray = img.pixels;
-    if (gray.channels() == 3) cv::cvtColor(img.pixels, gray, cv::COLOR_BGR2GRAY);
-    if (gray.channels() == 4) cv::cvtColor(img.pixels, gray, cv::COLOR_BGRA2GRAY);
+    const cv::Mat gray = gray_image(img.pixels);
     if (rig_camera_ && o_.max_ray_angle_deg > 0 && gray.size() != mask_size_) {
       mask_size_ = gray.size();
       klt_.set_mask(ray_cone_mask(*camera_for_frames(rig_camera_, gray.size(), name_ + ": camera." + o_.camera),
