@@ -26,7 +26,14 @@ struct DbArgs {
   std::string out, features = "sift", file, near;
   int tile = 512, n_features = 2000, threads = 0;
   double overlap = 0.5, radius = 100, map_sigma_m = NAN;
+  GlobalIndexOptions index;
   bool rootsift = false, no_images = false, force = false, quiet = false, json = false;
+};
+
+struct IndexArgs {
+  std::string file;
+  GlobalIndexOptions o;
+  bool quiet = false;
 };
 
 struct PrepareArgs {
@@ -69,7 +76,14 @@ int db_build(const DbArgs& a, const std::function<void()>& load_plugins) {
     o.map_sigma_m = a.map_sigma_m;
     const auto rasters = load_map_rasters(std::vector<std::filesystem::path>(a.maps.begin(), a.maps.end()));
     Progress progress("db build: tiles", a.quiet || a.json);
-    const MapStoreBuildReport r = build_map_store(rasters, o, a.out, a.force, std::ref(progress));
+    std::map<std::string, std::unique_ptr<Progress>> bars;
+    const MapStoreBuildReport r =
+        build_map_store(rasters, o, a.out, a.force, std::ref(progress), a.index,
+                        [&](const std::string& stage, int done, int total) {
+                          auto& bar = bars[stage];
+                          if (!bar) bar = std::make_unique<Progress>("db build: " + stage, a.quiet || a.json);
+                          (*bar)(done, total);
+                        });
     if (a.json)
       std::cout << fmt::format("{{\"file\": \"{}\", \"tiles\": {}, \"reused\": {}, \"features\": {}}}\n", a.out, r.tiles,
                                r.reused, r.features);
@@ -144,6 +158,22 @@ int db_info(const DbArgs& a) {
   }
 }
 
+int db_index(const IndexArgs& a) {
+  try {
+    std::map<std::string, std::unique_ptr<Progress>> bars;
+    const double s = index_map_store(a.file, a.o, [&](const std::string& stage, int done, int total) {
+      auto& bar = bars[stage];
+      if (!bar) bar = std::make_unique<Progress>("db index: " + stage, a.quiet);
+      (*bar)(done, total);
+    });
+    if (!a.quiet) std::cerr << fmt::format("db index: {} indexed in {:.1f} s ({})\n", a.file, s, a.o.str());
+    return kOk;
+  } catch (const std::exception& e) {
+    std::cerr << "skyfix db index: error: " << e.what() << "\n";
+    return kRunFailed;
+  }
+}
+
 int db_query(const DbArgs& a) {
   try {
     const auto comma = a.near.find(',');
@@ -152,14 +182,16 @@ int db_query(const DbArgs& a) {
       return kInvalid;
     }
     const geo::LatLon p{std::stod(a.near.substr(0, comma)), std::stod(a.near.substr(comma + 1))};
-    const MapDatabase head = load_map_store(a.file, false);
+    const auto store = MapStore::open(a.file);  // the header: no tile is read but those found
+    const MapInfo& head = store->info();
     const geo::UtmCoord u = geo::to_utm(p, head.utm_zone);
     for (int id : query_map_store(a.file, u.easting_m - a.radius, u.northing_m - a.radius, u.easting_m + a.radius,
                                   u.northing_m + a.radius)) {
-      const MapTile& t = head.tiles[id];
-      std::cout << fmt::format("tile {} source {} rect {},{} {}x{} centre E {:.1f} N {:.1f}\n", id,
-                               head.sources[t.source].name, t.rect.x, t.rect.y, t.rect.width, t.rect.height,
-                               t.center_utm().x(), t.center_utm().y());
+      const MapTile t = store->tile_header(id);
+      const std::string source = t.source >= 0 && t.source < static_cast<int>(head.sources.size())
+                                     ? head.sources[t.source].name : "?";
+      std::cout << fmt::format("tile {} source {} rect {},{} {}x{} centre E {:.1f} N {:.1f}\n", id, source, t.rect.x,
+                               t.rect.y, t.rect.width, t.rect.height, t.center_utm().x(), t.center_utm().y());
     }
     return kOk;
   } catch (const std::exception& e) {
@@ -214,6 +246,11 @@ std::function<int()> add_map_commands(CLI::App& app, std::function<void()> load_
                     "the map's absolute horizontal accuracy, 1-sigma, m (NAIP: 6 m at 95% = 2.45 m); stored, and "
                     "tile_matcher adds it to every fix's covariance (unset: 2.5 m there)")
       ->check(CLI::Range(0.0, 1000.0));
+  build->add_option("--index-features", a.index.index_features,
+                    "the global index: a tile's strongest features that index it (0: all; about a byte each in memory; "
+                    "skyfix db index retrains it with other settings)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 100000));
   build->add_flag("--force", a.force, "replace a database built with other settings");
   build->add_flag("-q,--quiet", a.quiet, "no progress or summary");
   build->add_flag("--json", a.json, "print the summary as one JSON object");
@@ -240,6 +277,25 @@ std::function<int()> add_map_commands(CLI::App& app, std::function<void()> load_
   prepare->add_flag("--json", p.json, "print the summary as one JSON object");
   auto* info = db->add_subcommand("info", "what a tile database holds");
   info->add_option("file", a.file, "database file")->required();
+  auto i_args = std::make_shared<IndexArgs>();
+  auto& ia = *i_args;
+  auto* index = db->add_subcommand(
+      "index", "(re)train a database's global index: the vocabulary tree and each tile's words, which rank tiles for a "
+               "global search without reading them (db build does this; use it on a database built before, or to "
+               "try other settings)");
+  index->add_option("file", ia.file, "database file")->required();
+  index->add_option("--branching", ia.o.branching, "children per node of the vocabulary tree")
+      ->capture_default_str()->check(CLI::Range(2, 256));
+  index->add_option("--depth", ia.o.depth, "levels of the tree (branching^depth words)")
+      ->capture_default_str()->check(CLI::Range(1, 8));
+  index->add_option("--index-features", ia.o.index_features,
+                    "a tile's strongest features that index it (0: all; memory is about a byte each)")
+      ->capture_default_str()->check(CLI::Range(0, 100000));
+  index->add_option("--train-descriptors", ia.o.train_descriptors, "descriptors the vocabulary is trained on")
+      ->capture_default_str()->check(CLI::Range(16, 100000000));
+  index->add_option("--train-tiles", ia.o.train_tiles, "tiles they are drawn from, spread over the map")
+      ->capture_default_str()->check(CLI::Range(1, 100000000));
+  index->add_flag("-q,--quiet", ia.quiet, "no progress or summary");
   auto* query = db->add_subcommand("query", "tiles near a point, from the R*Tree");
   query->add_option("file", a.file, "database file")->required();
   query->add_option("--near", a.near, "LAT,LON in degrees")->required();
@@ -261,6 +317,7 @@ std::function<int()> add_map_commands(CLI::App& app, std::function<void()> load_
     if (build->parsed()) return db_build(*db_args, load_plugins);
     if (prepare->parsed()) return db_prepare(*p_args, load_plugins);
     if (info->parsed()) return db_info(*db_args);
+    if (index->parsed()) return db_index(*i_args);
     if (query->parsed()) return db_query(*db_args);
     if (queries->parsed()) return make_query_frames(*q_args);
     return -1;

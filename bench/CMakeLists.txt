@@ -17,3 +17,8 @@ target_link_libraries(odometry_bench PRIVATE skyfix::estimators benchmark::bench
 
 add_executable(ground_bench ground_bench.cc)
 target_link_libraries(ground_bench PRIVATE skyfix::estimators benchmark::benchmark)
+
+# Not a Google Benchmark: a map database at scale (open time, memory, retrieval recall,
+# kidnapped localization); scripts/map_scale.sh runs the study for docs/results.md.
+add_executable(map_scale map_scale.cc)
+target_link_libraries(map_scale PRIVATE skyfix::estimators CLI11::CLI11)

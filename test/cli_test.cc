@@ -326,6 +326,19 @@ TEST(Cli, DbBuildAndLocateFindEveryFrameOfASmallWorld) {
   EXPECT_NE(other.output.find("tile_px (file: 256, now: 512)"), std::string::npos) << other.output;
   const Result info = sh(kSkyfix + " db info " + db);
   EXPECT_NE(info.output.find("tiles: 49"), std::string::npos) << info.output;
+  EXPECT_NE(info.output.find("global_index: bow branching=16"), std::string::npos) << info.output;
+  // The global index retrained in place, with other settings.
+  const Result index = sh(kSkyfix + " db index -q --index-features 300 " + db);
+  ASSERT_EQ(index.code, 0) << index.output;
+  EXPECT_NE(sh(kSkyfix + " db info " + db).output.find("index_features=300"), std::string::npos);
+  // A cache that cannot hold the largest tile: refused by validate, naming what would do.
+  const std::string big = (dir / "big.db").string();
+  ASSERT_EQ(sh(kSkyfix + " db build -q --map " + world + " --tile 1024 --n-features 6000 --out " + big).code, 0);
+  const Result small_cache = sh(kSkyfix + " validate " + std::string(SKYFIX_SOURCE_DIR) + "/configs/vgps.toml --set map.path=" +
+                                big + " --set map.cache_mb=1");
+  EXPECT_EQ(small_cache.code, 2);
+  EXPECT_NE(small_cache.output.find("'cache_mb' of node 'map' (tile_matcher): 1 MB holds less than the map's largest tile"),
+            std::string::npos) << small_cache.output;
 
   const Result loc = sh(kSkyfix + " locate --map " + db + " --images " + (dir / "q").string() + " --out " +
                         (dir / "fixes.csv").string() + " --draw " + (dir / "pics").string());

@@ -17,12 +17,14 @@ cv::Mat to_bgr(const cv::Mat& m) {
 
 }  // namespace
 
-cv::Mat draw_localization(const cv::Mat& query_image, const msg::Features& query, const MapDatabase& db,
+cv::Mat draw_localization(const cv::Mat& query_image, const msg::Features& query, const TileMap& map,
                           const LocalizeResult& r) {
+  const MapInfo& db = map.info();
   const cv::Mat left = query_image.empty() ? cv::Mat(query.image_size, CV_8UC3, cv::Scalar::all(40)) : to_bgr(query_image);
   cv::Mat right;
-  const MapTile* t = r.tile >= 0 ? &db.tiles[r.tile] : nullptr;
-  if (t && !t->image.empty()) right = to_bgr(t->image);
+  const MapTile* t = r.tile >= 0 ? r.map_tile.get() : nullptr;
+  const cv::Mat pixels = t ? (t->image.empty() ? map.tile_image(t->id) : t->image) : cv::Mat();
+  if (t && !pixels.empty()) right = to_bgr(pixels);
   else if (t) right = cv::Mat(t->rect.size(), CV_8UC3, cv::Scalar::all(60));
   else right = cv::Mat(left.size(), CV_8UC3, cv::Scalar::all(30));
   const int h = std::max(left.rows, right.rows);
@@ -50,7 +52,7 @@ cv::Mat draw_localization(const cv::Mat& query_image, const msg::Features& query
     cv::polylines(canvas, outline, true, ok ? cv::Scalar(255, 128, 0) : cv::Scalar(0, 0, 255), 2, cv::LINE_AA);
   }
   std::string text = std::string(msg::to_string(r.pose.status)) + "  " + std::to_string(r.pose.inliers) + " inliers";
-  if (t) text += "  tile " + std::to_string(r.tile) + " (" + db.sources[t->source].name + ")";
+  if (t) text += "  tile " + std::to_string(r.tile) + " (" + (t->source >= 0 && t->source < static_cast<int>(db.sources.size()) ? db.sources[t->source].name : "?") + ")";
   if (!r.pose.reason.empty()) text += "  " + r.pose.reason;
   cv::putText(canvas, text, {6, 20}, cv::FONT_HERSHEY_SIMPLEX, 0.5,
               ok ? cv::Scalar(60, 220, 60) : cv::Scalar(0, 160, 255), 1, cv::LINE_AA);

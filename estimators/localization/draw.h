@@ -11,7 +11,8 @@ namespace skyfix {
 
 // `query_image`: the frame (gray or BGR). Without a tile image (a database built without
 // images) the right half shows the tile's keypoints on grey. Always returns a BGR image.
-cv::Mat draw_localization(const cv::Mat& query_image, const msg::Features& query, const MapDatabase& db,
+// The tile is the result's own (LocalizeResult::map_tile), its pixels and source name from `map`.
+cv::Mat draw_localization(const cv::Mat& query_image, const msg::Features& query, const TileMap& map,
                           const LocalizeResult& r);
 
 }  // namespace skyfix

@@ -6,9 +6,15 @@
 #include <opencv2/calib3d.hpp>
 
 #include <cstdio>
+#include <cstring>
+#include <map>
 #include <random>
 
+#include <sqlite3.h>
+
+#include "skyfix/core/base/diagnostics.h"
 #include "skyfix/core/geo/frames.h"
+#include "skyfix/estimators/features/extractor.h"
 #include "skyfix/estimators/localization/map_store.h"
 #include "skyfix/estimators/localization/tile_matcher.h"
 #include "skyfix/sensors/camera/camera_model.h"
@@ -82,8 +88,20 @@ TEST(MapStore, RoundTripsEveryTileAndAnswersSpatialQueries) {
     EXPECT_EQ(a.rect, m.rect);
     EXPECT_LT((a.px_to_utm - m.px_to_utm).cwiseAbs().maxCoeff(), 1e-9);
     ASSERT_EQ(a.features.keypoints.size(), m.features.keypoints.size());
+    // SIFT's descriptors are whole numbers 0..255: one byte each, exactly.
     EXPECT_EQ(cv::norm(a.features.descriptors, m.features.descriptors, cv::NORM_INF), 0.0);
-    EXPECT_EQ(a.features.keypoints.back().pt, m.features.keypoints.back().pt);
+    EXPECT_EQ(a.features.descriptors.type(), CV_32F);
+    // Keypoints within the packing's steps (map_store.h): 1/254 px at 256 px tiles, 1/16 px
+    // in size, 360/65535 degrees.
+    for (std::size_t k = 0; k < m.features.keypoints.size(); ++k) {
+      const cv::KeyPoint &p = a.features.keypoints[k], &q = m.features.keypoints[k];
+      ASSERT_NEAR(p.pt.x, q.pt.x, 0.5 / 254 + 1e-4);
+      ASSERT_NEAR(p.pt.y, q.pt.y, 0.5 / 254 + 1e-4);
+      ASSERT_NEAR(p.size, q.size, 1 / 32.0 + 1e-4);
+      ASSERT_NEAR(std::remainder(p.angle - q.angle, 360.0), 0.0, 180.0 / 65535 + 1e-3);
+      ASSERT_EQ(p.response, q.response);
+      ASSERT_EQ(p.octave, q.octave);
+    }
     EXPECT_EQ(a.image.size(), m.rect.size());
   }
   // The R*Tree finds exactly the tiles whose extent meets a box.
@@ -223,6 +241,233 @@ TEST(MapStore, RefusesFilesThatAreNotTileDatabases) {
   EXPECT_THROW(load_map_store(tmp / "x.db"), Error);
   EXPECT_THROW(build_map_store({{"w", small_world()}}, small_build(), tmp / "x.db"), Error);
   EXPECT_THROW(load_map_store(tmp / "missing.db"), Error);
+}
+
+// A database is opened, not loaded: the header at open, a tile when it is asked for, through
+// an LRU cache that never holds more than its budget; the R*Tree answers as the in-memory map.
+TEST(MapStore, OpensWithoutReadingATileAndKeepsItsCacheUnderBudget) {
+  testing::TempDir tmp("mapstore_lazy");
+  const auto b = small_build();
+  const MapDatabase mem = build_map({{"world.tif", small_world()}}, b);
+  build_map_store({{"world.tif", small_world()}}, b, tmp / "m.db");
+  std::size_t one = 0;
+  for (const auto& t : mem.tiles) {
+    MapTile f = t;
+    f.image.release();
+    one = std::max(one, tile_memory_bytes(f));
+  }
+  MapStoreOptions o;
+  o.cache_mb = 3.5 * one / 1e6;  // three tiles and a half
+  const auto store = MapStore::open(tmp / "m.db", o);
+  EXPECT_EQ(store->size(), 49);
+  EXPECT_EQ(store->cache_stats().reads, 0);
+  EXPECT_EQ(store->largest_tile_bytes(), one);
+  EXPECT_EQ(store->info().utm_zone, mem.utm_zone);
+  EXPECT_EQ(store->info().sources.size(), 1u);
+  for (int round = 0; round < 2; ++round)
+    for (int id = 0; id < store->size(); ++id) {
+      const auto t = store->tile(id);
+      ASSERT_EQ(t->id, id);
+      ASSERT_EQ(t->features.keypoints.size(), mem.tiles[id].features.keypoints.size());
+      ASSERT_EQ(cv::norm(t->features.descriptors, mem.tiles[id].features.descriptors, cv::NORM_INF), 0.0);
+      EXPECT_TRUE(t->image.empty()) << "pixels are read apart, when asked for";
+      EXPECT_LE(store->cache_stats().bytes, store->cache_stats().budget);
+    }
+  const auto c = store->cache_stats();
+  EXPECT_EQ(c.reads, 98);  // three fit: every tile of a second pass in order is read again
+  EXPECT_GE(c.evictions, 98 - 4);  // what stays is what fits
+  const auto held = store->tile(48);  // the last one read: in the cache
+  EXPECT_EQ(store->cache_stats().hits, 1);
+  EXPECT_EQ(store->tile_image(48).size(), mem.tiles[48].rect.size());
+  // The tile's own pixels (JPEG): far nearer them than another tile's.
+  EXPECT_LT(cv::norm(store->tile_image(7), mem.tiles[7].image, cv::NORM_L1),
+            0.5 * cv::norm(store->tile_image(7), mem.tiles[8].image, cv::NORM_L1));
+  for (const Eigen::Vector2d& at : {mem.tiles[10].center_utm(), mem.tiles[0].bounds.min(), Eigen::Vector2d(0, 0)})
+    for (double r : {0.0, 60.0, 300.0}) {
+      const auto want = mem.tiles_near(at, r);
+      EXPECT_EQ(store->tiles_near(at, r), want) << r;
+    }
+  EXPECT_THROW(store->tile(49), Error);
+  EXPECT_THROW(store->tile(-1), Error);
+  EXPECT_EQ(store->tile_header(10).rect, mem.tiles[10].rect);
+}
+
+TEST(MapStore, RefusesACacheBudgetBelowItsLargestTile) {
+  testing::TempDir tmp("mapstore_budget");
+  build_map_store({{"world.tif", small_world()}}, small_build(), tmp / "m.db");
+  MapStoreOptions o;
+  o.cache_mb = 0.01;
+  try {
+    MapStore::open(tmp / "m.db", o);
+    FAIL() << "a cache smaller than one tile";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("more than cache_mb"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("give cache_mb at least"), std::string::npos) << e.what();
+  }
+}
+
+// Descriptors are stored in a byte each: SIFT and ORB exactly, RootSIFT within half a step of
+// its tile's largest value over 255 (the loss, measured: printed).
+TEST(MapStore, StoresDescriptorsInAByteEach) {
+  testing::TempDir tmp("mapstore_bytes");
+  for (const char* kind : {"sift", "orb", "sift-root"}) {
+    auto b = small_build(256, 300);
+    b.features.kind = std::string(kind) == "orb" ? "orb" : "sift";
+    b.features.rootsift = std::string(kind) == "sift-root";
+    const MapDatabase mem = build_map({{"world.tif", small_world()}}, b);
+    const auto file = tmp / (std::string(kind) + ".db");
+    build_map_store({{"world.tif", small_world()}}, b, file);
+    const MapDatabase db = load_map_store(file, false);
+    double worst = 0, worst_rel = 0;
+    std::size_t rows = 0, cols = 0;
+    for (std::size_t i = 0; i < db.tiles.size(); ++i) {
+      const cv::Mat &a = db.tiles[i].features.descriptors, &m = mem.tiles[i].features.descriptors;
+      ASSERT_EQ(a.type(), m.type()) << kind;
+      ASSERT_EQ(a.size(), m.size()) << kind;
+      if (m.empty()) continue;
+      double top = 0;
+      cv::minMaxLoc(cv::abs(m), nullptr, &top);
+      const double e = cv::norm(a, m, cv::NORM_INF);
+      worst = std::max(worst, e);
+      worst_rel = std::max(worst_rel, e / (top / 255));
+      rows += m.rows, cols = m.cols;
+    }
+    std::printf("%s: %zu descriptors of %zu, largest error %.3g (%.2f steps)\n", kind, rows, cols, worst, worst_rel);
+    if (std::string(kind) == "sift-root") {
+      EXPECT_LE(worst_rel, 0.5 + 1e-3) << kind;
+      EXPECT_GT(worst, 0) << "RootSIFT is not whole numbers";
+    } else {
+      EXPECT_EQ(worst, 0.0) << kind;
+    }
+    // One byte a value, 16 bytes a keypoint.
+    const std::string info = describe_map_store(file);
+    const std::size_t kp = info.find("keypoints "), de = info.find("descriptors ", kp);
+    ASSERT_NE(kp, std::string::npos) << info;
+    EXPECT_EQ(std::stoull(info.substr(kp + 10)), rows * kPackedKeypointBytes) << info;
+    EXPECT_EQ(std::stoull(info.substr(de + 12)), rows * cols) << info;
+  }
+}
+
+// A database of format 1 (28-byte keypoints, descriptors in their own type, no global index),
+// written as skyfix wrote them: it opens and reads the same tiles, its global search falls back
+// to the vote, and `db index` (index_map_store) gives it a global index.
+TEST(MapStore, ReadsAFormat1DatabaseAndIndexesIt) {
+  testing::TempDir tmp("mapstore_v1");
+  const MapDatabase mem = build_map({{"world.tif", small_world()}}, small_build());
+  const auto file = tmp / "old.db";
+  {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(file.c_str(), &db), SQLITE_OK);
+    auto exec = [&](const std::string& sql) { ASSERT_EQ(sqlite3_exec(db, sql.c_str(), nullptr, nullptr, nullptr), SQLITE_OK) << sql; };
+    exec("CREATE TABLE meta(key TEXT PRIMARY KEY, value TEXT NOT NULL);"
+         "CREATE TABLE sources(id INTEGER PRIMARY KEY, name TEXT NOT NULL, width INTEGER, height INTEGER);"
+         "CREATE TABLE tiles(id INTEGER PRIMARY KEY, source INTEGER NOT NULL, x INTEGER, y INTEGER, w INTEGER, h INTEGER,"
+         " affine BLOB NOT NULL, gsd_m REAL, extractor TEXT, n_features INTEGER, keypoints BLOB, desc_type INTEGER,"
+         " desc_cols INTEGER, descriptors BLOB, image BLOB, data_cells BLOB);"
+         "CREATE VIRTUAL TABLE tile_rtree USING rtree(id, min_e, max_e, min_n, max_n);");
+    for (const auto& [k, v] : std::map<std::string, std::string>{
+             {"format", "1"}, {"utm_zone", std::to_string(mem.utm_zone)}, {"north", "1"}, {"extractor", "sift"},
+             {"tile_px", "256"}, {"overlap", "0.5"}, {"features", "sift"}, {"keep_images", "0"}, {"complete", "1"},
+             {"tiles", "49"}})
+      exec("INSERT INTO meta VALUES ('" + k + "', '" + v + "')");
+    exec("INSERT INTO sources VALUES (0, 'world.tif', 1024, 1024)");
+    sqlite3_stmt* s = nullptr;
+    ASSERT_EQ(sqlite3_prepare_v2(db, "INSERT INTO tiles VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,NULL,NULL)", -1, &s, nullptr), SQLITE_OK);
+    exec("BEGIN");
+    for (const auto& t : mem.tiles) {
+      std::vector<unsigned char> kp(t.features.keypoints.size() * 28);
+      for (std::size_t i = 0; i < t.features.keypoints.size(); ++i) {
+        const auto& k = t.features.keypoints[i];
+        const float f[5] = {k.pt.x, k.pt.y, k.size, k.angle, k.response};
+        const std::int32_t n[2] = {k.octave, k.class_id};
+        std::memcpy(&kp[i * 28], f, 20);
+        std::memcpy(&kp[i * 28 + 20], n, 8);
+      }
+      double aff[6];
+      for (int r = 0; r < 2; ++r)
+        for (int c = 0; c < 3; ++c) aff[r * 3 + c] = t.px_to_utm(r, c);
+      const cv::Mat& d = t.features.descriptors;
+      sqlite3_bind_int(s, 1, t.id), sqlite3_bind_int(s, 2, 0), sqlite3_bind_int(s, 3, t.rect.x);
+      sqlite3_bind_int(s, 4, t.rect.y), sqlite3_bind_int(s, 5, t.rect.width), sqlite3_bind_int(s, 6, t.rect.height);
+      sqlite3_bind_blob(s, 7, aff, sizeof aff, SQLITE_TRANSIENT), sqlite3_bind_double(s, 8, t.gsd_m);
+      sqlite3_bind_text(s, 9, "sift", -1, SQLITE_TRANSIENT);
+      sqlite3_bind_int(s, 10, static_cast<int>(t.features.keypoints.size()));
+      sqlite3_bind_blob(s, 11, kp.data(), static_cast<int>(kp.size()), SQLITE_TRANSIENT);
+      sqlite3_bind_int(s, 12, d.type()), sqlite3_bind_int(s, 13, d.cols);
+      sqlite3_bind_blob(s, 14, d.data, static_cast<int>(d.total() * d.elemSize()), SQLITE_TRANSIENT);
+      ASSERT_EQ(sqlite3_step(s), SQLITE_DONE);
+      sqlite3_reset(s);
+      exec("INSERT INTO tile_rtree VALUES (" + std::to_string(t.id) + ", " + std::to_string(t.bounds.min().x()) + ", " +
+           std::to_string(t.bounds.max().x()) + ", " + std::to_string(t.bounds.min().y()) + ", " +
+           std::to_string(t.bounds.max().y()) + ")");
+    }
+    exec("COMMIT");
+    sqlite3_finalize(s);
+    sqlite3_close(db);
+  }
+  {
+    const auto store = MapStore::open(file);
+    EXPECT_EQ(store->format(), 1);
+    EXPECT_EQ(store->size(), 49);
+    for (int id : {0, 24, 48}) {
+      const auto t = store->tile(id);
+      ASSERT_EQ(t->features.keypoints.size(), mem.tiles[id].features.keypoints.size());
+      EXPECT_EQ(t->features.keypoints.back().pt, mem.tiles[id].features.keypoints.back().pt);  // 28 bytes: exact
+      EXPECT_EQ(cv::norm(t->features.descriptors, mem.tiles[id].features.descriptors, cv::NORM_INF), 0.0);
+    }
+    EXPECT_EQ(store->global_index(), nullptr);
+    EXPECT_EQ(TileMatcher(store, TileMatcherOptions{}).ranking(), "vote");
+    EXPECT_NE(describe_map_store(file).find("global_index: none"), std::string::npos);
+  }
+  index_map_store(file);
+  const auto store = MapStore::open(file);
+  ASSERT_NE(store->global_index(), nullptr);
+  EXPECT_EQ(store->global_index()->index.tiles(), 49);
+  EXPECT_EQ(TileMatcher(store, TileMatcherOptions{}).ranking(), "codes");
+  EXPECT_EQ(store->format(), 1) << "the tiles are kept as they are";
+}
+
+// The kidnapped case on an opened database: tiles ranked by the global index, read on demand,
+// and the same frames localized as with the whole map in memory and its descriptor vote.
+TEST(TileMatcher, GlobalSearchOnAnOpenedDatabaseRanksByItsIndexAndLocalizes) {
+  testing::TempDir tmp("mapstore_global");
+  const auto b = small_build(256, 600);
+  build_map_store({{"world.tif", small_world()}}, b, tmp / "m.db");
+  MapStoreOptions so;
+  so.cache_mb = 16;
+  const auto store = MapStore::open(tmp / "m.db", so);
+  TileMatcherOptions o;
+  o.mode = "global";
+  TileMatcher opened(store, o);
+  ASSERT_EQ(opened.ranking(), "codes");
+  TileMatcher loaded(std::make_shared<const MapDatabase>(load_map_store(tmp / "m.db")), o);
+  ASSERT_EQ(loaded.ranking(), "vote");
+  sim::QueryOptions qo;
+  qo.count = 12;
+  qo.size_px = 256;
+  const auto queries = sim::make_queries(small_world(), qo);
+  FeatureOptions fo;
+  fo.n_features = 1000;
+  int ok_opened = 0, ok_loaded = 0;
+  for (const auto& q : queries) {
+    msg::Features f = FeatureExtractor(fo).extract(q.image);
+    f.image.pixels = q.image;
+    const LocalizeResult a = opened.localize_global(f), m = loaded.localize_global(f);
+    const auto within = [&](const LocalizeResult& r) {
+      return r.pose.status == msg::FixStatus::kOk &&
+             std::hypot(r.pose.east_m - q.truth_utm.easting_m, r.pose.north_m - q.truth_utm.northing_m) < 2.0;
+    };
+    ok_opened += within(a), ok_loaded += within(m);
+    EXPECT_FALSE(a.pose.status == msg::FixStatus::kOk && !within(a)) << "a false fix";
+    EXPECT_LE(a.candidates.size(), static_cast<std::size_t>(o.candidates) * (1 + f.levels.size()));
+    if (a.pose.status == msg::FixStatus::kOk) ASSERT_TRUE(a.map_tile) << "the fix carries its tile";
+  }
+  std::printf("localized: %d of %zu by the index, %d by the vote\n", ok_opened, queries.size(), ok_loaded);
+  EXPECT_GE(ok_opened, ok_loaded - 1);
+  EXPECT_GE(ok_opened, 10);
+  EXPECT_LE(store->cache_stats().bytes, store->cache_stats().budget);
+  o.retrieval = "codes";
+  EXPECT_THROW(TileMatcher(std::make_shared<const MapDatabase>(load_map_store(tmp / "m.db")), o), Error);
 }
 
 // The predicted covariance of a mapped point matches the spread of least-squares fits over

@@ -16,16 +16,21 @@
 
 namespace skyfix {
 
-std::vector<int> MapDatabase::tiles_near(const Eigen::Vector2d& utm, double radius_m) const {
+std::vector<int> nearest_tiles(const std::vector<std::pair<int, Eigen::AlignedBox2d>>& boxes, const Eigen::Vector2d& utm,
+                               double radius_m) {
   std::vector<std::pair<double, int>> hits;
-  for (const auto& t : tiles) {
-    const double d = t.bounds.exteriorDistance(utm);
-    if (d <= radius_m) hits.emplace_back((t.center_utm() - utm).norm(), t.id);
-  }
+  for (const auto& [id, b] : boxes)
+    if (b.exteriorDistance(utm) <= radius_m) hits.emplace_back((b.center() - utm).norm(), id);
   std::sort(hits.begin(), hits.end());
   std::vector<int> out;
   for (const auto& h : hits) out.push_back(h.second);
   return out;
+}
+
+std::vector<int> MapDatabase::tiles_near(const Eigen::Vector2d& utm, double radius_m) const {
+  std::vector<std::pair<int, Eigen::AlignedBox2d>> boxes;
+  for (const auto& t : tiles) boxes.emplace_back(t.id, t.bounds);
+  return nearest_tiles(boxes, utm, radius_m);
 }
 
 Eigen::Matrix2d MapTile::utm_jacobian(const Eigen::Vector2d& tile_px) const {
@@ -174,7 +179,7 @@ std::vector<std::pair<int, Tile>> map_tile_layout(const std::vector<NamedRaster>
   return out;
 }
 
-std::string feature_mismatch(const MapDatabase& db, const std::string& type, const std::string& descriptor_params) {
+std::string feature_mismatch(const MapInfo& db, const std::string& type, const std::string& descriptor_params) {
   if (db.feature_type.empty()) return "";
   if (db.feature_type == type && db.descriptor_params == descriptor_params) return "";
   auto stage = [](const std::string& t, const std::string& p) { return p.empty() ? t : t + " (" + p + ")"; };

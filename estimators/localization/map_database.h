@@ -108,7 +108,9 @@ struct MapSource {
   int width = 0, height = 0;
 };
 
-struct MapDatabase {
+// What a map is, apart from its tiles: the header of an in-memory map and of a tile database
+// opened from disk (map_store.h) alike.
+struct MapInfo {
   int utm_zone = 0;
   bool north = true;
   std::string extractor;  // Features::extractor of every tile ("sift", "sift-root", "orb", "akaze")
@@ -120,16 +122,24 @@ struct MapDatabase {
   double max_affine_error_m = 0;
   double map_sigma_m = NAN;  // absolute horizontal accuracy, 1-sigma (db build --map-sigma-m); NaN: not stated
   std::vector<MapSource> sources;
-  std::vector<MapTile> tiles;
   // "raster": tiles cut from map rasters (db build); "views": one tile per photo of a mapping
-  // flight (db prepare), each with its ReferenceView in `views` (same index as `tiles`).
+  // flight (db prepare), each with its ReferenceView in MapDatabase::views.
   std::string kind = "raster";
-  std::vector<ReferenceView> views;
+};
+
+struct MapDatabase : MapInfo {
+  std::vector<MapTile> tiles;
+  std::vector<ReferenceView> views;  // kind "views": one per tile, same index
 
   // Tiles whose extent comes within `radius_m` of `utm` (E, N), nearest centre first.
   std::vector<int> tiles_near(const Eigen::Vector2d& utm, double radius_m) const;
   std::size_t feature_count() const;
 };
+
+// The tiles of `boxes` (id, UTM extent) whose extent comes within `radius_m` of `utm`, nearest
+// centre first: MapDatabase::tiles_near and a tile database's R*Tree answer alike.
+std::vector<int> nearest_tiles(const std::vector<std::pair<int, Eigen::AlignedBox2d>>& boxes, const Eigen::Vector2d& utm,
+                               double radius_m);
 
 struct NamedRaster {
   std::string name;
@@ -160,7 +170,7 @@ MapTile make_map_tile(const NamedRaster& r, int source, const Tile& t, int zone,
 // Why frames whose features come from `type` with `descriptor_params` (FeatureStage) cannot be
 // matched against `db`, in words with what to do; empty when they can, or when `db` does not
 // record its stage (a build from FeatureOptions: only the extractor tags are compared).
-std::string feature_mismatch(const MapDatabase& db, const std::string& type, const std::string& descriptor_params);
+std::string feature_mismatch(const MapInfo& db, const std::string& type, const std::string& descriptor_params);
 
 // The extractor of a build: its stage's, or the built-in one of `features`. One per thread.
 ImageFeaturesFn map_extractor(const MapBuildOptions& o);

@@ -70,20 +70,41 @@ Eigen::Vector2d apply_homography(const cv::Matx33d& H, const Eigen::Vector2d& p,
 }
 
 TileMatcher::TileMatcher(std::shared_ptr<const MapDatabase> db, const TileMatcherOptions& o, TileMatcherStages stages)
-    : db_(std::move(db)), o_(o), stages_(std::move(stages)) {
-  if (!db_ || db_->tiles.empty()) throw Error("tile_matcher: the map has no tiles");
+    : TileMatcher(in_memory_map(std::move(db)), o, std::move(stages)) {}
+
+TileMatcher::TileMatcher(std::shared_ptr<const TileMap> map, const TileMatcherOptions& o, TileMatcherStages stages)
+    : map_(std::move(map)), o_(o), stages_(std::move(stages)) {
+  if (!map_ || map_->size() == 0) throw Error("tile_matcher: the map has no tiles");
   if (o_.min_scale >= o_.max_scale) throw Error("tile_matcher: min_scale must be below max_scale");
+  const MapInfo& info = map_->info();
   map_sigma_m_ = o_.map_sigma_m >= 0                   ? o_.map_sigma_m
-                 : std::isfinite(db_->map_sigma_m) ? db_->map_sigma_m
+                 : std::isfinite(info.map_sigma_m) ? info.map_sigma_m
                                                    : kDefaultMapSigmaM;
-  if (static_cast<int>(db_->tiles.size()) <= o_.exhaustive_tiles) return;
+  if (map_->size() <= o_.exhaustive_tiles) return;
+  const bool codes = o_.retrieval != "vote" && map_->global_index();
+  if (o_.retrieval == "codes" && !codes)
+    throw Error("tile_matcher: retrieval = \"codes\", but the map has no global index (a raster tiled in memory, or a "
+                "database built before them: run `skyfix db index FILE`); use retrieval = \"auto\" or \"vote\"");
+  if (codes) {
+    ranking_ = "codes";
+    return;
+  }
+  build_vote_index();
+}
+
+void TileMatcher::build_vote_index() {
+  // Every tile's descriptors in one index: the whole map's features in memory.
   std::vector<cv::Mat> rows;
-  for (const auto& t : db_->tiles) {
-    if (t.features.descriptors.empty()) continue;
-    rows.push_back(t.features.descriptors);
-    row_tile_.insert(row_tile_.end(), t.features.descriptors.rows, t.id);
+  tile_features_.assign(map_->size(), 0);
+  for (int id = 0; id < map_->size(); ++id) {
+    const auto t = map_->tile(id);
+    tile_features_[id] = static_cast<int>(t->features.keypoints.size());
+    if (t->features.descriptors.empty()) continue;
+    rows.push_back(t->features.descriptors);
+    row_tile_.insert(row_tile_.end(), t->features.descriptors.rows, id);
   }
   if (rows.empty()) return;
+  ranking_ = "vote";
   cv::vconcat(rows, all_descriptors_);
   // LSH without multi-probe for binary descriptors: ORB's clustered codes make probing
   // neighbouring buckets slow, and the vote tolerates the lower recall.
@@ -97,17 +118,20 @@ TileMatcher::TileMatcher(std::shared_ptr<const MapDatabase> db, const TileMatche
 TileMatcher::~TileMatcher() = default;
 
 void TileMatcher::check_features(const msg::Features& q) const {
-  if (!q.extractor.empty() && q.extractor != db_->extractor)
-    throw Error("tile_matcher: the frames have " + q.extractor + " features but the map holds " + db_->extractor +
+  const std::string& have = map_->info().extractor;
+  if (!q.extractor.empty() && q.extractor != have)
+    throw Error("tile_matcher: the frames have " + q.extractor + " features but the map holds " + have +
                 " features; build the map with the same extractor (skyfix db build --features ...; a raster map "
                 "tiled in open(): the tile_matcher's `extractor`)");
 }
 
-std::vector<std::pair<int, double>> TileMatcher::rank_tiles(const msg::Features& q) const {
+std::vector<std::pair<int, double>> TileMatcher::rank_tiles(const msg::Features& q, int at_least) const {
   check_features(q);
   std::vector<std::pair<int, double>> ranked;
+  if (ranking_ == "codes" && !q.descriptors.empty())
+    return map_->global_index()->rank(q, std::max(o_.candidates, at_least));
   if (!index_ || q.descriptors.empty()) {
-    for (const auto& t : db_->tiles) ranked.emplace_back(t.id, 0.0);
+    for (int id = 0; id < map_->size(); ++id) ranked.emplace_back(id, 0.0);
     return ranked;
   }
   const int k = std::min<int>(o_.vote_neighbours, all_descriptors_.rows);
@@ -115,7 +139,7 @@ std::vector<std::pair<int, double>> TileMatcher::rank_tiles(const msg::Features&
   cv::Mat qd = q.descriptors;
   if (qd.type() != all_descriptors_.type()) qd.convertTo(qd, all_descriptors_.type());
   index_->knnSearch(qd, idx, dist, k, cv::flann::SearchParams(32));
-  std::vector<double> votes(db_->tiles.size(), 0);
+  std::vector<double> votes(map_->size(), 0);
   double total = 0;
   for (int r = 0; r < idx.rows; ++r) {
     int seen[64];
@@ -131,9 +155,9 @@ std::vector<std::pair<int, double>> TileMatcher::rank_tiles(const msg::Features&
     }
   }
   const double n_all = static_cast<double>(all_descriptors_.rows);
-  for (const auto& t : db_->tiles) {
-    const double expected = total * t.features.keypoints.size() / n_all;
-    ranked.emplace_back(t.id, votes[t.id] - expected);
+  for (int id = 0; id < map_->size(); ++id) {
+    const double expected = total * tile_features_[id] / n_all;
+    ranked.emplace_back(id, votes[id] - expected);
   }
   std::stable_sort(ranked.begin(), ranked.end(), [](const auto& a, const auto& b) { return a.second > b.second; });
   return ranked;
@@ -176,11 +200,10 @@ bool inside_inliers(const std::vector<cv::Point2f>& from, const std::vector<unsi
 
 }  // namespace
 
-CandidateResult TileMatcher::verify_tile(const msg::Features& q, int tile, std::vector<cv::DMatch>& matches,
+CandidateResult TileMatcher::verify_tile(const msg::Features& q, const MapTile& t, std::vector<cv::DMatch>& matches,
                                          bool settled) const {
   CandidateResult c;
-  c.tile = tile;
-  const MapTile& t = db_->tiles[tile];
+  c.tile = t.id;
   matches.clear();
   if (q.keypoints.empty() || t.features.keypoints.empty()) return c;
   matches = stages_.match ? stages_.match(q, t.features) : match_features(q, t.features, o_.matcher_options());
@@ -345,8 +368,9 @@ CandidateResult TileMatcher::verify_tile(const msg::Features& q, int tile, std::
     // where no match can be right, and would dilute the evidence of the part on it. Which matches count
     // depends on their frame points, not on where they landed, so the test stays exact under
     // the null hypothesis; the others' targets still estimate the background.
-    const cv::Size source = t.source >= 0 && t.source < static_cast<int>(db_->sources.size())
-                                ? cv::Size(db_->sources[t.source].width, db_->sources[t.source].height)
+    const auto& sources = map_->info().sources;
+    const cv::Size source = t.source >= 0 && t.source < static_cast<int>(sources.size())
+                                ? cv::Size(sources[t.source].width, sources[t.source].height)
                                 : cv::Size();
     const auto on_data = [&](const cv::Point2f& p) { return t.has_data(p, source); };
     c.log10_nfa = std::min(nfa_of(c.fit.H, a, b, 4, t.data_area_px2(), on_data), fresh_nfa) + std::log10(1.0 + fresh_tests);
@@ -406,9 +430,9 @@ std::string gate(const TileMatcherOptions& o, const cv::Matx33d& H, cv::Size fra
 
 // The dense check of H (frame px of a level of `size` -> tile px): the frame's pixels brought
 // to that level, against the tile's image where the tile has data. Not ok without pixels.
-GradientAlignment dense_check(const msg::Image& frame, cv::Size size, const MapTile& t, const cv::Matx33d& H,
-                              int search_px) {
-  if (frame.pixels.empty() || t.image.empty() || size.area() == 0) return {};
+GradientAlignment dense_check(const msg::Image& frame, cv::Size size, const MapTile& t, const cv::Mat& tile_image,
+                              const cv::Matx33d& H, int search_px) {
+  if (frame.pixels.empty() || tile_image.empty() || size.area() == 0) return {};
   cv::Mat g = gray_image(frame.pixels);
   if (g.size() != size) cv::resize(g, g, size, 0, 0, cv::INTER_AREA);
   cv::Mat frame_valid = g > FeatureOptions{}.black_level;  // a black border is not image (as the extractor)
@@ -417,7 +441,7 @@ GradientAlignment dense_check(const msg::Image& frame, cv::Size size, const MapT
     cv::resize(frame.mask, m, size, 0, 0, cv::INTER_NEAREST);
     frame_valid &= m != 0;
   }
-  const cv::Mat map = gray_image(t.image), map_valid = t.data_mask();
+  const cv::Mat map = gray_image(tile_image), map_valid = t.data_mask();
   if (!map_valid.empty() && map_valid.size() != map.size()) return {};  // an image not of this tile
   GradientAlignmentOptions o;
   o.search_px = search_px;
@@ -441,14 +465,19 @@ LocalizeResult TileMatcher::verify(const msg::Features& q, const std::vector<std
   }
   int best = -1;
   std::vector<cv::DMatch> best_matches, m;
+  std::vector<std::shared_ptr<const MapTile>> read;  // each candidate's tile, held while it may be the fix's
   for (const auto& [tile, vote] : tiles) {
-    CandidateResult c = verify_tile(q, tile, m, best >= 0 && r.candidates[best].fit.n_inliers >= o_.track_accept_inliers);
+    read.push_back(map_->tile(tile));
+    CandidateResult c = verify_tile(q, *read.back(), m, best >= 0 && r.candidates[best].fit.n_inliers >= o_.track_accept_inliers);
     c.vote = vote;
     r.candidates.push_back(std::move(c));
     const int k = static_cast<int>(r.candidates.size()) - 1;
     if (r.candidates[k].fit.ok && (best < 0 || r.candidates[k].fit.n_inliers > r.candidates[best].fit.n_inliers)) {
+      if (best >= 0) read[best].reset();
       best = k;
       best_matches = m;
+    } else {
+      read[k].reset();  // not the fix's: the cache may evict it
     }
     // Tracking searches nearest tile first and stops at a clear fix: the prior already
     // says where the frame is, so there is no other place to rule out.
@@ -463,7 +492,9 @@ LocalizeResult TileMatcher::verify(const msg::Features& q, const std::vector<std
     return r;
   }
   const CandidateResult& c = r.candidates[best];
-  const MapTile& t = db_->tiles[c.tile];
+  r.map_tile = read[best];
+  const MapTile& t = *r.map_tile;
+  const MapInfo& info = map_->info();
   r.tile = c.tile;
   r.H = c.fit.H;
   r.matches = std::move(best_matches);
@@ -481,13 +512,13 @@ LocalizeResult TileMatcher::verify(const msg::Features& q, const std::vector<std
   const Eigen::Vector2d en = t.utm_of(tile_px);
   const Eigen::Matrix2d J = A * JH;  // metres per frame pixel
   r.pose.east_m = en.x(), r.pose.north_m = en.y();
-  r.pose.utm_zone = db_->utm_zone;
-  r.pose.north_hemisphere = db_->north;
-  const geo::LatLon ll = geo::from_utm({en.x(), en.y(), db_->utm_zone, db_->north});
+  r.pose.utm_zone = info.utm_zone;
+  r.pose.north_hemisphere = info.north;
+  const geo::LatLon ll = geo::from_utm({en.x(), en.y(), info.utm_zone, info.north});
   r.pose.lat_deg = ll.lat_deg, r.pose.lon_deg = ll.lon_deg;
   const Eigen::Vector2d up = J * Eigen::Vector2d(0, -1);
   const double grid_bearing = std::atan2(up.x(), up.y()) * 180 / M_PI;
-  r.pose.heading_deg = geo::wrap_360(grid_bearing + geo::grid_convergence_deg(ll, db_->utm_zone));
+  r.pose.heading_deg = geo::wrap_360(grid_bearing + geo::grid_convergence_deg(ll, info.utm_zone));
   const double m_per_px = std::sqrt(std::abs(J.determinant()));
   const double agl_m = focal_px * m_per_px;
   // Covariance of the fit at the reported point, tile pixels -> metres.
@@ -551,7 +582,8 @@ LocalizeResult TileMatcher::verify(const msg::Features& q, const std::vector<std
                      gate(o_, c.fit.H, q.image_size, centre, c.fit.n_inliers, -INFINITY, expected_scale).empty();
   const bool narrow = why.empty() && o_.dense_veto_margin > 0 && r.log10_nfa > bound - 3;
   if (o_.dense_check && frame_ && (doubt || narrow)) {
-    r.dense = dense_check(*frame_, q.image_size, t, c.fit.H, o_.dense_search_px);
+    r.dense = dense_check(*frame_, q.image_size, t, t.image.empty() ? map_->tile_image(t.id) : t.image, c.fit.H,
+                          o_.dense_search_px);
     if (r.dense.ok) {
       const double shift = std::hypot(r.dense.shift_px.x, r.dense.shift_px.y);
       std::ostringstream s;
@@ -599,7 +631,7 @@ LocalizeResult TileMatcher::verify(const msg::Features& q, const std::vector<std
 LocalizeResult TileMatcher::global(const msg::Features& q, const std::optional<Eigen::Vector2d>& nadir_px,
                                    double focal_px, double tests) const {
   auto ranked = rank_tiles(q);
-  if (index_ && static_cast<int>(ranked.size()) > o_.candidates) ranked.resize(o_.candidates);
+  if (ranking_ != "all" && static_cast<int>(ranked.size()) > o_.candidates) ranked.resize(o_.candidates);
   return verify(q, ranked, nadir_px, "global", focal_px, tests);
 }
 
@@ -650,7 +682,7 @@ LocalizeResult TileMatcher::search(const msg::Features& q, const std::optional<P
   LocalizeResult r;
   const bool may_track = o_.mode != "global" && p.has_value();
   if (may_track) {
-    const auto near = db_->tiles_near({p->east_m, p->north_m}, o_.track_radius_m + 3 * p->sigma_m);
+    const auto near = map_->tiles_near({p->east_m, p->north_m}, o_.track_radius_m + 3 * p->sigma_m);
     std::vector<std::pair<int, double>> tiles;
     for (int id : near) {
       if (static_cast<int>(tiles.size()) >= o_.track_max_tiles) break;

@@ -5,10 +5,12 @@
 //   LocalizeResult r = m.localize(features, t_s);     // features of one camera frame
 //   if (r.pose.status == msg::FixStatus::kOk) ... r.pose.lat_deg, r.pose.heading_deg
 //
-// Global search ranks tiles by a retrieval vote (every query descriptor's nearest map
-// descriptors, in one FLANN index over all tiles, vote for their tiles; each tile's score is
-// its votes minus the votes it would get by chance for its share of the map's descriptors),
-// then verifies the best `candidates` tiles: descriptor matching (ratio test), the outlier
+// Global search ranks tiles, then verifies the best `candidates`. The ranking (`retrieval`) is
+// the map's global codes when it has them (a tile database: one compact VLAD code per tile,
+// global_index.h, so a map larger than memory is searched without reading its tiles), or a
+// retrieval vote (every query descriptor's nearest map descriptors, in one FLANN index over
+// all tiles, vote for their tiles; each tile's score is its votes minus the votes it would get
+// by chance for its share of the map's descriptors). Each tile verified goes through descriptor matching (ratio test), the outlier
 // filter (RANSAC, FGM, or FGM then RANSAC; RANSAC also tries a similarity from every single
 // match while no model of the frame is clear: single_match_search) and a homography. Maps of at most
 // `exhaustive_tiles` tiles are verified in full, without the vote.
@@ -53,6 +55,7 @@
 #include "skyfix/estimators/geometry/gradient_alignment.h"
 #include "skyfix/estimators/geometry/robust_fit.h"
 #include "skyfix/estimators/localization/map_database.h"
+#include "skyfix/estimators/localization/tile_map.h"
 #include "skyfix/estimators/matching/matching_stages.h"
 #include "skyfix/estimators/matching/matcher.h"
 
@@ -82,6 +85,7 @@ struct TileMatcherOptions {
   double guided_ratio = 0.9;
   int fgm_group_size = 24, fgm_rings = 3, fgm_sectors = 8, fgm_references = 4, fgm_min_agreeing = 6, fgm_passes = 3;
   // search
+  std::string retrieval = "auto";
   int candidates = 6;
   int exhaustive_tiles = 12;
   int vote_neighbours = 4;
@@ -141,6 +145,7 @@ struct LocalizeResult {
   std::vector<unsigned char> inlier_mask;   // per match
   cv::Matx33d H = cv::Matx33d::eye();       // query px -> tile px (query px of the chosen level)
   std::vector<CandidateResult> candidates;  // every tile verified, in search order
+  std::shared_ptr<const MapTile> map_tile;  // the tile of `tile` (its features and pixels, for pictures)
   double scale = 1;                         // the pyramid level matched (its px per frame px)
   double log10_nfa = INFINITY;              // a contrario NFA of the fix, over every test of the frame
   GradientAlignment dense;                  // the dense check, when it ran (dense.ok; see dense_check)
@@ -162,6 +167,8 @@ struct TileMatcherStages {
 
 class TileMatcher {
  public:
+  // A map opened from a tile database (MapStore) or built in memory (in_memory_map).
+  TileMatcher(std::shared_ptr<const TileMap> map, const TileMatcherOptions& o, TileMatcherStages stages = {});
   TileMatcher(std::shared_ptr<const MapDatabase> db, const TileMatcherOptions& o, TileMatcherStages stages = {});
   ~TileMatcher();
 
@@ -174,11 +181,15 @@ class TileMatcher {
   // Global search only, no state (the kidnapped case, for benchmarks).
   LocalizeResult localize_global(const msg::Features& query, const std::optional<Eigen::Vector2d>& nadir_px = {});
 
-  const MapDatabase& database() const { return *db_; }
+  const TileMap& map() const { return *map_; }
   // The map accuracy in every fix's covariance: the options', the database's, or the default.
   double map_sigma_m() const { return map_sigma_m_; }
-  // Tiles ranked by the retrieval vote (all tiles when the map is small), best first.
-  std::vector<std::pair<int, double>> rank_tiles(const msg::Features& query) const;
+  // Tiles ranked for a global search, best first: by the global codes (their best
+  // max(candidates, `at_least`)), or by the retrieval vote, or all tiles when the map is small
+  // (retrieval, exhaustive_tiles).
+  std::vector<std::pair<int, double>> rank_tiles(const msg::Features& query, int at_least = 0) const;
+  // How tiles are ranked for this map: "codes", "vote" or "all".
+  const std::string& ranking() const { return ranking_; }
 
  private:
   // `tests`: hypotheses tried for this frame before these tiles (pyramid levels), for the NFA.
@@ -193,10 +204,12 @@ class TileMatcher {
   void check_features(const msg::Features& q) const;  // throws Error on a feature kind the map lacks
   // `settled`: another tile of this frame already has a clear model (track_accept_inliers), so
   // the single-match search is not run on this one.
-  CandidateResult verify_tile(const msg::Features& query, int tile, std::vector<cv::DMatch>& matches,
+  CandidateResult verify_tile(const msg::Features& query, const MapTile& tile, std::vector<cv::DMatch>& matches,
                               bool settled = false) const;
+  void build_vote_index();
 
-  std::shared_ptr<const MapDatabase> db_;
+  std::shared_ptr<const TileMap> map_;
+  std::string ranking_ = "all";
   TileMatcherOptions o_;
   TileMatcherStages stages_;
   double map_sigma_m_ = kDefaultMapSigmaM;
@@ -204,6 +217,7 @@ class TileMatcher {
   // exhaustive_tiles tiles).
   cv::Mat all_descriptors_;
   std::vector<int> row_tile_;
+  std::vector<int> tile_features_;  // per tile id, for the vote's chance share
   std::unique_ptr<cv::flann::Index> index_;
   // Tracking state: the last ok fix.
   std::optional<PositionPrior> last_fix_;
@@ -271,6 +285,11 @@ void TileMatcherOptions::declare_fields(Schema<O>& s) {
   s.template param<int>("fgm_references", &T::fgm_references).range(1, 64).doc("FGM R");
   s.template param<int>("fgm_min_agreeing", &T::fgm_min_agreeing).range(1, 256).doc("FGM agreeing members to keep a match");
   s.template param<int>("fgm_passes", &T::fgm_passes).range(1, 10).doc("FGM passes");
+  s.template param<std::string>("retrieval", &T::retrieval)
+      .choices({"auto", "codes", "vote"})
+      .doc("how a global search ranks tiles: codes (the map's compact global codes: a tile database, read without "
+           "loading its tiles; docs/maps.md), vote (every frame descriptor's nearest map descriptors vote: needs every "
+           "tile's descriptors in memory), auto (codes when the map has them, else vote)");
   s.template param<int>("candidates", &T::candidates).range(1, 10000).doc("tiles verified per global search");
   s.template param<int>("exhaustive_tiles", &T::exhaustive_tiles)
       .range(0, 100000)

@@ -1,6 +1,9 @@
 // tile_matcher: where is this frame on the map? A thin adapter over
 // estimators/localization (TileMatcher, MapDatabase, map_store, draw).
+#include <fmt/format.h>
 #include <opencv2/imgcodecs.hpp>
+
+#include <cmath>
 
 #include <algorithm>
 #include <memory>
@@ -29,11 +32,20 @@ class TileMatcherNode final : public Node {
     int map_features = 2000;
     std::string extractor, matcher_stage, filter_stage;
     double prior_sigma_m = 0;
+    double cache_mb = 256;
     std::filesystem::path draw_dir;
     // The map opens: a tile database's header and tables, or a raster's georeference.
     void check_files(FileProblems& p) const {
       try {
-        if (is_map_database(path)) describe_map_store(path);
+        if (is_map_database(path)) {
+          MapStoreOptions big;
+          big.cache_mb = 1e12;
+          const auto store = MapStore::open(path, big);
+          if (store->largest_tile_bytes() > cache_mb * 1e6)
+            p.add("cache_mb", fmt::format("{} MB holds less than the map's largest tile ({:.1f} MB); give at least {}",
+                                          cache_mb, store->largest_tile_bytes() / 1e6,
+                                          std::ceil(store->largest_tile_bytes() / 1e6)));
+        }
         else if (path.extension() == ".txt") load_map_rasters(path);
         else if (const std::string why = GeoRaster::probe(path); !why.empty()) p.add("path", why);
       } catch (const Error& e) {
@@ -70,6 +82,11 @@ class TileMatcherNode final : public Node {
           .range(0, 1e6)
           .unit("m")
           .doc("1-sigma of a prior without a covariance (0: use its covariance, or 25 m)");
+      s.param("cache_mb", &Options::cache_mb)
+          .range(1, 1e6)
+          .unit("MB")
+          .doc("tile databases: the decoded tiles kept in memory (least recently used evicted first); the map is "
+               "opened, not loaded, so this bounds its memory whatever its size. Must hold the largest tile");
       s.param("draw_dir", &Options::draw_dir).writes_dir().doc("write a match picture per frame here (query, tile, inlier lines)");
     }
   };
@@ -120,12 +137,15 @@ class TileMatcherNode final : public Node {
   // raster's tiles when their size is given.
   void open() override {
     if (is_map_database(o_.path)) {
-      MapDatabase db = load_map_store(o_.path, !o_.draw_dir.empty());
+      MapStoreOptions so;
+      so.cache_mb = o_.cache_mb;
+      auto store = MapStore::open(o_.path, so);
       if (frames_stage_)
-        if (const std::string why = feature_mismatch(db, frames_stage_->type(), frames_stage_->descriptor_params());
+        if (const std::string why =
+                feature_mismatch(store->info(), frames_stage_->type(), frames_stage_->descriptor_params());
             !why.empty())
           throw Error("map " + o_.path.string() + " and the frames of node '" + frames_node_ + "': " + why);
-      use(std::move(db));
+      use(std::move(store));
     } else if (o_.tile_px > 0) {
       build_from_raster("sift", nullptr);  // the kind when the frames' stage is unknown, as before
     }
@@ -138,7 +158,7 @@ class TileMatcherNode final : public Node {
     if (in.has(1)) {
       const auto& p = in.get<msg::PoseEstimate>(1);
       if (p.status == msg::FixStatus::kOk && std::isfinite(p.lat_deg)) {
-        const auto u = geo::to_utm({p.lat_deg, p.lon_deg}, matcher_->database().utm_zone);
+        const auto u = geo::to_utm({p.lat_deg, p.lon_deg}, matcher_->map().info().utm_zone);
         double sigma = o_.prior_sigma_m;
         if (sigma <= 0) {
           const double tr = p.covariance_enu(0, 0) + p.covariance_enu(1, 1);
@@ -159,16 +179,16 @@ class TileMatcherNode final : public Node {
   }
 
  private:
-  void use(MapDatabase db) {
-    const std::size_t tiles = db.tiles.size(), features = db.feature_count();
-    const std::string extractor = db.extractor;
-    const bool images = std::all_of(db.tiles.begin(), db.tiles.end(), [](const MapTile& t) { return !t.image.empty(); });
-    if (o_.dense_check && !images)
+  void use(std::shared_ptr<const TileMap> map) {
+    if (o_.dense_check && !map->has_images())
       SKYFIX_LOG_INFO("{}: dense check off: the map {} keeps no tile images (a database built with --no-images); "
                       "models the matches alone leave in doubt are rejected", name_, o_.path.string());
-    matcher_ = std::make_unique<TileMatcher>(std::make_shared<const MapDatabase>(std::move(db)), o_, stages_);
-    SKYFIX_LOG_INFO("{}: map {} ({} tiles, {} features, {}; map accuracy {} m 1-sigma in every fix)", name_,
-                 o_.path.string(), tiles, features, extractor, matcher_->map_sigma_m());
+    matcher_ = std::make_unique<TileMatcher>(map, o_, stages_);
+    SKYFIX_LOG_INFO("{}: map {} ({} tiles, {}, global search by {}; map accuracy {} m 1-sigma in every fix)", name_,
+                    o_.path.string(), map->size(), map->info().extractor, matcher_->ranking(), matcher_->map_sigma_m());
+    if (matcher_->ranking() == "vote" && std::dynamic_pointer_cast<const MapStore>(map))
+      SKYFIX_LOG_WARN("{}: {} has no global index: its global search holds every tile's descriptors in memory; add "
+                      "one with `skyfix db index {}`", name_, o_.path.string(), o_.path.string());
   }
 
   // `first` (tile_px = 0): the first frame, whose footprint sizes the tiles. Tiles are made with
@@ -199,7 +219,7 @@ class TileMatcherNode final : public Node {
     b.keep_images = !o_.draw_dir.empty() || o_.dense_check;  // match pictures; the dense check
     SKYFIX_LOG_INFO("{}: tiling {} ({} px tiles, {} features each: {})", name_, o_.path.string(), b.tile_px, n_features,
                  stage_text);
-    use(build_map(rasters, b));
+    use(in_memory_map(std::make_shared<const MapDatabase>(build_map(rasters, b))));
   }
 
   // tile_px = 0: tiles twice the frame's ground footprint (its longer side in map pixels), so
@@ -219,7 +239,7 @@ class TileMatcherNode final : public Node {
   }
 
   void draw(const msg::Features& f, const LocalizeResult& r, Timestamp t) {
-    const cv::Mat pic = draw_localization(f.image.pixels, f, matcher_->database(), r);
+    const cv::Mat pic = draw_localization(f.image.pixels, f, matcher_->map(), r);
     std::string stem = std::filesystem::path(f.image.source).stem().string();
     if (stem.empty()) stem = std::to_string(t);
     const auto file = o_.draw_dir / (stem + "_match.jpg");

@@ -79,10 +79,14 @@ GeoRaster generate_world(const WorldOptions& o) {
     const double spacing = rf.uniform(2, 6) * px_per_m;
     const double a = angle * M_PI / 180 + (rf.uniform() < 0.5 ? 0 : M_PI / 2);
     const cv::Point2d dir(std::cos(a), std::sin(a)), nrm(-std::sin(a), std::cos(a));
-    cv::Mat mask(n, n, CV_8U, cv::Scalar(0));
-    cv::fillConvexPoly(mask, poly, cv::Scalar(255));
+    // The parcel's mask over its bounding box only (a mask of the whole world per parcel
+    // costs n^2 bytes each: 268 MB at 16384 px); the same pixels, shifted by the box.
     const cv::Rect box = cv::boundingRect(poly) & cv::Rect(0, 0, n, n);
     if (box.empty()) continue;
+    cv::Mat mask(box.size(), CV_8U, cv::Scalar(0));
+    std::vector<cv::Point> in_box;
+    for (const cv::Point& p : poly) in_box.push_back(p - box.tl());
+    cv::fillConvexPoly(mask, in_box, cv::Scalar(255));
     cv::Mat rows(box.size(), CV_8UC3);
     img(box).copyTo(rows);
     const double half = std::max(sz.width, sz.height);
@@ -91,7 +95,7 @@ GeoRaster generate_world(const WorldOptions& o) {
       const cv::Point2d p1 = cv::Point2d(c) + nrm * k + dir * half - cv::Point2d(box.tl());
       cv::line(rows, p0, p1, base * 0.8, std::max(1, static_cast<int>(spacing / 3)), cv::LINE_AA);
     }
-    rows.copyTo(img(box), mask(box));
+    rows.copyTo(img(box), mask);
   }
 
   // Lakes: smooth blobs.
