@@ -1,6 +1,7 @@
 #include "skyfix/estimators/features/extractor.h"
 
 #include <gtest/gtest.h>
+#include <opencv2/features2d.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -86,6 +87,53 @@ TEST(Features, MatchingAndRansacRecoverAKnownRotation) {
         EXPECT_LT(transfer_error(r.H, x, {float(e[0]), float(e[1])}), 1.5);
       }
     }
+}
+
+// The brute-force matcher's matrix-product search finds BFMatcher's matches: exactly for
+// SIFT (whole numbers), to float rounding for RootSIFT; with the ratio test and mutually.
+TEST(Features, BruteForceMatchesAreBFMatchersOwn) {
+  sim::WorldOptions wo;
+  wo.size_px = 1024;
+  const cv::Mat world = sim::generate_world(wo).image();
+  for (const bool root : {false, true}) {
+    FeatureOptions fo;
+    fo.n_features = 700;
+    fo.rootsift = root;
+    const FeatureExtractor ex(fo);
+    const msg::Features a = ex.extract(world(cv::Rect(0, 0, 512, 512))), b = ex.extract(world(cv::Rect(100, 80, 512, 512)));
+    for (const bool mutual : {false, true}) {
+      MatcherOptions o;
+      o.ratio = 0.9;
+      o.mutual = mutual;
+      const auto ours = match_features(a, b, o);
+      // BFMatcher's, with the same ratio test and mutual check.
+      std::vector<std::vector<cv::DMatch>> knn, back;
+      cv::BFMatcher(cv::NORM_L2).knnMatch(a.descriptors, b.descriptors, knn, 2);
+      cv::BFMatcher(cv::NORM_L2).knnMatch(b.descriptors, a.descriptors, back, 1);
+      std::vector<cv::DMatch> theirs;
+      for (const auto& k : knn)
+        if (k.size() == 2 && k[0].distance < o.ratio * k[1].distance &&
+            (!mutual || back[k[0].trainIdx][0].trainIdx == k[0].queryIdx))
+          theirs.push_back(k[0]);
+      ASSERT_GT(theirs.size(), 100u);
+      std::size_t same = 0;
+      for (std::size_t i = 0, j = 0; i < ours.size() && j < theirs.size();) {
+        if (ours[i].queryIdx < theirs[j].queryIdx) ++i;
+        else if (ours[i].queryIdx > theirs[j].queryIdx) ++j;
+        else {
+          same += ours[i].trainIdx == theirs[j].trainIdx && std::abs(ours[i].distance - theirs[j].distance) < 1e-3 * (1 + theirs[j].distance);
+          ++i, ++j;
+        }
+      }
+      if (!root) {
+        EXPECT_EQ(ours.size(), theirs.size()) << "mutual " << mutual;
+        EXPECT_EQ(same, theirs.size()) << "mutual " << mutual;
+      } else {  // float rounding may flip a ratio test at its edge
+        EXPECT_NEAR(double(ours.size()), double(theirs.size()), 0.02 * theirs.size()) << "mutual " << mutual;
+        EXPECT_GE(same, 0.98 * theirs.size()) << "mutual " << mutual;
+      }
+    }
+  }
 }
 
 TEST(Features, MatchingRefusesToMixExtractors) {
