@@ -4,6 +4,7 @@
 #   make demo                  a simulated GNSS-denied flight through visual GPS, odometry and fusion: summary and picture
 #   make test                  build everything and run every test (what CI runs)
 #   make test-long             the long accuracy runs (label `long`, ~16 min): not in `make test`
+#   make test-slurm            a map built as a Slurm job array on a one-node cluster on 127.0.0.1 (installs Slurm; ~1 min)
 #   make test-asan             the unit, engine, plugin and CLI tests under ASan+UBSan (build-asan/)
 #   make test-tsan             the engine and realtime executor tests under ThreadSanitizer (build-tsan/)
 #   make fuzz                  each libFuzzer target for FUZZ_SECONDS (20), clang build in build-fuzz/ (not in CI)
@@ -23,7 +24,7 @@ JOBS ?= $(shell nproc)
 BUILD_TYPE ?= RelWithDebInfo
 CMAKE_FLAGS ?=
 
-.PHONY: all deps configure build test test-long test-asan test-tsan fuzz soak live-run demo bench install docs clean swarm-trial
+.PHONY: all deps configure build test test-slurm test-long test-asan test-tsan fuzz soak live-run demo bench install docs clean swarm-trial
 
 all: build
 
@@ -43,6 +44,13 @@ build: configure
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS) --timeout 900 -LE 'realtime|long'
 	cd $(BUILD) && ctest --output-on-failure --timeout 900 -L realtime
+
+# A map built as a 4-task Slurm job array and a merge, on a one-node cluster on 127.0.0.1,
+# against the one-process build (scripts/slurm/test-db-build.sh). Slurm and munge come from
+# their own installer, not install-deps: only map builders need them.
+test-slurm: build
+	@scripts/slurm/install-slurm.sh
+	scripts/slurm/test-db-build.sh
 
 test-long: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS) --timeout 1800 -L long

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <cstdio>
 #include <iostream>
 #include <map>
 #include <memory>
@@ -23,7 +24,7 @@ namespace {
 
 struct DbArgs {
   std::vector<std::string> maps, feature_sets;
-  std::string out, features = "sift", file, near;
+  std::string out, features = "sift", file, near, shard;
   int tile = 512, n_features = 2000, threads = 0;
   double overlap = 0.5, radius = 100, map_sigma_m = NAN;
   GlobalIndexOptions index;
@@ -74,21 +75,34 @@ int db_build(const DbArgs& a, const std::function<void()>& load_plugins) {
     o.keep_images = !a.no_images;
     o.threads = a.threads;
     o.map_sigma_m = a.map_sigma_m;
-    const auto rasters = load_map_rasters(std::vector<std::filesystem::path>(a.maps.begin(), a.maps.end()));
+    // Read a window a tile at a time: a raster (or a VRT mosaic) larger than memory builds.
+    const auto rasters = load_map_rasters(std::vector<std::filesystem::path>(a.maps.begin(), a.maps.end()), true);
     Progress progress("db build: tiles", a.quiet || a.json);
     std::map<std::string, std::unique_ptr<Progress>> bars;
-    const MapStoreBuildReport r =
-        build_map_store(rasters, o, a.out, a.force, std::ref(progress), a.index,
-                        [&](const std::string& stage, int done, int total) {
-                          auto& bar = bars[stage];
-                          if (!bar) bar = std::make_unique<Progress>("db build: " + stage, a.quiet || a.json);
-                          (*bar)(done, total);
-                        });
+    MapStoreWrite w;
+    w.force = a.force;
+    w.progress = std::ref(progress);
+    w.index = a.index;
+    w.index_progress = [&](const std::string& stage, int done, int total) {
+      auto& bar = bars[stage];
+      if (!bar) bar = std::make_unique<Progress>("db build: " + stage, a.quiet || a.json);
+      (*bar)(done, total);
+    };
+    if (!a.shard.empty()) {
+      char rest = 0;
+      if (std::sscanf(a.shard.c_str(), "%d/%d%c", &w.shard, &w.shards, &rest) != 2 || w.shards < 1 || w.shard < 0 ||
+          w.shard >= w.shards) {
+        std::cerr << "skyfix db build: --shard '" << a.shard << "': give K/N, the K-th of N parts, 0 <= K < N\n";
+        return kInvalid;
+      }
+    }
+    const MapStoreBuildReport r = build_map_store(rasters, o, a.out, w);
     if (a.json)
       std::cout << fmt::format("{{\"file\": \"{}\", \"tiles\": {}, \"reused\": {}, \"features\": {}}}\n", a.out, r.tiles,
                                r.reused, r.features);
     else if (!a.quiet)
-      std::cerr << fmt::format("db build: wrote {} ({} tiles{}, {} features)\n", a.out, r.tiles,
+      std::cerr << fmt::format("db build: wrote {} ({} tiles{}{}, {} features)\n", a.out, r.tiles,
+                               w.shards > 1 ? fmt::format(": part {}; join the parts with skyfix db merge", a.shard) : "",
                                r.reused ? fmt::format(", {} resumed from an earlier run", r.reused) : "", r.features);
     return kOk;
   } catch (const ConfigError& e) {
@@ -174,6 +188,32 @@ int db_index(const IndexArgs& a) {
   }
 }
 
+struct MergeArgs {
+  std::vector<std::string> parts;
+  std::string out;
+  bool force = false, quiet = false;
+};
+
+int db_merge(const MergeArgs& a) {
+  try {
+    std::map<std::string, std::unique_ptr<Progress>> bars;
+    const std::vector<std::filesystem::path> parts(a.parts.begin(), a.parts.end());
+    const MapStoreBuildReport r =
+        merge_map_stores(parts, a.out, a.force, GlobalIndexOptions{}, [&](const std::string& stage, int done, int total) {
+          auto& bar = bars[stage];
+          if (!bar) bar = std::make_unique<Progress>("db merge: " + stage, a.quiet);
+          (*bar)(done, total);
+        });
+    if (!a.quiet)
+      std::cerr << fmt::format("db merge: wrote {} ({} parts, {} tiles, {} features; global index in {:.1f} s)\n", a.out,
+                               parts.size(), r.tiles, r.features, r.index_s);
+    return kOk;
+  } catch (const std::exception& e) {
+    std::cerr << "skyfix db merge: error: " << e.what() << "\n";
+    return kRunFailed;
+  }
+}
+
 int db_query(const DbArgs& a) {
   try {
     const auto comma = a.near.find(',');
@@ -251,6 +291,9 @@ std::function<int()> add_map_commands(CLI::App& app, std::function<void()> load_
                     "skyfix db index retrains it with other settings)")
       ->capture_default_str()
       ->check(CLI::Range(0, 100000));
+  build->add_option("--shard", a.shard,
+                    "K/N: build only the K-th of N parts of the map (0 <= K < N; contiguous tile ids), for a job "
+                    "array; join the parts with skyfix db merge (docs/maps.md)");
   build->add_flag("--force", a.force, "replace a database built with other settings");
   build->add_flag("-q,--quiet", a.quiet, "no progress or summary");
   build->add_flag("--json", a.json, "print the summary as one JSON object");
@@ -296,6 +339,15 @@ std::function<int()> add_map_commands(CLI::App& app, std::function<void()> load_
   index->add_option("--train-tiles", ia.o.train_tiles, "tiles they are drawn from, spread over the map")
       ->capture_default_str()->check(CLI::Range(1, 100000000));
   index->add_flag("-q,--quiet", ia.quiet, "no progress or summary");
+  auto m_args = std::make_shared<MergeArgs>();
+  auto& ma = *m_args;
+  auto* merge = db->add_subcommand("merge",
+                                   "join the parts of a sharded build (db build --shard K/N) into one database and train "
+                                   "its global index; the parts must be all N, complete, and built with the same settings");
+  merge->add_option("parts", ma.parts, "part files (every K of K/N, any order)")->required();
+  merge->add_option("--out", ma.out, "the merged database")->required();
+  merge->add_flag("--force", ma.force, "replace --out when it exists");
+  merge->add_flag("-q,--quiet", ma.quiet, "no progress or summary");
   auto* query = db->add_subcommand("query", "tiles near a point, from the R*Tree");
   query->add_option("file", a.file, "database file")->required();
   query->add_option("--near", a.near, "LAT,LON in degrees")->required();
@@ -318,6 +370,7 @@ std::function<int()> add_map_commands(CLI::App& app, std::function<void()> load_
     if (prepare->parsed()) return db_prepare(*p_args, load_plugins);
     if (info->parsed()) return db_info(*db_args);
     if (index->parsed()) return db_index(*i_args);
+    if (merge->parsed()) return db_merge(*m_args);
     if (query->parsed()) return db_query(*db_args);
     if (queries->parsed()) return make_query_frames(*q_args);
     return -1;

@@ -31,33 +31,9 @@ PACKAGES=(
   python3 python3-numpy python3-matplotlib
 )
 
-missing=()
-for p in "${PACKAGES[@]}"; do
-  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
-    missing+=("$p")
-  fi
-done
-
+source "$(dirname "$0")/lib/install-packages.sh"
 if [[ ${1:-} == --check ]]; then
-  if ((${#missing[@]})); then printf 'missing: %s\n' "${missing[*]}"; exit 1; fi
-  echo "all dependencies installed"; exit 0
+  install_packages install-deps --check "${PACKAGES[@]}"
+else
+  install_packages install-deps "${PACKAGES[@]}"
 fi
-
-if ((${#missing[@]} == 0)); then
-  echo "install-deps: all ${#PACKAGES[@]} packages present"
-  exit 0
-fi
-
-SUDO=""
-if [[ $(id -u) -ne 0 ]]; then
-  if command -v sudo >/dev/null; then SUDO=sudo; else
-    echo "install-deps: need root to install: ${missing[*]}" >&2; exit 1
-  fi
-fi
-
-echo "install-deps: installing ${#missing[@]} packages: ${missing[*]}"
-export DEBIAN_FRONTEND=noninteractive
-# Retry once on a stale package list (a fresh machine has none).
-$SUDO apt-get update -qq
-$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
-echo "install-deps: done"

@@ -32,27 +32,11 @@ world() {
   mkdir -p "$dir"
   local f
   f=$(python3 -c "print(($size / 4096.0) ** 2)")
-  cat > "$dir/sim.toml" <<EOF
-# Read by skyfix simulate: one world for scripts/map_scale.sh.
-[world]
-seed = $seed
-size_px = $size
-center_lat_deg = $lat
-center_lon_deg = $lon
-fields = $(python3 -c "print(round(90 * $f))")
-roads = $(python3 -c "print(max(1, round(7 * $f)))")
-villages = $(python3 -c "print(max(1, round(6 * $f)))")
-lakes = $(python3 -c "print(max(1, round(3 * $f)))")
-trees = $(python3 -c "print(round(9000 * $f))")
-[flight]
-plan = "hover"
-hover_s = 1
-[camera]
-rate_hz = 1
-[output]
-path = "ds"
-EOF
-  /usr/bin/time -f "simulate $name: %e s, peak %M KB" "$BIN/skyfix" simulate -q "$dir/sim.toml" 2>&1 | tee -a "$RESULTS"
+  /usr/bin/time -f "simulate $name: %e s, peak %M KB" "$BIN/skyfix" simulate -q configs/sim/world.toml \
+    --set world.seed=$seed --set world.size_px=$size --set world.center_lat_deg=$lat --set world.center_lon_deg=$lon \
+    --set world.fields=$(python3 -c "print(round(90 * $f))") --set world.roads=$(python3 -c "print(max(1, round(7 * $f)))") \
+    --set world.villages=$(python3 -c "print(max(1, round(6 * $f)))") --set world.lakes=$(python3 -c "print(max(1, round(3 * $f)))") \
+    --set world.trees=$(python3 -c "print(round(9000 * $f))") --set output.path="\"$dir/ds\"" 2>&1 | tee -a "$RESULTS"
   mv "$dir/ds/world.tif" "$dir/$name.tif"
   rm -rf "$dir/ds"
 }

@@ -6,6 +6,7 @@
 #include <opencv2/calib3d.hpp>
 
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <map>
 #include <random>
@@ -197,14 +198,94 @@ TEST(MapStore, SeveralFilesMakeOneMap) {
   }
 }
 
+// A map across a UTM zone boundary: one raster in zone 32 (11.985 E), one in zone 33
+// (12.015 E, its own CRS). Both are tiled in the first one's zone, the second's extended past
+// the edge; frames cut from the second localize to its truth, heading included.
+TEST(MapStore, AMapAcrossAUtmZoneBoundaryLocalizesFramesOnBothSides) {
+  sim::WorldOptions wo;
+  wo.size_px = 768;
+  wo.center_lat_deg = 47.0;
+  wo.center_lon_deg = 11.985;
+  const GeoRaster west = sim::generate_world(wo);
+  wo.center_lon_deg = 12.015;
+  wo.seed = 2;
+  const GeoRaster east = sim::generate_world(wo);
+  ASSERT_EQ(west.utm_zone(), 32);
+  ASSERT_EQ(east.utm_zone(), 33);
+  const MapDatabase db = build_map({{"west.tif", west}, {"east.tif", east}}, small_build(256, 600));
+  EXPECT_EQ(db.utm_zone, 32);
+  EXPECT_LT(db.max_affine_error_m, 0.01);
+  TileMatcherOptions o;
+  o.mode = "global";
+  o.map_sigma_m = 0;
+  TileMatcher m(std::make_shared<const MapDatabase>(db), o);
+  sim::QueryOptions qo;
+  qo.count = 6;
+  qo.size_px = 256;
+  FeatureOptions fo;
+  fo.n_features = 1000;
+  for (const GeoRaster* side : {&west, &east}) {
+    int ok = 0;
+    for (const auto& q : sim::make_queries(*side, qo)) {
+      msg::Features f = FeatureExtractor(fo).extract(q.image);
+      const LocalizeResult r = m.localize_global(f);
+      if (r.pose.status != msg::FixStatus::kOk) continue;
+      ++ok;
+      const geo::LatLon truth = geo::from_utm(q.truth_utm);
+      const geo::UtmCoord fix = geo::to_utm({r.pose.lat_deg, r.pose.lon_deg}, q.truth_utm.zone);
+      EXPECT_LT(std::hypot(fix.easting_m - q.truth_utm.easting_m, fix.northing_m - q.truth_utm.northing_m), 1.0)
+          << truth.lon_deg;
+      EXPECT_LT(std::abs(std::remainder(r.pose.heading_deg - q.heading_deg, 360.0)), 1.0);
+      EXPECT_EQ(r.pose.utm_zone, 32);
+    }
+    EXPECT_GE(ok, 5) << (side == &west ? "west" : "east");
+  }
+}
+
+// A GDAL VRT mosaic of two halves, opened for windows (nothing read whole): the same tiles,
+// pixels and features as the whole raster loaded in memory.
+TEST(MapStore, AVrtMosaicReadByWindowsTilesAsTheWholeRaster) {
+  testing::TempDir tmp("mapvrt");
+  const GeoRaster w = small_world();
+  w.save_geotiff(tmp / "whole.tif");
+  w.crop(cv::Rect(0, 0, 512, 1024)).save_geotiff(tmp / "west.tif");
+  w.crop(cv::Rect(512, 0, 512, 1024)).save_geotiff(tmp / "east.tif");
+  ASSERT_EQ(std::system(("gdalbuildvrt -q " + (tmp / "m.vrt").string() + " " + (tmp / "west.tif").string() + " " +
+                         (tmp / "east.tif").string())
+                            .c_str()),
+            0)
+      << "gdalbuildvrt (gdal-bin, scripts/install-deps.sh)";
+  const auto vrt = load_map_rasters(tmp / "m.vrt", true);
+  ASSERT_EQ(vrt.size(), 1u);
+  EXPECT_FALSE(vrt[0].raster.in_memory());
+  EXPECT_THROW(vrt[0].raster.image(), Error);
+  EXPECT_EQ(vrt[0].raster.width(), 1024);
+  cv::Mat m;
+  EXPECT_EQ(cv::norm(vrt[0].raster.read_window(cv::Rect(500, 300, 40, 30), &m), w.image()(cv::Rect(500, 300, 40, 30)),
+                     cv::NORM_INF),
+            0.0);
+  EXPECT_EQ(cv::countNonZero(m), 40 * 30);
+  EXPECT_THROW(vrt[0].raster.read_window(cv::Rect(1000, 0, 40, 30)), Error);
+  const MapDatabase a = build_map(vrt, small_build()), b = build_map(load_map_rasters(tmp / "whole.tif"), small_build());
+  ASSERT_EQ(a.tiles.size(), b.tiles.size());
+  for (std::size_t i = 0; i < a.tiles.size(); ++i) {
+    ASSERT_EQ(a.tiles[i].rect, b.tiles[i].rect);
+    ASSERT_EQ(cv::norm(a.tiles[i].image, b.tiles[i].image, cv::NORM_INF), 0.0) << i;
+    ASSERT_EQ(cv::norm(a.tiles[i].features.descriptors, b.tiles[i].features.descriptors, cv::NORM_INF), 0.0) << i;
+    ASSERT_LT((a.tiles[i].px_to_utm - b.tiles[i].px_to_utm).cwiseAbs().maxCoeff(), 1e-6);
+  }
+}
+
 TEST(MapStore, AnInterruptedBuildResumesWhereItStopped) {
   testing::TempDir tmp("mapresume");
   const auto b = small_build();
   struct Stop {};
   try {
-    build_map_store({{"world.tif", small_world()}}, b, tmp / "m.db", false, [](int done, int) {
+    MapStoreWrite w;
+    w.progress = [](int done, int) {
       if (done >= 20) throw Stop{};  // as if the machine went down
-    });
+    };
+    build_map_store({{"world.tif", small_world()}}, b, tmp / "m.db", w);
     FAIL() << "the build was not interrupted";
   } catch (const Stop&) {
   }
@@ -232,7 +313,9 @@ TEST(MapStore, AnInterruptedBuildResumesWhereItStopped) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("n_features (file: 400, now: 300)"), std::string::npos) << e.what();
   }
-  EXPECT_EQ(build_map_store({{"world.tif", small_world()}}, other, tmp / "m.db", true).reused, 0);
+  MapStoreWrite forced;
+  forced.force = true;
+  EXPECT_EQ(build_map_store({{"world.tif", small_world()}}, other, tmp / "m.db", forced).reused, 0);
 }
 
 TEST(MapStore, RefusesFilesThatAreNotTileDatabases) {
@@ -468,6 +551,91 @@ TEST(TileMatcher, GlobalSearchOnAnOpenedDatabaseRanksByItsIndexAndLocalizes) {
   EXPECT_LE(store->cache_stats().bytes, store->cache_stats().budget);
   o.retrieval = "codes";
   EXPECT_THROW(TileMatcher(std::make_shared<const MapDatabase>(load_map_store(tmp / "m.db")), o), Error);
+}
+
+// A build in parts (db build --shard K/N, as a job array runs it) merges into the map a
+// one-process build makes: the same tiles, features and pixels, and the same global index.
+// Refused with what is wrong: a part opened as a map, a part missing, given twice, unfinished,
+// or built with other settings. An interrupted part resumes.
+TEST(MapStore, AShardedBuildMergesIntoTheMapOfOneProcess) {
+  testing::TempDir tmp("mapstore_shards");
+  const auto b = small_build(256, 300);
+  const std::vector<NamedRaster> world{{"world.tif", small_world()}};
+  build_map_store(world, b, tmp / "whole.db");
+  std::vector<std::filesystem::path> parts;
+  int tiles = 0;
+  for (int k = 0; k < 3; ++k) {
+    MapStoreWrite w;
+    w.shard = k, w.shards = 3;
+    parts.push_back(tmp / ("part-" + std::to_string(k) + ".db"));
+    if (k == 1) {  // interrupted, then resumed
+      struct Stop {};
+      MapStoreWrite stop = w;
+      stop.progress = [](int done, int) {
+        if (done >= 5) throw Stop{};
+      };
+      EXPECT_THROW(build_map_store(world, b, parts.back(), stop), Stop);
+      try {
+        merge_map_stores(parts, tmp / "m.db");
+        FAIL() << "merged an unfinished part";
+      } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("part 1/3 is unfinished"), std::string::npos) << e.what();
+      }
+      const auto rep = build_map_store(world, b, parts.back(), w);
+      EXPECT_GE(rep.reused, 5);
+      tiles += rep.tiles;
+    } else {
+      tiles += build_map_store(world, b, parts.back(), w).tiles;
+    }
+  }
+  EXPECT_EQ(tiles, 49);
+  try {
+    MapStore::open(parts[0]);
+    FAIL() << "a part opened as a map";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("skyfix db merge"), std::string::npos) << e.what();
+  }
+  auto refused = [&](const std::vector<std::filesystem::path>& p, const std::string& why) {
+    try {
+      merge_map_stores(p, tmp / "bad.db");
+      ADD_FAILURE() << "merged: " << why;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(why), std::string::npos) << e.what();
+    }
+    EXPECT_FALSE(std::filesystem::exists(tmp / "bad.db"));
+  };
+  refused({parts[0], parts[2]}, "part 1/3 is missing");
+  refused({parts[0], parts[1], parts[1], parts[2]}, "given twice");
+  refused({parts[0], tmp / "whole.db"}, "a whole map, not a part");
+  {
+    auto other = b;
+    other.features.n_features = 250;
+    MapStoreWrite w;
+    w.shard = 1, w.shards = 3;
+    build_map_store(world, other, tmp / "other-1.db", w);
+    refused({parts[0], tmp / "other-1.db", parts[2]}, "n_features (250 against 300)");
+  }
+
+  const auto r = merge_map_stores({parts[2], parts[0], parts[1]}, tmp / "m.db");
+  EXPECT_EQ(r.tiles, 49);
+  const MapDatabase merged = load_map_store(tmp / "m.db"), whole = load_map_store(tmp / "whole.db");
+  ASSERT_EQ(merged.tiles.size(), whole.tiles.size());
+  EXPECT_EQ(r.features, whole.feature_count());
+  for (std::size_t i = 0; i < whole.tiles.size(); ++i) {
+    const MapTile &a = merged.tiles[i], &w = whole.tiles[i];
+    ASSERT_EQ(a.rect, w.rect);
+    ASSERT_EQ(a.features.keypoints.size(), w.features.keypoints.size());
+    ASSERT_EQ(cv::norm(a.features.descriptors, w.features.descriptors, cv::NORM_INF), 0.0);
+    ASSERT_EQ(cv::norm(a.image, w.image, cv::NORM_INF), 0.0);
+  }
+  EXPECT_EQ(merged.max_affine_error_m, whole.max_affine_error_m);
+  const auto ms = MapStore::open(tmp / "m.db"), ws = MapStore::open(tmp / "whole.db");
+  EXPECT_EQ(ms->largest_tile_bytes(), ws->largest_tile_bytes());
+  ASSERT_NE(ms->global_index(), nullptr);
+  EXPECT_EQ(ms->global_index()->index.entries(), ws->global_index()->index.entries());
+  EXPECT_EQ(ms->global_index()->vocabulary.serialize(), ws->global_index()->vocabulary.serialize());
+  EXPECT_EQ(ms->global_index()->rank(whole.tiles[20].features, 5), ws->global_index()->rank(whole.tiles[20].features, 5));
+  EXPECT_THROW(merge_map_stores(parts, tmp / "m.db"), Error) << "an existing --out without force";
 }
 
 // The predicted covariance of a mapped point matches the spread of least-squares fits over

@@ -123,7 +123,7 @@ bool is_map_database(const std::filesystem::path& path) {
   return f.gcount() == 16 && std::string(head, 15) == "SQLite format 3";
 }
 
-std::vector<NamedRaster> load_map_rasters(const std::filesystem::path& path) {
+std::vector<NamedRaster> load_map_rasters(const std::filesystem::path& path, bool windowed) {
   if (!std::filesystem::exists(path)) throw Error(path.string() + ": no such map file");
   std::vector<NamedRaster> out;
   if (path.filename() == "map_metadata.txt" || path.extension() == ".txt") {
@@ -147,27 +147,23 @@ std::vector<NamedRaster> load_map_rasters(const std::filesystem::path& path) {
                                   "bottom_right_lat bottom_right_lon')");
     return out;
   }
-  out.push_back({path.filename().string(), GeoRaster::load(path)});
+  out.push_back({path.filename().string(), windowed ? GeoRaster::open(path) : GeoRaster::load(path)});
   return out;
 }
 
-std::vector<NamedRaster> load_map_rasters(const std::vector<std::filesystem::path>& paths) {
+std::vector<NamedRaster> load_map_rasters(const std::vector<std::filesystem::path>& paths, bool windowed) {
   std::vector<NamedRaster> out;
   std::set<std::string> names;
   for (const auto& p : paths)
-    for (auto& r : load_map_rasters(p)) {
+    for (auto& r : load_map_rasters(p, windowed)) {
       if (!names.insert(r.name).second)
         throw Error(p.string() + ": a map source named '" + r.name + "' is already in this map (rename the file)");
       out.push_back(std::move(r));
     }
   if (out.empty()) throw Error("map: no files given");
-  const int zone = map_utm_zone(out).first;
-  for (const auto& r : out) {
-    const geo::LatLon c = r.raster.pixel_to_latlon({(r.raster.width() - 1) / 2.0, (r.raster.height() - 1) / 2.0});
-    if (geo::utm_zone(c) != zone)
-      throw Error(r.name + ": in UTM zone " + std::to_string(geo::utm_zone(c)) + ", the map's first file in zone " +
-                  std::to_string(zone) + ": one map is one zone");
-  }
+  // Files in other zones or CRSs join the map in its zone (the first file's): each tile's affine
+  // is fitted to the exact transform into that zone, extended past its edge (db info prints
+  // the worst residual).
   return out;
 }
 
@@ -216,8 +212,8 @@ MapTile make_map_tile(const NamedRaster& r, int source, const Tile& t, int zone,
   if (affine_error_m) *affine_error_m = ((A * X) - B).rowwise().norm().maxCoeff();
   m.gsd_m = std::sqrt(std::abs(m.px_to_utm.leftCols<2>().determinant()));
   m.update_bounds();
-  const cv::Mat pixels = r.raster.image()(t.rect);
-  const cv::Mat mask = r.raster.mask().empty() ? cv::Mat() : r.raster.mask()(t.rect);
+  cv::Mat mask;
+  const cv::Mat pixels = r.raster.read_window(t.rect, &mask);  // from memory, or read now (GeoRaster::open)
   m.features = extract(pixels, mask);
   m.set_data_cells(mask);
   if (keep_image) m.image = pixels.clone();

@@ -7,7 +7,8 @@
 //   db.tiles[3].utm_of({10, 20});           // UTM of a tile pixel
 //
 // Every tile carries an affine tile pixel -> UTM (E, N) transform in the database's one UTM
-// zone (the zone of the first raster's centre). It is fitted to the exact transform on a 5x5
+// zone (the zone of the first raster's centre; tiles of rasters in other zones or CRSs are
+// projected into it, extended past its edge). It is fitted to the exact transform on a 5x5
 // grid of the tile: exact for UTM rasters in that zone, and within `max_affine_error_m` (a few
 // millimetres for a 500 m tile) for others; the build records the worst residual. With it the
 // matcher needs no GDAL and a database file is self-contained.
@@ -146,12 +147,15 @@ struct NamedRaster {
   GeoRaster raster;
 };
 
-// A GeoTIFF (any raster GDAL reads with a georeference), or an aero-vloc map_metadata.txt
-// (every image it lists, georeferenced by its corners). Throws Error naming the file.
-std::vector<NamedRaster> load_map_rasters(const std::filesystem::path& path);
+// A GeoTIFF (any raster GDAL reads with a georeference: a VRT mosaic, COG, GeoPackage,
+// MBTiles), or an aero-vloc map_metadata.txt (every image it lists, georeferenced by its
+// corners). `windowed`: GDAL rasters are opened for windows (GeoRaster::open), so tiling
+// reads a tile's pixels at a time, not the raster whole. Throws Error naming the file.
+std::vector<NamedRaster> load_map_rasters(const std::filesystem::path& path, bool windowed = false);
 // Several map files as one map (a multi-year or multi-source map: every tile of every file is
-// searched and voted on). Source names must differ; the files must share one UTM zone.
-std::vector<NamedRaster> load_map_rasters(const std::vector<std::filesystem::path>& paths);
+// searched and voted on). Source names must differ. Files in any CRS or UTM zone join the map
+// in its zone, the first file's (map_utm_zone): a map may cross a zone boundary.
+std::vector<NamedRaster> load_map_rasters(const std::vector<std::filesystem::path>& paths, bool windowed = false);
 
 // The map's one UTM zone and hemisphere: those of the first raster's centre.
 std::pair<int, bool> map_utm_zone(const std::vector<NamedRaster>& rasters);

@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <type_traits>
 #include <cstring>
@@ -383,6 +384,9 @@ Header read_header(Db& db, const std::filesystem::path& file) {
     throw Error(file.string() + ": tile database format " + meta["format"] + " is newer than this skyfix reads (" +
                 std::to_string(kFormat) + ")");
   h.format = meta_number<int>(file, meta, "format");
+  if (meta.count("shard"))
+    throw Error(file.string() + ": part " + meta["shard"] + " of a map (db build --shard), not a whole map; join " +
+                "every part with `skyfix db merge PART... --out MAP.db`");
   if (meta["complete"] != "1") {
     long long have = 0;
     Stmt s(db, "SELECT COUNT(*) FROM tiles");
@@ -508,19 +512,22 @@ std::size_t tile_memory_bytes(const MapTile& t) {
 }
 
 MapStoreBuildReport build_map_store(const std::vector<NamedRaster>& rasters, const MapBuildOptions& o,
-                                    const std::filesystem::path& out, bool force,
-                                    const std::function<void(int, int)>& progress, const GlobalIndexOptions& index,
-                                    const StoreProgress& index_progress) {
+                                    const std::filesystem::path& out, const MapStoreWrite& w) {
   if (rasters.empty()) throw Error("db build: no rasters");
-  return write_map_store(raster_build_plan(rasters, o), o, out, force, progress, index, index_progress);
+  return write_map_store(raster_build_plan(rasters, o), o, out, w);
 }
 
 MapStoreBuildReport write_map_store(const MapBuildPlan& plan, const MapBuildOptions& o, const std::filesystem::path& out,
-                                    bool force, const std::function<void(int, int)>& progress,
-                                    const GlobalIndexOptions& index, const StoreProgress& index_progress) {
+                                    const MapStoreWrite& w) {
+  if (w.shards < 1 || w.shard < 0 || w.shard >= w.shards)
+    throw Error("db build: part " + std::to_string(w.shard) + "/" + std::to_string(w.shards) +
+                ": give K/N with 0 <= K < N");
+  const bool force = w.force;
+  const auto& progress = w.progress;
   std::map<std::string, std::string> want = plan.settings;
   want["kind"] = plan.kind;
   want["format"] = std::to_string(kFormat);
+  if (w.shards > 1) want["shard"] = std::to_string(w.shard) + "/" + std::to_string(w.shards);
   if (std::filesystem::exists(out)) {
     if (!is_map_database(out))
       throw Error(out.string() + ": exists and is not a tile database; choose another --out (nothing was written)");
@@ -565,9 +572,12 @@ MapStoreBuildReport write_map_store(const MapBuildPlan& plan, const MapBuildOpti
     while (s.step()) present.insert(static_cast<int>(s.i64(0)));
   }
   MapStoreBuildReport rep;
-  rep.tiles = plan.tiles;
+  // This part's tiles (all of them for a whole map), by id.
+  const int first = static_cast<int>(static_cast<long long>(plan.tiles) * w.shard / w.shards);
+  const int last = static_cast<int>(static_cast<long long>(plan.tiles) * (w.shard + 1) / w.shards);
+  rep.tiles = last - first;
   std::vector<int> todo;
-  for (int i = 0; i < rep.tiles; ++i)
+  for (int i = first; i < last; ++i)
     if (present.count(i)) ++rep.reused;
     else todo.push_back(i);
   int done = rep.reused;
@@ -611,9 +621,10 @@ MapStoreBuildReport write_map_store(const MapBuildPlan& plan, const MapBuildOpti
     Stmt s(db, "SELECT COALESCE(SUM(n_features), 0) FROM tiles");
     if (s.step()) rep.features = static_cast<std::size_t>(s.i64(0));
   }
-  put_meta(db, "tiles", std::to_string(rep.tiles));
+  put_meta(db, "tiles", std::to_string(plan.tiles));
+  if (w.shards > 1) put_meta(db, "shard_tiles", std::to_string(rep.tiles));
   if (std::isfinite(o.map_sigma_m)) put_meta(db, "map_sigma_m", fmt::format("{}", o.map_sigma_m));
-  rep.index_s = write_global_index(db, out, kFormat, rep.tiles, index, threads, index_progress);
+  if (w.shards == 1) rep.index_s = write_global_index(db, out, kFormat, rep.tiles, w.index, threads, w.index_progress);
   put_meta(db, "complete", "1");
   db.exec("PRAGMA wal_checkpoint(TRUNCATE)");
   return rep;
@@ -628,6 +639,116 @@ double index_map_store(const std::filesystem::path& file, const GlobalIndexOptio
   const double s = write_global_index(db, file, h.format, h.tiles, o, 0, progress);
   db.exec("PRAGMA wal_checkpoint(TRUNCATE)");
   return s;
+}
+
+MapStoreBuildReport merge_map_stores(const std::vector<std::filesystem::path>& parts, const std::filesystem::path& out,
+                                     bool force, const GlobalIndexOptions& index, const StoreProgress& progress) {
+  if (parts.empty()) throw Error("db merge: no parts given");
+  // Keys a part has of its own; every other meta key is a setting the parts must share.
+  const std::set<std::string> own{"shard", "shard_tiles", "complete", "max_affine_error_m", "largest_tile_bytes",
+                                  "largest_feature_bytes", "global_index"};
+  struct Part {
+    std::filesystem::path file;
+    std::map<std::string, std::string> meta;
+    int k = 0, n = 0;
+  };
+  std::vector<Part> got;
+  for (const auto& f : parts) {
+    if (!std::filesystem::exists(f)) throw Error(f.string() + ": no such part");
+    if (!is_map_database(f)) throw Error(f.string() + ": not a tile database (not an SQLite file)");
+    if (std::filesystem::exists(out) && std::filesystem::equivalent(f, out))
+      throw Error(f.string() + ": is also --out; write the merged map to another file");
+    Db db(f, SQLITE_OPEN_READONLY);
+    if (!has_table(db, "meta")) throw Error(f.string() + ": not a skyfix tile database");
+    Part p{f, read_meta(db)};
+    const std::string& shard = p.meta["shard"];
+    if (shard.empty() || std::sscanf(shard.c_str(), "%d/%d", &p.k, &p.n) != 2 || p.n < 1 || p.k < 0 || p.k >= p.n)
+      throw Error(f.string() + ": a whole map, not a part of one (parts come from `skyfix db build ... --shard K/N`)");
+    if (p.meta["complete"] != "1")
+      throw Error(f.string() + ": part " + shard + " is unfinished; run its `skyfix db build ... --shard " + shard +
+                  "` again to resume it");
+    got.push_back(std::move(p));
+  }
+  const Part& ref = got.front();
+  std::vector<const Part*> by_k(ref.n, nullptr);
+  for (const Part& p : got) {
+    if (p.n != ref.n)
+      throw Error(p.file.string() + ": part " + p.meta.at("shard") + ", but " + ref.file.string() + " is part " +
+                  ref.meta.at("shard") + ": the parts of one build share N");
+    if (by_k[p.k])
+      throw Error(p.file.string() + ": part " + p.meta.at("shard") + " given twice (also " + by_k[p.k]->file.string() + ")");
+    by_k[p.k] = &p;
+    std::set<std::string> keys;
+    for (const auto& [k, v] : ref.meta) keys.insert(k);
+    for (const auto& [k, v] : p.meta) keys.insert(k);
+    for (const std::string& k : keys) {
+      if (own.count(k)) continue;
+      const auto a = ref.meta.find(k), b = p.meta.find(k);
+      const std::string va = a == ref.meta.end() ? "none" : a->second, vb = b == p.meta.end() ? "none" : b->second;
+      if (va != vb)
+        throw Error(p.file.string() + ": built with other settings than " + ref.file.string() + ": " + k + " (" +
+                    (vb.size() > 80 ? vb.substr(0, 60) + "..." : vb) + " against " +
+                    (va.size() > 80 ? va.substr(0, 60) + "..." : va) + "); build every part with the same command");
+    }
+  }
+  for (int k = 0; k < ref.n; ++k)
+    if (!by_k[k])
+      throw Error("db merge: part " + std::to_string(k) + "/" + std::to_string(ref.n) + " is missing (build it with " +
+                  "`skyfix db build ... --shard " + std::to_string(k) + "/" + std::to_string(ref.n) + "`)");
+  if (std::filesystem::exists(out)) {
+    if (!force) throw Error(out.string() + ": exists; pass --force to replace it, or choose another --out");
+    std::filesystem::remove(out);
+  }
+  const std::filesystem::path tmp = out.string() + ".merging";
+  std::filesystem::remove(tmp);
+  MapStoreBuildReport rep;
+  try {
+    Db db(tmp, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE);
+    db.exec("PRAGMA journal_mode=OFF; PRAGMA synchronous=OFF;");
+    create_schema(db);
+    double worst = 0;
+    std::size_t largest = 0, largest_features = 0;
+    for (int k = 0; k < ref.n; ++k) {
+      const Part& p = *by_k[k];
+      Stmt attach(db, "ATTACH DATABASE ? AS part");
+      attach.bind(1, p.file.string());
+      attach.step();
+      db.exec("BEGIN");
+      if (k == 0) db.exec("INSERT INTO meta SELECT * FROM part.meta; INSERT INTO sources SELECT * FROM part.sources;");
+      db.exec("INSERT INTO tiles SELECT * FROM part.tiles; INSERT INTO tile_rtree SELECT * FROM part.tile_rtree;");
+      if (has_table(db, "views")) db.exec("INSERT INTO views SELECT * FROM part.views;");
+      db.exec("COMMIT");
+      db.exec("DETACH DATABASE part");
+      auto m = p.meta;
+      if (m.count("max_affine_error_m")) worst = std::max(worst, std::stod(m["max_affine_error_m"]));
+      if (m.count("largest_tile_bytes")) largest = std::max<std::size_t>(largest, std::stoull(m["largest_tile_bytes"]));
+      if (m.count("largest_feature_bytes"))
+        largest_features = std::max<std::size_t>(largest_features, std::stoull(m["largest_feature_bytes"]));
+      if (progress) progress("parts", k + 1, ref.n);
+    }
+    db.exec("DELETE FROM meta WHERE key IN ('shard', 'shard_tiles', 'global_index')");
+    put_meta(db, "complete", "0");
+    put_meta(db, "max_affine_error_m", std::to_string(worst));
+    put_meta(db, "largest_tile_bytes", std::to_string(largest));
+    put_meta(db, "largest_feature_bytes", std::to_string(largest_features));
+    auto meta = read_meta(db);
+    rep.tiles = meta_number<int>(tmp, meta, "tiles");
+    {
+      Stmt s(db, "SELECT COUNT(*), COALESCE(MIN(id), 0), COALESCE(MAX(id), -1), COALESCE(SUM(n_features), 0) FROM tiles");
+      s.step();
+      if (s.i64(0) != rep.tiles || s.i64(1) != 0 || s.i64(2) != rep.tiles - 1)
+        throw Error("db merge: the parts hold " + std::to_string(s.i64(0)) + " tiles (ids " + std::to_string(s.i64(1)) +
+                    ".." + std::to_string(s.i64(2)) + "), the map has " + std::to_string(rep.tiles));
+      rep.features = static_cast<std::size_t>(s.i64(3));
+    }
+    rep.index_s = write_global_index(db, tmp, kFormat, rep.tiles, index, 0, progress);
+    put_meta(db, "complete", "1");
+  } catch (...) {
+    std::filesystem::remove(tmp);
+    throw;
+  }
+  std::filesystem::rename(tmp, out);
+  return rep;
 }
 
 // ---- MapStore ----

@@ -58,20 +58,37 @@ struct MapStoreBuildReport {
   double index_s = 0;  // training and writing the global index
 };
 
-// Progress of a long job: (what, done, total), e.g. ("tiles", 10, 961), ("global index", 3, 961).
+// Progress of a long job: (what, done, total), e.g. ("tiles", 10, 961), ("global index: words", 3, 961).
 using StoreProgress = std::function<void(const std::string& stage, int done, int total)>;
 
-// Writes (or resumes) `out` from `plan`, tiles extracted in parallel, each committed on its own,
-// then its global index. `progress(done, total)` counts tiles (reused ones as done).
-MapStoreBuildReport write_map_store(const MapBuildPlan& plan, const MapBuildOptions& o, const std::filesystem::path& out,
-                                    bool force = false, const std::function<void(int, int)>& progress = nullptr,
-                                    const GlobalIndexOptions& index = {}, const StoreProgress& index_progress = nullptr);
+// How a database file is written.
+struct MapStoreWrite {
+  bool force = false;                        // replace a file built with other settings
+  std::function<void(int, int)> progress;    // (tiles done, tiles), reused tiles counted as done
+  GlobalIndexOptions index;                  // the global index trained at the end
+  StoreProgress index_progress;
+  // Part `shard` of `shards` (db build --shard K/N): the tiles with ids in
+  // [shard * tiles / shards, (shard + 1) * tiles / shards), and no global index. The parts are
+  // joined by merge_map_stores, which trains it. 1 part: the whole map.
+  int shard = 0, shards = 1;
+};
 
-// Builds (or resumes) `out` from map rasters. `force` replaces a file built with other settings.
+// Writes (or resumes) `out` from `plan`, tiles extracted in parallel, each committed on its own,
+// then its global index.
+MapStoreBuildReport write_map_store(const MapBuildPlan& plan, const MapBuildOptions& o, const std::filesystem::path& out,
+                                    const MapStoreWrite& w = {});
+
+// Builds (or resumes) `out` from map rasters.
 MapStoreBuildReport build_map_store(const std::vector<NamedRaster>& rasters, const MapBuildOptions& o,
-                                    const std::filesystem::path& out, bool force = false,
-                                    const std::function<void(int, int)>& progress = nullptr,
-                                    const GlobalIndexOptions& index = {}, const StoreProgress& index_progress = nullptr);
+                                    const std::filesystem::path& out, const MapStoreWrite& w = {});
+
+// Joins the parts of a sharded build (every part 0..N-1 of the same N, complete, built with the
+// same settings and sources) into `out`, then trains its global index. Throws Error naming a
+// missing, repeated or unfinished part, or the first setting two parts disagree on; nothing
+// is left at `out` then. `force` replaces an existing `out`.
+MapStoreBuildReport merge_map_stores(const std::vector<std::filesystem::path>& parts, const std::filesystem::path& out,
+                                     bool force = false, const GlobalIndexOptions& index = {},
+                                     const StoreProgress& progress = nullptr);
 
 // (Re)trains the global index of a complete database in place (`skyfix db index`); a format 1
 // file keeps its tiles as they are. Returns the seconds it took.

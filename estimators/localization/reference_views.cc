@@ -207,7 +207,10 @@ MapDatabase build_reference_views(const PlacedPhotos& flight, const MapBuildOpti
 MapStoreBuildReport build_reference_view_store(const PlacedPhotos& flight, const MapBuildOptions& o,
                                                const ReferenceViewOptions& v, const std::filesystem::path& out,
                                                bool force, const std::function<void(int, int)>& progress) {
-  return write_map_store(reference_view_build_plan(flight, o, v), o, out, force, progress);
+  MapStoreWrite w;
+  w.force = force;
+  w.progress = progress;
+  return write_map_store(reference_view_build_plan(flight, o, v), o, out, w);
 }
 
 void DbPrepareOutputOptions::declare(Schema<DbPrepareOutputOptions>& s) {

@@ -58,7 +58,28 @@ struct GeoRaster::Transforms {
 GeoRaster::GeoRaster(cv::Mat image, cv::Mat mask, GeoTransform gt, std::string crs_wkt)
     : image_(std::move(image)), mask_(std::move(mask)), gt_(gt), wkt_(std::move(crs_wkt)) {
   if (mask_.empty()) mask_ = cv::Mat(image_.size(), CV_8U, cv::Scalar(255));
+  width_ = image_.cols, height_ = image_.rows;
   if (!wkt_.empty()) tf_ = make_transforms(wkt_);
+}
+
+// A raster opened for windows: its dataset, read by one caller at a time (GDAL datasets are
+// not thread-safe).
+struct GeoRaster::Window {
+  std::filesystem::path file;
+  std::unique_ptr<GDALDataset> ds;
+  mutable std::mutex mutex;
+};
+
+const cv::Mat& GeoRaster::image() const {
+  if (window_)
+    throw Error("raster '" + window_->file.string() + "' is read by window (GeoRaster::open): use read_window");
+  return image_;
+}
+
+const cv::Mat& GeoRaster::mask() const {
+  if (window_)
+    throw Error("raster '" + window_->file.string() + "' is read by window (GeoRaster::open): use read_window");
+  return mask_;
 }
 
 std::shared_ptr<const GeoRaster::Transforms> GeoRaster::make_transforms(const std::string& wkt) {
@@ -108,26 +129,22 @@ std::string GeoRaster::probe(const fs::path& file) {
   return problem;
 }
 
-GeoRaster GeoRaster::load(const fs::path& file) {
-  GeoTransform gt;
-  std::string problem;
-  std::unique_ptr<GDALDataset> ds = open_georeferenced(file, gt, problem);
-  if (!ds) throw Error(problem);
-  const OGRSpatialReference* srs = ds->GetSpatialRef();
-  const int w = ds->GetRasterXSize(), h = ds->GetRasterYSize();
-  const int bands = ds->GetRasterCount();
+namespace {
 
-  // Colour bands: 1-3 as RGB, or 1 as gray; an alpha band (or NoData) gives the mask.
+// The pixels of `r` from a dataset: bands 1-3 as BGR, or band 1 as gray; an alpha band (or
+// NoData) gives the mask. What load() reads whole and read_window() a window at a time.
+cv::Mat read_bands(GDALDataset& ds, const cv::Rect& r, const fs::path& file, cv::Mat* mask_out) {
+  const int bands = ds.GetRasterCount();
   int alpha = 0;
   for (int b = 1; b <= bands; ++b)
-    if (ds->GetRasterBand(b)->GetColorInterpretation() == GCI_AlphaBand) alpha = b;
+    if (ds.GetRasterBand(b)->GetColorInterpretation() == GCI_AlphaBand) alpha = b;
   const int colour = (bands >= 3 && alpha != 1 && alpha != 2 && alpha != 3) ? 3 : 1;
   std::vector<cv::Mat> planes;
-  cv::Mat mask(h, w, CV_8U, cv::Scalar(255));
+  cv::Mat mask(r.height, r.width, CV_8U, cv::Scalar(255));
   for (int b = 1; b <= colour; ++b) {
-    GDALRasterBand* band = ds->GetRasterBand(b);
-    cv::Mat plane(h, w, CV_8U);
-    if (band->RasterIO(GF_Read, 0, 0, w, h, plane.data, w, h, GDT_Byte, 0, 0) != CE_None)
+    GDALRasterBand* band = ds.GetRasterBand(b);
+    cv::Mat plane(r.height, r.width, CV_8U);
+    if (band->RasterIO(GF_Read, r.x, r.y, r.width, r.height, plane.data, r.width, r.height, GDT_Byte, 0, 0) != CE_None)
       throw Error("cannot read band " + std::to_string(b) + " of '" + file.string() + "'");
     int has_nodata = 0;
     const double nodata = band->GetNoDataValue(&has_nodata);
@@ -135,8 +152,9 @@ GeoRaster GeoRaster::load(const fs::path& file) {
     planes.push_back(plane);
   }
   if (alpha) {
-    cv::Mat a(h, w, CV_8U);
-    if (ds->GetRasterBand(alpha)->RasterIO(GF_Read, 0, 0, w, h, a.data, w, h, GDT_Byte, 0, 0) == CE_None)
+    cv::Mat a(r.height, r.width, CV_8U);
+    if (ds.GetRasterBand(alpha)->RasterIO(GF_Read, r.x, r.y, r.width, r.height, a.data, r.width, r.height, GDT_Byte, 0,
+                                          0) == CE_None)
       mask.setTo(0, a == 0);
   }
   cv::Mat image;
@@ -146,7 +164,47 @@ GeoRaster GeoRaster::load(const fs::path& file) {
   } else {
     image = planes[0];
   }
-  return GeoRaster(image, mask, gt, wkt_of(*srs));
+  if (mask_out) *mask_out = mask;
+  return image;
+}
+
+}  // namespace
+
+GeoRaster GeoRaster::load(const fs::path& file) {
+  GeoTransform gt;
+  std::string problem;
+  std::unique_ptr<GDALDataset> ds = open_georeferenced(file, gt, problem);
+  if (!ds) throw Error(problem);
+  cv::Mat mask;
+  const cv::Mat image = read_bands(*ds, cv::Rect(0, 0, ds->GetRasterXSize(), ds->GetRasterYSize()), file, &mask);
+  return GeoRaster(image, mask, gt, wkt_of(*ds->GetSpatialRef()));
+}
+
+GeoRaster GeoRaster::open(const fs::path& file) {
+  GeoTransform gt;
+  std::string problem;
+  auto w = std::make_shared<Window>();
+  w->file = file;
+  w->ds = open_georeferenced(file, gt, problem);
+  if (!w->ds) throw Error(problem);
+  GeoRaster r({}, {}, gt, wkt_of(*w->ds->GetSpatialRef()));
+  r.width_ = w->ds->GetRasterXSize();
+  r.height_ = w->ds->GetRasterYSize();
+  r.window_ = std::move(w);
+  return r;
+}
+
+cv::Mat GeoRaster::read_window(const cv::Rect& r, cv::Mat* mask) const {
+  if ((r & cv::Rect(0, 0, width_, height_)) != r || r.empty())
+    throw Error("read_window: " + std::to_string(r.width) + "x" + std::to_string(r.height) + " at " +
+                std::to_string(r.x) + "," + std::to_string(r.y) + " is not within the raster's " +
+                std::to_string(width_) + "x" + std::to_string(height_));
+  if (!window_) {
+    if (mask) *mask = mask_(r);
+    return image_(r);
+  }
+  std::lock_guard<std::mutex> lock(window_->mutex);
+  return read_bands(*window_->ds, r, window_->file, mask);
 }
 
 GeoRaster GeoRaster::from_corners(cv::Mat image, const geo::LatLon& tl, const geo::LatLon& br) {
@@ -234,7 +292,7 @@ GeoRaster GeoRaster::crop(const cv::Rect& r) const {
   GeoTransform g = gt_;
   g[0] = gt_[0] + c.x * gt_[1] + c.y * gt_[2];
   g[3] = gt_[3] + c.x * gt_[4] + c.y * gt_[5];
-  GeoRaster out(image_(c).clone(), mask_(c).clone(), g, "");
+  GeoRaster out(image()(c).clone(), mask_(c).clone(), g, "");
   out.wkt_ = wkt_;  // same CRS: share the transforms instead of building them again
   out.tf_ = tf_;
   return out;
@@ -269,15 +327,16 @@ GeoRaster GeoRaster::warp_to_utm(double gsd) const {
       mapx.at<float>(r, c) = static_cast<float>(src.x());
       mapy.at<float>(r, c) = static_cast<float>(src.y());
     }
-  cv::remap(image_, out.image_, mapx, mapy, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar::all(0));
+  cv::remap(image(), out.image_, mapx, mapy, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar::all(0));
   cv::remap(mask_, out.mask_, mapx, mapy, cv::INTER_NEAREST, cv::BORDER_CONSTANT, cv::Scalar(0));
+  out.width_ = out.image_.cols, out.height_ = out.image_.rows;
   return out;
 }
 
 void GeoRaster::save_geotiff(const fs::path& file) const {
   init_gdal();
   GDALDriver* drv = GetGDALDriverManager()->GetDriverByName("GTiff");
-  const bool masked = cv::countNonZero(mask_) != mask_.rows * mask_.cols;
+  const bool masked = cv::countNonZero(mask()) != mask_.rows * mask_.cols;
   const int colour = image_.channels() == 3 ? 3 : 1;
   char** opts = nullptr;
   opts = CSLSetNameValue(opts, "COMPRESS", "DEFLATE");

@@ -42,6 +42,10 @@ class GeoRaster {
 
   // Any raster GDAL reads with a georeference. Throws Error naming the file and the problem.
   static GeoRaster load(const std::filesystem::path& file);
+  // The same raster opened for windows (read_window): its header now, its pixels a window at a
+  // time, so a raster larger than memory (a VRT mosaic, a COG, GeoPackage or MBTiles tiles)
+  // can be tiled. image() and mask() of such a raster throw; read_window serves both kinds.
+  static GeoRaster open(const std::filesystem::path& file);
   // What load() would refuse in `file`, from its header alone (no pixels read): "" when it opens.
   static std::string probe(const std::filesystem::path& file);
   // A plain image whose corners are given in WGS84, linear in lat/lon between them (the
@@ -51,10 +55,15 @@ class GeoRaster {
   // bottom_right_lon") and returns the raster of `image_name` beside it.
   static GeoRaster load_with_corners_file(const std::filesystem::path& metadata_file, const std::string& image_name);
 
-  const cv::Mat& image() const { return image_; }
-  const cv::Mat& mask() const { return mask_; }  // CV_8U, 255 = valid
-  int width() const { return image_.cols; }
-  int height() const { return image_.rows; }
+  const cv::Mat& image() const;  // throws for a raster opened for windows (open)
+  const cv::Mat& mask() const;   // CV_8U, 255 = valid; throws as image() does
+  int width() const { return width_; }
+  int height() const { return height_; }
+  // Whether the pixels are in memory (load, or made from an image), or read by window (open).
+  bool in_memory() const { return !window_; }
+  // The pixels of `r` (within the raster) and, when `mask` is given, their validity: from
+  // memory, or read now. Thread-safe.
+  cv::Mat read_window(const cv::Rect& r, cv::Mat* mask = nullptr) const;
   const GeoTransform& geotransform() const { return gt_; }
   const std::string& crs_wkt() const { return wkt_; }
   bool is_geographic() const;
@@ -83,7 +92,10 @@ class GeoRaster {
   const Transforms& transforms() const;
   static std::shared_ptr<const Transforms> make_transforms(const std::string& wkt);
 
+  struct Window;  // the dataset of a raster opened for windows
   cv::Mat image_, mask_;
+  int width_ = 0, height_ = 0;
+  std::shared_ptr<const Window> window_;
   GeoTransform gt_{0, 1, 0, 0, 0, -1};
   std::string wkt_;
   std::shared_ptr<const Transforms> tf_;  // made once, at construction; shared by crops; calls serialised
