@@ -632,7 +632,9 @@ LocalizeResult TileMatcher::global(const msg::Features& q, const std::optional<E
                                    double focal_px, double tests) const {
   auto ranked = rank_tiles(q);
   if (ranking_ != "all" && static_cast<int>(ranked.size()) > o_.candidates) ranked.resize(o_.candidates);
-  return verify(q, ranked, nadir_px, "global", focal_px, tests);
+  // The ranking looked at every tile: each is a test, verified or not.
+  const double unverified = map_->size() - static_cast<double>(ranked.size());
+  return verify(q, ranked, nadir_px, "global", focal_px, tests + unverified);
 }
 
 namespace {

@@ -308,7 +308,8 @@ void TileMatcherOptions::declare_fields(Schema<O>& s) {
   s.template param<double>("expected_false_fixes", &T::expected_false_fixes)
       .range(1e-30, 1)
       .doc("gate (a contrario): a fix is kept when fewer than this many false fixes per frame are expected of "
-           "random matches as good as its own (NFA over every tile and pyramid level tried; docs/localization.md)");
+           "random matches as good as its own (NFA over every tile and pyramid level tried, every tile of the "
+           "map for a ranked global search; docs/localization.md)");
   s.template param<bool>("dense_check", &T::dense_check)
       .doc("a model the matches alone leave in doubt (only the a contrario test failed) is kept when the frame's "
            "gradient orientations line up with the map's there (needs the frame's pixels and the tiles' images; "
