@@ -264,8 +264,9 @@ std::function<int()> add_map_commands(CLI::App& app, std::function<void()> load_
   auto* build = db->add_subcommand("build", "tile a map and store every tile's georeference and features; resumable");
   auto& a = *db_args;
   build->add_option("--map", a.maps,
-                    "GeoTIFF, or aero-vloc map_metadata.txt; several (--map A --map B, or --map A B) make one map of "
-                    "several years or sources, every tile searched")
+                    "any raster GDAL reads with a georeference (GeoTIFF, COG, VRT mosaic, GeoPackage, MBTiles; any "
+                    "CRS or UTM zone), a folder of them, or aero-vloc map_metadata.txt; several (--map A --map B, or "
+                    "--map A B) make one map of several years or sources, every tile searched. Read a window at a time")
       ->required();
   build->add_option("--out", a.out, "database file to write (an interrupted build resumes)")->required();
   build->add_option("--tile", a.tile, "tile size, px")->capture_default_str()->check(CLI::Range(64, 8192));

@@ -266,6 +266,18 @@ TEST(MapStore, AVrtMosaicReadByWindowsTilesAsTheWholeRaster) {
             0.0);
   EXPECT_EQ(cv::countNonZero(m), 40 * 30);
   EXPECT_THROW(vrt[0].raster.read_window(cv::Rect(1000, 0, 40, 30)), Error);
+  // A folder of the two halves: two sources, named by the folder.
+  std::filesystem::create_directories(tmp / "halves");
+  std::filesystem::copy_file(tmp / "west.tif", tmp / "halves" / "west.tif");
+  std::filesystem::copy_file(tmp / "east.tif", tmp / "halves" / "east.tif");
+  const auto folder = load_map_rasters(tmp / "halves", true);
+  ASSERT_EQ(folder.size(), 2u);
+  EXPECT_EQ(folder[0].name, "halves/east.tif");
+  EXPECT_EQ(folder[1].name, "halves/west.tif");
+  EXPECT_FALSE(folder[1].raster.in_memory());
+  EXPECT_EQ(build_map(folder, small_build()).tiles.size(), 2u * 21u);  // 3 x 7 tiles of 256 px in each half
+  std::filesystem::create_directories(tmp / "empty");
+  EXPECT_THROW(load_map_rasters(tmp / "empty"), Error);
   const MapDatabase a = build_map(vrt, small_build()), b = build_map(load_map_rasters(tmp / "whole.tif"), small_build());
   ASSERT_EQ(a.tiles.size(), b.tiles.size());
   for (std::size_t i = 0; i < a.tiles.size(); ++i) {

@@ -4,6 +4,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <cctype>
 #include <atomic>
 #include <fstream>
 #include <mutex>
@@ -15,6 +16,10 @@
 #include "skyfix/core/base/diagnostics.h"
 
 namespace skyfix {
+namespace {
+// The files a --map folder contributes: rasters GDAL reads with a georeference.
+const std::set<std::string> kMapRasterExtensions{".tif", ".tiff", ".vrt", ".gpkg", ".mbtiles", ".jp2"};
+}  // namespace
 
 std::vector<int> nearest_tiles(const std::vector<std::pair<int, Eigen::AlignedBox2d>>& boxes, const Eigen::Vector2d& utm,
                                double radius_m) {
@@ -126,6 +131,25 @@ bool is_map_database(const std::filesystem::path& path) {
 std::vector<NamedRaster> load_map_rasters(const std::filesystem::path& path, bool windowed) {
   if (!std::filesystem::exists(path)) throw Error(path.string() + ": no such map file");
   std::vector<NamedRaster> out;
+  if (std::filesystem::is_directory(path)) {
+    // A folder: every raster in it (not below it), by name; each source named by its path in
+    // the folder, so that two folders' files of one name stay apart.
+    std::vector<std::filesystem::path> files;
+    for (const auto& e : std::filesystem::directory_iterator(path)) {
+      std::string ext = e.path().extension().string();
+      std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+      if (e.is_regular_file() && kMapRasterExtensions.count(ext)) files.push_back(e.path());
+    }
+    std::sort(files.begin(), files.end());
+    if (files.empty())
+      throw Error(path.string() + ": a folder with no raster in it (looked for .tif, .tiff, .vrt, .gpkg, .mbtiles, .jp2)");
+    for (const auto& f : files) {
+      auto r = load_map_rasters(f, windowed);
+      for (auto& n : r) n.name = path.filename().string() + "/" + n.name;
+      out.insert(out.end(), std::make_move_iterator(r.begin()), std::make_move_iterator(r.end()));
+    }
+    return out;
+  }
   if (path.filename() == "map_metadata.txt" || path.extension() == ".txt") {
     std::ifstream in(path);
     std::string line;

@@ -148,8 +148,9 @@ struct NamedRaster {
 };
 
 // A GeoTIFF (any raster GDAL reads with a georeference: a VRT mosaic, COG, GeoPackage,
-// MBTiles), or an aero-vloc map_metadata.txt (every image it lists, georeferenced by its
-// corners). `windowed`: GDAL rasters are opened for windows (GeoRaster::open), so tiling
+// MBTiles), a folder of them (each .tif, .tiff, .vrt, .gpkg, .mbtiles or .jp2 in it, by name,
+// named FOLDER/FILE), or an aero-vloc map_metadata.txt (every image it lists, georeferenced
+// by its corners). `windowed`: GDAL rasters are opened for windows (GeoRaster::open), so tiling
 // reads a tile's pixels at a time, not the raster whole. Throws Error naming the file.
 std::vector<NamedRaster> load_map_rasters(const std::filesystem::path& path, bool windowed = false);
 // Several map files as one map (a multi-year or multi-source map: every tile of every file is

@@ -62,12 +62,10 @@ GeoRaster::GeoRaster(cv::Mat image, cv::Mat mask, GeoTransform gt, std::string c
   if (!wkt_.empty()) tf_ = make_transforms(wkt_);
 }
 
-// A raster opened for windows: its dataset, read by one caller at a time (GDAL datasets are
-// not thread-safe).
+// A raster opened for windows: its file, opened again for each read, so that a map of many
+// files holds no file open between reads.
 struct GeoRaster::Window {
   std::filesystem::path file;
-  std::unique_ptr<GDALDataset> ds;
-  mutable std::mutex mutex;
 };
 
 const cv::Mat& GeoRaster::image() const {
@@ -183,14 +181,12 @@ GeoRaster GeoRaster::load(const fs::path& file) {
 GeoRaster GeoRaster::open(const fs::path& file) {
   GeoTransform gt;
   std::string problem;
-  auto w = std::make_shared<Window>();
-  w->file = file;
-  w->ds = open_georeferenced(file, gt, problem);
-  if (!w->ds) throw Error(problem);
-  GeoRaster r({}, {}, gt, wkt_of(*w->ds->GetSpatialRef()));
-  r.width_ = w->ds->GetRasterXSize();
-  r.height_ = w->ds->GetRasterYSize();
-  r.window_ = std::move(w);
+  const std::unique_ptr<GDALDataset> ds = open_georeferenced(file, gt, problem);
+  if (!ds) throw Error(problem);
+  GeoRaster r({}, {}, gt, wkt_of(*ds->GetSpatialRef()));
+  r.width_ = ds->GetRasterXSize();
+  r.height_ = ds->GetRasterYSize();
+  r.window_ = std::make_shared<const Window>(Window{file});
   return r;
 }
 
@@ -203,8 +199,13 @@ cv::Mat GeoRaster::read_window(const cv::Rect& r, cv::Mat* mask) const {
     if (mask) *mask = mask_(r);
     return image_(r);
   }
-  std::lock_guard<std::mutex> lock(window_->mutex);
-  return read_bands(*window_->ds, r, window_->file, mask);
+  GeoTransform gt;
+  std::string problem;
+  const std::unique_ptr<GDALDataset> ds = open_georeferenced(window_->file, gt, problem);  // one per read: thread-safe
+  if (!ds) throw Error(problem);
+  if (ds->GetRasterXSize() != width_ || ds->GetRasterYSize() != height_)
+    throw Error("raster '" + window_->file.string() + "' changed size since it was opened");
+  return read_bands(*ds, r, window_->file, mask);
 }
 
 GeoRaster GeoRaster::from_corners(cv::Mat image, const geo::LatLon& tl, const geo::LatLon& br) {
