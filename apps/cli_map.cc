@@ -48,6 +48,17 @@ struct QueryArgs {
   sim::QueryOptions o;
 };
 
+// One progress bar per stage of a long job ("tiles", "global index: words", ...), each line
+// headed "PREFIX: STAGE"; silent when `quiet`.
+std::function<void(const std::string&, int, int)> stage_progress(const std::string& prefix, bool quiet) {
+  auto bars = std::make_shared<std::map<std::string, std::unique_ptr<Progress>>>();
+  return [bars, prefix, quiet](const std::string& stage, int done, int total) {
+    auto& bar = (*bars)[stage];
+    if (!bar) bar = std::make_unique<Progress>(prefix + ": " + stage, quiet);
+    (*bar)(done, total);
+  };
+}
+
 int db_build(const DbArgs& a, const std::function<void()>& load_plugins) {
   try {
     load_plugins();
@@ -78,16 +89,11 @@ int db_build(const DbArgs& a, const std::function<void()>& load_plugins) {
     // Read a window a tile at a time: a raster (or a VRT mosaic) larger than memory builds.
     const auto rasters = load_map_rasters(std::vector<std::filesystem::path>(a.maps.begin(), a.maps.end()), true);
     Progress progress("db build: tiles", a.quiet || a.json);
-    std::map<std::string, std::unique_ptr<Progress>> bars;
     MapStoreWrite w;
     w.force = a.force;
     w.progress = std::ref(progress);
     w.index = a.index;
-    w.index_progress = [&](const std::string& stage, int done, int total) {
-      auto& bar = bars[stage];
-      if (!bar) bar = std::make_unique<Progress>("db build: " + stage, a.quiet || a.json);
-      (*bar)(done, total);
-    };
+    w.index_progress = stage_progress("db build", a.quiet || a.json);
     if (!a.shard.empty()) {
       char rest = 0;
       if (std::sscanf(a.shard.c_str(), "%d/%d%c", &w.shard, &w.shards, &rest) != 2 || w.shards < 1 || w.shard < 0 ||
@@ -137,12 +143,9 @@ int db_prepare(const PrepareArgs& a, const std::function<void()>& load_plugins) 
   }
   try {
     load_plugins();
-    std::map<std::string, std::unique_ptr<Progress>> bars;
-    const DbPrepareReport r = run_db_prepare(o, [&](int done, int total, const std::string& stage) {
-      auto& bar = bars[stage];
-      if (!bar) bar = std::make_unique<Progress>("db prepare: " + stage, a.quiet || a.json);
-      (*bar)(done, total);
-    });
+    const auto progress = stage_progress("db prepare", a.quiet || a.json);
+    const DbPrepareReport r =
+        run_db_prepare(o, [&](int done, int total, const std::string& stage) { progress(stage, done, total); });
     if (a.json) {
       std::cout << r.json() << "\n";
     } else if (!a.quiet) {
@@ -174,12 +177,7 @@ int db_info(const DbArgs& a) {
 
 int db_index(const IndexArgs& a) {
   try {
-    std::map<std::string, std::unique_ptr<Progress>> bars;
-    const double s = index_map_store(a.file, a.o, [&](const std::string& stage, int done, int total) {
-      auto& bar = bars[stage];
-      if (!bar) bar = std::make_unique<Progress>("db index: " + stage, a.quiet);
-      (*bar)(done, total);
-    });
+    const double s = index_map_store(a.file, a.o, stage_progress("db index", a.quiet));
     if (!a.quiet) std::cerr << fmt::format("db index: {} indexed in {:.1f} s ({})\n", a.file, s, a.o.str());
     return kOk;
   } catch (const std::exception& e) {
@@ -196,14 +194,9 @@ struct MergeArgs {
 
 int db_merge(const MergeArgs& a) {
   try {
-    std::map<std::string, std::unique_ptr<Progress>> bars;
     const std::vector<std::filesystem::path> parts(a.parts.begin(), a.parts.end());
     const MapStoreBuildReport r =
-        merge_map_stores(parts, a.out, a.force, GlobalIndexOptions{}, [&](const std::string& stage, int done, int total) {
-          auto& bar = bars[stage];
-          if (!bar) bar = std::make_unique<Progress>("db merge: " + stage, a.quiet);
-          (*bar)(done, total);
-        });
+        merge_map_stores(parts, a.out, a.force, GlobalIndexOptions{}, stage_progress("db merge", a.quiet));
     if (!a.quiet)
       std::cerr << fmt::format("db merge: wrote {} ({} parts, {} tiles, {} features; global index in {:.1f} s)\n", a.out,
                                parts.size(), r.tiles, r.features, r.index_s);
