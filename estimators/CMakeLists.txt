@@ -3,7 +3,7 @@ skyfix_add_module(estimators
   SOURCES features/extractor.cc features/feature_stage.cc matching/matcher.cc matching/matching_stages.cc geometry/robust_fit.cc geometry/a_contrario.cc geometry/gradient_alignment.cc geometry/single_match_fit.cc geometry/plane_pose.cc fgm/fgm.cc
     localization/map_database.cc localization/tile_map.cc localization/global_index.cc localization/map_store.cc localization/tile_matcher.cc localization/draw.cc
     localization/naive_baseline.cc localization/evaluation.cc localization/ground_scale.cc localization/reference_views.cc
-    odometry/klt_tracker.cc odometry/homography_odometry.cc odometry/naive_odometry.cc fusion/fusion_filter.cc evaluation/trajectory.cc
+    odometry/klt_tracker.cc odometry/homography_odometry.cc odometry/anchored_odometry.cc odometry/naive_odometry.cc fusion/fusion_filter.cc evaluation/trajectory.cc
     evaluation/map_benchmark.cc georef/blur.cc georef/helmert.cc georef/footprint.cc georef/selection.cc georef/clock_offset.cc georef/yaw_check.cc georef/photo_pair.cc georef/image_chain.cc
     georef/georef_job.cc georef/photo_placement.cc swarm/formation.cc evaluation/formation.cc ground/triangulation.cc ground/track_filter.cc ground/frame_sync.cc ground/multiview.cc ground/multiview_job.cc ground/svr_mapper.cc ground/detection_sync.cc ground/blob_detector.cc ground/dnn_detector.cc evaluation/curve_alignment.cc evaluation/flight_report.cc
   PUBLIC_LIBS skyfix::core skyfix::sensors opencv_features2d opencv_calib3d opencv_flann opencv_video
@@ -13,7 +13,7 @@ if(SKYFIX_BUILD_TESTS)
   skyfix_add_test(estimators_test
     SOURCES fgm/fgm_test.cc features/extractor_test.cc localization/localization_test.cc localization/global_index_test.cc geometry/a_contrario_test.cc geometry/gradient_alignment_test.cc geometry/single_match_fit_test.cc geometry/plane_pose_test.cc geometry/robust_fit_test.cc
       localization/ground_scale_test.cc localization/reference_views_test.cc
-      odometry/odometry_test.cc fusion/fusion_test.cc evaluation/trajectory_test.cc evaluation/map_benchmark_test.cc
+      odometry/odometry_test.cc odometry/anchored_odometry_test.cc fusion/fusion_test.cc evaluation/trajectory_test.cc evaluation/map_benchmark_test.cc
       georef/georef_test.cc georef/image_chain_test.cc swarm/formation_test.cc evaluation/formation_test.cc ground/triangulation_test.cc ground/track_filter_test.cc ground/detection_sync_test.cc ground/dnn_detector_test.cc
     LIBS skyfix::estimators SQLite::SQLite3
     LABELS unit

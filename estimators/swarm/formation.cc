@@ -1,6 +1,9 @@
 #include "skyfix/estimators/swarm/formation.h"
 
+#include <algorithm>
 #include <cmath>
+
+#include "skyfix/core/base/strings.h"
 
 namespace skyfix {
 
@@ -30,6 +33,63 @@ FollowerCommand follow(const LeaderState& leader, const Eigen::Vector2d& followe
   const double speed = c.velocity.norm();
   if (speed > o.max_speed_mps) c.velocity *= o.max_speed_mps / speed;
   return c;
+}
+
+namespace {
+std::string format_age(double s) { return format_fixed(s, 1) + " s"; }
+// The reason without its numbers: a hold that goes on is one change, however long.
+std::string hold_kind(const std::string& r) { return r.substr(0, r.find_first_of("0123456789(")); }
+}  // namespace
+
+std::string FollowerPolicy::hold_reason(const msg::PoseEstimate& self, const msg::AgentState* leader,
+                                        double age_s) const {
+  if (self.status != msg::FixStatus::kOk) return "own position: " + std::string(msg::to_string(self.status));
+  if (!leader) return "no leader state yet";
+  if (age_s > o_.link_timeout_s)
+    return "no leader state for " + format_age(age_s) + " (link_timeout_s " + format_age(o_.link_timeout_s) + ")";
+  if (leader->status != msg::FixStatus::kOk)
+    return "the leader has no fix (" + std::string(msg::to_string(leader->status)) + ")";
+  if (leader->utm_zone != self.utm_zone)
+    return "the leader's position is in another frame (UTM zone " + std::to_string(leader->utm_zone) + ", ours " +
+           std::to_string(self.utm_zone) + ")";
+  return {};
+}
+
+FollowerPolicy::Step FollowerPolicy::step(const msg::PoseEstimate& self, const msg::AgentState* leader,
+                                          double age_s) {
+  Step st;
+  msg::Setpoint& sp = st.setpoint;
+  if (self.status == msg::FixStatus::kOk) last_self_ = self;
+  sp.utm_zone = last_self_.utm_zone, sp.north_hemisphere = last_self_.north_hemisphere;
+  const std::string hold = hold_reason(self, leader, age_s);
+  if (!hold.empty()) {
+    sp.mode = "hold";
+    sp.reason = hold;
+    sp.east_m = last_self_.east_m, sp.north_m = last_self_.north_m, sp.up_m = last_self_.alt_m;
+    sp.velocity_enu.setZero();
+    sp.heading_deg = last_self_.heading_deg;
+  } else {
+    LeaderState l;
+    const Eigen::Vector3d v = leader->velocity_enu.allFinite() ? leader->velocity_enu : Eigen::Vector3d::Zero();
+    l.velocity = v.head<2>();
+    l.en = Eigen::Vector2d(leader->east_m, leader->north_m) + l.velocity * std::max(0.0, age_s);
+    l.heading_deg = std::isfinite(leader->heading_deg) ? leader->heading_deg : 0;
+    const FollowerCommand c = follow(l, {self.east_m, self.north_m}, o_);
+    sp.east_m = c.target.x(), sp.north_m = c.target.y();
+    sp.up_m = leader->alt_m + v.z() * std::max(0.0, age_s) + o_.altitude_offset_m;
+    sp.velocity_enu = Eigen::Vector3d(c.velocity.x(), c.velocity.y(), 0);
+    sp.heading_deg = l.heading_deg;
+    sp.separation_m = c.separation_m;
+    sp.along_error_m = c.along_error_m;
+  }
+  if (sp.mode != mode_ || (sp.mode == "hold" && hold_kind(sp.reason) != hold_kind(reason_))) {
+    if (sp.mode == "hold")
+      st.change = Change::kHolding;
+    else if (!mode_.empty())
+      st.change = Change::kFollowingAgain;
+    mode_ = sp.mode, reason_ = sp.reason;
+  }
+  return st;
 }
 
 }  // namespace skyfix

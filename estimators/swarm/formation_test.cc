@@ -75,5 +75,62 @@ TEST(Formation, LineAndVSlotsForSeveralFollowers) {
     }
 }
 
+msg::PoseEstimate own(double e, double n) {
+  msg::PoseEstimate p;
+  p.status = msg::FixStatus::kOk;
+  p.east_m = e, p.north_m = n, p.alt_m = 50, p.utm_zone = 33, p.heading_deg = 10;
+  return p;
+}
+
+msg::AgentState leader_at(double e, double n) {
+  msg::AgentState l;
+  l.status = msg::FixStatus::kOk;
+  l.east_m = e, l.north_m = n, l.alt_m = 60, l.utm_zone = 33, l.heading_deg = 0;
+  l.velocity_enu = Eigen::Vector3d(0, 5, 1);
+  return l;
+}
+
+TEST(FollowerPolicy, FollowsTheSlotBehindTheLeaderCarriedForwardToItsTime) {
+  FollowerOptions o;
+  o.distance_m = 10;
+  o.altitude_offset_m = -2;
+  FollowerPolicy f(o);
+  const msg::AgentState l = leader_at(0, 100);
+  const FollowerPolicy::Step s = f.step(own(0, 80), &l, 0.5);
+  EXPECT_EQ(s.setpoint.mode, "follow");
+  EXPECT_EQ(s.change, FollowerPolicy::Change::kNone);  // the first mode is not a change
+  EXPECT_NEAR(s.setpoint.east_m, 0, 1e-9);
+  EXPECT_NEAR(s.setpoint.north_m, 100 + 5 * 0.5 - 10, 1e-9);  // X_L + V_L age - D
+  EXPECT_NEAR(s.setpoint.up_m, 60 + 1 * 0.5 - 2, 1e-9);
+  EXPECT_EQ(s.setpoint.utm_zone, 33);
+}
+
+TEST(FollowerPolicy, HoldsWhereItLastKnewItselfAndSaysWhyOncePerKind) {
+  FollowerOptions o;
+  o.link_timeout_s = 1.0;
+  FollowerPolicy f(o);
+  msg::AgentState l = leader_at(0, 100);
+  EXPECT_EQ(f.step(own(0, 80), &l, 0.1).setpoint.mode, "follow");
+  FollowerPolicy::Step s = f.step(own(1, 81), &l, 2.5);  // stale leader
+  EXPECT_EQ(s.setpoint.mode, "hold");
+  EXPECT_EQ(s.change, FollowerPolicy::Change::kHolding);
+  EXPECT_EQ(s.setpoint.reason, "no leader state for 2.5 s (link_timeout_s 1.0 s)");
+  EXPECT_EQ(s.setpoint.velocity_enu, Eigen::Vector3d::Zero());
+  EXPECT_NEAR(s.setpoint.north_m, 81, 1e-9);
+  s = f.step(own(1, 81), &l, 3.5);  // the same kind of hold, older: no new change
+  EXPECT_EQ(s.change, FollowerPolicy::Change::kNone);
+  msg::PoseEstimate lost = own(5, 90);
+  lost.status = msg::FixStatus::kLost;
+  s = f.step(lost, &l, 0.1);  // own fix lost: holds at the last good own pose
+  EXPECT_EQ(s.change, FollowerPolicy::Change::kHolding);
+  EXPECT_EQ(s.setpoint.reason.rfind("own position: ", 0), 0u) << s.setpoint.reason;
+  EXPECT_NEAR(s.setpoint.north_m, 81, 1e-9);
+  l.utm_zone = 34;
+  EXPECT_NE(f.step(own(1, 81), &l, 0.1).setpoint.reason.find("another frame (UTM zone 34, ours 33)"), std::string::npos);
+  l.utm_zone = 33;
+  EXPECT_EQ(f.step(own(1, 81), &l, 0.1).change, FollowerPolicy::Change::kFollowingAgain);
+  EXPECT_EQ(f.step(own(1, 81), nullptr, INFINITY).setpoint.reason, "no leader state yet");
+}
+
 }  // namespace
 }  // namespace skyfix

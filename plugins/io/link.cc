@@ -2,20 +2,16 @@
 // in one process (`skyfix run a.toml b.toml`) or on several vehicles — become one system.
 //
 // One datagram per packet (the layout: sensors/io/link_datagram.h), with a key the signature
-// trailer (sensors/io/link_auth.h: stream id, sequence, send time, HMAC-SHA256 over everything
-// before it). The receiver counts lost
-// datagrams, and drops and counts every datagram it cannot trust or read: forged (bad HMAC),
-// replayed, stale, unsigned (when it has a key), malformed, of another message type.
+// trailer (sensors/io/link_auth.h). Which datagrams a receiver takes, and the sender's fault
+// injection, are sensors/io/link_receiver.h; these nodes add the sockets, the log and the
+// bad-input counters.
 #include <chrono>
-#include <map>
 #include <optional>
-#include <random>
 
 #include "skyfix/core/base/log.h"
 #include "skyfix/core/msg/packet.h"
 #include "skyfix/plugins/io/io_nodes.h"
-#include "skyfix/sensors/io/link_auth.h"
-#include "skyfix/sensors/io/link_datagram.h"
+#include "skyfix/sensors/io/link_receiver.h"
 #include "skyfix/sensors/io/udp.h"
 
 namespace skyfix::io {
@@ -62,7 +58,7 @@ class UdpSink final : public Node {
     c.doc("sends every packet to a udp_source in another graph (one datagram per packet)")
         .input_any("in", InputPolicy::kAny, "packets of a type with a wire form (`skyfix describe --messages`)");
   }
-  UdpSink(const Options& o, const NodeContext& ctx) : o_(o), name_(ctx.name), rng_(std::uint64_t(o.seed) * 7919 + 1) {
+  UdpSink(const Options& o, const NodeContext& ctx) : o_(o), name_(ctx.name), faults_(o.loss, o.outages, o.seed) {
     if (!o.key_file.empty()) signer_.emplace(LinkKey::read(o.key_file));
   }
   void open() override {
@@ -79,7 +75,11 @@ class UdpSink final : public Node {
       throw Error("udp_sink cannot send " + p.type_name() + ": that message type has no wire form");
     std::string d = encode_link_header(signer_.has_value(), LinkKind::kData, seq_++, p.type_name(), p.timestamp());
     p.type()->serialize(p.data(), d);
-    if (injected_fault(p.timestamp())) return;
+    const LinkFaults::Verdict f = faults_.next(p.timestamp());
+    if (f.outage_started >= 0)
+      SKYFIX_LOG_WARN("{}: injected link outage from {} s to {} s", name_, o_.outages[2 * f.outage_started],
+                      o_.outages[2 * f.outage_started + 1]);
+    if (f.drop) return;
     send(d);
   }
   void close(Outputs&) override {
@@ -90,20 +90,6 @@ class UdpSink final : public Node {
   }
 
  private:
-  // Fault injection: a datagram lost at random, or inside an outage window.
-  bool injected_fault(Timestamp t) {
-    if (first_ == kTimestampMin) first_ = t;
-    const double s = ns_to_seconds(t - first_);
-    for (std::size_t i = 0; i + 1 < o_.outages.size(); i += 2)
-      if (s >= o_.outages[i] && s < o_.outages[i + 1]) {
-        if (!in_outage_) SKYFIX_LOG_WARN("{}: injected link outage from {} s to {} s", name_, o_.outages[i], o_.outages[i + 1]);
-        in_outage_ = true;
-        return true;
-      }
-    in_outage_ = false;
-    const double u = double(rng_() >> 11) * 0x1.0p-53;
-    return o_.loss > 0 && u < o_.loss;
-  }
   void send(std::string& d) {
     if (signer_) signer_->sign(d, utc_now_ns());
     for (auto& s : sockets_) s->send(d);
@@ -113,9 +99,7 @@ class UdpSink final : public Node {
   std::vector<std::unique_ptr<UdpSocket>> sockets_;
   std::optional<LinkSigner> signer_;
   std::uint32_t seq_ = 0;
-  std::mt19937_64 rng_;
-  Timestamp first_ = kTimestampMin;
-  bool in_outage_ = false;
+  LinkFaults faults_;
 };
 
 class UdpSource final : public Node {
@@ -169,9 +153,7 @@ class UdpSource final : public Node {
                   "with on_bad_input = \"fail\".");
   }
   UdpSource(const Options& o, const NodeContext& ctx)
-      : o_(o), name_(ctx.name), ctx_(ctx), type_(find_message_type(o.message)) {
-    if (!o.key_file.empty()) verifier_.emplace(LinkKey::read(o.key_file), o.window_s);
-  }
+      : o_(o), name_(ctx.name), ctx_(ctx), type_(find_message_type(o.message)), receiver_(type_->name, verifier(o)) {}
   void open() override { socket_.bind(o_.bind, o_.port); }
   bool produce(Outputs& out) override {
     using Clock = std::chrono::steady_clock;
@@ -202,7 +184,7 @@ class UdpSource final : public Node {
     return false;
   }
   void close(Outputs&) override {
-    if (lost_) SKYFIX_LOG_WARN("{}: {} datagrams were lost on the link", name_, lost_);
+    if (receiver_.lost()) SKYFIX_LOG_WARN("{}: {} datagrams were lost on the link", name_, receiver_.lost());
   }
 
  private:
@@ -211,46 +193,25 @@ class UdpSource final : public Node {
   // A datagram that cannot be trusted or read: never acted on; bad input under the node's policy.
   void drop(const std::string& why, const std::string& detail) { ctx_.bad_input->report(why + " datagram", detail); }
 
+  static std::optional<LinkVerifier> verifier(const Options& o) {
+    if (o.key_file.empty()) return std::nullopt;
+    return LinkVerifier(LinkKey::read(o.key_file), o.window_s);
+  }
+
+  // The rules are LinkReceiver's (sensors/io/link_receiver.h); this emits, drops or ends.
   Accept accept(std::string& d, Outputs& out) {
-    bool is_signed = false;
-    std::string problem;
-    if (!check_link_prefix(d, is_signed, problem)) {
-      drop("malformed", problem);
-      return Accept::kDropped;
+    const LinkReceipt r = receiver_.accept(d, utc_now_ns());
+    if (r.unverified && !warned_unverified_) {
+      SKYFIX_LOG_WARN("{}: the sender signs its datagrams but this udp_source has no key_file: not verified", name_);
+      warned_unverified_ = true;
     }
-    if (verifier_) {
-      if (!is_signed) {
-        drop("unsigned", "the sender has no key_file, this udp_source requires one");
-        return Accept::kDropped;
-      }
-      const LinkCheck c = verifier_->verify(d, utc_now_ns());
-      if (c != LinkCheck::kOk) {
-        drop(to_string(c), c == LinkCheck::kForged ? "its HMAC does not verify under this key"
-                           : c == LinkCheck::kReplayed ? "its sequence number was seen before"
-                           : c == LinkCheck::kStale ? "its send time is outside window_s of this clock"
-                                                    : "too short for a signature");
-        return Accept::kDropped;
-      }
-    } else if (is_signed) {
-      if (!warned_unverified_) {
-        SKYFIX_LOG_WARN("{}: the sender signs its datagrams but this udp_source has no key_file: not verified", name_);
-        warned_unverified_ = true;
-      }
-      if (d.size() < 7 + kLinkTrailerBytes) {
-        drop("malformed", "too short for its signature");
-        return Accept::kDropped;
-      }
-      d.resize(d.size() - kLinkTrailerBytes);
+    switch (r.kind) {
+      case LinkReceipt::kEnd: return Accept::kEnd;
+      case LinkReceipt::kDropped: drop(r.reason, r.detail); return Accept::kDropped;
+      case LinkReceipt::kData: break;
     }
-    const LinkBody b = read_link_body(d);
-    if (b.seq > expected_) lost_ += b.seq - expected_;
-    expected_ = std::max(expected_, b.seq + 1);
-    if (b.kind == LinkKind::kEnd) return Accept::kEnd;
-    if (b.type != type_->name) {
-      drop("wrong-type", "expected " + type_->name + " but received " + b.type + " (set message = \"" + b.type + "\")");
-      return Accept::kDropped;
-    }
-    out.emit(0, Packet(b.t, type_, type_->deserialize(d.data() + b.payload_offset, d.size() - b.payload_offset)));
+    out.emit(0, Packet(r.body.t, type_,
+                       type_->deserialize(d.data() + r.body.payload_offset, d.size() - r.body.payload_offset)));
     return Accept::kPacket;
   }
 
@@ -259,10 +220,8 @@ class UdpSource final : public Node {
   NodeContext ctx_;
   const MessageType* type_;
   UdpSocket socket_;
-  std::optional<LinkVerifier> verifier_;
+  LinkReceiver receiver_;
   bool warned_unverified_ = false;
-  std::uint32_t expected_ = 0;
-  std::uint64_t lost_ = 0;
   std::chrono::steady_clock::time_point last_rx_{};
 };
 

@@ -7,7 +7,6 @@ namespace skyfix {
 namespace {
 constexpr char kMagic[4] = {'S', 'K', 'Y', 'F'};
 constexpr std::uint8_t kSigned = 1;
-constexpr std::size_t kPrefix = 7;  // magic, version, flags, kind
 }  // namespace
 
 std::string encode_link_header(bool sign, LinkKind kind, std::uint32_t seq, const std::string& type, Timestamp t) {
@@ -23,7 +22,7 @@ std::string encode_link_header(bool sign, LinkKind kind, std::uint32_t seq, cons
 }
 
 bool check_link_prefix(const std::string& d, bool& is_signed, std::string& problem) {
-  if (d.size() < kPrefix || d.compare(0, 4, kMagic, 4) != 0) {
+  if (d.size() < kLinkPrefixBytes || d.compare(0, 4, kMagic, 4) != 0) {
     problem = "not a skyfix packet";
     return false;
   }
@@ -38,12 +37,12 @@ bool check_link_prefix(const std::string& d, bool& is_signed, std::string& probl
 }
 
 LinkBody read_link_body(const std::string& d) {
-  if (d.size() < kPrefix) throw Error("datagram shorter than its prefix");
+  if (d.size() < kLinkPrefixBytes) throw Error("datagram shorter than its prefix");
   LinkBody b;
   const auto kind = static_cast<std::uint8_t>(d[6]);
   if (kind > 1) throw Error("unknown datagram kind " + std::to_string(unsigned{kind}));
   b.kind = static_cast<LinkKind>(kind);
-  WireReader r(d.data() + kPrefix, d.size() - kPrefix);
+  WireReader r(d.data() + kLinkPrefixBytes, d.size() - kLinkPrefixBytes);
   b.seq = r.get<std::uint32_t>();
   if (b.kind == LinkKind::kEnd) return b;
   b.type = r.get_string();

@@ -23,6 +23,8 @@ namespace skyfix {
 // velocity and reprojection error.
 constexpr std::uint8_t kLinkVersion = 4;
 enum class LinkKind : std::uint8_t { kData = 0, kEnd = 1 };
+// The fixed prefix: magic (4), version, flags, kind.
+constexpr std::size_t kLinkPrefixBytes = 7;
 
 std::string encode_link_header(bool sign, LinkKind kind, std::uint32_t seq, const std::string& type, Timestamp t);
 
