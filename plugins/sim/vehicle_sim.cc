@@ -15,6 +15,7 @@
 #include "skyfix/core/plugin/plugin_abi.h"
 #include "skyfix/sensors/camera/camera_model.h"
 #include "skyfix/sensors/sim/renderer.h"
+#include "skyfix/sensors/sim/sensor_noise.h"
 #include "skyfix/sensors/sim/vehicle.h"
 
 namespace skyfix::sim {
@@ -24,21 +25,22 @@ namespace fs = std::filesystem;
 
 class VehicleSim final : public Node {
  public:
-  struct Options {
+  // The path's shape, the autopilot's limits and the sensors' noise are the libraries' own
+  // options (sensors/sim/trajectory.h, vehicle.h, sensor_noise.h), with a small multirotor's
+  // defaults for the path.
+  struct Options : FlightPlanOptions, VehicleLimits, VehicleSensorNoise {
     fs::path world, rig;
     std::string camera = "down";
     double ground_alt_m = 400;
-    std::string plan = "setpoints";
-    double altitude_m = 10, speed_mps = 1.5, heading_deg = 0, length_m = 40, width_m = 40, smoothing_s = 2;
-    double start_east_m = 0, start_north_m = 0;
-    std::vector<double> waypoints;
     bool wait_for_go = false;
     double duration_s = 0;
     double step_hz = 50, camera_rate_hz = 5, gnss_rate_hz = 5;
-    double max_speed_mps = 5, max_climb_mps = 2, max_accel_mps2 = 2, position_gain = 0.8, max_yaw_rate_deg_s = 60;
-    double pixel_noise = 2, attitude_sigma_deg = 0.1, baro_sigma_m = 0.1, gnss_sigma_m = 1.5;
     int seed = 1;
-    std::string start_utc = "2026-06-01T10:00:00Z";
+    std::string start_utc = "2026-06-01T10:00:00Z";  // or "now"
+    Options() {
+      plan = "setpoints";
+      altitude_m = 10, speed_mps = 1.5, length_m = 40, width_m = 40;
+    }
 
     static void declare(Schema<Options>& s) {
       s.param("world", &Options::world).required().doc("the GeoTIFF the vehicle flies over (a simulated world.tif)");
@@ -48,22 +50,11 @@ class VehicleSim final : public Node {
           .range(-500, 9000)
           .unit("m")
           .doc("ellipsoidal height of the ground plane: GNSS altitude = ground_alt_m + height above ground");
-      s.param("plan", &Options::plan)
+      s.template param<std::string>("plan", &FlightPlanOptions::plan)
           .choices({"setpoints", "zpath", "lawnmower", "waypoints", "hover"})
           .doc("setpoints: fly the Setpoints on the feedback port (a follower); otherwise fly this flight "
                "plan (a leader; a hold Setpoint pauses it)");
-      s.param("altitude_m", &Options::altitude_m).range(0.5, 10000).unit("m").doc("height above ground");
-      s.param("speed_mps", &Options::speed_mps).range(0.1, 100).unit("m/s").doc("plan: ground speed");
-      s.param("heading_deg", &Options::heading_deg)
-          .range(-360, 360)
-          .unit("deg")
-          .doc("plan: the legs' direction; setpoints: the heading at the start (compass)");
-      s.param("length_m", &Options::length_m).range(1, 100000).unit("m").doc("plan: Z or survey leg length");
-      s.param("width_m", &Options::width_m).range(0, 100000).unit("m").doc("plan: Z or survey width");
-      s.param("smoothing_s", &Options::smoothing_s).range(0.05, 60).unit("s").doc("plan: corner rounding");
-      s.param("start_east_m", &Options::start_east_m).unit("m").doc("start, east of the world's centre");
-      s.param("start_north_m", &Options::start_north_m).unit("m").doc("start, north of the world's centre");
-      s.param("waypoints", &Options::waypoints).doc("plan waypoints: e1, n1, u1, e2, ... about the world's centre");
+      FlightPlanOptions::declare_path_fields(s);
       s.param("wait_for_go", &Options::wait_for_go)
           .doc("plan: hover at the start until the first follow Setpoint (the swarm's start handshake)");
       s.param("duration_s", &Options::duration_s)
@@ -77,21 +68,8 @@ class VehicleSim final : public Node {
           .unit("Hz")
           .doc("frame rate (step_hz must be a multiple)");
       s.param("gnss_rate_hz", &Options::gnss_rate_hz).range(0, 1000).unit("Hz").doc("GNSS rate; 0: no GNSS");
-      s.param("max_speed_mps", &Options::max_speed_mps).range(0.1, 100).unit("m/s").doc("autopilot speed limit");
-      s.param("max_climb_mps", &Options::max_climb_mps).range(0.1, 50).unit("m/s").doc("autopilot climb limit");
-      s.param("max_accel_mps2", &Options::max_accel_mps2).range(0.1, 50).unit("m/s^2").doc("acceleration limit");
-      s.param("position_gain", &Options::position_gain)
-          .range(0, 20)
-          .unit("1/s")
-          .doc("autopilot: velocity per metre of position error");
-      s.param("max_yaw_rate_deg_s", &Options::max_yaw_rate_deg_s).range(1, 720).unit("deg/s").doc("turn rate limit");
-      s.param("pixel_noise", &Options::pixel_noise).range(0, 50).doc("camera noise, grey levels (1-sigma)");
-      s.param("attitude_sigma_deg", &Options::attitude_sigma_deg)
-          .range(0, 10)
-          .unit("deg")
-          .doc("attitude output error per axis (1-sigma, white)");
-      s.param("baro_sigma_m", &Options::baro_sigma_m).range(0, 10).unit("m").doc("barometer noise (1-sigma)");
-      s.param("gnss_sigma_m", &Options::gnss_sigma_m).range(0, 100).unit("m").doc("GNSS horizontal noise (1-sigma)");
+      VehicleLimits::declare_fields(s);
+      VehicleSensorNoise::declare_fields(s);
       s.param("seed", &Options::seed).min(0).doc("noise seed");
       s.param("start_utc", &Options::start_utc)
           .doc("the time of the first step (ISO 8601 UTC), or \"now\": the system clock when the node is made "
@@ -140,10 +118,8 @@ class VehicleSim final : public Node {
     north_ = map_->pixel_to_latlon({(map_->width() - 1) / 2.0, (map_->height() - 1) / 2.0}).lat_deg >= 0;
     if (o.start_utc != "now") epoch_ = *parse_iso8601_utc(o.start_utc);
     if (o.plan != "setpoints") {
-      FlightPlanOptions f;
-      f.plan = o.plan, f.altitude_m = o.altitude_m, f.speed_mps = o.speed_mps, f.heading_deg = o.heading_deg;
-      f.length_m = o.length_m, f.width_m = o.width_m, f.smoothing_s = o.smoothing_s;
-      f.start_east_m = o.start_east_m, f.start_north_m = o.start_north_m, f.waypoints = o.waypoints;
+      FlightPlanOptions f = o;
+      f.start_utc = FlightPlanOptions{}.start_utc;  // the plan's clock is the node's (epoch_)
       f.pause_s = 0, f.hover_s = o.duration_s;
       plan_ = make_flight(f);
       end_s_ = o.duration_s > 0 ? o.duration_s : plan_->duration();
@@ -151,11 +127,8 @@ class VehicleSim final : public Node {
     } else {
       end_s_ = o.duration_s;
     }
-    VehicleLimits l;
-    l.max_speed_mps = o.max_speed_mps, l.max_climb_mps = o.max_climb_mps, l.max_accel_mps2 = o.max_accel_mps2;
-    l.position_gain = o.position_gain, l.max_yaw_rate_deg_s = o.max_yaw_rate_deg_s;
     vehicle_ = std::make_unique<Multirotor>(Eigen::Vector3d(o.start_east_m, o.start_north_m, o.altitude_m),
-                                            geo::heading_deg_to_enu_yaw_rad(o.heading_deg), l);
+                                            geo::heading_deg_to_enu_yaw_rad(o.heading_deg), o);
     camera_every_ = static_cast<int>(std::lround(o.step_hz / o.camera_rate_hz));
     gnss_every_ = o.gnss_rate_hz > 0 ? static_cast<int>(std::lround(o.step_hz / o.gnss_rate_hz)) : 0;
   }
@@ -205,16 +178,12 @@ class VehicleSim final : public Node {
       s = vehicle_->state();
     }
 
-    // Attitude with white error about world axes.
-    Eigen::Vector3d e;
-    for (int a = 0; a < 3; ++a) e[a] = rng_.normal(0, o_.attitude_sigma_deg * M_PI / 180);
-    const Eigen::Quaterniond err(Eigen::AngleAxisd(e.norm(), e.norm() > 0 ? e.normalized() : Eigen::Vector3d::UnitZ()));
-    out.emit("attitude", t, msg::Attitude{(err * s.q_world_body).normalized()});
-    out.emit("baro", t, msg::BaroSample{s.p.z() + rng_.normal(0, o_.baro_sigma_m), 0});
+    // Attitude, barometer and GNSS with white errors (sensors/sim/sensor_noise.h).
+    out.emit("attitude", t, msg::Attitude{o_.attitude(s.q_world_body, rng_)});
+    out.emit("baro", t, msg::BaroSample{o_.baro(s.p.z(), rng_), 0});
 
     if (gnss_every_ > 0 && k_ % gnss_every_ == 0) {
-      const Eigen::Vector3d p = s.p + Eigen::Vector3d(rng_.normal(0, o_.gnss_sigma_m), rng_.normal(0, o_.gnss_sigma_m),
-                                                      rng_.normal(0, 2 * o_.gnss_sigma_m));
+      const Eigen::Vector3d p = o_.gnss(s.p, rng_);
       const geo::LatLon ll = latlon(p);
       msg::GnssFix g;
       g.lat_deg = ll.lat_deg, g.lon_deg = ll.lon_deg, g.alt_m = p.z() + o_.ground_alt_m;

@@ -17,6 +17,7 @@
 #include "skyfix/sensors/io/csv.h"
 #include "skyfix/sensors/sim/renderer.h"
 #include "skyfix/sensors/sim/rng.h"
+#include "skyfix/sensors/sim/sensor_noise.h"
 
 namespace fs = std::filesystem;
 
@@ -231,32 +232,27 @@ class VehicleWriter {
     // Autopilot attitude: the truth turned by Gauss-Markov tilt and yaw errors (world axes).
     Rng ra = rng_.fork(15);
     {
-      const double dta = 1.0 / o_.ahrs.rate_hz, phi = std::exp(-dta / o_.ahrs.correlation_s);
-      const double q = std::sqrt(1 - phi * phi), deg = M_PI / 180;
-      const Eigen::Vector3d sig(o_.ahrs.tilt_sigma_deg * deg, o_.ahrs.tilt_sigma_deg * deg, o_.ahrs.yaw_sigma_deg * deg);
-      Eigen::Vector3d e = Eigen::Vector3d::Zero();
-      for (int a = 0; a < 3 && !clean; ++a) e[a] = ra.normal(0, sig[a]);
+      const double deg = M_PI / 180;
+      GaussMarkov3 ahrs({o_.ahrs.tilt_sigma_deg * deg, o_.ahrs.tilt_sigma_deg * deg, o_.ahrs.yaw_sigma_deg * deg},
+                        o_.ahrs.correlation_s, 1.0 / o_.ahrs.rate_hz, clean);
+      ahrs.start(ra);
       for (std::int64_t k = 0;; ++k) {
         const Timestamp t = at_rate(k, o_.ahrs.rate_hz);
         if (t > end_ns) break;
-        for (int a = 0; a < 3 && !clean; ++a) e[a] = phi * e[a] + q * ra.normal(0, sig[a]);
-        const Eigen::Quaterniond err(Eigen::AngleAxisd(e.norm(), e.norm() > 0 ? e.normalized() : Eigen::Vector3d::UnitZ()));
-        rows[t].ahrs = (err * traj.state(ns_to_seconds(t)).q_world_body).normalized();
+        rows[t].ahrs = (rotation_error(ahrs.next(ra)) * traj.state(ns_to_seconds(t)).q_world_body).normalized();
       }
     }
 
     // GNSS: first-order Gauss-Markov errors, outage windows, spoofing offsets.
     Rng rg = rng_.fork(13);
-    Eigen::Vector3d err = Eigen::Vector3d::Zero();
-    const double dtg = 1.0 / o_.gnss.rate_hz, phi = std::exp(-dtg / o_.gnss.correlation_s);
-    const double q = std::sqrt(1 - phi * phi);
-    const Eigen::Vector3d sig(o_.gnss.h_sigma_m, o_.gnss.h_sigma_m, o_.gnss.v_sigma_m);
-    for (int a = 0; a < 3 && !clean; ++a) err[a] = rg.normal(0, sig[a]);
+    GaussMarkov3 gnss_error({o_.gnss.h_sigma_m, o_.gnss.h_sigma_m, o_.gnss.v_sigma_m}, o_.gnss.correlation_s,
+                            1.0 / o_.gnss.rate_hz, clean);
+    gnss_error.start(rg);
     for (std::int64_t k = 0;; ++k) {
       const Timestamp t = at_rate(k, o_.gnss.rate_hz);
       if (t > end_ns) break;
       const double ts = ns_to_seconds(t);
-      for (int a = 0; a < 3 && !clean; ++a) err[a] = phi * err[a] + q * rg.normal(0, sig[a]);
+      const Eigen::Vector3d& err = gnss_error.next(rg);
       bool out = false;
       for (std::size_t w = 0; w + 1 < o_.gnss.outages.size(); w += 2)
         out |= ts >= o_.gnss.outages[w] && ts < o_.gnss.outages[w + 1];

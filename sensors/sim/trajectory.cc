@@ -137,22 +137,10 @@ void FlightPlanOptions::declare(Schema<FlightPlanOptions>& s) {
       .choices({"lawnmower", "zpath", "hover", "waypoints"})
       .doc("lawnmower: parallel survey lines; zpath: a Z across the area; hover: stay at the start; "
            "waypoints: fly through `waypoints`");
-  s.param("altitude_m", &FlightPlanOptions::altitude_m).range(1, 5000).unit("m").doc("height above the ground plane");
-  s.param("speed_mps", &FlightPlanOptions::speed_mps).range(0.1, 100).unit("m/s").doc("cruise speed");
-  s.param("smoothing_s", &FlightPlanOptions::smoothing_s)
-      .range(0.1, 60)
-      .unit("s")
-      .doc("time constant of the Gaussian that rounds corners and eases starts and stops");
-  s.param("start_east_m", &FlightPlanOptions::start_east_m).unit("m").doc("start point east of the map centre");
-  s.param("start_north_m", &FlightPlanOptions::start_north_m).unit("m").doc("start point north of the map centre");
-  s.param("heading_deg", &FlightPlanOptions::heading_deg).range(-360, 360).unit("deg").doc("direction of survey lines (compass)");
-  s.param("length_m", &FlightPlanOptions::length_m).range(1, 1e6).unit("m").doc("survey line / Z leg length");
-  s.param("width_m", &FlightPlanOptions::width_m).range(0, 1e6).unit("m").doc("survey / Z width across the lines");
+  declare_path_fields(s);
   s.param("spacing_m", &FlightPlanOptions::spacing_m).range(1, 1e5).unit("m").doc("distance between survey lines");
   s.param("hover_s", &FlightPlanOptions::hover_s).range(0, 1e6).unit("s").doc("hover plan: how long to hover");
   s.param("pause_s", &FlightPlanOptions::pause_s).range(0, 1e6).unit("s").doc("pause at every waypoint or turn");
-  s.param("waypoints", &FlightPlanOptions::waypoints)
-      .doc("waypoint plan: east, north, up triples (m, relative to the map centre's ground)");
   s.param("max_duration_s", &FlightPlanOptions::max_duration_s).range(0, 1e6).unit("s").doc("cut the flight (0: whole plan)");
   s.param("start_utc", &FlightPlanOptions::start_utc)
       .doc("when the flight starts, ISO 8601 UTC (\"2026-06-01T10:00:00Z\"): every timestamp of the dataset is "

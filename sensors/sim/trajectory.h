@@ -105,8 +105,33 @@ struct FlightPlanOptions {
   double max_duration_s = 0;                   // cut the flight here (0: fly the whole plan)
   std::string start_utc = "2026-06-01T10:00:00Z";  // the dataset's t = 0 (every timestamp is UTC)
   static void declare(Schema<FlightPlanOptions>& s);
+  // The path's shape (altitude, speed, smoothing, start, heading, length, width, waypoints):
+  // the fields `skyfix simulate` and vehicle_sim share.
+  template <class O>
+  static void declare_path_fields(Schema<O>& s);
   void validate(std::vector<std::string>& problems) const;
 };
+
+template <class O>
+void FlightPlanOptions::declare_path_fields(Schema<O>& s) {
+  using T = FlightPlanOptions;
+  s.template param<double>("altitude_m", &T::altitude_m).range(0.5, 10000).unit("m").doc("height above the ground plane");
+  s.template param<double>("speed_mps", &T::speed_mps).range(0.1, 100).unit("m/s").doc("cruise (ground) speed");
+  s.template param<double>("smoothing_s", &T::smoothing_s)
+      .range(0.05, 60)
+      .unit("s")
+      .doc("time constant of the Gaussian that rounds corners and eases starts and stops");
+  s.template param<double>("start_east_m", &T::start_east_m).unit("m").doc("start point east of the map centre");
+  s.template param<double>("start_north_m", &T::start_north_m).unit("m").doc("start point north of the map centre");
+  s.template param<double>("heading_deg", &T::heading_deg)
+      .range(-360, 360)
+      .unit("deg")
+      .doc("direction of the survey lines or Z legs (compass); a vehicle flying setpoints: its heading at the start");
+  s.template param<double>("length_m", &T::length_m).range(1, 1e6).unit("m").doc("survey line / Z leg length");
+  s.template param<double>("width_m", &T::width_m).range(0, 1e6).unit("m").doc("survey / Z width across the lines");
+  s.template param<std::vector<double>>("waypoints", &T::waypoints)
+      .doc("waypoint plan: east, north, up triples (m, relative to the map centre's ground)");
+}
 
 std::shared_ptr<const Trajectory> make_flight(const FlightPlanOptions& options);
 

@@ -25,6 +25,8 @@ struct VehicleLimits {
   double position_gain = 0.8;     // k_p, 1/s
   double velocity_tau_s = 0.4;    // the velocity loop's time constant
   double max_yaw_rate_deg_s = 60;
+  template <class O>
+  static void declare_fields(Schema<O>& s);
 };
 
 struct VehicleCommand {
@@ -55,5 +57,28 @@ class Multirotor {
   Eigen::Vector3d hold_at_;
   TrajectoryState s_;
 };
+
+template <class O>
+void VehicleLimits::declare_fields(Schema<O>& s) {
+  using T = VehicleLimits;
+  s.template param<double>("max_speed_mps", &T::max_speed_mps).range(0.1, 100).unit("m/s").doc("autopilot speed limit");
+  s.template param<double>("max_climb_mps", &T::max_climb_mps).range(0.1, 50).unit("m/s").doc("autopilot climb limit");
+  s.template param<double>("max_accel_mps2", &T::max_accel_mps2)
+      .range(0.1, 50)
+      .unit("m/s^2")
+      .doc("acceleration limit");
+  s.template param<double>("position_gain", &T::position_gain)
+      .range(0, 20)
+      .unit("1/s")
+      .doc("autopilot: velocity per metre of position error");
+  s.template param<double>("velocity_tau_s", &T::velocity_tau_s)
+      .range(0.01, 10)
+      .unit("s")
+      .doc("time constant of the autopilot's velocity loop (the lag behind a commanded velocity)");
+  s.template param<double>("max_yaw_rate_deg_s", &T::max_yaw_rate_deg_s)
+      .range(1, 720)
+      .unit("deg/s")
+      .doc("turn rate limit");
+}
 
 }  // namespace skyfix::sim
