@@ -20,6 +20,8 @@
 
 #include <optional>
 
+#include "skyfix/core/params/params.h"
+
 namespace skyfix {
 
 struct BlobDetectorOptions {
@@ -29,6 +31,9 @@ struct BlobDetectorOptions {
   int min_area_px = 12, max_area_px = 40000;
   int open_px = 1;  // radius of the opening that removes noise specks (0: none)
   int warmup_frames = 3;
+  template <class O>
+  static void declare_fields(Schema<O>& s);
+  static void declare(Schema<BlobDetectorOptions>& s) { declare_fields(s); }
 };
 
 struct Blob {
@@ -54,5 +59,21 @@ class BlobDetector {
   cv::Mat model_;
   int frames_ = 0;
 };
+
+template <class O>
+void BlobDetectorOptions::declare_fields(Schema<O>& s) {
+  using T = BlobDetectorOptions;
+  s.template param<double>("threshold", &T::threshold)
+      .range(1, 255)
+      .doc("gray levels the drone differs from the background model by (after the frame's mean change)");
+  s.template param<bool>("dark", &T::dark).doc("the drone is darker than the sky (false: brighter, a lit drone at night)");
+  s.template param<double>("learning_rate", &T::learning_rate)
+      .range(1e-4, 1)
+      .doc("how fast the background model follows the sky (running mean), where no drone is");
+  s.template param<int>("min_area_px", &T::min_area_px).range(1, 10000000).unit("px").doc("smallest blob");
+  s.template param<int>("max_area_px", &T::max_area_px).range(1, 100000000).unit("px").doc("largest blob");
+  s.template param<int>("open_px", &T::open_px).range(0, 20).unit("px").doc("opening radius that removes noise specks");
+  s.template param<int>("warmup_frames", &T::warmup_frames).range(0, 10000).doc("frames that only build the model");
+}
 
 }  // namespace skyfix

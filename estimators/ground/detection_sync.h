@@ -19,6 +19,8 @@
 
 #include <vector>
 
+#include "skyfix/core/params/params.h"
+
 namespace skyfix {
 
 struct TimedPixel {
@@ -29,6 +31,9 @@ struct TimedPixel {
 struct DetectionInterpolatorOptions {
   double max_gap_s = 0.1;   // the longest time between a camera's two detections that is interpolated
   bool interpolate = true;  // false: each camera's own pixel, whatever the skew
+  template <class O>
+  static void declare_fields(Schema<O>& s);
+  static void declare(Schema<DetectionInterpolatorOptions>& s) { declare_fields(s); }
 };
 
 struct SyncedPixels {
@@ -49,5 +54,17 @@ class DetectionInterpolator {
   std::vector<TimedPixel> last_;
   std::vector<bool> have_;
 };
+
+template <class O>
+void DetectionInterpolatorOptions::declare_fields(Schema<O>& s) {
+  using T = DetectionInterpolatorOptions;
+  s.template param<bool>("interpolate", &T::interpolate)
+      .doc("bring each later frame's pixel back to the set's time, linearly between that camera's previous "
+           "detection and this one (false: each camera's own pixel, up to sync_tolerance_s apart)");
+  s.template param<double>("max_gap_s", &T::max_gap_s)
+      .range(1e-4, 10)
+      .unit("s")
+      .doc("the longest time between a camera's two detections that is interpolated across");
+}
 
 }  // namespace skyfix

@@ -27,6 +27,8 @@
 #include <string>
 #include <vector>
 
+#include "skyfix/core/params/params.h"
+
 namespace skyfix {
 
 struct DnnDetectorOptions {
@@ -38,6 +40,9 @@ struct DnnDetectorOptions {
   double score_threshold = 0.25;
   double nms_threshold = 0.45;
   int class_id = -1;  // -1: any class
+  template <class O>
+  static void declare_fields(Schema<O>& s);
+  static void declare(Schema<DnnDetectorOptions>& s) { declare_fields(s); }
 };
 
 struct DnnDetection {
@@ -64,5 +69,30 @@ class DnnDetector {
   std::unique_ptr<Impl> impl_;
   long non_finite_ = 0;
 };
+
+template <class O>
+void DnnDetectorOptions::declare_fields(Schema<O>& s) {
+  using T = DnnDetectorOptions;
+  s.template param<std::filesystem::path>("model", &T::model)
+      .required()
+      .doc("ONNX file of a detector (a YOLO trained on drones: `yolo export format=onnx`), run by OpenCV DNN");
+  s.template param<int>("input_width", &T::input_width)
+      .range(8, 8192)
+      .unit("px")
+      .doc("the network's input width: frames are resized to it (stretched), boxes scaled back");
+  s.template param<int>("input_height", &T::input_height).range(8, 8192).unit("px").doc("its input height");
+  s.template param<double>("scale", &T::scale).range(1e-6, 10).doc("pixel scale (1/255: pixels in [0, 1])");
+  s.template param<bool>("swap_rb", &T::swap_rb).doc("BGR to RGB before the network (most models want RGB)");
+  s.template param<std::string>("layout", &T::layout)
+      .choices({"yolov5", "yolov8"})
+      .doc("output layout: yolov5 [1, N, 5 + C] with objectness (v5, v7); yolov8 [1, 4 + C, N] (v8, v11)");
+  s.template param<double>("score_threshold", &T::score_threshold)
+      .range(0, 1)
+      .doc("boxes scoring less are dropped (yolov5: objectness x class score)");
+  s.template param<double>("nms_threshold", &T::nms_threshold)
+      .range(0, 1)
+      .doc("non-maximum suppression: boxes overlapping a better one by more IoU are dropped");
+  s.template param<int>("class_id", &T::class_id).range(-1, 100000).doc("the drone's class in the model; -1: any class");
+}
 
 }  // namespace skyfix

@@ -16,6 +16,9 @@
 #include <Eigen/Core>
 
 #include <string>
+#include <vector>
+
+#include "skyfix/core/params/params.h"
 
 namespace skyfix {
 
@@ -24,6 +27,12 @@ struct TrackFilterOptions {
   double occluded_after_s = 0.1;  // no update for longer: predicted, flagged occluded
   double lost_after_s = 2.0;      // no update for longer: lost
   double gate_chi2 = 16.27;       // 99.9 % for 3 degrees of freedom
+  template <class O>
+  static void declare_fields(Schema<O>& s);
+  static void declare(Schema<TrackFilterOptions>& s) { declare_fields(s); }
+  void validate(std::vector<std::string>& problems) const {
+    if (lost_after_s <= occluded_after_s) problems.push_back("lost_after_s must be above occluded_after_s");
+  }
 };
 
 enum class TrackStatus { kNone, kOk, kOccluded, kLost };
@@ -54,5 +63,25 @@ class TrackFilter {
   Eigen::Matrix<double, 6, 6> P_ = Eigen::Matrix<double, 6, 6>::Identity();
   int rejected_ = 0, started_ = 0;
 };
+
+template <class O>
+void TrackFilterOptions::declare_fields(Schema<O>& s) {
+  using T = TrackFilterOptions;
+  s.template param<double>("accel_sigma_mps2", &T::accel_sigma_mps2)
+      .range(1e-3, 100)
+      .unit("m/s^2")
+      .doc("white acceleration of the constant-velocity model, 1-sigma (a small multirotor's manoeuvres)");
+  s.template param<double>("occluded_after_s", &T::occluded_after_s)
+      .range(1e-3, 60)
+      .unit("s")
+      .doc("no point for longer: the track is predicted and flagged \"occluded\"");
+  s.template param<double>("lost_after_s", &T::lost_after_s)
+      .range(1e-3, 600)
+      .unit("s")
+      .doc("no point for longer: \"lost\"; the next point starts a new track");
+  s.template param<double>("gate_chi2", &T::gate_chi2)
+      .range(1, 1000)
+      .doc("a point farther from the prediction (Mahalanobis squared, 3 dof) is rejected and counted");
+}
 
 }  // namespace skyfix

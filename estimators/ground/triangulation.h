@@ -20,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include "skyfix/core/params/params.h"
 #include "skyfix/sensors/camera/camera_model.h"
 
 namespace skyfix {
@@ -44,8 +45,20 @@ struct TriangulatedPoint {
 struct TriangulationOptions {
   double min_ray_angle_deg = 1.0;  // below: the depth is not fixed
   bool refine = true;              // Ceres refinement of the linear point
+  template <class O>
+  static void declare_fields(Schema<O>& s);
 };
 
 TriangulatedPoint triangulate(const std::vector<TriangulationView>& views, const TriangulationOptions& o = {});
+
+template <class O>
+void TriangulationOptions::declare_fields(Schema<O>& s) {
+  using T = TriangulationOptions;
+  s.template param<bool>("refine", &T::refine).doc("Ceres refinement of the linear point (false: linear only)");
+  s.template param<double>("min_ray_angle_deg", &T::min_ray_angle_deg)
+      .range(0, 90)
+      .unit("deg")
+      .doc("the widest angle between two rays must reach this, or the depth is not fixed and the set is skipped");
+}
 
 }  // namespace skyfix

@@ -21,12 +21,6 @@
 namespace skyfix::ground {
 namespace {
 
-// A library options struct's field, as a field of the node's Options that derives from it.
-template <class O, class B, class M>
-M O::*own(M B::*member) {
-  return static_cast<M O::*>(member);
-}
-
 // A detector's Detection2D of the frame `img`, the `frame`-th it has seen (from 0).
 template <class Box>
 msg::Detection2D detection(const msg::Image& img, std::int64_t frame, const cv::Point2d& centre, const Box& box,
@@ -42,27 +36,7 @@ msg::Detection2D detection(const msg::Image& img, std::int64_t frame, const cv::
 
 class BlobDetectorNode final : public Node {
  public:
-  struct Options : BlobDetectorOptions {
-    static void declare(Schema<Options>& s) {
-      s.param("threshold", own<Options>(&Options::threshold))
-          .range(1, 255)
-          .doc("gray levels the drone differs from the background model by (after the frame's mean change)");
-      s.param("dark", own<Options>(&Options::dark))
-          .doc("the drone is darker than the sky (false: brighter, a lit drone at night)");
-      s.param("learning_rate", own<Options>(&Options::learning_rate))
-          .range(1e-4, 1)
-          .doc("how fast the background model follows the sky (running mean), where no drone is");
-      s.param("min_area_px", own<Options>(&Options::min_area_px)).range(1, 10000000).unit("px").doc("smallest blob");
-      s.param("max_area_px", own<Options>(&Options::max_area_px)).range(1, 100000000).unit("px").doc("largest blob");
-      s.param("open_px", own<Options>(&Options::open_px))
-          .range(0, 20)
-          .unit("px")
-          .doc("opening radius that removes noise specks");
-      s.param("warmup_frames", own<Options>(&Options::warmup_frames))
-          .range(0, 10000)
-          .doc("frames that only build the model");
-    }
-  };
+  using Options = BlobDetectorOptions;
   static constexpr const char* kType = "blob_detector";
   static void declare(ContractBuilder& c) {
     c.doc("detects a drone against the sky: the largest dark (or bright) blob on a running background model")
@@ -95,32 +69,7 @@ class BlobDetectorNode final : public Node {
 
 class DnnDetectorNode final : public Node {
  public:
-  struct Options : DnnDetectorOptions {
-    static void declare(Schema<Options>& s) {
-      s.param("model", own<Options>(&Options::model))
-          .required()
-          .doc("ONNX file of a detector (a YOLO trained on drones: `yolo export format=onnx`), run by OpenCV DNN");
-      s.param("input_width", own<Options>(&Options::input_width))
-          .range(8, 8192)
-          .unit("px")
-          .doc("the network's input width: frames are resized to it (stretched), boxes scaled back");
-      s.param("input_height", own<Options>(&Options::input_height)).range(8, 8192).unit("px").doc("its input height");
-      s.param("scale", own<Options>(&Options::scale)).range(1e-6, 10).doc("pixel scale (1/255: pixels in [0, 1])");
-      s.param("swap_rb", own<Options>(&Options::swap_rb)).doc("BGR to RGB before the network (most models want RGB)");
-      s.param("layout", own<Options>(&Options::layout))
-          .choices({"yolov5", "yolov8"})
-          .doc("output layout: yolov5 [1, N, 5 + C] with objectness (v5, v7); yolov8 [1, 4 + C, N] (v8, v11)");
-      s.param("score_threshold", own<Options>(&Options::score_threshold))
-          .range(0, 1)
-          .doc("boxes scoring less are dropped (yolov5: objectness x class score)");
-      s.param("nms_threshold", own<Options>(&Options::nms_threshold))
-          .range(0, 1)
-          .doc("non-maximum suppression: boxes overlapping a better one by more IoU are dropped");
-      s.param("class_id", own<Options>(&Options::class_id))
-          .range(-1, 100000)
-          .doc("the drone's class in the model; -1: any class");
-    }
-  };
+  using Options = DnnDetectorOptions;
   static constexpr const char* kType = "dnn_detector";
   static void declare(ContractBuilder& c) {
     c.doc("detects a drone with a neural network: an ONNX model (YOLO) run by OpenCV DNN")
@@ -163,20 +112,7 @@ static_assert(std::size(kCameraPorts) == MessageTraits<msg::PixelSet>::kCsvCamer
 
 class StereoSync final : public Node {
  public:
-  struct Options {
-    bool interpolate = true;
-    double max_gap_s = 0.1;
-    static void declare(Schema<Options>& s) {
-      s.param("interpolate", &Options::interpolate)
-          .doc(
-              "bring each later frame's pixel back to the set's time, linearly between that camera's previous "
-              "detection and this one (false: each camera's own pixel, up to sync_tolerance_s apart)");
-      s.param("max_gap_s", &Options::max_gap_s)
-          .range(1e-4, 10)
-          .unit("s")
-          .doc("the longest time between a camera's two detections that is interpolated across");
-    }
-  };
+  using Options = DetectionInterpolatorOptions;
   static constexpr const char* kType = "stereo_sync";
   static void declare(ContractBuilder& c) {
     c.doc("joins two to four cameras' detections of one object at one time")
@@ -201,7 +137,7 @@ class StereoSync final : public Node {
       ++cameras_;
     }
     interp_ =
-        std::make_unique<DetectionInterpolator>(cameras_, DetectionInterpolatorOptions{o.max_gap_s, o.interpolate});
+        std::make_unique<DetectionInterpolator>(cameras_, o);
   }
 
   void process(const InputSet& in, Outputs& out) override {
@@ -243,12 +179,10 @@ class StereoSync final : public Node {
 
 class Triangulator final : public Node {
  public:
-  struct Options {
+  struct Options : TriangulationOptions {
     std::filesystem::path rig;
     std::vector<std::string> cameras;
     double sigma_px = 1;
-    bool refine = true;
-    double min_ray_angle_deg = 1;
     static void declare(Schema<Options>& s) {
       s.param("rig", &Options::rig).reads_file()
           .required()
@@ -258,11 +192,7 @@ class Triangulator final : public Node {
               "the rig's cameras in the order of the sets' pixels (stereo_sync's cam0, cam1, ...); empty: the "
               "sets' camera ids");
       s.param("sigma_px", &Options::sigma_px).range(1e-3, 100).unit("px").doc("1-sigma error of a detection");
-      s.param("refine", &Options::refine).doc("Ceres refinement of the linear point (false: linear only)");
-      s.param("min_ray_angle_deg", &Options::min_ray_angle_deg)
-          .range(0, 90)
-          .unit("deg")
-          .doc("the widest angle between two rays must reach this, or the depth is not fixed and the set is skipped");
+      TriangulationOptions::declare_fields(s);
     }
   };
   static constexpr const char* kType = "triangulator";
@@ -299,9 +229,7 @@ class Triangulator final : public Node {
       v.sigma_px = o_.sigma_px;
       views.push_back(v);
     }
-    TriangulationOptions to;
-    to.refine = o_.refine, to.min_ray_angle_deg = o_.min_ray_angle_deg;
-    const TriangulatedPoint p = triangulate(views, to);
+    const TriangulatedPoint p = triangulate(views, o_);
     if (!p.ok) {
       if (++failed_ <= 3)
         SKYFIX_LOG_WARN("{}: a set at t = {:.3f} s not triangulated: {}", name_, ns_to_seconds(in.timestamp()), p.why);
@@ -378,28 +306,7 @@ class SvrMapperNode final : public Node {
 
 class TrackFilterNode final : public Node {
  public:
-  struct Options : TrackFilterOptions {
-    static void declare(Schema<Options>& s) {
-      s.param("accel_sigma_mps2", own<Options>(&Options::accel_sigma_mps2))
-          .range(1e-3, 100)
-          .unit("m/s^2")
-          .doc("white acceleration of the constant-velocity model, 1-sigma (a small multirotor's manoeuvres)");
-      s.param("occluded_after_s", own<Options>(&Options::occluded_after_s))
-          .range(1e-3, 60)
-          .unit("s")
-          .doc("no point for longer: the track is predicted and flagged \"occluded\"");
-      s.param("lost_after_s", own<Options>(&Options::lost_after_s))
-          .range(1e-3, 600)
-          .unit("s")
-          .doc("no point for longer: \"lost\"; the next point starts a new track");
-      s.param("gate_chi2", own<Options>(&Options::gate_chi2))
-          .range(1, 1000)
-          .doc("a point farther from the prediction (Mahalanobis squared, 3 dof) is rejected and counted");
-    }
-    void validate(std::vector<std::string>& problems) const {
-      if (lost_after_s <= occluded_after_s) problems.push_back("lost_after_s must be above occluded_after_s");
-    }
-  };
+  using Options = TrackFilterOptions;
   static constexpr const char* kType = "track_filter";
   static void declare(ContractBuilder& c) {
     c.doc("a constant-velocity track of 3D points that predicts through occlusions and flags them")
