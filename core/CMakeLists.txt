@@ -8,7 +8,7 @@ skyfix_add_module(core
     params/params.cc
     config/graph_spec.cc config/config.cc
     graph/contract.cc graph/describe.cc graph/node.cc graph/registry.cc graph/graph.cc graph/input_state.cc graph/bad_input.cc graph/file_checks.cc
-    graph/runtime.cc graph/inline_node.cc graph/replay_executor.cc graph/realtime_executor.cc
+    graph/runtime.cc graph/health_monitor.cc graph/run_stats.cc graph/trace.cc graph/inline_node.cc graph/replay_executor.cc graph/realtime_executor.cc
     plugin/plugin_loader.cc
     geo/geodesy.cc geo/frames.cc
   PUBLIC_LIBS Eigen3::Eigen opencv_core spdlog::spdlog fmt::fmt Threads::Threads

@@ -18,7 +18,9 @@
 #include <algorithm>
 #include <chrono>
 #include <condition_variable>
+#include <deque>
 #include <exception>
+#include <mutex>
 #include <thread>
 
 #include "skyfix/core/base/log.h"
@@ -29,304 +31,384 @@ namespace skyfix::detail {
 namespace {
 constexpr int kBatch = 16;
 using Clock = std::chrono::steady_clock;
-}  // namespace
 
-RunStats run_realtime(Runtime& rt, const ExecutorOptions& opt) {
-  auto& nodes = rt.nodes();
-  const std::size_t count = nodes.size();
-  const auto wall0 = Clock::now();
-  const bool block = opt.drop_policy == "block";
-  const std::size_t capacity = static_cast<std::size_t>(opt.queue_size);
+// One realtime run: the scheduling state every thread shares, and each kind of thread's loop
+// (worker, source, monitor). Every method named *_locked, and mark/push/publish_bound/
+// mark_closed/congested/fail, runs with `m_` held.
+class RealtimeRun {
+ public:
+  RealtimeRun(Runtime& rt, const ExecutorOptions& opt)
+      : rt_(rt), opt_(opt), nodes_(rt.nodes()), count_(nodes_.size()), block_(opt.drop_policy == "block"),
+        capacity_(static_cast<std::size_t>(opt.queue_size)), queued_(count_, 0), running_(count_, 0),
+        rerun_(count_, 0), monitor_(rt.monitor()), watch_(monitor_ || opt.watchdog_s > 0),
+        utc_(opt.clock == "utc") {
+    for (const auto& n : nodes_) sources_ += n.is_source ? 1 : 0;
+  }
 
-  std::mutex m;
-  std::condition_variable cv_work, cv_space, cv_done;
-  std::deque<int> ready;
-  std::vector<char> queued(count, 0), running(count, 0), rerun(count, 0);
-  std::size_t closed = 0;
-  std::exception_ptr failure;
-  bool abort = false;
+  RunStats run();
 
-  // Health and the watchdog: a monitor thread reports and watches while the run goes on.
-  RtNode* monitor = rt.monitor();
-  const bool watch = monitor || opt.watchdog_s > 0;
-  std::size_t sources = 0, sources_closed = 0;
-  for (const auto& n : nodes) sources += n.is_source ? 1 : 0;
-
-  // All of these run with `m` held.
-  auto mark = [&](int i) {
-    if (nodes[i].is_source || nodes[i].is_monitor || nodes[i].closed) return;
-    if (running[i]) {
-      rerun[i] = 1;
-    } else if (!queued[i]) {
-      queued[i] = 1;
-      if (watch) nodes[i].waiting_since = Clock::now();
-      ready.push_back(i);
-      cv_work.notify_one();
-    }
+ private:
+  struct Set {
+    Timestamp t;
+    std::size_t trigger;
+    std::vector<Packet> slots;
+    std::vector<std::pair<std::size_t, Packet>> emitted;
   };
-  auto push = [&](int c, int port, const Packet& p) {
-    auto& in = nodes[c].inputs;
-    if (!block && in.make_room(port, capacity) > 0 && in.counters(port).dropped_queue_full == 1)
+
+  void mark(int i) {
+    if (nodes_[i].is_source || nodes_[i].is_monitor || nodes_[i].closed) return;
+    if (running_[i]) {
+      rerun_[i] = 1;
+    } else if (!queued_[i]) {
+      queued_[i] = 1;
+      if (watch_) nodes_[i].waiting_since = Clock::now();
+      ready_.push_back(i);
+      cv_work_.notify_one();
+    }
+  }
+  void push(int c, int port, const Packet& p) {
+    auto& in = nodes_[c].inputs;
+    if (!block_ && in.make_room(port, capacity_) > 0 && in.counters(port).dropped_queue_full == 1)
       SKYFIX_LOG_WARN("node '{}': input '{}' is full ({} packets): dropping the oldest (counted in --stats)",
-                      nodes[c].info->spec.name, nodes[c].info->contract().inputs[port].name, capacity);
+                      nodes_[c].info->spec.name, nodes_[c].info->contract().inputs[port].name, capacity_);
     in.push(port, p);
     mark(c);
-  };
-  auto publish_bound = [&](RtNode& n, Timestamp b) { rt.publish_bound(n, b, mark); };
-  auto mark_closed = [&](RtNode& n) {
+  }
+  auto pusher() {
+    return [this](int c, int port, const Packet& p) { push(c, port, p); };
+  }
+  void publish_bound(RtNode& n, Timestamp b) { rt_.publish_bound(n, b, [this](int i) { mark(i); }); }
+  void mark_closed(RtNode& n) {
     n.closed = true;
-    if (n.is_source) ++sources_closed;
-    rt.closed(n);
+    if (n.is_source) ++sources_closed_;
+    rt_.closed(n);
     publish_bound(n, kTimestampDone);
-    if (++closed == count) {
-      cv_work.notify_all();
-      cv_done.notify_all();
+    if (++closed_ == count_) {
+      cv_work_.notify_all();
+      cv_done_.notify_all();
     }
-  };
-  auto congested = [&] {
-    for (std::size_t i = 0; i < count; ++i) {
-      if (nodes[i].closed || !(running[i] || queued[i])) continue;
-      for (std::size_t p = 0; p < nodes[i].inputs.size(); ++p)
-        if (nodes[i].inputs.queued(p) >= capacity) return true;
+  }
+  bool congested() const {
+    for (std::size_t i = 0; i < count_; ++i) {
+      if (nodes_[i].closed || !(running_[i] || queued_[i])) continue;
+      for (std::size_t p = 0; p < nodes_[i].inputs.size(); ++p)
+        if (nodes_[i].inputs.queued(p) >= capacity_) return true;
     }
     return false;
-  };
-  auto fail = [&](std::exception_ptr e) {
-    if (!failure) failure = e;
-    abort = true;
-    cv_work.notify_all();
-    cv_space.notify_all();
-    cv_done.notify_all();
-  };
+  }
+  void fail(std::exception_ptr e) {
+    if (!failure_) failure_ = e;
+    abort_ = true;
+    cv_work_.notify_all();
+    cv_space_.notify_all();
+    cv_done_.notify_all();
+  }
+  bool finished() const { return abort_ || closed_ == count_; }
 
-  auto worker = [&](int thread) {
-    std::unique_lock<std::mutex> lock(m);
-    struct Set {
-      Timestamp t;
-      std::size_t trigger;
-      std::vector<Packet> slots;
-      std::vector<std::pair<std::size_t, Packet>> emitted;
-    };
-    std::vector<Set> batch;
-    while (true) {
-      cv_work.wait(lock, [&] { return abort || closed == count || !ready.empty(); });
-      if (abort || closed == count) return;
-      const int i = ready.front();
-      ready.pop_front();
-      queued[i] = 0;
-      RtNode& n = nodes[i];
-      if (n.closed) continue;
-      running[i] = 1;
-      rerun[i] = 0;
-      if (watch) n.waiting_since = Clock::now();
-      batch.clear();
-      const auto mail = rt.take_mail(n);
-      bool done = false;
-      try {
-        while (static_cast<int>(batch.size()) < kBatch) {
-          Set s;
-          const auto status = n.inputs.next(s.slots, s.t, s.trigger);
-          if (status == InputState::Status::kReady) batch.push_back(std::move(s));
-          else {
-            done = status == InputState::Status::kDone;
-            break;
-          }
-        }
-      } catch (...) {
-        fail(std::current_exception());
-        return;
-      }
-      const bool full_batch = static_cast<int>(batch.size()) == kBatch;
-      lock.unlock();
-      std::vector<std::pair<std::size_t, Packet>> close_emitted;
-      try {
-        rt.deliver_feedback(n, mail, thread);
-        for (auto& s : batch) {
-          n.slots = std::move(s.slots);
-          n.in->reset(s.t, s.trigger);
-          try {
-            rt.timed(n, thread, [&] { n.node->process(*n.in, *n.out); });
-          } catch (const std::exception& e) {
-            rt.rethrow(n, "process", e);
-          }
-          s.emitted.swap(n.out->pending());
-        }
-        if (done) {
-          try {
-            rt.timed(n, thread, [&] { n.node->close(*n.out); }, false);
-          } catch (const std::exception& e) {
-            rt.rethrow(n, "close", e);
-          }
-          close_emitted.swap(n.out->pending());
-        }
-      } catch (...) {
-        lock.lock();
-        fail(std::current_exception());
-        return;
-      }
-      lock.lock();
-      try {
-        for (auto& s : batch) {
-          n.out->pending().swap(s.emitted);
-          rt.route(n, s.t, push);
-        }
-        if (done) {
-          n.out->pending().swap(close_emitted);
-          rt.route(n, kTimestampMin, push);
-          mark_closed(n);
-        } else {
-          publish_bound(n, n.inputs.output_bound());
-        }
-      } catch (...) {
-        fail(std::current_exception());
-        return;
-      }
-      running[i] = 0;
-      n.waiting_since = {};
-      if (!n.closed && (rerun[i] || full_batch)) mark(i);
-      cv_space.notify_all();
+  void worker(int thread);
+  bool take_batch_locked(RtNode& n, std::vector<Set>& batch);
+  void process_batch(RtNode& n, int thread, std::vector<Set>& batch, bool done,
+                     std::vector<std::pair<std::size_t, Packet>>& close_emitted);
+  void route_batch_locked(RtNode& n, std::vector<Set>& batch, bool done,
+                          std::vector<std::pair<std::size_t, Packet>>& close_emitted);
+
+  void start_sources();
+  Clock::time_point due_at(Timestamp ts) const {
+    const double since = utc_ ? double(ts - utc_at_start_) : double(ts - sensor0_) / opt_.speed;
+    return start_ + std::chrono::nanoseconds(static_cast<std::int64_t>(since));
+  }
+  void source(RtNode& n);
+  void close_source(RtNode& n);
+  bool wait_until_due(RtNode& n);
+  bool emit_source_batch(RtNode& n);
+  void refill_source(RtNode& n);
+
+  void monitor_loop();
+
+  Runtime& rt_;
+  const ExecutorOptions& opt_;
+  std::vector<RtNode>& nodes_;
+  const std::size_t count_;
+  const bool block_;
+  const std::size_t capacity_;
+
+  std::mutex m_;
+  std::condition_variable cv_work_, cv_space_, cv_done_;
+  std::deque<int> ready_;
+  std::vector<char> queued_, running_, rerun_;
+  std::size_t closed_ = 0;
+  std::exception_ptr failure_;
+  bool abort_ = false;
+
+  // Health and the watchdog: a monitor thread reports and watches while the run goes on.
+  RtNode* monitor_;
+  const bool watch_;
+  std::size_t sources_ = 0, sources_closed_ = 0;
+
+  // Pacing: clock "run" counts from the first batch's sensor time, "utc" reads the system clock.
+  const bool utc_;
+  Timestamp sensor0_ = kTimestampDone;
+  Clock::time_point start_;
+  Timestamp utc_at_start_ = 0;
+};
+
+void RealtimeRun::worker(int thread) {
+  std::unique_lock<std::mutex> lock(m_);
+  std::vector<Set> batch;
+  while (true) {
+    cv_work_.wait(lock, [&] { return finished() || !ready_.empty(); });
+    if (finished()) return;
+    const int i = ready_.front();
+    ready_.pop_front();
+    queued_[i] = 0;
+    RtNode& n = nodes_[i];
+    if (n.closed) continue;
+    running_[i] = 1;
+    rerun_[i] = 0;
+    if (watch_) n.waiting_since = Clock::now();
+    const auto mail = rt_.take_mail(n);
+    bool done = false;
+    try {
+      done = take_batch_locked(n, batch);
+    } catch (...) {
+      fail(std::current_exception());
+      return;
     }
-  };
+    const bool full_batch = static_cast<int>(batch.size()) == kBatch;
+    lock.unlock();
+    std::vector<std::pair<std::size_t, Packet>> close_emitted;
+    try {
+      rt_.deliver_feedback(n, mail, thread);
+      process_batch(n, thread, batch, done, close_emitted);
+    } catch (...) {
+      lock.lock();
+      fail(std::current_exception());
+      return;
+    }
+    lock.lock();
+    try {
+      route_batch_locked(n, batch, done, close_emitted);
+    } catch (...) {
+      fail(std::current_exception());
+      return;
+    }
+    running_[i] = 0;
+    n.waiting_since = {};
+    if (!n.closed && (rerun_[i] || full_batch)) mark(i);
+    cv_space_.notify_all();
+  }
+}
 
-  // clock "run": sources produce their first batch before any thread starts, which fixes
-  // sensor time zero. clock "utc": a batch is due when the system clock reads its timestamp,
-  // and each source makes its first batch on its own thread (a link may wait for its first
-  // datagram without holding the others back).
-  const bool utc = opt.clock == "utc";
-  if (utc && opt.speed != 1)
+// Up to kBatch ready sets of `n`; true when its inputs are done (close it after the batch).
+bool RealtimeRun::take_batch_locked(RtNode& n, std::vector<Set>& batch) {
+  batch.clear();
+  while (static_cast<int>(batch.size()) < kBatch) {
+    Set s;
+    const auto status = n.inputs.next(s.slots, s.t, s.trigger);
+    if (status != InputState::Status::kReady) return status == InputState::Status::kDone;
+    batch.push_back(std::move(s));
+  }
+  return false;
+}
+
+// The node's code, unlocked: each set processed (its outputs kept per set), then close().
+void RealtimeRun::process_batch(RtNode& n, int thread, std::vector<Set>& batch, bool done,
+                                std::vector<std::pair<std::size_t, Packet>>& close_emitted) {
+  for (auto& s : batch) {
+    n.slots = std::move(s.slots);
+    n.in->reset(s.t, s.trigger);
+    try {
+      rt_.timed(n, thread, [&] { n.node->process(*n.in, *n.out); });
+    } catch (const std::exception& e) {
+      rt_.rethrow(n, "process", e);
+    }
+    s.emitted.swap(n.out->pending());
+  }
+  if (done) {
+    try {
+      rt_.timed(n, thread, [&] { n.node->close(*n.out); }, false);
+    } catch (const std::exception& e) {
+      rt_.rethrow(n, "close", e);
+    }
+    close_emitted.swap(n.out->pending());
+  }
+}
+
+void RealtimeRun::route_batch_locked(RtNode& n, std::vector<Set>& batch, bool done,
+                                     std::vector<std::pair<std::size_t, Packet>>& close_emitted) {
+  for (auto& s : batch) {
+    n.out->pending().swap(s.emitted);
+    rt_.route(n, s.t, pusher());
+  }
+  if (done) {
+    n.out->pending().swap(close_emitted);
+    rt_.route(n, kTimestampMin, pusher());
+    mark_closed(n);
+  } else {
+    publish_bound(n, n.inputs.output_bound());
+  }
+}
+
+// clock "run": sources produce their first batch before any thread starts, which fixes sensor
+// time zero. clock "utc": a batch is due when the system clock reads its timestamp, and each
+// source makes its first batch on its own thread (a link may wait for its first datagram
+// without holding the others back).
+void RealtimeRun::start_sources() {
+  if (utc_ && opt_.speed != 1)
     throw Error("[executor] clock = \"utc\" paces sources by the system clock: speed must be 1 (it is " +
-                format_number(opt.speed) + ")");
-  Timestamp sensor0 = kTimestampDone;
-  if (!utc) {
-    for (auto& n : nodes)
+                format_number(opt_.speed) + ")");
+  if (!utc_) {
+    for (auto& n : nodes_)
       if (n.is_source) {
-        rt.refill(n);
-        sensor0 = std::min(sensor0, n.next_ts);
+        rt_.refill(n);
+        sensor0_ = std::min(sensor0_, n.next_ts);
       }
-    std::lock_guard<std::mutex> lock(m);
-    for (auto& n : nodes)
+    std::lock_guard<std::mutex> lock(m_);
+    for (auto& n : nodes_)
       if (n.is_source && n.next_ts != kTimestampDone) publish_bound(n, n.next_ts);
   }
-  const auto start = Clock::now();
-  const Timestamp utc_at_start = utc_now_ns();
-  auto due_at = [&](Timestamp ts) {
-    const double since = utc ? double(ts - utc_at_start) : double(ts - sensor0) / opt.speed;
-    return start + std::chrono::nanoseconds(static_cast<std::int64_t>(since));
-  };
+  start_ = Clock::now();
+  utc_at_start_ = utc_now_ns();
+}
 
-  auto source = [&](RtNode& n) {
-    try {
-      if (utc) {
-        rt.refill(n);
-        std::lock_guard<std::mutex> lock(m);
-        if (n.next_ts != kTimestampDone) publish_bound(n, n.next_ts);
-      }
-      while (true) {
-        if (n.next_ts == kTimestampDone) {
-          try {
-            rt.timed(n, 0, [&] { n.node->close(*n.out); }, false);
-          } catch (const std::exception& e) {
-            rt.rethrow(n, "close", e);
-          }
-          std::lock_guard<std::mutex> lock(m);
-          rt.route(n, kTimestampMin, push);
-          mark_closed(n);
-          return;
-        }
-        if (opt.speed > 0) {
-          const auto due = due_at(n.next_ts);
-          while (Clock::now() < due && !rt.ending()) {
-            std::this_thread::sleep_until(std::min(due, Clock::now() + std::chrono::milliseconds(20)));
-            std::lock_guard<std::mutex> lock(m);
-            if (abort) return;
-          }
-        }
-        {
-          std::unique_lock<std::mutex> lock(m);
-          if (block)
-            while (!abort && !rt.ending() && congested())
-              cv_space.wait_for(lock, std::chrono::milliseconds(20));
-          if (abort) return;
-          if (rt.ending()) {
-            n.lookahead.clear();
-            n.source_ended = true;
-          } else {
-            if (opt.speed > 0) {  // a deadline miss: the batch goes out later than it was due
-              const double late_ms = std::chrono::duration<double, std::milli>(Clock::now() - due_at(n.next_ts)).count();
-              if (late_ms > RunStats::kLateMs) {
-                ++n.late_batches;
-                n.max_late_ms = std::max(n.max_late_ms, late_ms);
-              }
-            }
-            n.out->pending().swap(n.lookahead);
-            rt.route(n, n.next_ts, push);
-          }
-        }
-        Runtime::Mail mail;
-        {
-          std::lock_guard<std::mutex> lock(m);
-          mail = rt.take_mail(n);
-          n.producing = true;  // the watchdog watches produce() from here
-          n.waiting_since = Clock::now();
-        }
-        rt.deliver_feedback(n, mail, 0);
-        rt.refill(n);
-        std::lock_guard<std::mutex> lock(m);
-        n.producing = false;
-        if (n.next_ts != kTimestampDone) publish_bound(n, n.next_ts);
-      }
-    } catch (...) {
-      std::lock_guard<std::mutex> lock(m);
-      fail(std::current_exception());
+void RealtimeRun::source(RtNode& n) {
+  try {
+    if (utc_) {
+      rt_.refill(n);
+      std::lock_guard<std::mutex> lock(m_);
+      if (n.next_ts != kTimestampDone) publish_bound(n, n.next_ts);
     }
-  };
-
-  // The monitor: every 50 ms the watchdog; at each report time (wall clock) a health report;
-  // once every source has closed, a last report and the health node's close.
-  auto monitor_loop = [&] {
-    const auto period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(rt.monitor_period_s()));
-    auto next = Clock::now() + period;
-    std::unique_lock<std::mutex> lock(m);
-    while (!abort && closed != count) {
-      cv_done.wait_for(lock, std::chrono::milliseconds(50));
-      if (abort || closed == count) return;
-      const auto now = Clock::now();
-      try {
-        rt.watch_stalls(now, [&](int i) { return running[i] != 0; });
-        if (monitor && !monitor->closed) {
-          const bool end = sources_closed == sources;
-          if (end || now >= next) {
-            rt.emit_health(push);
-            next += period;
-            if (next < now) next = now + period;
-            if (end) mark_closed(*monitor);
-          }
-        }
-      } catch (...) {
-        fail(std::current_exception());
+    while (true) {
+      if (n.next_ts == kTimestampDone) {
+        close_source(n);
         return;
       }
+      if (!wait_until_due(n) || !emit_source_batch(n)) return;
+      refill_source(n);
     }
-  };
+  } catch (...) {
+    std::lock_guard<std::mutex> lock(m_);
+    fail(std::current_exception());
+  }
+}
 
-  std::vector<std::thread> threads;
-  for (int w = 0; w < opt.threads; ++w) threads.emplace_back(worker, w + 1);
-  if (watch) threads.emplace_back(monitor_loop);
-  for (auto& n : nodes)
-    if (n.is_source) threads.emplace_back(source, std::ref(n));
+void RealtimeRun::close_source(RtNode& n) {
+  try {
+    rt_.timed(n, 0, [&] { n.node->close(*n.out); }, false);
+  } catch (const std::exception& e) {
+    rt_.rethrow(n, "close", e);
+  }
+  std::lock_guard<std::mutex> lock(m_);
+  rt_.route(n, kTimestampMin, pusher());
+  mark_closed(n);
+}
+
+// Sleeps until the next batch is due (speed 0: at once); false when the run aborted.
+bool RealtimeRun::wait_until_due(RtNode& n) {
+  if (opt_.speed <= 0) return true;
+  const auto due = due_at(n.next_ts);
+  while (Clock::now() < due && !rt_.ending()) {
+    std::this_thread::sleep_until(std::min(due, Clock::now() + std::chrono::milliseconds(20)));
+    std::lock_guard<std::mutex> lock(m_);
+    if (abort_) return false;
+  }
+  return true;
+}
+
+// Routes the batch made ahead (after waiting for room under `block`), counting a deadline
+// miss; when the run is ending, drops it and ends the source. False when the run aborted.
+bool RealtimeRun::emit_source_batch(RtNode& n) {
+  std::unique_lock<std::mutex> lock(m_);
+  if (block_)
+    while (!abort_ && !rt_.ending() && congested()) cv_space_.wait_for(lock, std::chrono::milliseconds(20));
+  if (abort_) return false;
+  if (rt_.ending()) {
+    n.lookahead.clear();
+    n.source_ended = true;
+    return true;
+  }
+  if (opt_.speed > 0) {  // a deadline miss: the batch goes out later than it was due
+    const double late_ms = std::chrono::duration<double, std::milli>(Clock::now() - due_at(n.next_ts)).count();
+    if (late_ms > RunStats::kLateMs) {
+      ++n.late_batches;
+      n.max_late_ms = std::max(n.max_late_ms, late_ms);
+    }
+  }
+  n.out->pending().swap(n.lookahead);
+  rt_.route(n, n.next_ts, pusher());
+  return true;
+}
+
+// Feedback first, then the next batch made ahead (produce(), unlocked, watched).
+void RealtimeRun::refill_source(RtNode& n) {
+  Runtime::Mail mail;
   {
-    std::unique_lock<std::mutex> lock(m);
-    cv_done.wait(lock, [&] { return abort || closed == count; });
-    abort = true;  // release the workers
-    cv_work.notify_all();
-    cv_space.notify_all();
+    std::lock_guard<std::mutex> lock(m_);
+    mail = rt_.take_mail(n);
+    n.producing = true;  // the watchdog watches produce() from here
+    n.waiting_since = Clock::now();
+  }
+  rt_.deliver_feedback(n, mail, 0);
+  rt_.refill(n);
+  std::lock_guard<std::mutex> lock(m_);
+  n.producing = false;
+  if (n.next_ts != kTimestampDone) publish_bound(n, n.next_ts);
+}
+
+// The monitor: every 50 ms the watchdog; at each report time (wall clock) a health report;
+// once every source has closed, a last report and the health node's close.
+void RealtimeRun::monitor_loop() {
+  const auto period =
+      std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(rt_.monitor_period_s()));
+  auto next = Clock::now() + period;
+  std::unique_lock<std::mutex> lock(m_);
+  while (!finished()) {
+    cv_done_.wait_for(lock, std::chrono::milliseconds(50));
+    if (finished()) return;
+    const auto now = Clock::now();
+    try {
+      rt_.watch_stalls(now, [&](int i) { return running_[i] != 0; });
+      if (monitor_ && !monitor_->closed) {
+        const bool end = sources_closed_ == sources_;
+        if (end || now >= next) {
+          rt_.emit_health(pusher());
+          next += period;
+          if (next < now) next = now + period;
+          if (end) mark_closed(*monitor_);
+        }
+      }
+    } catch (...) {
+      fail(std::current_exception());
+      return;
+    }
+  }
+}
+
+RunStats RealtimeRun::run() {
+  const auto wall0 = Clock::now();
+  start_sources();
+  std::vector<std::thread> threads;
+  for (int w = 0; w < opt_.threads; ++w) threads.emplace_back([this, w] { worker(w + 1); });
+  if (watch_) threads.emplace_back([this] { monitor_loop(); });
+  for (auto& n : nodes_)
+    if (n.is_source) threads.emplace_back([this, &n] { source(n); });
+  {
+    std::unique_lock<std::mutex> lock(m_);
+    cv_done_.wait(lock, [&] { return finished(); });
+    abort_ = true;  // release the workers
+    cv_work_.notify_all();
+    cv_space_.notify_all();
   }
   for (auto& t : threads) t.join();
-  if (failure) std::rethrow_exception(failure);
+  if (failure_) std::rethrow_exception(failure_);
   const double wall = std::chrono::duration<double>(Clock::now() - wall0).count();
-  RunStats stats = rt.finish(wall, rt.stop_requested());
+  RunStats stats = rt_.finish(wall, rt_.stop_requested());
   stats.realtime = true;
   return stats;
 }
+
+}  // namespace
+
+RunStats run_realtime(Runtime& rt, const ExecutorOptions& opt) { return RealtimeRun(rt, opt).run(); }
 
 }  // namespace skyfix::detail

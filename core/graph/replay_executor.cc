@@ -13,131 +13,165 @@
 
 namespace skyfix::detail {
 
-RunStats run_replay(Runtime& rt) {
-  auto& nodes = rt.nodes();
-  const std::size_t count = nodes.size();
-  const auto wall0 = std::chrono::steady_clock::now();
-  std::vector<char> dirty(count, 0);
-  std::size_t first_dirty = count;
+namespace {
 
-  auto mark = [&](int i) {
-    dirty[i] = 1;
-    first_dirty = std::min(first_dirty, static_cast<std::size_t>(i));
-  };
-  auto push = [&](int c, int port, const Packet& p) {
-    nodes[c].inputs.push(port, p);
-    mark(c);
-  };
-  auto publish_bound = [&](RtNode& n, Timestamp b) { rt.publish_bound(n, b, mark); };
-  auto close_node = [&](RtNode& n) {
+// One replay run: the dirty set of the forward sweep, and the steps of the run in order.
+class ReplayRun {
+ public:
+  explicit ReplayRun(Runtime& rt)
+      : rt_(rt), nodes_(rt.nodes()), count_(nodes_.size()), dirty_(count_, 0), first_dirty_(count_),
+        monitor_(rt.monitor()), period_(seconds_to_ns(rt.monitor_period_s())) {}
+
+  RunStats run() {
+    const auto wall0 = std::chrono::steady_clock::now();
+    for (auto& n : nodes_)
+      if (n.is_source) advance_source(n);
+    propagate();
+    const bool stopped = run_sources();
+    drain();
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+    return rt_.finish(wall, stopped);
+  }
+
+ private:
+  void mark(int i) {
+    dirty_[i] = 1;
+    first_dirty_ = std::min(first_dirty_, static_cast<std::size_t>(i));
+  }
+  auto pusher() {
+    return [this](int c, int port, const Packet& p) {
+      nodes_[c].inputs.push(port, p);
+      mark(c);
+    };
+  }
+  void publish_bound(RtNode& n, Timestamp b) { rt_.publish_bound(n, b, [this](int i) { mark(i); }); }
+
+  void close_node(RtNode& n) {
     try {
-      rt.timed(n, 0, [&] { n.node->close(*n.out); }, false);
+      rt_.timed(n, 0, [&] { n.node->close(*n.out); }, false);
     } catch (const std::exception& e) {
-      rt.rethrow(n, "close", e);
+      rt_.rethrow(n, "close", e);
     }
-    rt.route(n, kTimestampMin, push);
+    rt_.route(n, kTimestampMin, pusher());
     n.closed = true;
-    rt.closed(n);
+    rt_.closed(n);
     publish_bound(n, kTimestampDone);
-  };
-  auto propagate = [&] {
-    const std::size_t start = first_dirty;
-    first_dirty = count;
-    for (std::size_t i = start; i < count; ++i) {
-      if (!dirty[i]) continue;
-      dirty[i] = 0;
-      RtNode& n = nodes[i];
+  }
+
+  // One forward sweep over the dirty nodes: every set that became ready runs and is routed.
+  void propagate() {
+    const std::size_t start = first_dirty_;
+    first_dirty_ = count_;
+    for (std::size_t i = start; i < count_; ++i) {
+      if (!dirty_[i]) continue;
+      dirty_[i] = 0;
+      RtNode& n = nodes_[i];
       if (n.closed || n.is_source || n.is_monitor) continue;
-      while (true) {
-        Timestamp t = 0;
-        std::size_t trigger = 0;
-        InputState::Status status;
-        try {
-          status = n.inputs.next(n.slots, t, trigger);
-          if (status == InputState::Status::kReady) {
-            rt.deliver_feedback(n, rt.take_mail(n), 0);
-            n.in->reset(t, trigger);
-            rt.timed(n, 0, [&] { n.node->process(*n.in, *n.out); });
-          }
-        } catch (const std::exception& e) {
-          rt.rethrow(n, "process", e);
-        }
-        if (status == InputState::Status::kReady) {
-          rt.route(n, t, push);
-          continue;
-        }
-        if (status == InputState::Status::kDone) close_node(n);
-        break;
-      }
+      run_ready_sets(n);
       if (!n.closed) publish_bound(n, n.inputs.output_bound());
     }
-    first_dirty = count;
-  };
-  auto advance_source = [&](RtNode& n) {
-    rt.refill(n);
+    first_dirty_ = count_;
+  }
+
+  void run_ready_sets(RtNode& n) {
+    while (true) {
+      Timestamp t = 0;
+      std::size_t trigger = 0;
+      InputState::Status status;
+      try {
+        status = n.inputs.next(n.slots, t, trigger);
+        if (status == InputState::Status::kReady) {
+          rt_.deliver_feedback(n, rt_.take_mail(n), 0);
+          n.in->reset(t, trigger);
+          rt_.timed(n, 0, [&] { n.node->process(*n.in, *n.out); });
+        }
+      } catch (const std::exception& e) {
+        rt_.rethrow(n, "process", e);
+      }
+      if (status == InputState::Status::kReady) {
+        rt_.route(n, t, pusher());
+        continue;
+      }
+      if (status == InputState::Status::kDone) close_node(n);
+      return;
+    }
+  }
+
+  void advance_source(RtNode& n) {
+    rt_.refill(n);
     if (n.next_ts == kTimestampDone) close_node(n);
     else publish_bound(n, n.next_ts);
-  };
-
-  for (auto& n : nodes)
-    if (n.is_source) advance_source(n);
-  propagate();
+  }
 
   // The health node reports once per period of sensor time (replay has no wall-clock pace),
   // after the batch that reaches the report time, and once more at the end.
-  RtNode* monitor = rt.monitor();
-  const Timestamp period = seconds_to_ns(rt.monitor_period_s());
-  Timestamp next_report = kTimestampMin;
-  auto report_if_due = [&] {
-    if (!monitor || rt.latest_batch() == kTimestampMin) return;
-    if (next_report == kTimestampMin) next_report = rt.latest_batch() + period;
-    if (rt.latest_batch() < next_report) return;
-    while (next_report <= rt.latest_batch()) next_report += period;
-    rt.emit_health(push);
+  void report_if_due() {
+    if (!monitor_ || rt_.latest_batch() == kTimestampMin) return;
+    if (next_report_ == kTimestampMin) next_report_ = rt_.latest_batch() + period_;
+    if (rt_.latest_batch() < next_report_) return;
+    while (next_report_ <= rt_.latest_batch()) next_report_ += period_;
+    rt_.emit_health(pusher());
     propagate();
-  };
+  }
 
-  bool stopped = false;
-  while (true) {
-    if (rt.ending()) {
-      stopped = rt.stop_requested();
-      for (auto& n : nodes)
-        if (n.is_source && !n.closed) {
-          n.lookahead.clear();
-          close_node(n);
-        }
+  // Source batches in timestamp order until every source has closed or the run is ending;
+  // true when a stop request ended it.
+  bool run_sources() {
+    while (true) {
+      if (rt_.ending()) {
+        const bool stopped = rt_.stop_requested();
+        for (auto& n : nodes_)
+          if (n.is_source && !n.closed) {
+            n.lookahead.clear();
+            close_node(n);
+          }
+        propagate();
+        return stopped;
+      }
+      RtNode* next = nullptr;
+      for (auto& n : nodes_)
+        if (n.is_source && !n.closed && (!next || n.next_ts < next->next_ts)) next = &n;
+      if (!next) return false;
+      next->out->pending().swap(next->lookahead);
+      rt_.route(*next, next->next_ts, pusher());
+      if (next->has_feedback) {
+        // Close the loop within the step: what this batch causes downstream comes back on the
+        // back edges before the source produces its next batch (always later than this one).
+        publish_bound(*next, next->next_ts + 1);
+        propagate();
+        rt_.deliver_feedback(*next, rt_.take_mail(*next), 0);
+      }
+      advance_source(*next);
       propagate();
-      break;
+      report_if_due();
     }
-    RtNode* next = nullptr;
-    for (auto& n : nodes)
-      if (n.is_source && !n.closed && (!next || n.next_ts < next->next_ts)) next = &n;
-    if (!next) break;
-    next->out->pending().swap(next->lookahead);
-    rt.route(*next, next->next_ts, push);
-    if (next->has_feedback) {
-      // Close the loop within the step: what this batch causes downstream comes back on the
-      // back edges before the source produces its next batch (always later than this one).
-      publish_bound(*next, next->next_ts + 1);
-      propagate();
-      rt.deliver_feedback(*next, rt.take_mail(*next), 0);
-    }
-    advance_source(*next);
-    propagate();
-    report_if_due();
   }
+
   // Every source has closed, so every bound is final; anything still open drains now.
-  for (auto& n : nodes) {
-    if (!n.closed) {
-      mark(n.index);
+  void drain() {
+    for (auto& n : nodes_) {
+      if (!n.closed) {
+        mark(n.index);
+        propagate();
+      }
+      if (!n.closed && n.is_monitor) rt_.emit_health(pusher());
+      if (!n.closed) close_node(n);
       propagate();
     }
-    if (!n.closed && n.is_monitor) rt.emit_health(push);
-    if (!n.closed) close_node(n);
-    propagate();
   }
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-  return rt.finish(wall, stopped);
-}
+
+  Runtime& rt_;
+  std::vector<RtNode>& nodes_;
+  const std::size_t count_;
+  std::vector<char> dirty_;
+  std::size_t first_dirty_;
+  RtNode* monitor_;
+  const Timestamp period_;
+  Timestamp next_report_ = kTimestampMin;
+};
+
+}  // namespace
+
+RunStats run_replay(Runtime& rt) { return ReplayRun(rt).run(); }
 
 }  // namespace skyfix::detail

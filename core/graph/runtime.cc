@@ -103,91 +103,6 @@ Runtime::Runtime(const Graph& graph, const RunOptions& options)
   setup_monitor();
 }
 
-namespace {
-// Health figures to a thousandth: of a second, a hertz, a millisecond (a microsecond).
-double thousandths(double v) { return std::round(v * 1e3) / 1e3; }
-
-double param_number(const ParamMap& params, const std::string& key, double fallback) {
-  auto it = params.find(key);
-  if (it == params.end()) return fallback;
-  if (auto* d = std::get_if<double>(&it->second.value)) return *d;
-  if (auto* i = std::get_if<std::int64_t>(&it->second.value)) return double(*i);
-  return fallback;
-}
-}  // namespace
-
-void Runtime::setup_monitor() {
-  if (monitor_ < 0) return;
-  const auto& spec = nodes_[monitor_].info->spec;
-  monitor_period_s_ = 1.0 / param_number(spec.params, "rate_hz", msg::kHealthRateHz);
-  std::string pose_from;
-  if (auto it = spec.params.find("pose_from"); it != spec.params.end() && std::holds_alternative<std::string>(it->second.value))
-    pose_from = std::get<std::string>(it->second.value);
-  for (const auto& n : nodes_) {
-    if (!pose_from.empty()) {
-      if (n.info->spec.name == pose_from) pose_node_ = n.index;
-      continue;
-    }
-    for (const MessageType* t : n.info->output_types)  // the last node emitting poses, in topological order
-      if (t == message_type<msg::PoseEstimate>()) pose_node_ = n.index;
-  }
-  if (!pose_from.empty() && pose_node_ < 0)
-    throw Error("health node '" + spec.name + "': pose_from = '" + pose_from + "' names no node of this graph");
-  track_steps_ = true;
-  last_report_ = std::chrono::steady_clock::now();
-}
-
-msg::Health Runtime::make_health(WallTime now) {
-  msg::Health h;
-  h.wall_s = thousandths(std::chrono::duration<double>(now - t0_).count());
-  const double dt = std::max(1e-9, std::chrono::duration<double>(now - last_report_).count());
-  last_report_ = now;
-  if (pose_node_ >= 0) {
-    h.pose_node = nodes_[pose_node_].info->spec.name;
-    h.status = nodes_[pose_node_].last_status;
-  }
-  std::lock_guard<std::mutex> lock(steps_mutex_);
-  for (auto& n : nodes_) {
-    if (n.is_monitor) continue;
-    h.late_batches += n.late_batches;
-    msg::NodeHealth r;
-    r.node = n.info->spec.name;
-    r.rate_hz = thousandths(double(n.packets_out - n.out_at_report) / dt);
-    n.out_at_report = n.packets_out;
-    if (!n.step_ms.empty()) {
-      auto& v = n.step_ms;
-      auto at = [&](double q) {
-        auto k = v.begin() + static_cast<std::ptrdiff_t>(q * double(v.size() - 1) + 0.5);
-        std::nth_element(v.begin(), k, v.end());
-        return double(*k);
-      };
-      r.p50_ms = thousandths(at(0.5));
-      r.p99_ms = thousandths(at(0.99));
-      r.max_ms = thousandths(double(*std::max_element(v.begin(), v.end())));
-      v.clear();
-    }
-    std::uint64_t in = 0;
-    for (std::size_t i = 0; i < n.inputs.size(); ++i) {
-      r.queued += n.inputs.queued(i);
-      const auto& c = n.inputs.counters(i);
-      r.drops += c.dropped_queue_full + c.dropped_sync_incomplete;
-      in += c.received;
-    }
-    r.in_hz = thousandths(double(in - n.in_at_report) / dt);
-    n.in_at_report = in;
-    // A source's own drops (batches out of order) are counted by its thread outside the
-    // realtime executor's lock: they show in --stats, not here.
-    if (!n.is_source)
-      for (const auto& [_, k] : n.drops) r.drops += k;
-    for (const auto& [_, k] : n.bad_input->counts()) r.skipped += k;
-    if (n.last_output != WallTime{})
-      r.since_output_s = thousandths(std::chrono::duration<double>(now - n.last_output).count());
-    r.stalled = n.stalled;
-    h.nodes.push_back(std::move(r));
-  }
-  return h;
-}
-
 void Runtime::closed(const RtNode& n) {
   if (n.index != end_with_ || ended_) return;
   SKYFIX_LOG_INFO("'{}' has ended ([executor] end_with): ending the other sources", n.info->spec.name);
@@ -337,95 +252,11 @@ RunStats Runtime::finish(double wall_s, bool stopped) {
                     total == 1 ? "" : "s", what);
   }
 
-  if (!options_.trace_path.empty()) {
-    std::ofstream f(options_.trace_path);
-    if (!f) throw Error("cannot write trace file '" + options_.trace_path + "'");
-    f << "{\"traceEvents\":[\n";
-    bool first = true;
-    for (const auto& n : nodes_) {
-      f << (first ? "" : ",\n")
-        << fmt::format(R"({{"name":"thread_name","ph":"M","pid":1,"tid":{},"args":{{"name":"{}"}}}})", n.index,
-                       n.info->spec.name);
-      first = false;
-    }
-    for (const auto& e : trace_) {
-      const auto& n = nodes_[e.node];
-      f << ",\n"
-        << fmt::format(R"({{"name":"{}","cat":"{}","ph":"X","pid":1,"tid":{},"ts":{:.3f},"dur":{:.3f},"args":{{"thread":{}}}}})",
-                       n.info->spec.name, n.info->spec.type, e.node, double(e.start_ns) * 1e-3,
-                       double(e.dur_ns) * 1e-3, e.thread);
-    }
-    f << "\n],\"displayTimeUnit\":\"ms\"}\n";
-  }
+  if (!options_.trace_path.empty()) write_chrome_trace(options_.trace_path, nodes_, trace_);
   return s;
 }
 
 }  // namespace detail
-
-std::uint64_t RunStats::total_drops() const {
-  std::uint64_t n = 0;
-  for (const auto& s : nodes)
-    for (const auto& [_, c] : s.drops) n += c;
-  return n;
-}
-
-std::string RunStats::table() const {
-  std::string out = fmt::format("{:<20} {:<16} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>10}\n", "node", "type",
-                                "calls", "in", "out", "p50_us", "p90_us", "p99_us", "max_us", "total_ms");
-  for (const auto& n : nodes) {
-    out += fmt::format("{:<20} {:<16} {:>9} {:>9} {:>9} {:>9.1f} {:>9.1f} {:>9.1f} {:>9.1f} {:>10.2f}\n", n.name,
-                       n.type, n.calls, n.packets_in, n.packets_out, n.p50_us, n.p90_us, n.p99_us, n.max_us,
-                       n.total_ms);
-  }
-  bool header = false;
-  for (const auto& n : nodes)
-    for (const auto& [reason, count] : n.drops) {
-      if (!header) out += "dropped packets:\n";
-      header = true;
-      out += fmt::format("  {:<20} {:>9}  {}\n", n.name, count, reason);
-    }
-  header = false;
-  for (const auto& n : nodes)
-    for (const auto& [reason, count] : n.skipped) {
-      if (!header) out += "skipped bad input (on_bad_input = \"skip\"):\n";
-      header = true;
-      std::string first;
-      if (auto it = n.skipped_examples.find(reason); it != n.skipped_examples.end()) {
-        for (const auto& w : it->second) first += (first.empty() ? "" : ", ") + w;
-        if (count > it->second.size()) first += ", ...";
-      }
-      out += fmt::format("  {:<20} {:>9}  {}: {}\n", n.name, count, reason, first);
-    }
-  header = false;
-  for (const auto& n : nodes)
-    for (const auto& [port, count] : n.silences) {
-      if (!header) out += "silences longer than silence_timeout_s:\n";
-      header = true;
-      out += fmt::format("  {:<20} {:>9}  output {}\n", n.name, count, port);
-    }
-  if (realtime) {
-    std::string q;
-    for (const auto& n : nodes)
-      for (const auto& [port, hw] : n.queue_high_water)
-        if (hw > 1) q += fmt::format("  {:<20} {:>9}  input {}\n", n.name, hw, port);
-    if (!q.empty()) out += "queue high water (packets):\n" + q;
-    for (const auto& n : nodes)
-      if (n.late_batches > 0)
-        out += fmt::format("late source batches (> {:.0f} ms after due): {:<20} {:>9}  worst {:.0f} ms\n", kLateMs,
-                           n.name, n.late_batches, n.max_late_ms);
-    for (const auto& n : nodes)
-      if (n.stalls > 0) out += fmt::format("stalls (watchdog_s): {:<20} {:>9}\n", n.name, n.stalls);
-  }
-  header = false;
-  for (const auto& n : nodes)
-    for (const auto& [port, count] : n.unmatched) {
-      if (!header) out += "trigger times with nothing to interpolate (before or after the signal):\n";
-      header = true;
-      out += fmt::format("  {:<20} {:>9}  input {}\n", n.name, count, port);
-    }
-  out += fmt::format("wall time {:.3f} s{}\n", wall_s, stopped ? " (stopped early)" : "");
-  return out;
-}
 
 namespace {
 RunStats execute(detail::Runtime& rt, const Graph& graph) {

@@ -37,6 +37,10 @@ struct TraceEvent {
   std::int64_t start_ns, dur_ns;
 };
 
+struct RtNode;
+// Writes `events` of `nodes` as a Chrome trace (trace.cc); throws Error when `path` cannot be written.
+void write_chrome_trace(const std::string& path, const std::vector<RtNode>& nodes, const std::vector<TraceEvent>& events);
+
 struct RtNode {
   const Graph::Node* info = nullptr;
   int index = 0;  // position in topological order

@@ -4,6 +4,16 @@
 
 namespace skyfix {
 
+void msg::HealthOptions::declare(Schema<HealthOptions>& s) {
+  s.param("rate_hz", &HealthOptions::rate_hz)
+      .range(0.01, 100)
+      .unit("Hz")
+      .doc("reports per second: of wall-clock time in the realtime executor, of sensor time in replay");
+  s.param("pose_from", &HealthOptions::pose_from)
+      .doc("the node whose PoseEstimate status is the report's localization status (empty: the last node in the graph "
+           "that emits poses)");
+}
+
 void MessageTraits<msg::Health>::csv_header(std::vector<std::string>& c) {
   c.insert(c.end(), {"wall_s", "status", "late_batches", "node", "rate_hz", "in_hz", "p50_ms", "p99_ms", "max_ms",
                      "queued", "drops", "skipped", "since_output_s", "stalled"});

@@ -9,10 +9,18 @@
 #include <vector>
 
 #include "skyfix/core/msg/message.h"
+#include "skyfix/core/params/params.h"
 
 namespace skyfix::msg {
 
 constexpr double kHealthRateHz = 1;  // the health node's default report rate
+
+// The health node's settings: the node declares them, the executor reads them (typed).
+struct HealthOptions {
+  double rate_hz = kHealthRateHz;  // reports per second
+  std::string pose_from;           // the node whose pose status is reported (empty: the last that emits poses)
+  static void declare(Schema<HealthOptions>& s);
+};
 
 struct NodeHealth {
   std::string node;                                 // its name in the config

@@ -9,20 +9,7 @@ namespace {
 
 class HealthNode final : public Node {
  public:
-  struct Options {
-    double rate_hz = msg::kHealthRateHz;
-    std::string pose_from;
-    static void declare(Schema<Options>& s) {
-      s.param("rate_hz", &Options::rate_hz)
-          .range(0.01, 100)
-          .unit("Hz")
-          .doc("reports per second: of wall-clock time in the realtime executor, of sensor time in replay");
-      s.param("pose_from", &Options::pose_from)
-          .doc(
-              "the node whose PoseEstimate status is the report's localization status (empty: the last node in "
-              "the graph that emits poses)");
-    }
-  };
+  using Options = msg::HealthOptions;  // core/msg/health.h: the executor reads them too
   static constexpr const char* kType = "health";
   static void declare(ContractBuilder& c) {
     c.doc("the executor's health report: per node rate, step times, queue, drops, watchdog; localization status")
