@@ -125,29 +125,81 @@ GeorefOptions resolve_dataset_photos(GeorefOptions o) {
   return o;
 }
 
-PlacedPhotos place_photos(const GeorefOptions& options,
-                          const std::function<void(int, int, const std::string&)>& progress) {
-  const GeorefOptions o = resolve_dataset_photos(options);
-  ensure_gdal_registered();
-  const auto files = list_images(o.photos.path, o.photos.extensions);
-  if (files.empty())
-    throw Error("no photos in '" + o.photos.path.string() + "' with the extensions " + join(o.photos.extensions, ", "));
-  const CameraSource cam_src = camera_source(o.camera);
-  std::optional<GnssTrack> track;
-  std::optional<TrackInterpolator> interp;
-  if (!o.track.path.empty()) {
-    track = read_gnss_track(o.track.path,
-                            {o.track.time_column, o.track.lat_column, o.track.lon_column, o.track.alt_column});
-    interp.emplace(*track, parse_interpolation(o.track.interpolation), o.track.max_gap_s);
-  }
-  const Eigen::Vector3d lever(o.camera.lever_arm_m[0], o.camera.lever_arm_m[1], o.camera.lever_arm_m[2]);
-  std::shared_ptr<const Dem> dem;  // shared with the ground function the result carries
-  if (!o.ground.dem.empty()) dem = std::make_shared<const Dem>(Dem::load(o.ground.dem, o.ground.dem_offset_m));
-  std::map<std::string, Timestamp> times;
-  if (!o.photos.times.empty()) times = read_capture_times(o.photos.times);
+namespace {
 
-  // 1. Read every photo: metadata, pixels, camera, blur.
-  std::vector<PlacedPhoto> photos(files.size());
+// One placement job: its inputs opened once, then the steps of place_photos in order, each on
+// the photos placed so far.
+class PhotoPlacement {
+ public:
+  PhotoPlacement(const GeorefOptions& options, const std::function<void(int, int, const std::string&)>& progress)
+      : o(resolve_dataset_photos(options)), progress(progress) {
+    ensure_gdal_registered();
+    files = list_images(o.photos.path, o.photos.extensions);
+    if (files.empty())
+      throw Error("no photos in '" + o.photos.path.string() + "' with the extensions " + join(o.photos.extensions, ", "));
+    cam_src = camera_source(o.camera);
+    if (!o.track.path.empty()) {
+      track = read_gnss_track(o.track.path,
+                              {o.track.time_column, o.track.lat_column, o.track.lon_column, o.track.alt_column});
+      interp.emplace(*track, parse_interpolation(o.track.interpolation), o.track.max_gap_s);
+    }
+    if (!o.ground.dem.empty()) dem = std::make_shared<const Dem>(Dem::load(o.ground.dem, o.ground.dem_offset_m));
+    lever = Eigen::Vector3d(o.camera.lever_arm_m[0], o.camera.lever_arm_m[1], o.camera.lever_arm_m[2]);
+    if (!o.photos.times.empty()) times = read_capture_times(o.photos.times);
+  }
+  PhotoPlacement(const PhotoPlacement&) = delete;
+  PhotoPlacement& operator=(const PhotoPlacement&) = delete;
+
+  PlacedPhotos run() {
+    read_photos();
+    choose_frame();
+    estimate_clock();
+    for (PlacedPhoto& p : photos)
+      if (p.r.dropped.empty()) position(p);
+    vertical_speeds();
+    chain_heights();
+    make_ground();
+    apply_chain_heights();
+    check_yaws();
+    select();
+    return PlacedPhotos{std::move(photos), *frame, std::move(ground), positioned, o.photos.estimate_clock_offset,
+                        clock_offset_s, clock_median_distance_m};
+  }
+
+ private:
+  void read_photos();
+  void choose_frame();
+  void estimate_clock();
+  void position(PlacedPhoto& p);
+  void vertical_speeds();
+  void chain_heights();
+  void make_ground();
+  void apply_chain_heights();
+  void check_yaws();
+  void select();
+
+  const GeorefOptions o;
+  const std::function<void(int, int, const std::string&)>& progress;
+  std::vector<fs::path> files;
+  CameraSource cam_src;
+  std::optional<GnssTrack> track;
+  std::optional<TrackInterpolator> interp;  // refers to `track`
+  Eigen::Vector3d lever;
+  std::shared_ptr<const Dem> dem;  // shared with the ground function the result carries
+  std::map<std::string, Timestamp> times;
+
+  std::vector<PlacedPhoto> photos;
+  std::optional<geo::LocalEnu> frame;
+  double clock_offset_s = 0, clock_median_distance_m = 0;
+  int positioned = 0;
+  std::vector<double> chain_height;  // per photo, from the chained images (NaN: none)
+  std::optional<double> chain_ground_z;
+  GroundHeight ground;
+};
+
+// 1. Every photo read: metadata, pixels, camera, blur.
+void PhotoPlacement::read_photos() {
+  photos.resize(files.size());
   const int total = static_cast<int>(files.size());
   for (std::size_t i = 0; i < files.size(); ++i) {
     PlacedPhoto& p = photos[i];
@@ -189,9 +241,10 @@ PlacedPhotos place_photos(const GeorefOptions& options,
     if (p.meta.capture_time) p.utc = *p.meta.capture_time + seconds_to_ns(o.photos.clock_offset_s);
   }
   if (progress) progress(total, total, "reading photos");
+}
 
-  // 2. The local frame, and the clock offset when asked for.
-  std::optional<geo::LocalEnu> frame;
+// 2. The local frame: the track's, else the first photo with EXIF GPS.
+void PhotoPlacement::choose_frame() {
   if (interp) {
     frame = interp->frame();
   } else {
@@ -202,7 +255,11 @@ PlacedPhotos place_photos(const GeorefOptions& options,
       }
     if (!frame) throw Error("no photo in '" + o.photos.path.string() + "' has EXIF GPS, and [track] path is not set");
   }
-  double clock_offset_s = o.photos.clock_offset_s, clock_median_distance_m = 0;
+  clock_offset_s = o.photos.clock_offset_s;
+}
+
+// 2b. The camera clock's offset from the track's, when asked for.
+void PhotoPlacement::estimate_clock() {
   if (o.photos.estimate_clock_offset) {
     std::vector<Timestamp> t;
     std::vector<Eigen::Vector3d> x;
@@ -217,72 +274,73 @@ PlacedPhotos place_photos(const GeorefOptions& options,
     for (PlacedPhoto& p : photos)
       if (p.meta.capture_time) p.utc = *p.meta.capture_time + seconds_to_ns(c.offset_s);
   }
+}
 
-  int positioned = 0;
-  // 3. Positions and attitudes.
-  for (PlacedPhoto& p : photos) {
-    if (!p.r.dropped.empty()) continue;
-    std::optional<Eigen::Quaterniond> q_body = photo_body_attitude(p.meta);
-    double heading = p.meta.flight_yaw_deg.value_or(p.meta.gimbal_yaw_deg.value_or(0));
-    std::string heading_from = p.meta.flight_yaw_deg ? "xmp flight yaw" : p.meta.gimbal_yaw_deg ? "xmp gimbal yaw" : "";
-    if (interp) {
-      if (!p.utc) {
-        p.r.dropped = "no capture time (EXIF DateTimeOriginal) to place on the track";
-        continue;
-      }
-      const auto s = interp->state(*p.utc);
-      if (!s) {
-        p.r.dropped = "no position: the exposure at " + iso8601_utc(*p.utc) + " is " + interp->why_not(*p.utc);
-        continue;
-      }
-      p.antenna = s->p_enu;
-      p.vel = s->v_enu;
-      p.have_vel = true;
-      if (s->q_world_body) {
-        q_body = s->q_world_body;
-        heading_from = "track attitude";
-      }
-      if (!p.meta.flight_yaw_deg && s->v_enu.head<2>().norm() > 0.5) {
-        heading = geo::wrap_360(std::atan2(s->v_enu.x(), s->v_enu.y()) * 180 / M_PI);
-        if (heading_from.empty()) heading_from = "track course";
-      }
-    } else {
-      if (!p.meta.lat_deg || !p.meta.lon_deg) {
-        p.r.dropped = "no position: no EXIF GPS, and [track] path is not set";
-        continue;
-      }
-      p.antenna = frame->forward({*p.meta.lat_deg, *p.meta.lon_deg, p.meta.alt_m.value_or(0)});
+// 3. A photo's position (track or EXIF) and attitude (track, XMP gimbal or body, or level).
+void PhotoPlacement::position(PlacedPhoto& p) {
+  std::optional<Eigen::Quaterniond> q_body = photo_body_attitude(p.meta);
+  double heading = p.meta.flight_yaw_deg.value_or(p.meta.gimbal_yaw_deg.value_or(0));
+  std::string heading_from = p.meta.flight_yaw_deg ? "xmp flight yaw" : p.meta.gimbal_yaw_deg ? "xmp gimbal yaw" : "";
+  if (interp) {
+    if (!p.utc) {
+      p.r.dropped = "no capture time (EXIF DateTimeOriginal) to place on the track";
+      return;
     }
-    const Eigen::Quaterniond body = q_body.value_or(level_body(heading));
-    p.q_world_body = body;
-    std::string mode = o.camera.attitude;
-    if (mode == "auto") mode = p.meta.gimbal_pitch_deg ? "gimbal" : q_body ? "body" : "nadir";
-    if (mode == "gimbal") {
-      if (!p.meta.gimbal_pitch_deg) {
-        p.r.dropped = "no gimbal angles in the XMP ([camera] attitude = \"gimbal\")";
-        continue;
-      }
-      p.pose.q_world_camera = camera_attitude_from_gimbal(p.meta.gimbal_yaw_deg.value_or(heading),
-                                                          *p.meta.gimbal_pitch_deg, p.meta.gimbal_roll_deg.value_or(0));
-    } else if (mode == "body") {
-      p.pose.q_world_camera = camera_attitude_from_body(body, cam_src.mount);
-    } else {
-      p.pose.q_world_camera = camera_attitude_from_body(level_body(heading), downward_camera_mount());
+    const auto s = interp->state(*p.utc);
+    if (!s) {
+      p.r.dropped = "no position: the exposure at " + iso8601_utc(*p.utc) + " is " + interp->why_not(*p.utc);
+      return;
     }
-    p.place(lever, *frame);
-    p.r.positioned = true;
-    p.r.heading_from = heading_from;
-    // Angles as the photo's own metadata states them: a gimbal head's (pitch -90 = nadir), copied
-    // rather than recomputed, since at pitch -90 Z-Y-X angles are not unique; else the vehicle's.
-    p.r.angles = mode == "gimbal" ? "gimbal" : "body";
-    const Eigen::Vector3d ypr = mode == "gimbal"
-                                    ? Eigen::Vector3d(geo::wrap_360(p.meta.gimbal_yaw_deg.value_or(heading)),
-                                                      *p.meta.gimbal_pitch_deg, p.meta.gimbal_roll_deg.value_or(0))
-                                    : geo::ypr_deg_from_attitude(body);
-    p.r.yaw_deg = ypr[0], p.r.pitch_deg = ypr[1], p.r.roll_deg = ypr[2];
-    ++positioned;
+    p.antenna = s->p_enu;
+    p.vel = s->v_enu;
+    p.have_vel = true;
+    if (s->q_world_body) {
+      q_body = s->q_world_body;
+      heading_from = "track attitude";
+    }
+    if (!p.meta.flight_yaw_deg && s->v_enu.head<2>().norm() > 0.5) {
+      heading = geo::wrap_360(std::atan2(s->v_enu.x(), s->v_enu.y()) * 180 / M_PI);
+      if (heading_from.empty()) heading_from = "track course";
+    }
+  } else {
+    if (!p.meta.lat_deg || !p.meta.lon_deg) {
+      p.r.dropped = "no position: no EXIF GPS, and [track] path is not set";
+      return;
+    }
+    p.antenna = frame->forward({*p.meta.lat_deg, *p.meta.lon_deg, p.meta.alt_m.value_or(0)});
   }
-  // Vertical speed without a track: from the neighbouring photos.
+  const Eigen::Quaterniond body = q_body.value_or(level_body(heading));
+  p.q_world_body = body;
+  std::string mode = o.camera.attitude;
+  if (mode == "auto") mode = p.meta.gimbal_pitch_deg ? "gimbal" : q_body ? "body" : "nadir";
+  if (mode == "gimbal") {
+    if (!p.meta.gimbal_pitch_deg) {
+      p.r.dropped = "no gimbal angles in the XMP ([camera] attitude = \"gimbal\")";
+      return;
+    }
+    p.pose.q_world_camera = camera_attitude_from_gimbal(p.meta.gimbal_yaw_deg.value_or(heading),
+                                                        *p.meta.gimbal_pitch_deg, p.meta.gimbal_roll_deg.value_or(0));
+  } else if (mode == "body") {
+    p.pose.q_world_camera = camera_attitude_from_body(body, cam_src.mount);
+  } else {
+    p.pose.q_world_camera = camera_attitude_from_body(level_body(heading), downward_camera_mount());
+  }
+  p.place(lever, *frame);
+  p.r.positioned = true;
+  p.r.heading_from = heading_from;
+  // Angles as the photo's own metadata states them: a gimbal head's (pitch -90 = nadir), copied
+  // rather than recomputed, since at pitch -90 Z-Y-X angles are not unique; else the vehicle's.
+  p.r.angles = mode == "gimbal" ? "gimbal" : "body";
+  const Eigen::Vector3d ypr = mode == "gimbal"
+                                  ? Eigen::Vector3d(geo::wrap_360(p.meta.gimbal_yaw_deg.value_or(heading)),
+                                                    *p.meta.gimbal_pitch_deg, p.meta.gimbal_roll_deg.value_or(0))
+                                  : geo::ypr_deg_from_attitude(body);
+  p.r.yaw_deg = ypr[0], p.r.pitch_deg = ypr[1], p.r.roll_deg = ypr[2];
+  ++positioned;
+}
+
+// 3a. Vertical speed without a track: from the neighbouring photos.
+void PhotoPlacement::vertical_speeds() {
   if (!interp)
     for (std::size_t i = 0; i < photos.size(); ++i) {
       if (!photos[i].r.positioned || !photos[i].utc) continue;
@@ -295,11 +353,13 @@ PlacedPhotos place_photos(const GeorefOptions& options,
         photos[i].have_vel = true;
       }
     }
+}
 
-  // 3b. Heights (and missing headings) from the images chained to the GNSS positions.
-  std::vector<double> chain_height(photos.size(), NAN);
-  std::optional<double> chain_ground_z;
-  if (o.ground.flying_height == "images") {
+// 3b. Heights (and missing headings) from the images chained to the GNSS positions.
+void PhotoPlacement::chain_heights() {
+  chain_height.assign(photos.size(), NAN);
+  if (o.ground.flying_height != "images") return;
+  {
     std::vector<std::size_t> idx;
     std::vector<ChainPhoto> in;
     for (std::size_t i = 0; i < photos.size(); ++i) {
@@ -347,11 +407,13 @@ PlacedPhotos place_photos(const GeorefOptions& options,
       chain_ground_z = ground_z[ground_z.size() / 2];
     }
   }
+}
 
-  // 4. The ground.
-  GroundHeight ground;
+// 4. The ground: the DEM, the chained images' median ground, [ground] height_m, or the photos'
+// heights above take-off.
+void PhotoPlacement::make_ground() {
   if (dem) {
-    ground = [dem, frame = *frame](double e, double n) -> std::optional<double> {
+    ground = [dem = dem, frame = *frame](double e, double n) -> std::optional<double> {
       const geo::LatLonAlt g = frame.reverse({e, n, 0});
       const auto h = dem->height({g.lat_deg, g.lon_deg});
       if (!h) return std::nullopt;
@@ -375,8 +437,10 @@ PlacedPhotos place_photos(const GeorefOptions& options,
     }
     ground = flat_ground(frame->forward({frame->origin().lat_deg, frame->origin().lon_deg, z}).z());
   }
+}
 
-  // The chained heights above that ground: each camera moved up or down to its height.
+// The chained heights above that ground: each camera moved up or down to its height.
+void PhotoPlacement::apply_chain_heights() {
   for (std::size_t i = 0; i < photos.size(); ++i) {
     PlacedPhoto& p = photos[i];
     if (!std::isfinite(chain_height[i])) continue;
@@ -385,10 +449,13 @@ PlacedPhotos place_photos(const GeorefOptions& options,
     p.antenna.z() += *g + chain_height[i] - p.pose.p_world.z();
     p.place(lever, *frame);
   }
+}
 
-  // 4b. The stated yaw against the image content, photo by photo (with the next photo, else
-  // the previous one).
-  if (o.camera.yaw_check_deg > 0) {
+// 4b. The stated yaw against the image content, photo by photo (with the next photo, else
+// the previous one).
+void PhotoPlacement::check_yaws() {
+  if (o.camera.yaw_check_deg <= 0) return;
+  {
     std::vector<std::size_t> placed;
     for (std::size_t i = 0; i < photos.size(); ++i)
       if (photos[i].r.positioned && photos[i].r.dropped.empty()) placed.push_back(i);
@@ -436,8 +503,10 @@ PlacedPhotos place_photos(const GeorefOptions& options,
     if (progress && !placed.empty())
       progress(static_cast<int>(placed.size()), static_cast<int>(placed.size()), "checking yaw");
   }
+}
 
-  // 5. Footprints, heights, selection.
+// 5. Footprints, heights, selection.
+void PhotoPlacement::select() {
   std::vector<SelectionItem> items(photos.size());
   std::vector<Footprint> fps(photos.size());
   for (std::size_t i = 0; i < photos.size(); ++i) {
@@ -461,10 +530,13 @@ PlacedPhotos place_photos(const GeorefOptions& options,
   if (o.selection.height) select_by_height(items, o.selection.height_tolerance, o.selection.max_vertical_speed_mps);
   if (o.selection.overlap) select_by_overlap(items, fps, o.selection.target_overlap);
   for (std::size_t i = 0; i < photos.size(); ++i) photos[i].r.dropped = items[i].dropped;
-  PlacedPhotos placed{
-      std::move(photos),      *frame, std::move(ground), positioned, o.photos.estimate_clock_offset, clock_offset_s,
-      clock_median_distance_m};
-  return placed;
+}
+
+}  // namespace
+
+PlacedPhotos place_photos(const GeorefOptions& options,
+                          const std::function<void(int, int, const std::string&)>& progress) {
+  return PhotoPlacement(options, progress).run();
 }
 
 }  // namespace skyfix
