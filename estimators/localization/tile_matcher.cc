@@ -200,6 +200,189 @@ bool inside_inliers(const std::vector<cv::Point2f>& from, const std::vector<unsi
 
 }  // namespace
 
+namespace {
+
+// What each descriptor match's keypoints imply of the model (NaN: unknown): the single-match
+// search's hypotheses, and the agreement the a contrario test counts in guided matches.
+struct MatchMotions {
+  bool oriented = false;
+  std::vector<double> rot, log_scale;
+};
+
+MatchMotions match_motions(const msg::Features& q, const msg::Features& t, const std::vector<cv::DMatch>& matches) {
+  MatchMotions mm;
+  mm.oriented = keypoint_angles_known(t.extractor);
+  mm.rot.assign(matches.size(), NAN);
+  mm.log_scale.assign(matches.size(), NAN);
+  if (mm.oriented)
+    for (std::size_t i = 0; i < matches.size(); ++i)
+      std::tie(mm.rot[i], mm.log_scale[i]) = keypoint_motion(q.keypoints[matches[i].queryIdx], t.keypoints[matches[i].trainIdx]);
+  return mm;
+}
+
+// The fresh matches of a guided round under the model H that drew them, when their keypoints'
+// rotation and scale must also agree with it. Under the null hypothesis (a wrong model) that
+// is chance, but not a small chance where the map's structure is aligned (section roads, crop
+// rows) and the model's rotation and scale happen to be right: descriptor-alike features there
+// agree in orientation too. So the chance is measured where the model is wrong by
+// construction: guided matching again with the model moved by 4 guided radii in 8 directions,
+// and the share of those matches that agree. It is at least the share of the tile's descriptor
+// matches that agree (right ones among them, so that share errs high), and the share of the map
+// features guided matching looked at (within 3 guided radii of where the model puts each fresh
+// match's frame feature) that agree with that feature. Each dearer measurement runs only while
+// agreement at the chance measured so far would beat `best` (the evidence so far).
+double agreeing_nfa(const TileMatcherOptions& o, const msg::Features& q, const msg::Features& t, const cv::Matx33d& H,
+                    const std::vector<cv::Point2f>& a, const MatchMotions& mm, const std::vector<int>& fresh_query,
+                    const std::vector<cv::Point2f>& from, const std::vector<cv::Point2f>& to,
+                    const std::vector<unsigned char>& agree, const SingleMatchFitOptions& single, double disc,
+                    double best) {
+  int n_agree = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) n_agree += keypoints_agree(H, a[i], mm.rot[i], mm.log_scale[i], single);
+  const double p_descriptor = (n_agree + 1.0) / (a.size() + 2.0);
+  double v = nfa_of(H, from, to, 0, disc, nullptr, &agree, p_descriptor);
+  if (v < best) {
+    long long near = 0, near_agree = 0;
+    const double outer2 = 9 * o.guided_radius_px * o.guided_radius_px;
+    for (std::size_t k = 0; k < from.size(); ++k) {
+      const cv::KeyPoint& kq = q.keypoints[fresh_query[k]];
+      const Eigen::Vector2d p = apply_homography(H, {from[k].x, from[k].y});
+      for (const cv::KeyPoint& kt : t.keypoints) {
+        const double dx = kt.pt.x - p.x(), dy = kt.pt.y - p.y();
+        if (dx * dx + dy * dy > outer2) continue;
+        const auto [r, l] = keypoint_motion(kq, kt);
+        if (!std::isfinite(r) || !std::isfinite(l)) continue;
+        ++near;
+        near_agree += keypoints_agree(H, from[k], r, l, single);
+      }
+    }
+    v = nfa_of(H, from, to, 0, disc, nullptr, &agree, std::max(p_descriptor, (near_agree + 1.0) / (near + 2.0)));
+  }
+  if (v < best) {
+    long long moved = 0, moved_agree = 0;
+    const double step = 4 * o.guided_radius_px;
+    for (int d = 0; d < 8; ++d) {
+      const cv::Matx33d T(1, 0, step * std::cos(d * M_PI / 4), 0, 1, step * std::sin(d * M_PI / 4), 0, 0, 1);
+      const cv::Matx33d Hd = T * H;
+      for (const auto& m : guided_matches(q, t, Hd, o.guided_radius_px, o.guided_ratio)) {
+        const auto [r, l] = keypoint_motion(q.keypoints[m.queryIdx], t.keypoints[m.trainIdx]);
+        ++moved;
+        moved_agree += keypoints_agree(Hd, q.keypoints[m.queryIdx].pt, r, l, single);
+      }
+    }
+    const double p_moved = (moved_agree + 1.0) / (moved + 2.0);
+    v = std::max(v, nfa_of(H, from, to, 0, disc, nullptr, &agree, p_moved));
+  }
+  return v;
+}
+
+// One guided round's evidence for the model `fit` drew `g` around: the round's matches, less
+// the features that built the model (its inliers among `matches`), are fresh. Lowers
+// `fresh_nfa` and counts each test in `tests`.
+void add_fresh_evidence(const TileMatcherOptions& o, const msg::Features& q, const msg::Features& t,
+                        const FitResult& fit, const std::vector<cv::DMatch>& matches,
+                        const std::vector<cv::DMatch>& g, const std::vector<cv::Point2f>& a, const MatchMotions& mm,
+                        const SingleMatchFitOptions& single, double& fresh_nfa, int& tests) {
+  const double disc = M_PI * o.guided_radius_px * o.guided_radius_px;
+  std::vector<char> built(q.keypoints.size(), 0);
+  for (std::size_t i = 0; i < matches.size(); ++i)
+    if (fit.inliers[i]) built[matches[i].queryIdx] = 1;
+  std::vector<cv::Point2f> from, to;
+  std::vector<unsigned char> agree;
+  std::vector<int> fresh_query;
+  for (const auto& m : g)
+    if (!built[m.queryIdx]) {
+      fresh_query.push_back(m.queryIdx);
+      from.push_back(q.keypoints[m.queryIdx].pt);
+      to.push_back(t.keypoints[m.trainIdx].pt);
+      if (mm.oriented) {
+        const auto [r, l] = keypoint_motion(q.keypoints[m.queryIdx], t.keypoints[m.trainIdx]);
+        agree.push_back(keypoints_agree(fit.H, from.back(), r, l, single));
+      }
+    }
+  fresh_nfa = std::min(fresh_nfa, nfa_of(fit.H, from, to, 0, disc));
+  ++tests;
+  // Evidence matters near the bound: 1e6 below it, no verdict (nor the dense check's window)
+  // can change.
+  if (mm.oriented && !(fresh_nfa <= std::log10(o.expected_false_fixes) - 6)) {
+    fresh_nfa = std::min(fresh_nfa, agreeing_nfa(o, q, t, fit.H, a, mm, fresh_query, from, to, agree, single, disc,
+                                                 fresh_nfa));
+    ++tests;
+  }
+}
+
+// The model from the descriptor matches, by the filter: a stage's, RANSAC (with the
+// single-match search behind it), or FGM.
+FitResult fit_tile(const TileMatcherOptions& o, const TileMatcherStages& stages, const msg::Features& q,
+                   const msg::Features& t, const std::vector<cv::DMatch>& matches, const std::vector<cv::Point2f>& a,
+                   const std::vector<cv::Point2f>& b, const MatchMotions& mm, const SingleMatchFitOptions& single,
+                   bool settled) {
+  FitResult fit;
+  if (stages.filter) {
+    fit = stages.filter(q, t, matches);
+    if (fit.inliers.size() != matches.size()) fit = FitResult{};  // a mask that is not one per match
+  } else if (o.filter == "ransac") {
+    fit = robust_fit(a, b, o.fit_options());
+    if (o.single_match_search && o.fit_model == "similarity" && mm.oriented && !settled &&
+        fit.n_inliers < o.track_accept_inliers) {
+      // RANSAC's two-point samples rarely hold two right matches when a few percent are right
+      // (another season); each single match still implies the model by its keypoints. Not
+      // needed, nor paid for, when RANSAC's model is already clear (track_accept_inliers), or
+      // another tile's is.
+      FitResult s = fit_similarity_from_single_matches(a, b, mm.rot, mm.log_scale, single);
+      if (s.ok && s.n_inliers > fit.n_inliers) fit = std::move(s);
+    }
+  } else {
+    const std::vector<unsigned char> keep = fgm_filter(a, b, o.fgm_options());
+    RobustFitOptions f = o.fit_options();
+    if (o.filter == "fgm") f.method = "lmeds";  // FGM instead of RANSAC (docs/fgm.md)
+    fit = robust_fit_subset(a, b, keep, f);
+    if (o.filter == "fgm" && fit.ok) {
+      // LMedS has no threshold: count as inliers the FGM survivors the model explains.
+      fit.n_inliers = 0;
+      for (std::size_t i = 0; i < a.size(); ++i) {
+        fit.inliers[i] = keep[i] && transfer_error(fit.H, a[i], b[i]) <= o.threshold_px;
+        fit.n_inliers += fit.inliers[i];
+      }
+    }
+  }
+  return fit;
+}
+
+// A homography through the final matches, when the search model was simpler (tilt). Beyond its
+// inliers it is kept only where the matches show the perspective (an F-test).
+void refine_to_homography(const TileMatcherOptions& o, const msg::Features& q, const msg::Features& t,
+                          const std::vector<cv::DMatch>& matches, FitResult& fit) {
+  if (!o.refine_homography || o.fit_model == "homography" || fit.n_inliers < 12) return;
+  const auto [ga, gb] = matched_points(q, t, matches);
+  RobustFitOptions h = o.fit_options();
+  h.model = "homography";
+  h.method = o.refine_method;
+  FitResult f = robust_fit_subset(ga, gb, fit.inliers, h);
+  if (f.ok && f.n_inliers >= fit.n_inliers * 0.9 &&
+      (inside_inliers(ga, f.inliers, frame_centre(q.image_size)) ||
+       homography_over_similarity_p(fit.H, f.H, ga, gb, fit.inliers, f.inliers) < o.refine_significance))
+    fit = std::move(f);
+}
+
+// A contrario: the descriptor matches under the final model (AC-RANSAC: the model came from
+// them; background: anywhere the tile has data, or as crowded as the matched map features are
+// there); verify_tile takes the best of it and each guided round's fresh matches, each counted
+// as a test. Of the descriptor matches only those the model puts where the map has data count:
+// under that model the rest of the frame lies off the map (past the raster's edge, on its
+// no-data pixels), where no match can be right, and would dilute the evidence of the part on
+// it. Which matches count depends on their frame points, not on where they landed, so the test
+// stays exact under the null hypothesis; the others' targets still estimate the background.
+double descriptor_nfa(const std::vector<MapSource>& sources, const MapTile& t, const cv::Matx33d& H,
+                      const std::vector<cv::Point2f>& a, const std::vector<cv::Point2f>& b) {
+  const cv::Size source = t.source >= 0 && t.source < static_cast<int>(sources.size())
+                              ? cv::Size(sources[t.source].width, sources[t.source].height)
+                              : cv::Size();
+  const auto on_data = [&](const cv::Point2f& p) { return t.has_data(p, source); };
+  return nfa_of(H, a, b, 4, t.data_area_px2(), on_data);
+}
+
+}  // namespace
+
 CandidateResult TileMatcher::verify_tile(const msg::Features& q, const MapTile& t, std::vector<cv::DMatch>& matches,
                                          bool settled) const {
   CandidateResult c;
@@ -214,127 +397,18 @@ CandidateResult TileMatcher::verify_tile(const msg::Features& q, const MapTile& 
   c.matches = static_cast<int>(matches.size());
   if (c.matches < 8) return c;
   const auto [a, b] = matched_points(q, t.features, matches);  // also judged by the a contrario test below
-  // The rotation and scale each match's keypoints imply (NaN: unknown): the single-match
-  // search's hypotheses, and the agreement the a contrario test counts in guided matches.
-  const bool oriented = keypoint_angles_known(t.features.extractor);
-  const auto motion = [&](const cv::DMatch& m) {
-    return keypoint_motion(q.keypoints[m.queryIdx], t.features.keypoints[m.trainIdx]);
-  };
-  std::vector<double> rot(matches.size(), NAN), log_scale(matches.size(), NAN);
-  if (oriented)
-    for (std::size_t i = 0; i < matches.size(); ++i) std::tie(rot[i], log_scale[i]) = motion(matches[i]);
+  const MatchMotions mm = match_motions(q, t.features, matches);
   SingleMatchFitOptions single;
   single.threshold_px = o_.threshold_px;
-  if (stages_.filter) {
-    c.fit = stages_.filter(q, t.features, matches);
-    if (c.fit.inliers.size() != matches.size()) c.fit = FitResult{};  // a mask that is not one per match
-  } else if (o_.filter == "ransac") {
-    c.fit = robust_fit(a, b, o_.fit_options());
-    if (o_.single_match_search && o_.fit_model == "similarity" && oriented && !settled &&
-        c.fit.n_inliers < o_.track_accept_inliers) {
-      // RANSAC's two-point samples rarely hold two right matches when a few percent are right
-      // (another season); each single match still implies the model by its keypoints. Not
-      // needed, nor paid for, when RANSAC's model is already clear (track_accept_inliers), or
-      // another tile's is.
-      FitResult s = fit_similarity_from_single_matches(a, b, rot, log_scale, single);
-      if (s.ok && s.n_inliers > c.fit.n_inliers) c.fit = std::move(s);
-    }
-  } else {
-    const std::vector<unsigned char> keep = fgm_filter(a, b, o_.fgm_options());
-    RobustFitOptions f = o_.fit_options();
-    if (o_.filter == "fgm") f.method = "lmeds";  // FGM instead of RANSAC (docs/fgm.md)
-    c.fit = robust_fit_subset(a, b, keep, f);
-    if (o_.filter == "fgm" && c.fit.ok) {
-      // LMedS has no threshold: count as inliers the FGM survivors the model explains.
-      c.fit.n_inliers = 0;
-      for (std::size_t i = 0; i < a.size(); ++i) {
-        c.fit.inliers[i] = keep[i] && transfer_error(c.fit.H, a[i], b[i]) <= o_.threshold_px;
-        c.fit.n_inliers += c.fit.inliers[i];
-      }
-    }
-  }
+  c.fit = fit_tile(o_, stages_, q, t.features, matches, a, b, mm, single, settled);
   // Guided matching: with the model found, look again near where it puts each feature. Each
   // round's matches, less the features that built the model they were drawn around (its
   // inliers), are fresh evidence for that model, for the a contrario test.
   double fresh_nfa = INFINITY;
   int fresh_tests = 0;
-  const double disc = M_PI * o_.guided_radius_px * o_.guided_radius_px;
   for (int round = 0; c.fit.ok && round < o_.guided_rounds; ++round) {
     std::vector<cv::DMatch> g = guided_matches(q, t.features, c.fit.H, o_.guided_radius_px, o_.guided_ratio);
-    {
-      std::vector<char> built(q.keypoints.size(), 0);
-      for (std::size_t i = 0; i < matches.size(); ++i)
-        if (c.fit.inliers[i]) built[matches[i].queryIdx] = 1;
-      std::vector<cv::Point2f> from, to;
-      std::vector<unsigned char> agree;
-      std::vector<int> fresh_query;
-      for (const auto& m : g)
-        if (!built[m.queryIdx]) {
-          fresh_query.push_back(m.queryIdx);
-          from.push_back(q.keypoints[m.queryIdx].pt);
-          to.push_back(t.features.keypoints[m.trainIdx].pt);
-          if (oriented) {
-            const auto [r, l] = motion(m);
-            agree.push_back(keypoints_agree(c.fit.H, from.back(), r, l, single));
-          }
-        }
-      fresh_nfa = std::min(fresh_nfa, nfa_of(c.fit.H, from, to, 0, disc));
-      ++fresh_tests;
-      // Evidence matters near the bound: 1e6 below it, no verdict (nor the dense check's
-      // window) can change.
-      if (oriented && !(fresh_nfa <= std::log10(o_.expected_false_fixes) - 6)) {
-        // The same matches, each an inlier only if its keypoints' rotation and scale also
-        // agree with the model. Under the null hypothesis (a wrong model) that is chance,
-        // but not a small chance where the map's structure is aligned (section roads, crop
-        // rows) and the model's rotation and scale happen to be right: descriptor-alike
-        // features there agree in orientation too. So the chance is measured where the model
-        // is wrong by construction: guided matching again with the model moved by 4 guided
-        // radii in 8 directions, and the share of those matches that agree. It is at least
-        // the share of the tile's descriptor matches that agree (right ones among them, so
-        // that share errs high), and the share of the map features guided matching looked at
-        // (within 3 guided radii of where the model puts each fresh match's frame feature)
-        // that agree with that feature. Each dearer measurement runs only while agreement at
-        // the chance measured so far would beat the evidence so far.
-        int n_agree = 0;
-        for (std::size_t i = 0; i < a.size(); ++i) n_agree += keypoints_agree(c.fit.H, a[i], rot[i], log_scale[i], single);
-        const double p_descriptor = (n_agree + 1.0) / (a.size() + 2.0);
-        double v = nfa_of(c.fit.H, from, to, 0, disc, nullptr, &agree, p_descriptor);
-        if (v < fresh_nfa) {
-          long long near = 0, near_agree = 0;
-          const double outer2 = 9 * o_.guided_radius_px * o_.guided_radius_px;
-          for (std::size_t k = 0; k < from.size(); ++k) {
-            const cv::KeyPoint& kq = q.keypoints[fresh_query[k]];
-            const Eigen::Vector2d p = apply_homography(c.fit.H, {from[k].x, from[k].y});
-            for (const cv::KeyPoint& kt : t.features.keypoints) {
-              const double dx = kt.pt.x - p.x(), dy = kt.pt.y - p.y();
-              if (dx * dx + dy * dy > outer2) continue;
-              const auto [r, l] = keypoint_motion(kq, kt);
-              if (!std::isfinite(r) || !std::isfinite(l)) continue;
-              ++near;
-              near_agree += keypoints_agree(c.fit.H, from[k], r, l, single);
-            }
-          }
-          v = nfa_of(c.fit.H, from, to, 0, disc, nullptr, &agree, std::max(p_descriptor, (near_agree + 1.0) / (near + 2.0)));
-        }
-        if (v < fresh_nfa) {
-          long long moved = 0, moved_agree = 0;
-          const double step = 4 * o_.guided_radius_px;
-          for (int d = 0; d < 8; ++d) {
-            const cv::Matx33d T(1, 0, step * std::cos(d * M_PI / 4), 0, 1, step * std::sin(d * M_PI / 4), 0, 0, 1);
-            const cv::Matx33d Hd = T * c.fit.H;
-            for (const auto& m : guided_matches(q, t.features, Hd, o_.guided_radius_px, o_.guided_ratio)) {
-              const auto [r, l] = motion(m);
-              ++moved;
-              moved_agree += keypoints_agree(Hd, q.keypoints[m.queryIdx].pt, r, l, single);
-            }
-          }
-          const double p_moved = (moved_agree + 1.0) / (moved + 2.0);
-          v = std::max(v, nfa_of(c.fit.H, from, to, 0, disc, nullptr, &agree, p_moved));
-        }
-        fresh_nfa = std::min(fresh_nfa, v);
-        ++fresh_tests;
-      }
-    }
+    add_fresh_evidence(o_, q, t.features, c.fit, matches, g, a, mm, single, fresh_nfa, fresh_tests);
     if (g.size() < 8) break;
     const auto [ga, gb] = matched_points(q, t.features, g);
     FitResult f = robust_fit(ga, gb, o_.fit_options());
@@ -343,37 +417,10 @@ CandidateResult TileMatcher::verify_tile(const msg::Features& q, const MapTile& 
     matches = std::move(g);
     c.matches = static_cast<int>(matches.size());
   }
-  // A homography through the final matches, when the search model was simpler (tilt).
-  if (c.fit.ok && o_.refine_homography && o_.fit_model != "homography" && c.fit.n_inliers >= 12) {
-    const auto [ga, gb] = matched_points(q, t.features, matches);
-    RobustFitOptions h = o_.fit_options();
-    h.model = "homography";
-    h.method = o_.refine_method;
-    FitResult f = robust_fit_subset(ga, gb, c.fit.inliers, h);
-    // Beyond its inliers it is kept only where the matches show the perspective (an F-test).
-    if (f.ok && f.n_inliers >= c.fit.n_inliers * 0.9 &&
-        (inside_inliers(ga, f.inliers, frame_centre(q.image_size)) ||
-         homography_over_similarity_p(c.fit.H, f.H, ga, gb, c.fit.inliers, f.inliers) < o_.refine_significance))
-      c.fit = std::move(f);
-  }
+  if (c.fit.ok) refine_to_homography(o_, q, t.features, matches, c.fit);
   if (c.fit.ok) {
     c.center_utm = t.utm_of(apply_homography(c.fit.H, frame_centre(q.image_size)));
-    // A contrario: the descriptor matches under the final model (AC-RANSAC: the model came
-    // from them; background: anywhere the tile has data, or as crowded as the matched map
-    // features are there), and each round's fresh guided matches under the model that drew
-    // them (fixed before they were drawn; background: anywhere within guided_radius_px, where
-    // they were looked for). The best of them, each counted as a test. Of the descriptor
-    // matches only those the model puts where the map has data count: under that model the
-    // rest of the frame lies off the map (past the raster's edge, on its no-data pixels),
-    // where no match can be right, and would dilute the evidence of the part on it. Which matches count
-    // depends on their frame points, not on where they landed, so the test stays exact under
-    // the null hypothesis; the others' targets still estimate the background.
-    const auto& sources = map_->info().sources;
-    const cv::Size source = t.source >= 0 && t.source < static_cast<int>(sources.size())
-                                ? cv::Size(sources[t.source].width, sources[t.source].height)
-                                : cv::Size();
-    const auto on_data = [&](const cv::Point2f& p) { return t.has_data(p, source); };
-    c.log10_nfa = std::min(nfa_of(c.fit.H, a, b, 4, t.data_area_px2(), on_data), fresh_nfa) + std::log10(1.0 + fresh_tests);
+    c.log10_nfa = std::min(descriptor_nfa(map_->info().sources, t, c.fit.H, a, b), fresh_nfa) + std::log10(1.0 + fresh_tests);
   }
   return c;
 }
@@ -450,6 +497,34 @@ GradientAlignment dense_check(const msg::Image& frame, cv::Size size, const MapT
 
 }  // namespace
 
+namespace {
+
+// Heading variance: two frame points `off_px` above and below `at`, mapped to metres with
+// their fit covariances; the spread across the line that joins them, over its length (their
+// correlation left out: an upper bound). `fallback` when it cannot be had.
+double heading_variance_deg2(const MapTile& t, const FitResult& fit, const std::vector<cv::Point2f>& a,
+                             const std::vector<cv::Point2f>& b, const Eigen::Vector2d& at, double off_px,
+                             double fallback) {
+  const Eigen::Vector2d off(0, off_px);
+  Eigen::Vector2d en_of[2];
+  Eigen::Matrix2d cov_of[2];
+  for (int k = 0; k < 2; ++k) {
+    const Eigen::Vector2d f = at + (k == 0 ? -1.0 : 1.0) * off;
+    const Eigen::Vector2d tp = apply_homography(fit.H, f);
+    const Eigen::Matrix2d Ak = t.utm_jacobian(tp);
+    en_of[k] = t.utm_of(tp);
+    cov_of[k] = Ak * mapped_point_covariance(fit.H, a, b, fit.inliers, cv::Point2d(f.x(), f.y())) * Ak.transpose();
+  }
+  const Eigen::Vector2d d = en_of[1] - en_of[0];
+  const double len = d.norm();
+  if (!(len > 0 && cov_of[0].allFinite() && cov_of[1].allFinite())) return fallback;
+  const Eigen::Vector2d n(-d.y() / len, d.x() / len);
+  const double var_rad = n.dot((cov_of[0] + cov_of[1]) * n) / (len * len);
+  return var_rad * std::pow(180 / M_PI, 2);
+}
+
+}  // namespace
+
 LocalizeResult TileMatcher::verify(const msg::Features& q, const std::vector<std::pair<int, double>>& tiles,
                                    const std::optional<Eigen::Vector2d>& nadir_px, const char* search, double focal_px,
                                    double tests) const {
@@ -463,9 +538,44 @@ LocalizeResult TileMatcher::verify(const msg::Features& q, const std::vector<std
     r.pose.reason = "no map tile to search";
     return r;
   }
-  int best = -1;
-  std::vector<cv::DMatch> best_matches, m;
   std::vector<std::shared_ptr<const MapTile>> read;  // each candidate's tile, held while it may be the fix's
+  std::vector<cv::DMatch> best_matches;
+  const int best = verify_candidates(q, tiles, search, r, read, best_matches);
+  if (best < 0) {
+    r.pose.status = msg::FixStatus::kLost;
+    int most = 0;
+    for (const auto& c : r.candidates) most = std::max(most, c.matches);
+    r.pose.reason = "no model on " + std::to_string(r.candidates.size()) + " tiles (most matches " +
+                    std::to_string(most) + ")";
+    return r;
+  }
+  const CandidateResult& c = r.candidates[best];
+  r.map_tile = read[best];
+  const MapTile& t = *r.map_tile;
+  r.tile = c.tile;
+  r.H = c.fit.H;
+  r.matches = std::move(best_matches);
+  r.inlier_mask = c.fit.inliers;
+  r.pose.inliers = c.fit.n_inliers;
+  r.scale = q.scale;
+  // Every tile verified for this frame was a test; so were the levels searched before.
+  r.log10_nfa = c.log10_nfa + std::log10(tests + static_cast<double>(r.candidates.size()));
+  locate_fix(q, c, t, nadir_px, focal_px, r);
+  std::string kept_by;
+  const std::string why = judge_fix(q, c, t, r, kept_by);
+  r.pose.status = why.empty() ? msg::FixStatus::kOk : msg::FixStatus::kRejected;
+  r.pose.reason = why.empty() ? kept_by : why;
+  return r;
+}
+
+// Every tile verified in order; the index of the candidate with the most inliers (-1: no
+// model). Tracking stops at the first clear fix.
+int TileMatcher::verify_candidates(const msg::Features& q, const std::vector<std::pair<int, double>>& tiles,
+                                   const char* search, LocalizeResult& r,
+                                   std::vector<std::shared_ptr<const MapTile>>& read,
+                                   std::vector<cv::DMatch>& best_matches) const {
+  int best = -1;
+  std::vector<cv::DMatch> m;
   for (const auto& [tile, vote] : tiles) {
     read.push_back(map_->tile(tile));
     CandidateResult c = verify_tile(q, *read.back(), m, best >= 0 && r.candidates[best].fit.n_inliers >= o_.track_accept_inliers);
@@ -483,27 +593,14 @@ LocalizeResult TileMatcher::verify(const msg::Features& q, const std::vector<std
     // says where the frame is, so there is no other place to rule out.
     if (std::string(search) == "tracking" && best == k && r.candidates[k].fit.n_inliers >= o_.track_accept_inliers) break;
   }
-  if (best < 0) {
-    r.pose.status = msg::FixStatus::kLost;
-    int most = 0;
-    for (const auto& c : r.candidates) most = std::max(most, c.matches);
-    r.pose.reason = "no model on " + std::to_string(r.candidates.size()) + " tiles (most matches " +
-                    std::to_string(most) + ")";
-    return r;
-  }
-  const CandidateResult& c = r.candidates[best];
-  r.map_tile = read[best];
-  const MapTile& t = *r.map_tile;
-  const MapInfo& info = map_->info();
-  r.tile = c.tile;
-  r.H = c.fit.H;
-  r.matches = std::move(best_matches);
-  r.inlier_mask = c.fit.inliers;
-  r.pose.inliers = c.fit.n_inliers;
-  r.scale = q.scale;
-  // Every tile verified for this frame was a test; so were the levels searched before.
-  r.log10_nfa = c.log10_nfa + std::log10(tests + static_cast<double>(r.candidates.size()));
+  return best;
+}
 
+// Where the fix puts the nadir (or the frame's centre), its heading, covariance (with the
+// map's own error), height and attitude.
+void TileMatcher::locate_fix(const msg::Features& q, const CandidateResult& c, const MapTile& t,
+                             const std::optional<Eigen::Vector2d>& nadir_px, double focal_px, LocalizeResult& r) const {
+  const MapInfo& info = map_->info();
   const Eigen::Vector2d centre = frame_centre(q.image_size);
   const Eigen::Vector2d at = nadir_px.value_or(centre);
   Eigen::Matrix2d JH;
@@ -528,28 +625,7 @@ LocalizeResult TileMatcher::verify(const msg::Features& q, const std::vector<std
   // Plus the map's own absolute error: a fix is no better than the map it is read from.
   r.pose.covariance_enu.topLeftCorner<2, 2>() =
       A * cov_px * A.transpose() + Eigen::Matrix2d::Identity() * map_sigma_m_ * map_sigma_m_;
-  {
-    // Heading variance: two frame points a quarter-frame above and below the reported one,
-    // mapped to metres with their fit covariances; the spread across the line that joins them,
-    // over its length (their correlation left out: an upper bound).
-    const Eigen::Vector2d off(0, q.image_size.height / 4.0);
-    Eigen::Vector2d en_of[2];
-    Eigen::Matrix2d cov_of[2];
-    for (int k = 0; k < 2; ++k) {
-      const Eigen::Vector2d f = at + (k == 0 ? -1.0 : 1.0) * off;
-      const Eigen::Vector2d tp = apply_homography(c.fit.H, f);
-      const Eigen::Matrix2d Ak = t.utm_jacobian(tp);
-      en_of[k] = t.utm_of(tp);
-      cov_of[k] = Ak * mapped_point_covariance(c.fit.H, a, b, c.fit.inliers, cv::Point2d(f.x(), f.y())) * Ak.transpose();
-    }
-    const Eigen::Vector2d d = en_of[1] - en_of[0];
-    const double len = d.norm();
-    if (len > 0 && cov_of[0].allFinite() && cov_of[1].allFinite()) {
-      const Eigen::Vector2d n(-d.y() / len, d.x() / len);
-      const double var_rad = n.dot((cov_of[0] + cov_of[1]) * n) / (len * len);
-      r.pose.heading_var_deg2 = var_rad * std::pow(180 / M_PI, 2);
-    }
-  }
+  r.pose.heading_var_deg2 = heading_variance_deg2(t, c.fit, a, b, at, q.image_size.height / 4.0, r.pose.heading_var_deg2);
   if (focal_px > 0) {
     r.pose.alt_m = o_.ground_alt_m + agl_m;
     r.pose.covariance_enu(2, 2) = std::pow(o_.altitude_sigma_rel * agl_m, 2);
@@ -567,8 +643,13 @@ LocalizeResult TileMatcher::verify(const msg::Features& q, const std::vector<std
       r.pose.roll_deg = ypr.z();
     }
   }
+}
 
-  // Gates.
+// The gates, the dense check where the matches are not conclusive, and the ambiguity test: the
+// reason the fix is rejected, or "" (then `kept_by` says what kept a doubtful one).
+std::string TileMatcher::judge_fix(const msg::Features& q, const CandidateResult& c, const MapTile& t,
+                                   LocalizeResult& r, std::string& kept_by) const {
+  const Eigen::Vector2d centre = frame_centre(q.image_size);
   // The frame's known ground resolution (ground_scale; per pyramid level) against the tile's.
   const double frame_gsd = q.image.gsd_m;  // 0 on pyramid levels: their scale is what is searched
   const double expected_scale = frame_gsd > 0 && t.gsd_m > 0 ? frame_gsd / t.gsd_m : 0;
@@ -576,7 +657,6 @@ LocalizeResult TileMatcher::verify(const msg::Features& q, const std::vector<std
   // The dense check (gradient_alignment.h), where the matches alone are not conclusive: it
   // keeps a model that fails the a contrario test alone, and rejects a fix that passes it
   // narrowly (within 1e3 of the bound) when the frame's pixels contradict it.
-  std::string kept_by;
   const double bound = std::log10(o_.expected_false_fixes);
   const bool doubt = !why.empty() && !(r.log10_nfa <= bound) &&
                      gate(o_, c.fit.H, q.image_size, centre, c.fit.n_inliers, -INFINITY, expected_scale).empty();
@@ -623,9 +703,7 @@ LocalizeResult TileMatcher::verify(const msg::Features& q, const std::vector<std
         break;
       }
   }
-  r.pose.status = why.empty() ? msg::FixStatus::kOk : msg::FixStatus::kRejected;
-  r.pose.reason = why.empty() ? kept_by : why;
-  return r;
+  return why;
 }
 
 LocalizeResult TileMatcher::global(const msg::Features& q, const std::optional<Eigen::Vector2d>& nadir_px,

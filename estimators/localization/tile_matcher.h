@@ -196,6 +196,14 @@ class TileMatcher {
   LocalizeResult verify(const msg::Features& query, const std::vector<std::pair<int, double>>& tiles,
                         const std::optional<Eigen::Vector2d>& nadir_px, const char* search, double focal_px,
                         double tests) const;
+  // verify's steps (tile_matcher.cc).
+  int verify_candidates(const msg::Features& query, const std::vector<std::pair<int, double>>& tiles,
+                        const char* search, LocalizeResult& r, std::vector<std::shared_ptr<const MapTile>>& read,
+                        std::vector<cv::DMatch>& best_matches) const;
+  void locate_fix(const msg::Features& query, const CandidateResult& c, const MapTile& t,
+                  const std::optional<Eigen::Vector2d>& nadir_px, double focal_px, LocalizeResult& r) const;
+  std::string judge_fix(const msg::Features& query, const CandidateResult& c, const MapTile& t, LocalizeResult& r,
+                        std::string& kept_by) const;
   // One pyramid level: tracking near the prior and/or global search, by mode. No state change.
   LocalizeResult search(const msg::Features& query, const std::optional<PositionPrior>& prior,
                         const std::optional<Eigen::Vector2d>& nadir_px, double focal_px, double tests);
@@ -239,6 +247,8 @@ inline Eigen::Vector2d frame_centre(cv::Size size) { return {(size.width - 1) / 
 // Where a homography puts a point, and its Jacobian there (2x2).
 Eigen::Vector2d apply_homography(const cv::Matx33d& H, const Eigen::Vector2d& p, Eigen::Matrix2d* jacobian = nullptr);
 
+// One piece on purpose: a list of declarations, one per option in the struct's order, that a
+// reader scans for a name; splitting it would only scatter the list.
 template <class O>
 void TileMatcherOptions::declare_fields(Schema<O>& s) {
   using T = TileMatcherOptions;
