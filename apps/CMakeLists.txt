@@ -1,5 +1,5 @@
 # The command line: a library shared by the dynamic binary and fixed deployment binaries.
-add_library(skyfix_cli STATIC cli.cc cli_map.cc cli_eval.cc cli_bench.cc bench/bench_config.cc bench/bench_cells.cc bench/bench_report.cc cli_georef.cc cli_swarm.cc cli_ground.cc)
+add_library(skyfix_cli STATIC cli.cc cli_map.cc cli_eval.cc cli_bench.cc cli_validate.cc bench/bench_config.cc bench/bench_cells.cc bench/bench_report.cc cli_georef.cc cli_swarm.cc cli_ground.cc)
 target_link_libraries(skyfix_cli PUBLIC skyfix::core CLI11::CLI11 PRIVATE skyfix::sensors skyfix::estimators
   tomlplusplus::tomlplusplus)
 target_compile_definitions(skyfix_cli PRIVATE SKYFIX_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

@@ -16,6 +16,7 @@
 
 #include "skyfix/core/base/log.h"
 #include "skyfix/core/config/config.h"
+#include "skyfix/core/config/config_kind.h"
 #include "skyfix/core/graph/describe.h"
 #include "skyfix/core/graph/executor.h"
 #include "skyfix/core/graph/file_checks.h"
@@ -26,6 +27,7 @@
 #include "skyfix/apps/cli_bench.h"
 #include "skyfix/apps/cli_eval.h"
 #include "skyfix/apps/cli_swarm.h"
+#include "skyfix/apps/cli_validate.h"
 #include "skyfix/apps/cli_georef.h"
 #include "skyfix/apps/cli_ground.h"
 #include "skyfix/estimators/georef/georef_job.h"
@@ -176,6 +178,18 @@ int cmd_run(Session& s, const std::vector<std::string>& configs, const std::vect
 int cmd_validate(Session& s, const std::string& config, const std::vector<std::string>& sets,
                  const std::vector<std::string>& pins) {
   if (!s.check_pins({config}, pins)) return kInvalid;
+  if (config != Session::kEmbedded) {
+    Diagnostics kd;
+    const std::string kind = config_kind_of(config, kd);
+    if (kd.has_errors()) {
+      print(kd);
+      return kInvalid;
+    }
+    if (kind != "pipeline")
+      return validate_job_config(kind, config, sets, [&](const std::vector<std::filesystem::path>& paths) {
+        s.load_plugins(paths);
+      });
+  }
   auto graph = s.load_graph(config, sets, /*check_files=*/true);
   if (!graph) return kInvalid;
   std::cout << fmt::format("{}: ok ({} nodes, executor {})\n", s.display_name(config), graph->nodes().size(),
@@ -373,7 +387,7 @@ int run_cli(int argc, char** argv, const Setup& setup) {
   run->add_option("--trace", trace, "write a Chrome trace (JSON) of every node call to this file");
 
   auto* validate = app.add_subcommand(
-      "validate", "check a pipeline and the files it names without running it; exit 2 with every error");
+      "validate", "check a config without running it: a pipeline and the files it names, or any kind of job config (its `kind`) with its command's checks; exit 2 with every error");
   auto* validate_config = validate->add_option("config", config, embedded ? "pipeline TOML file (none: the embedded config)"
                                                                            : "pipeline TOML file");
   if (!embedded) validate_config->required();

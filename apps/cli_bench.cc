@@ -156,6 +156,20 @@ int run_bench(const BenchArgs& a, const std::function<void(const std::vector<fs:
 
 }  // namespace
 
+int validate_bench(const std::string& config, const std::vector<std::string>& sets,
+                   const std::function<void(const std::vector<fs::path>&)>& load_plugins) {
+  load_plugins(bench::bench_plugin_paths(config));
+  Diagnostics d;
+  const bench::BenchConfig c = bench::load_bench(config, sets, d);
+  if (!d.items().empty()) std::cerr << d.str();
+  if (d.has_errors()) {
+    std::cerr << fmt::format("{}: {} error{}\n", config, d.error_count(), d.error_count() == 1 ? "" : "s");
+    return kInvalid;
+  }
+  std::cout << fmt::format("{}: ok (bench, {} data set{})\n", config, c.datasets.size(), c.datasets.size() == 1 ? "" : "s");
+  return kOk;
+}
+
 std::vector<std::pair<std::string, std::vector<ParamSpec>>> bench_schema() {
   return {{"bench", Schema<BenchSection>::get().specs()},
           {"plugins", Schema<PluginsSection>::get().specs()},

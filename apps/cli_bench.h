@@ -22,6 +22,11 @@ namespace skyfix::cli {
 std::function<int()> add_bench_command(CLI::App& app,
                                        std::function<void(const std::vector<std::filesystem::path>&)> load_plugins);
 
+// `skyfix validate CONFIG` of a bench config: every section, stage and data set checked as
+// `skyfix bench` would, nothing loaded or run. An exit code.
+int validate_bench(const std::string& config, const std::vector<std::string>& sets,
+                   const std::function<void(const std::vector<std::filesystem::path>&)>& load_plugins);
+
 // The config's fixed sections and their parameters (a data set's section is `dataset`).
 std::vector<std::pair<std::string, std::vector<ParamSpec>>> bench_schema();
 

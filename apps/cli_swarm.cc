@@ -19,6 +19,7 @@
 #include "skyfix/core/base/strings.h"
 #include "skyfix/core/config/config.h"
 #include "skyfix/core/config/sections.h"
+#include "skyfix/core/graph/file_checks.h"
 #include "skyfix/core/graph/graph.h"
 #include "skyfix/core/graph/registry.h"
 #include "skyfix/estimators/evaluation/formation.h"
@@ -59,12 +60,12 @@ struct SwarmOptions {
   }
 };
 
-struct LinkFaults {
+struct LinksSection {
   double loss = 0;
   std::vector<double> outages;
-  static void declare(Schema<LinkFaults>& s) {
-    s.param("loss", &LinkFaults::loss).range(0, 1).doc("fault injection: fraction of datagrams lost on every link");
-    s.param("outages", &LinkFaults::outages)
+  static void declare(Schema<LinksSection>& s) {
+    s.param("loss", &LinksSection::loss).range(0, 1).doc("fault injection: fraction of datagrams lost on every link");
+    s.param("outages", &LinksSection::outages)
         .doc("fault injection: start_s, end_s pairs (seconds after each link's first packet) with nothing sent");
   }
   void validate(std::vector<std::string>& problems) const {
@@ -187,13 +188,190 @@ AgentTracks tracks_of(const Agent& a) {
   return t;
 }
 
+// The agents of one swarm run, as `skyfix swarm` starts them: the leader first in the list.
+struct SwarmPlan {
+  std::vector<Agent> agents;
+  std::vector<FormationOptions> slots;  // the followers' slots, in order
+};
+
+// Each agent's config and --set lines: ports, ids, the key, a follower's start at its slot
+// behind the leader's start and heading, outputs under [swarm] output, the links' faults.
+SwarmPlan plan_agents(const SwarmOptions& o, const LinksSection& faults, const GraphSpec& leader_spec,
+                      const GraphSpec& follower_spec, bool validate_only) {
+  SwarmPlan plan;
+  const std::string key = "key_file=" + fs::absolute(o.key_file).string();
+  plan.agents.resize(o.followers + 1);
+  Agent& leader = plan.agents[0];
+  leader.name = "leader", leader.config = o.leader;
+  std::vector<std::string> ids, ports;
+  for (int i = 1; i <= o.followers; ++i) {
+    ids.push_back("\"f" + std::to_string(i) + "\"");
+    if (i > 1) ports.push_back(std::to_string(o.follower_port + i));
+  }
+  leader.sets = {"state.agent_id=leader", "to_followers.port=" + std::to_string(o.follower_port + 1),
+                 "to_followers.also_ports=[" + join(ports, ", ") + "]", "from_followers.port=" +
+                 std::to_string(o.leader_port), "start.followers=[" + join(ids, ", ") + "]",
+                 "to_followers." + key, "from_followers." + key};
+  // The leader's start and heading place every follower at its slot.
+  const Eigen::Vector2d leader_start(number_of(leader_spec, "vehicle", "start_east_m", 0),
+                                     number_of(leader_spec, "vehicle", "start_north_m", 0));
+  const double heading = number_of(leader_spec, "vehicle", "heading_deg", 0);
+  FormationOptions shape;
+  shape.shape = string_of(follower_spec, "follower", "shape");
+  shape.distance_m = number_of(follower_spec, "follower", "distance_m", 15);
+  shape.v_angle_deg = number_of(follower_spec, "follower", "v_angle_deg", 35);
+  for (int i = 1; i <= o.followers; ++i) {
+    Agent& f = plan.agents[i];
+    f.name = "f" + std::to_string(i), f.config = o.follower;
+    FormationOptions s = shape;
+    s.index = i;
+    plan.slots.push_back(s);
+    const Eigen::Vector2d at = leader_start + formation_offset(s, heading);
+    f.sets = {"state.agent_id=" + f.name, "ros2_pose.topic=/" + f.name + "/pose", "follower.index=" + std::to_string(i),
+              "from_leader.port=" + std::to_string(o.follower_port + i), "to_leader.port=" +
+              std::to_string(o.leader_port), "vehicle.start_east_m=" + format_number(at.x()),
+              "vehicle.start_north_m=" + format_number(at.y()), "vehicle.heading_deg=" + format_number(heading),
+              "vehicle.seed=" + std::to_string(i + 1), "from_leader." + key, "to_leader." + key};
+  }
+  std::vector<std::string> outages;
+  for (double x : faults.outages) outages.push_back(format_number(x));
+  for (auto& ag : plan.agents) {
+    const bool is_leader = &ag == &plan.agents[0];
+    ag.dir = o.output / ag.name;
+    ag.log = o.output / (ag.name + ".log");
+    if (!validate_only) fs::create_directories(ag.dir);
+    relocate_outputs(is_leader ? leader_spec : follower_spec, ag);
+    const auto& extra = is_leader ? o.leader_set : o.follower_set;
+    ag.sets.insert(ag.sets.end(), extra.begin(), extra.end());
+    const std::string sink = is_leader ? "to_followers" : "to_leader";
+    ag.sets.push_back(sink + ".loss=" + format_number(faults.loss));
+    ag.sets.push_back(sink + ".outages=[" + join(outages, ", ") + "]");
+  }
+  return plan;
+}
+
+// The commands a config's opening comment lists ("#   skyfix ..."): what makes its inputs.
+std::vector<std::string> listed_commands(const std::string& config) {
+  std::vector<std::string> out;
+  std::ifstream f(config);
+  for (std::string line; std::getline(f, line) && line.rfind("#", 0) == 0;) {
+    const std::string t = trim(line.substr(1));
+    const bool itself = t.find(fs::path(config).filename().string()) != std::string::npos;
+    if (!itself && (t.rfind("skyfix ", 0) == 0 || t.rfind("make ", 0) == 0)) out.push_back(trim(t.substr(0, t.find("#"))));
+  }
+  return out;
+}
+
+// Every agent's graph as it will run, validated before any starts (its files too). A missing
+// input is named, with the commands the swarm config lists to make it.
+bool validate_agents(const std::string& config, const std::vector<Agent>& agents) {
+  bool valid = true, missing = false;
+  for (const auto& ag : agents) {
+    Diagnostics ad;
+    GraphSpec spec = load_config(ag.config, ad);
+    apply_overrides(spec, ag.sets, ad);
+    if (!ad.has_errors()) Graph::build(spec, NodeRegistry::global(), ad);
+    if (!ad.has_errors()) check_graph_files(spec, NodeRegistry::global(), ad);
+    for (const auto& i : ad.items()) {
+      std::cerr << i.where.str() << ": error: " << ag.name << ": " << i.message << "\n";
+      missing = missing || i.message.find("does not exist") != std::string::npos;
+    }
+    valid &= !ad.has_errors();
+  }
+  if (missing)
+    if (const auto commands = listed_commands(config); !commands.empty()) {
+      std::cerr << "skyfix swarm: a file the agents read does not exist yet; " << config
+                << " is run after these commands:\n";
+      for (const auto& c : commands) std::cerr << "  " << c << "\n";
+    }
+  return valid;
+}
+
+// Starts the agents (followers first: they hold until the leader's state arrives; the leader
+// waits for them), waits for the leader's end (or Ctrl-C), then stops the followers. True when
+// every agent ended well.
+bool fly(std::vector<Agent>& agents, const SwarmOptions& o) {
+  Agent& leader = agents[0];
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  for (std::size_t i = agents.size(); i-- > 0;) {
+    agents[i].pid = spawn(agents[i]);
+    std::cerr << fmt::format("swarm: started {} (pid {}), log {}\n", agents[i].name, agents[i].pid,
+                             agents[i].log.string());
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  while (!wait_for(leader, 1.0)) {
+    if (g_interrupted) break;
+    for (std::size_t i = 1; i < agents.size(); ++i)
+      if (agents[i].status < 0 && wait_for(agents[i], 0))
+        std::cerr << fmt::format("swarm: {} ended early (exit {}); see {}\n", agents[i].name, agents[i].status,
+                                 agents[i].log.string());
+  }
+  if (g_interrupted) {
+    std::cerr << "swarm: stopping every agent\n";
+    for (auto& ag : agents)
+      if (ag.status < 0) ::kill(ag.pid, SIGINT);
+    wait_for(leader, 30);
+  } else {
+    std::cerr << fmt::format("swarm: the leader's run ended (exit {}) after {:.0f} s; stopping the followers\n",
+                             leader.status,
+                             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    std::this_thread::sleep_for(std::chrono::duration<double>(o.stop_after_s));
+  }
+  for (std::size_t i = 1; i < agents.size(); ++i)
+    if (agents[i].status < 0) ::kill(agents[i].pid, SIGINT);
+  for (std::size_t i = 1; i < agents.size(); ++i)
+    if (agents[i].status < 0 && !wait_for(agents[i], 30)) {
+      ::kill(agents[i].pid, SIGKILL);
+      wait_for(agents[i], 5);
+    }
+  bool ok = leader.status == kOk;
+  for (std::size_t i = 1; i < agents.size(); ++i) ok &= agents[i].status == kOk || agents[i].status == kInterrupted;
+  if (!ok)
+    for (const auto& ag : agents)
+      std::cerr << fmt::format("swarm: {} exit {} (log {})\n", ag.name, ag.status, ag.log.string());
+  return ok;
+}
+
+// The report, from the leader's take-off (its first half metre): formation.json and
+// formation.png over the leader's world.
+void report_formation(const SwarmPlan& plan, const GraphSpec& leader_spec, const SwarmOptions& o) {
+  const Agent& leader = plan.agents[0];
+  const AgentTracks lt = tracks_of(leader);
+  std::vector<AgentTracks> ft;
+  for (std::size_t i = 1; i < plan.agents.size(); ++i) {
+    ft.push_back(tracks_of(plan.agents[i]));
+    ft.back().slot = plan.slots[i - 1];
+  }
+  Timestamp from = kTimestampMin;
+  for (const auto& s : lt.truth)
+    if (!lt.truth.empty() && (s.en - lt.truth.front().en).norm() > 0.5) {
+      from = s.t;
+      break;
+    }
+  if (lt.truth.empty()) throw Error("the leader wrote no truth (" + leader.truth.string() + ")");
+  const FormationReport r = evaluate_formation(lt, ft, from);
+  std::ofstream(o.output / "formation.json") << r.to_json();
+  std::unique_ptr<GeoRaster> map;
+  const std::string world = string_of(leader_spec, "vehicle", "world");
+  if (const NodeSpec* v = leader_spec.find("vehicle"); v && !world.empty()) {
+    const auto it = v->params.find("world");
+    const fs::path wp =
+        it != v->params.end() && fs::path(world).is_relative() ? it->second.base_dir / world : fs::path(world);
+    if (fs::exists(wp)) map = std::make_unique<GeoRaster>(GeoRaster::load(wp));
+  }
+  cv::imwrite((o.output / "formation.png").string(), plot_formation(lt, ft, r, map.get()));
+  std::cout << r.to_text() << "wrote " << (o.output / "formation.json").string() << " and "
+            << (o.output / "formation.png").string() << "\n";
+}
+
 int run_swarm(const std::string& config, const std::vector<std::string>& sets, bool validate_only,
               const std::function<void()>& load) {
   Diagnostics d;
   std::map<std::string, SourceLocation> where;
-  const auto all = load_sections(config, {"swarm", "links"}, sets, d, &where);
+  const auto all = load_sections(config, "swarm", {"swarm", "links"}, sets, d, &where);
   SwarmOptions o;
-  LinkFaults faults;
+  LinksSection faults;
   bind_section(all, where, "swarm", o, d);
   bind_section(all, where, "links", faults, d);
   for (const auto& i : d.items()) std::cerr << i.where.str() << ": error: " << i.message << "\n";
@@ -211,145 +389,15 @@ int run_swarm(const std::string& config, const std::vector<std::string>& sets, b
     apply_overrides(follower_spec, o.follower_set, cd);
     for (const auto& i : cd.items()) std::cerr << i.where.str() << ": error: " << i.message << "\n";
     if (cd.has_errors()) return kInvalid;
-
-    const std::string key = "key_file=" + fs::absolute(o.key_file).string();
-    std::vector<Agent> agents(o.followers + 1);
-    Agent& leader = agents[0];
-    leader.name = "leader", leader.config = o.leader;
-    std::vector<std::string> ids, ports;
-    for (int i = 1; i <= o.followers; ++i) {
-      ids.push_back("\"f" + std::to_string(i) + "\"");
-      if (i > 1) ports.push_back(std::to_string(o.follower_port + i));
-    }
-    leader.sets = {"state.agent_id=leader", "to_followers.port=" + std::to_string(o.follower_port + 1),
-                   "to_followers.also_ports=[" + join(ports, ", ") + "]", "from_followers.port=" +
-                   std::to_string(o.leader_port), "start.followers=[" + join(ids, ", ") + "]",
-                   "to_followers." + key, "from_followers." + key};
-    // The leader's start and heading place every follower at its slot.
-    const Eigen::Vector2d leader_start(number_of(leader_spec, "vehicle", "start_east_m", 0),
-                                       number_of(leader_spec, "vehicle", "start_north_m", 0));
-    const double heading = number_of(leader_spec, "vehicle", "heading_deg", 0);
-    FormationOptions shape;
-    shape.shape = string_of(follower_spec, "follower", "shape");
-    shape.distance_m = number_of(follower_spec, "follower", "distance_m", 15);
-    shape.v_angle_deg = number_of(follower_spec, "follower", "v_angle_deg", 35);
-    std::vector<FormationOptions> slots;
-    for (int i = 1; i <= o.followers; ++i) {
-      Agent& f = agents[i];
-      f.name = "f" + std::to_string(i), f.config = o.follower;
-      FormationOptions s = shape;
-      s.index = i;
-      slots.push_back(s);
-      const Eigen::Vector2d at = leader_start + formation_offset(s, heading);
-      f.sets = {"state.agent_id=" + f.name, "ros2_pose.topic=/" + f.name + "/pose", "follower.index=" + std::to_string(i),
-                "from_leader.port=" + std::to_string(o.follower_port + i), "to_leader.port=" +
-                std::to_string(o.leader_port), "vehicle.start_east_m=" + format_number(at.x()),
-                "vehicle.start_north_m=" + format_number(at.y()), "vehicle.heading_deg=" + format_number(heading),
-                "vehicle.seed=" + std::to_string(i + 1), "from_leader." + key, "to_leader." + key};
-    }
-    auto fault_sets = [&](const std::string& sink) {
-      std::vector<std::string> v;
-      std::vector<std::string> w;
-      for (double x : faults.outages) w.push_back(format_number(x));
-      v.push_back(sink + ".loss=" + format_number(faults.loss));
-      v.push_back(sink + ".outages=[" + join(w, ", ") + "]");
-      return v;
-    };
-    for (auto& a : agents) {
-      a.dir = o.output / a.name;
-      a.log = o.output / (a.name + ".log");
-      if (!validate_only) fs::create_directories(a.dir);
-      const GraphSpec& spec = &a == &leader ? leader_spec : follower_spec;
-      relocate_outputs(spec, a);
-      const auto& extra = &a == &leader ? o.leader_set : o.follower_set;
-      a.sets.insert(a.sets.end(), extra.begin(), extra.end());
-      for (const auto& s : fault_sets(&a == &leader ? "to_followers" : "to_leader")) a.sets.push_back(s);
-    }
-
-    // Every agent's graph as it will run, validated before any starts.
-    bool valid = true;
-    for (const auto& a : agents) {
-      Diagnostics ad;
-      GraphSpec spec = load_config(a.config, ad);
-      apply_overrides(spec, a.sets, ad);
-      if (!ad.has_errors()) Graph::build(spec, NodeRegistry::global(), ad);
-      for (const auto& i : ad.items()) std::cerr << i.where.str() << ": error: " << a.name << ": " << i.message << "\n";
-      valid &= !ad.has_errors();
-    }
-    if (!valid) return kInvalid;
+    SwarmPlan plan = plan_agents(o, faults, leader_spec, follower_spec, validate_only);
+    if (!validate_agents(config, plan.agents)) return kInvalid;
     if (validate_only) {
       std::cout << config << ": ok (a leader and " << o.followers << " follower" << (o.followers == 1 ? "" : "s")
                 << ")\n";
       return kOk;
     }
-
-    std::signal(SIGINT, on_signal);
-    std::signal(SIGTERM, on_signal);
-    // Followers first: they hold until the leader's state arrives; the leader waits for them.
-    for (std::size_t i = agents.size(); i-- > 0;) {
-      agents[i].pid = spawn(agents[i]);
-      std::cerr << fmt::format("swarm: started {} (pid {}), log {}\n", agents[i].name, agents[i].pid,
-                               agents[i].log.string());
-    }
-    const auto t0 = std::chrono::steady_clock::now();
-    while (!wait_for(leader, 1.0)) {
-      if (g_interrupted) break;
-      for (std::size_t i = 1; i < agents.size(); ++i)
-        if (agents[i].status < 0 && wait_for(agents[i], 0))
-          std::cerr << fmt::format("swarm: {} ended early (exit {}); see {}\n", agents[i].name, agents[i].status,
-                                   agents[i].log.string());
-    }
-    if (g_interrupted) {
-      std::cerr << "swarm: stopping every agent\n";
-      for (auto& a : agents)
-        if (a.status < 0) ::kill(a.pid, SIGINT);
-      wait_for(leader, 30);
-    } else {
-      std::cerr << fmt::format("swarm: the leader's run ended (exit {}) after {:.0f} s; stopping the followers\n",
-                               leader.status,
-                               std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-      std::this_thread::sleep_for(std::chrono::duration<double>(o.stop_after_s));
-    }
-    for (std::size_t i = 1; i < agents.size(); ++i)
-      if (agents[i].status < 0) ::kill(agents[i].pid, SIGINT);
-    for (std::size_t i = 1; i < agents.size(); ++i)
-      if (agents[i].status < 0 && !wait_for(agents[i], 30)) {
-        ::kill(agents[i].pid, SIGKILL);
-        wait_for(agents[i], 5);
-      }
-    bool ok = leader.status == kOk;
-    for (std::size_t i = 1; i < agents.size(); ++i) ok &= agents[i].status == kOk || agents[i].status == kInterrupted;
-    if (!ok)
-      for (const auto& a : agents)
-        std::cerr << fmt::format("swarm: {} exit {} (log {})\n", a.name, a.status, a.log.string());
-
-    // The report: from the leader's take-off (its first half metre).
-    const AgentTracks lt = tracks_of(leader);
-    std::vector<AgentTracks> ft;
-    for (std::size_t i = 1; i < agents.size(); ++i) {
-      ft.push_back(tracks_of(agents[i]));
-      ft.back().slot = slots[i - 1];
-    }
-    Timestamp from = kTimestampMin;
-    for (const auto& s : lt.truth)
-      if (!lt.truth.empty() && (s.en - lt.truth.front().en).norm() > 0.5) {
-        from = s.t;
-        break;
-      }
-    if (lt.truth.empty()) throw Error("the leader wrote no truth (" + leader.truth.string() + ")");
-    const FormationReport r = evaluate_formation(lt, ft, from);
-    std::ofstream(o.output / "formation.json") << r.to_json();
-    std::unique_ptr<GeoRaster> map;
-    const std::string world = string_of(leader_spec, "vehicle", "world");
-    if (const NodeSpec* v = leader_spec.find("vehicle"); v && !world.empty()) {
-      const auto it = v->params.find("world");
-      const fs::path wp =
-          it != v->params.end() && fs::path(world).is_relative() ? it->second.base_dir / world : fs::path(world);
-      if (fs::exists(wp)) map = std::make_unique<GeoRaster>(GeoRaster::load(wp));
-    }
-    cv::imwrite((o.output / "formation.png").string(), plot_formation(lt, ft, r, map.get()));
-    std::cout << r.to_text() << "wrote " << (o.output / "formation.json").string() << " and "
-              << (o.output / "formation.png").string() << "\n";
+    const bool ok = fly(plan.agents, o);
+    report_formation(plan, leader_spec, o);
     if (g_interrupted) return kInterrupted;
     return ok ? kOk : kRunFailed;
   } catch (const std::exception& e) {
@@ -361,7 +409,12 @@ int run_swarm(const std::string& config, const std::vector<std::string>& sets, b
 }  // namespace
 
 std::vector<std::pair<std::string, std::vector<ParamSpec>>> swarm_schema() {
-  return {{"swarm", Schema<SwarmOptions>::get().specs()}, {"links", Schema<LinkFaults>::get().specs()}};
+  return {{"swarm", Schema<SwarmOptions>::get().specs()}, {"links", Schema<LinksSection>::get().specs()}};
+}
+
+int validate_swarm(const std::string& config, const std::vector<std::string>& sets,
+                   const std::function<void()>& load_plugins) {
+  return run_swarm(config, sets, true, load_plugins);
 }
 
 std::function<int()> add_swarm_command(CLI::App& app, std::function<void()> load_plugins) {

@@ -22,4 +22,9 @@ std::vector<std::pair<std::string, std::vector<ParamSpec>>> swarm_schema();
 // `load_plugins` loads the plugins (their parameter defaults place the followers).
 std::function<int()> add_swarm_command(CLI::App& app, std::function<void()> load_plugins);
 
+// `skyfix swarm --validate CONFIG`: the config and every agent's graph as it would run (its
+// files too); starts nothing. An exit code.
+int validate_swarm(const std::string& config, const std::vector<std::string>& sets,
+                   const std::function<void()>& load_plugins);
+
 }  // namespace skyfix::cli

@@ -6,7 +6,7 @@ skyfix_add_module(core
     base/diagnostics.cc base/strings.cc base/log.cc base/time.cc
     msg/message.cc msg/packet.cc msg/estimates.cc msg/health.cc
     params/params.cc
-    config/graph_spec.cc config/config.cc
+    config/graph_spec.cc config/config.cc config/config_kind.cc
     graph/contract.cc graph/describe.cc graph/node.cc graph/registry.cc graph/graph.cc graph/input_state.cc graph/bad_input.cc graph/file_checks.cc
     graph/runtime.cc graph/health_monitor.cc graph/run_stats.cc graph/trace.cc graph/inline_node.cc graph/replay_executor.cc graph/realtime_executor.cc
     plugin/plugin_loader.cc

@@ -1,10 +1,16 @@
-// Every config that ships in configs/ stays valid, and each data-set config runs on its data.
+// Every config that ships in configs/ states its kind and stays valid under its command, and
+// each data-set config runs on its data.
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <sstream>
+
 #include "skyfix/core/config/config.h"
+#include "skyfix/core/config/config_kind.h"
 #include "skyfix/core/graph/executor.h"
 #include "skyfix/core/msg/estimates.h"
 #include "skyfix/core/msg/image.h"
+#include "skyfix/sensors/camera/camera_model.h"
 #include "skyfix/sensors/io/csv.h"
 #include "skyfix/sensors/sim/simulator.h"
 #include "skyfix/estimators/georef/georef_job.h"
@@ -19,12 +25,20 @@ namespace {
 
 const std::filesystem::path kConfigs = std::filesystem::path(SKYFIX_SOURCE_DIR) / "configs";
 
-std::vector<std::filesystem::path> tomls(const std::filesystem::path& dir) {
+// Every config file under configs/, in every folder.
+std::vector<std::filesystem::path> all_configs() {
   std::vector<std::filesystem::path> out;
-  for (const auto& e : std::filesystem::directory_iterator(dir))
+  for (const auto& e : std::filesystem::recursive_directory_iterator(kConfigs))
     if (e.path().extension() == ".toml") out.push_back(e.path());
   std::sort(out.begin(), out.end());
   return out;
+}
+
+std::string stated_kind(const std::filesystem::path& f) {
+  std::ifstream in(f);
+  for (std::string line; std::getline(in, line);)
+    if (line.rfind("kind = \"", 0) == 0) return line.substr(8, line.find('"', 8) - 8);
+  return "";
 }
 
 std::unique_ptr<Graph> build(const std::filesystem::path& file, const std::vector<std::string>& sets, Diagnostics& d) {
@@ -34,86 +48,114 @@ std::unique_ptr<Graph> build(const std::filesystem::path& file, const std::vecto
   return Graph::build(spec, NodeRegistry::global(), d);
 }
 
-// `skyfix georef` job configs (configs/georef.toml, configs/data/*-georef.toml).
-bool is_georef_config(const std::filesystem::path& f) {
-  return f.stem() == "georef" || f.stem().string().find("-georef") != std::string::npos;
-}
-
-// `skyfix db prepare` job configs (configs/db_prepare.toml, configs/data/*-views.toml).
-bool is_db_prepare_config(const std::filesystem::path& f) {
-  return f.stem() == "db_prepare" || f.stem().string().find("-views") != std::string::npos;
+// The lines of `skyfix validate` output that are errors other than an input that does not
+// exist yet (a dataset the simulator or a mapping flight makes).
+std::vector<std::string> errors_besides_missing_inputs(const std::string& output) {
+  std::vector<std::string> out;
+  std::istringstream in(output);
+  for (std::string line; std::getline(in, line);)
+    if (line.find(": error: ") != std::string::npos && line.find("does not exist") == std::string::npos)
+      out.push_back(line);
+  return out;
 }
 
 }  // namespace
 
-TEST(Configs, EveryPipelineConfigValidates) {
-  int n = 0;
-  for (const auto& dir : {kConfigs, kConfigs / "data", kConfigs / "ground"})
-    for (const auto& f : tomls(dir)) {
-      if (is_georef_config(f) || is_db_prepare_config(f)) continue;  // batch jobs, not pipelines: see below
-      Diagnostics d;
-      EXPECT_NE(build(f, {}, d), nullptr) << f << "\n" << d.str();
-      ++n;
-    }
-  EXPECT_GE(n, 8);
-}
-
-TEST(Configs, EveryGeorefConfigLoads) {
-  int n = 0;
-  for (const auto& dir : {kConfigs, kConfigs / "data"})
-    for (const auto& f : tomls(dir)) {
-      if (!is_georef_config(f)) continue;
-      Diagnostics d;
-      load_georef(f, {}, d);
-      EXPECT_FALSE(d.has_errors()) << f << "\n" << d.str();
-      ++n;
-    }
-  EXPECT_GE(n, 3);
-}
-
-TEST(Configs, EveryDbPrepareConfigLoads) {
-  int n = 0;
-  for (const auto& dir : {kConfigs, kConfigs / "data"})
-    for (const auto& f : tomls(dir)) {
-      if (!is_db_prepare_config(f)) continue;
-      Diagnostics d;
-      load_db_prepare(f, {}, d);
-      EXPECT_FALSE(d.has_errors()) << f << "\n" << d.str();
-      ++n;
-    }
-  EXPECT_GE(n, 2);
-}
-
-TEST(Configs, EverySimulationConfigLoads) {
-  int n = 0;
-  for (const auto& f : tomls(kConfigs / "sim")) {
+// Every file says which command reads it (configs/README.md lists them).
+TEST(Configs, EveryConfigStatesItsKind) {
+  const auto files = all_configs();
+  EXPECT_GE(files.size(), 40u);
+  std::map<std::string, int> kinds;
+  for (const auto& f : files) {
     Diagnostics d;
-    sim::load_simulation(f, {}, d);
+    const std::string k = config_kind_of(f, d);
     EXPECT_FALSE(d.has_errors()) << f << "\n" << d.str();
-    ++n;
+    EXPECT_EQ(stated_kind(f), k) << f << ": no `kind = \"...\"` line (the default, pipeline, must be stated too)";
+    ++kinds[k];
   }
-  EXPECT_GE(n, 5);
+  for (const auto& k : config_kinds()) EXPECT_GT(kinds[k.name], 0) << "no config of kind " << k.name;
 }
 
-// configs/swarm: the agents' pipelines, the world's simulation, its views, and the swarms,
-// each checked as `skyfix swarm --validate` checks it (every agent's graph as it would run).
-TEST(Configs, EverySwarmConfigLoads) {
-  const auto dir = kConfigs / "swarm";
-  for (const char* agent : {"leader.toml", "follower.toml"}) {
+// configs/README.md names every file, under its kind.
+TEST(Configs, TheReadmeListsEveryConfigUnderItsKind) {
+  std::ifstream in(kConfigs / "README.md");
+  std::string kind, line;
+  std::map<std::string, std::string> listed;  // file -> the kind of its section
+  while (std::getline(in, line)) {
+    if (line.rfind("## ", 0) == 0) kind = line.substr(3, line.find(' ', 3) - 3);
+    if (line.rfind("- `", 0) == 0) listed[line.substr(3, line.find('`', 3) - 3)] = kind;
+  }
+  for (const auto& f : all_configs()) {
+    const std::string rel = std::filesystem::relative(f, kConfigs).string();
+    ASSERT_TRUE(listed.count(rel)) << rel << " is not in configs/README.md";
+    EXPECT_EQ(listed[rel], stated_kind(f)) << rel;
+  }
+}
+
+// `skyfix validate` on each file checks it with its kind's command (a pipeline with the files
+// it names, a job config with its command's loader, a swarm with every agent's graph): it
+// passes, or names only inputs that the simulator or a mapping flight has not made yet.
+TEST(Configs, SkyfixValidatePassesEveryConfigOrNamesOnlyMissingInputs) {
+  int ok = 0;
+  for (const auto& f : all_configs()) {
+    const testing::ShellResult r = testing::run_shell(std::string(SKYFIX_BIN_DIR) + "/skyfix validate " + f.string());
+    if (r.code == 0) {
+      ++ok;
+      EXPECT_NE(r.output.find(": ok ("), std::string::npos) << f << "\n" << r.output;
+      continue;
+    }
+    const auto others = errors_besides_missing_inputs(r.output);
+    EXPECT_TRUE(others.empty()) << f << "\n" << r.output;
+    EXPECT_NE(r.output.find("does not exist"), std::string::npos) << f << "\n" << r.output;
+  }
+  EXPECT_GE(ok, 30);
+}
+
+// The loaders directly, by kind, so that a failure names the file and every problem.
+TEST(Configs, EveryConfigLoadsWithTheLoaderOfItsKind) {
+  for (const auto& f : all_configs()) {
+    Diagnostics kd;
+    const std::string kind = config_kind_of(f, kd);
     Diagnostics d;
-    EXPECT_NE(build(dir / agent, {}, d), nullptr) << agent << "\n" << d.str();
+    if (kind == "pipeline") {
+      EXPECT_NE(build(f, {}, d), nullptr) << f << "\n" << d.str();
+    } else if (kind == "georef") {
+      load_georef(f, {}, d);
+    } else if (kind == "db-prepare") {
+      load_db_prepare(f, {}, d);
+    } else if (kind == "simulate") {
+      sim::load_simulation(f, {}, d);
+    } else if (kind == "rig") {
+      EXPECT_NO_THROW(load_rig_cameras(f)) << f;
+    }  // bench and swarm: through `skyfix validate` above (they are the CLI's)
+    EXPECT_FALSE(d.has_errors()) << f << "\n" << d.str();
   }
-  Diagnostics ds;
-  sim::load_simulation(dir / "mapping.toml", {}, ds);
-  EXPECT_FALSE(ds.has_errors()) << ds.str();
-  Diagnostics dp;
-  load_db_prepare(dir / "db_prepare.toml", {}, dp);
-  EXPECT_FALSE(dp.has_errors()) << dp.str();
-  for (const char* swarm : {"zpath.toml", "three.toml"}) {
-    const testing::ShellResult r =
-        testing::run_shell(std::string(SKYFIX_BIN_DIR) + "/skyfix swarm --validate " + (dir / swarm).string());
-    EXPECT_EQ(r.code, 0) << swarm << "\n" << r.output;
-  }
+}
+
+// A config given to another kind's command says what it is and which command reads it, and
+// nothing else (its other keys would be noise).
+TEST(Configs, AConfigOfAnotherKindNamesItsCommand) {
+  Diagnostics d;
+  sim::load_simulation(kConfigs / "georef.toml", {}, d);
+  ASSERT_EQ(d.error_count(), 1) << d.str();
+  EXPECT_NE(d.str().find("this is a georef config"), std::string::npos) << d.str();
+  EXPECT_NE(d.str().find("`skyfix georef FILE`"), std::string::npos) << d.str();
+  Diagnostics p;
+  build(kConfigs / "sim" / "demo.toml", {}, p);
+  ASSERT_EQ(p.error_count(), 1) << p.str();
+  EXPECT_NE(p.str().find("read by `skyfix simulate FILE`"), std::string::npos) << p.str();
+}
+
+// With the swarm's mapping flight and views absent, `skyfix swarm --validate` names the files
+// and the commands its config lists to make them.
+TEST(Configs, ASwarmBeforeItsMappingFlightNamesTheCommandsThatMakeItsInputs) {
+  if (std::filesystem::exists(kConfigs / "../out/swarm/ref.db")) GTEST_SKIP() << "the swarm's views exist here";
+  const testing::ShellResult r = testing::run_shell(std::string(SKYFIX_BIN_DIR) + "/skyfix swarm --validate " +
+                                                    (kConfigs / "swarm" / "zpath.toml").string());
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("world.tif' does not exist"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("skyfix simulate configs/swarm/mapping.toml"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("skyfix db prepare configs/swarm/db_prepare.toml"), std::string::npos) << r.output;
 }
 
 // One data set, its config, and the rows each output must have (from the data set's README).

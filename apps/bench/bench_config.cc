@@ -45,7 +45,7 @@ BenchConfig load_bench(const fs::path& file, const std::vector<std::string>& set
     d.error({file.string()}, "no such file");
     return c;
   }
-  const auto all = load_sections(file, allowed, sets, d, &c.where);
+  const auto all = load_sections(file, "bench", allowed, sets, d, &c.where);
   bind_section(all, c.where, "bench", c.bench, d);
   PluginsSection plugins;
   bind_section(all, c.where, "plugins", plugins, d);

@@ -9,13 +9,14 @@
 #include <sstream>
 
 #include "skyfix/core/base/strings.h"
+#include "skyfix/core/config/config_kind.h"
 
 namespace fs = std::filesystem;
 
 namespace skyfix {
 namespace {
 
-const std::vector<std::string> kTopLevelKeys = {"include", "plugins", "executor", "node"};
+const std::vector<std::string> kTopLevelKeys = {"kind", "include", "plugins", "executor", "node"};
 const std::vector<std::string> kPluginKeys = {"path"};
 constexpr int kMaxIncludeDepth = 16;
 
@@ -158,10 +159,16 @@ class Loader {
       }
       (void)where;
     }
+    if (const toml::node* kind = root.get("kind")) {  // another kind of config: its other keys would be noise
+      const int before = d_.error_count();
+      if (const auto* str = kind->as_string()) check_config_kind(str->get(), loc(kind->source(), name), "pipeline", d_);
+      else d_.error(loc(kind->source(), name), "kind must be a string (\"pipeline\" for a pipeline)");
+      if (d_.error_count() > before) return;
+    }
     for (auto&& [key, value] : root) {
       const std::string k(key.str());
       const SourceLocation where = loc(key.source(), name);
-      if (k == "include") continue;
+      if (k == "include" || k == "kind") continue;
       if (k == "plugins") parse_plugins(value, where, name, base_dir);
       else if (k == "executor") parse_executor(value, where, name, base_dir);
       else if (k == "node") parse_nodes(value, where, name, base_dir);
@@ -326,7 +333,8 @@ GraphSpec parse_config(std::string_view text, const std::string& name, const fs:
   return spec;
 }
 
-std::map<std::string, ParamMap> load_sections(const fs::path& file, const std::vector<std::string>& allowed,
+std::map<std::string, ParamMap> load_sections(const fs::path& file, const std::string& kind,
+                                              const std::vector<std::string>& allowed,
                                               const std::vector<std::string>& overrides, Diagnostics& d,
                                               std::map<std::string, SourceLocation>* section_where) {
   std::map<std::string, ParamMap> out;
@@ -338,9 +346,16 @@ std::map<std::string, ParamMap> load_sections(const fs::path& file, const std::v
       d.error(loc(e.source(), name), std::string("TOML syntax: ") + std::string(e.description()));
       return out;
     }
+  if (const toml::node* k = root.get("kind")) {  // another kind of config: its other keys would be noise
+    const int before = d.error_count();
+    if (const auto* str = k->as_string()) check_config_kind(str->get(), loc(k->source(), name), kind, d);
+    else d.error(loc(k->source(), name), "kind must be a string (\"" + kind + "\" for this command)");
+    if (d.error_count() > before) return out;
+  }
   for (auto&& [key, value] : root) {
     const std::string k(key.str());
     const SourceLocation where = loc(key.source(), name);
+    if (k == "kind") continue;
     if (std::find(allowed.begin(), allowed.end(), k) == allowed.end()) {
       d.error(where, "unknown section '" + k + "'" + did_you_mean(k, allowed) + " (sections: " + join(allowed, ", ") + ")");
       continue;

@@ -50,8 +50,10 @@ void apply_overrides(GraphSpec& spec, const std::vector<std::string>& overrides,
 // structs (e.g. `skyfix simulate`): section name -> parameters with their locations. Keys
 // outside `allowed` sections are errors with did-you-mean. Applies "section.key=value"
 // overrides (paths in them relative to the working directory). An empty `file`: the overrides
-// alone (a command whose flags are its whole config). Includes are not supported here.
-std::map<std::string, ParamMap> load_sections(const std::filesystem::path& file, const std::vector<std::string>& allowed,
+// alone (a command whose flags are its whole config). Includes are not supported here. A
+// top-level `kind` must be `kind`, the kind of config this command reads (config_kind.h).
+std::map<std::string, ParamMap> load_sections(const std::filesystem::path& file, const std::string& kind,
+                                              const std::vector<std::string>& allowed,
                                               const std::vector<std::string>& overrides, Diagnostics& diagnostics,
                                               std::map<std::string, SourceLocation>* section_where = nullptr);
 

@@ -125,7 +125,7 @@ TEST(Config, StageListsTakeInlineTablesAsStageText) {
   write(dir / "b.toml", "[matrix]\nfeatures = [\"orb\", { type = \"sift\", rootsift = true, n_features = 1000 }]\n"
                         "bad = [1, { type = 2 }]\n");
   Diagnostics d;
-  const auto s = load_sections(dir / "b.toml", {"matrix"}, {}, d);
+  const auto s = load_sections(dir / "b.toml", "bench", {"matrix"}, {}, d);
   EXPECT_EQ(std::get<std::vector<std::string>>(s.at("matrix").at("features").value),
             (std::vector<std::string>{"orb", "sift n_features=1000 rootsift=true"}));
   ASSERT_EQ(d.error_count(), 1) << d.str();  // `bad`: a number and a table without a string type

@@ -187,7 +187,7 @@ void bind_placement_sections(const std::map<std::string, ParamMap>& all,
 GeorefOptions load_georef(const fs::path& file, const std::vector<std::string>& overrides, Diagnostics& d) {
   GeorefOptions o;
   std::map<std::string, SourceLocation> where;
-  const auto all = load_sections(file, kSections, overrides, d, &where);
+  const auto all = load_sections(file, "georef", kSections, overrides, d, &where);
   bind_placement_sections(all, where, o, d);
   bind_section(all, where, "output", o.output, d);
   return o;

@@ -228,7 +228,7 @@ DbPrepareOptions load_db_prepare(const std::filesystem::path& file, const std::v
                                  Diagnostics& d) {
   DbPrepareOptions o;
   std::map<std::string, SourceLocation> where;
-  auto all = load_sections(file, kDbPrepareSections, overrides, d, &where);
+  auto all = load_sections(file, "db-prepare", kDbPrepareSections, overrides, d, &where);
   if (!all["selection"].count("target_overlap"))
     all["selection"]["target_overlap"] = ConfiguredParam{kReferenceViewOverlap, {"db prepare default"}, {}};
   bind_placement_sections(all, where, o.placement, d);

@@ -43,8 +43,8 @@ class VehicleSim final : public Node {
     }
 
     static void declare(Schema<Options>& s) {
-      s.param("world", &Options::world).required().doc("the GeoTIFF the vehicle flies over (a simulated world.tif)");
-      s.param("rig", &Options::rig).required().doc("rig file with the camera ([camera.NAME], q_body_camera)");
+      s.param("world", &Options::world).reads_file().required().doc("the GeoTIFF the vehicle flies over (a simulated world.tif)");
+      s.param("rig", &Options::rig).reads_file().required().doc("rig file with the camera ([camera.NAME], q_body_camera)");
       s.param("camera", &Options::camera).doc("which camera of the rig looks down");
       s.param("ground_alt_m", &Options::ground_alt_m)
           .range(-500, 9000)

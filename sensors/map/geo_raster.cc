@@ -109,7 +109,11 @@ std::unique_ptr<GDALDataset> open_georeferenced(const fs::path& file, GeoRaster:
   std::unique_ptr<GDALDataset> ds(GDALDataset::Open(file.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY));
   if (!ds) {
     const std::string why = CPLGetLastErrorMsg();
-    problem = "cannot open raster '" + file.string() + "': " + (why.empty() ? "not a raster format GDAL reads" : why);
+    std::error_code ec;
+    problem = "cannot open raster '" + file.string() + "': " +
+              (!fs::exists(file, ec) ? std::string("no such file")
+               : why.empty()          ? std::string("not a raster format GDAL reads")
+                                      : why);
   }
   else if (ds->GetGeoTransform(gt.data()) != CE_None)
     problem = "raster '" + file.string() + "' has no georeference (no geotransform); give its corners instead";

@@ -122,7 +122,7 @@ const std::vector<std::string> kSections = {"world", "map",  "flight",   "camera
 SimulationOptions load_simulation(const fs::path& file, const std::vector<std::string>& overrides, Diagnostics& d) {
   SimulationOptions o;
   std::map<std::string, SourceLocation> where;
-  const auto all = load_sections(file, kSections, overrides, d, &where);
+  const auto all = load_sections(file, "simulate", kSections, overrides, d, &where);
   bind_section(all, where, "world", o.world, d);
   bind_section(all, where, "map", o.map, d);
   bind_section(all, where, "flight", o.flight, d);
