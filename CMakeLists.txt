@@ -39,6 +39,13 @@ set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR};$ORIGIN/../..")
 set(CMAKE_BUILD_RPATH_USE_ORIGIN ON)
 
 add_compile_options(-Wall -Wextra -Wpedantic -Wno-unused-parameter)
+# `make` (and so CI) builds with -Werror: the project's own code stays free of warnings on the
+# supported compiler (Debian 12's GCC 12). Off by default for other compilers and for the
+# sanitizer and fuzz builds, whose optimisation levels warn differently.
+option(SKYFIX_WERROR "treat warnings in skyfix's own code as errors" OFF)
+if(SKYFIX_WERROR)
+  add_compile_options(-Werror)
+endif()
 if(SKYFIX_SANITIZE)
   # -O1, as the AddressSanitizer documentation advises for usable speed (Debug is -O0); -g and
   # the frame pointers keep the reports' lines and stacks.

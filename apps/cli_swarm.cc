@@ -73,8 +73,6 @@ struct LinksSection {
   }
 };
 
-std::string value_text(const ParamValue& v) { return format_value(v); }
-
 // A node's parameter as configured, else its type's default (nullopt: neither).
 std::optional<ParamValue> param_of(const GraphSpec& spec, const std::string& node, const std::string& key) {
   const NodeSpec* n = spec.find(node);

@@ -1,5 +1,5 @@
 // The ground stereo tracker per synchronized pixel pair, on one core: the SVR mapper (trained on
-// the simulated cage, seed-003 parameters) and triangulation with and without the Ceres
+// the simulated cage, the paper's parameters) and triangulation with and without the Ceres
 // refinement. The seed asks for 30 Hz with two cameras.
 //
 //   build/bin/ground_bench                     # figures in docs/results.md

@@ -1,6 +1,6 @@
 // Odometry speed on one core at 640x480, against the naive OpenCV approach on the same frames:
 //
-//   OPENCV_FOR_THREADS_NUM=1 taskset -c 0 build/bin/odometry_bench --benchmark_counters_tabular=true \
+//   OPENCV_FOR_THREADS_NUM=1 taskset -c 0 build/bin/odometry_bench --benchmark_counters_tabular=true
 //     --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 // (the VM's timings vary by up to 50 % between runs: report the median of five)
 //

@@ -12,6 +12,7 @@ skyfix_add_test(plugin_loader_test SOURCES plugin_loader_test.cc LIBS skyfix::co
 skyfix_add_test(io_plugins_test SOURCES io_plugins_test.cc LIBS skyfix_testkit skyfix::sensors exiv2lib opencv_imgcodecs
   LABELS plugins)
 skyfix_add_test(cli_test SOURCES cli_test.cc LIBS skyfix::sensors LABELS cli)
+skyfix_add_test(docs_test SOURCES docs_test.cc LIBS skyfix_testkit LABELS cli)
 skyfix_add_test(deploy_test SOURCES deploy_test.cc LIBS skyfix::sensors LABELS accuracy)
 skyfix_add_test(configs_test SOURCES configs_test.cc LIBS skyfix_testkit skyfix::sensors skyfix::estimators LABELS plugins)
 skyfix_add_test(vision_plugins_test SOURCES vision_plugins_test.cc LIBS skyfix_testkit skyfix::estimators LABELS plugins)
@@ -37,7 +38,7 @@ skyfix_add_test(swarm_trial_test SOURCES swarm_trial_test.cc LIBS skyfix::sensor
 skyfix_add_test(faults_test SOURCES faults_test.cc LIBS skyfix_testkit skyfix::sensors opencv_imgcodecs opencv_imgproc
   LABELS plugins)
 skyfix_add_test(long_accuracy_test SOURCES long_accuracy_test.cc LIBS skyfix::estimators LABELS long)
-set(pipeline_tests engine_test plugin_loader_test io_plugins_test cli_test deploy_test configs_test vision_plugins_test vgps_data_test bench_test
+set(pipeline_tests engine_test plugin_loader_test io_plugins_test cli_test docs_test deploy_test configs_test vision_plugins_test vgps_data_test bench_test
   odometry_fusion_test odometry_plugins_test outputs_test live_test georef_plugins_test realtime_fusion_test long_accuracy_test
   reference_views_test swarm_test swarm_trial_test dds_test ground_plugins_test ground_pipeline_test faults_test)
 foreach(t ${pipeline_tests})

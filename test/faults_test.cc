@@ -461,11 +461,13 @@ TEST(Faults, TheTruncationCheckPassesEveryRealPhotoAndCatchesTheirCutCopies) {
       const auto bytes = faults::read_bytes(e.path());
       ++n;
       EXPECT_EQ(image_truncation(bytes), "") << e.path();
-      if (n % 10 == 1)
-        for (double keep : {0.5, 0.9, 0.99})
+      if (n % 10 == 1) {
+        for (double keep : {0.5, 0.9, 0.99}) {
           EXPECT_EQ(image_truncation({bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(bytes.size() * keep)}),
                     "truncated image")
               << e.path() << " cut at " << keep;
+        }
+      }
     }
   EXPECT_GE(n, 18u);
 }

@@ -60,9 +60,14 @@ TEST(GeorefPlugins, BlurGateDropsBlurredFramesAndReportsEveryScore) {
   cv::GaussianBlur(sharp, sharp, {0, 0}, 1.0);
   cv::Mat blurred;
   cv::GaussianBlur(sharp, blurred, {0, 0}, 6.0);
-  r.feed("image", kStart, msg::Image{sharp});
-  r.feed("image", kStart + kSec, msg::Image{blurred});
-  r.feed("image", kStart + 2 * kSec, msg::Image{sharp});
+  const auto image = [](const cv::Mat& m) {
+    msg::Image i;
+    i.pixels = m;
+    return i;
+  };
+  r.feed("image", kStart, image(sharp));
+  r.feed("image", kStart + kSec, image(blurred));
+  r.feed("image", kStart + 2 * kSec, image(sharp));
   r.run();
   ASSERT_EQ(r.outputs("blur").size(), 3u);
   EXPECT_LT(r.outputs("blur")[0].get<msg::Scalar>().value, 0.35);

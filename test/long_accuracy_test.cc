@@ -1,6 +1,6 @@
 // The long accuracy runs (label `long`, `make test-long`; not in `make test`, which CI runs),
 // scored against the simulator's ground truth: the shipped fusion pipeline on the 10.9 km
-// flight (issue 5's acceptance, ~10 min on a 2-core VM) and the fisheye odometry against a
+// flight (the odometry's accuracy targets, ~10 min on a 2-core VM) and the fisheye odometry against a
 // pinhole on five seeds of one flight (~5 min).
 #include <gtest/gtest.h>
 

@@ -1,5 +1,5 @@
 // The shipped odometry and fusion pipelines on simulated flights, run as users run them, and
-// scored against the simulator's ground truth (issue 5's acceptance).
+// scored against the simulator's ground truth (the odometry's accuracy targets, docs/results.md).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -147,7 +147,7 @@ TEST(OdometryRealData, SenecaPairsAgreeWithGpsAndTurnsCoastAlongTheHeading) {
   // The failed pairs (the turns) coast along the heading (coast = "heading"), each end at the
   // speed flown on its course (the wind's upwind and downwind legs): per step, nearer the GPS
   // step than the naive script's reuse of the last step, and the whole line drifts less than
-  // the naive script's, in the same run (issue 11).
+  // the naive script's, in the same run.
   const TrajectoryMetrics ours = against_gps(tmp, "odometry_log.csv"), naive = against_gps(tmp, "naive_log.csv");
   ASSERT_EQ(ours.times, naive.times);
   const CsvTable delta = CsvTable::read(tmp / "delta_log.csv");
@@ -172,7 +172,7 @@ TEST(OdometryRealData, SenecaPairsAgreeWithGpsAndTurnsCoastAlongTheHeading) {
   EXPECT_LT(ours.drift_pct, naive.drift_pct) << "24.2 % against 22.5 % when the coast took the last speed";
 }
 
-// GNSS-denied over a real map of another year (issue 11): the simulator flies over the naip-nd
+// GNSS-denied over a real map of another year: the simulator flies over the naip-nd
 // 2018 raster, GNSS lost after 60 s (configs/sim/naip-nd.toml); visual GPS at 1 Hz against
 // the 2016 raster, with NAIP's absolute error (6 m at 95%) as map_sigma_m = 2.5 m. The two
 // years disagree by metres, so genuine GNSS before the outage must not be flagged, and the

@@ -1,4 +1,4 @@
-// The deployment mode as right as replay (issue 16): the shipped fusion config on the default
+// The deployment mode as right as replay: the shipped fusion config on the default
 // simulated flight, in the realtime executor at live speed, against replay on the same data.
 // Runs serially (ctest RUN_SERIAL): its sources are paced by the wall clock, so the flight's
 // two survey lines are cut to 300 m (75 s of flight instead of 150 s) to keep CI short; the

@@ -38,14 +38,14 @@ std::vector<TrajectorySample> read_trajectory_csv(const std::filesystem::path& f
     const auto a = t.number(r, local ? x : lat), b = t.number(r, local ? y : lon);
     const auto ts = t.integer(r, ct);
     if (!a || !b || !ts || !std::isfinite(*a) || !std::isfinite(*b)) continue;
-    const auto h = alt >= 0 ? t.number(r, alt) : std::nullopt;
+    const double h = alt >= 0 ? t.number(r, alt).value_or(NAN) : NAN;
     if (local) {
-      out.push_back({*ts, {*a, *b, h ? *h : NAN}});
+      out.push_back({*ts, {*a, *b, h}});
       continue;
     }
     if (zone == 0) zone = geo::to_utm({*a, *b}).zone;
     const geo::UtmCoord u = geo::to_utm({*a, *b}, zone);
-    out.push_back({*ts, {u.easting_m, u.northing_m, h ? *h : NAN}});
+    out.push_back({*ts, {u.easting_m, u.northing_m, h}});
   }
   std::stable_sort(out.begin(), out.end(), [](const auto& x, const auto& y) { return x.t < y.t; });
   if (out.empty()) throw Error(file.string() + ": no rows with a position");

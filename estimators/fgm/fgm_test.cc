@@ -68,7 +68,9 @@ TEST(Fgm, RaisesTheInlierRatioFromFiftyToNinetyPercentOutliers) {
       EXPECT_GT(r.after, r.before) << rate;
       // Recall is the price of precision: measured >= 0.87 up to 80% outliers, 0.18-0.58 at 90%
       // (docs/results.md). Guard the range where most inliers must survive.
-      if (rate <= 0.8) EXPECT_GT(r.recall, 0.8) << "most inliers survive, " << rate;
+      if (rate <= 0.8) {
+        EXPECT_GT(r.recall, 0.8) << "most inliers survive, " << rate;
+      }
     }
   }
 }

@@ -79,7 +79,9 @@ TEST(GeorefData, BlurAddedToRealPhotosRaisesTheirScore) {
       if (s > 0) cv::GaussianBlur(img, b, {0, 0}, s);
       const double v = crete_blur(b);
       std::printf("  sigma %.1f: %.3f", s, v);
-      if (s <= 1.5) EXPECT_GT(v, last) << f << " sigma " << s;
+      if (s <= 1.5) {
+        EXPECT_GT(v, last) << f << " sigma " << s;
+      }
       last = v;
     }
     std::printf("\n");

@@ -1,5 +1,5 @@
 // A drone found by a neural network: OpenCV's DNN module running a user-supplied ONNX model
-// (a YOLO detector trained on drones, as the seed-003 work used), its output decoded to boxes.
+// (a YOLO detector trained on drones, as the ground stereo tracker paper used), its output decoded to boxes.
 //
 //   DnnDetectorOptions o;
 //   o.model = "drone_yolov5s.onnx";

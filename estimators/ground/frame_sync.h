@@ -1,6 +1,6 @@
 // When frame i of one camera is frame j of another, from what both saw: j = alpha * i + beta,
 // for unsynchronized cameras (consumer cameras started by hand, different frame rates) that
-// watch one moving object (the drone over the ground cameras, issue 13).
+// watch one moving object (the drone over the ground cameras).
 //
 //   FrameTrack a = make_frame_track(*cam0, first_frame0, pixels0, 59.94);
 //   FrameTrack b = make_frame_track(*cam1, first_frame1, pixels1, 30.0);

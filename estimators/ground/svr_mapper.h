@@ -1,5 +1,5 @@
 // Pixels of a drone in two (or more) synchronized ground cameras straight to its 3D position,
-// learned from motion capture: the seed-003 method. One epsilon-SVR per axis (RBF kernel,
+// learned from motion capture: the ground stereo tracker paper's method. One epsilon-SVR per axis (RBF kernel,
 // C = 1000, gamma = 1 on standardized inputs), trained and tested on the seed's 80/20 split.
 //
 //   SvrMapper m = SvrMapper::train(pixels, positions);    // pixels: 2 per camera, positions: m

@@ -1,4 +1,4 @@
-// The seed-003 comparison on the simulated cage (sensors/sim/cage.h): an SVR per axis trained
+// The ground stereo tracker paper's comparison on the simulated cage (sensors/sim/cage.h): an SVR per axis trained
 // on synchronized pixel pairs and motion capture, against triangulation of the same pairs, on
 // the seed's 20 % test split. 1 px of detection noise.
 #include "skyfix/estimators/ground/svr_mapper.h"

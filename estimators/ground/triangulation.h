@@ -1,5 +1,5 @@
 // A point seen by two or more calibrated cameras: where it is in 3D, and how well that is known.
-// The ground stereo tracker's geometry (issue 13): cameras on the ground looking up at a drone.
+// The ground stereo tracker's geometry: cameras on the ground looking up at a drone.
 //
 //   std::vector<TriangulationView> v = {{cam0, pose0, px0}, {cam1, pose1, px1}};
 //   TriangulatedPoint p = triangulate(v);

@@ -8,7 +8,7 @@
 namespace skyfix {
 namespace {
 
-// The seed-003 geometry: two upward-looking fisheye cameras 0.72 m apart on the ground (camera
+// The ground stereo tracker paper's geometry: two upward-looking fisheye cameras 0.72 m apart on the ground (camera
 // x east, y north, z up: the world's own axes), a drone 1-2 m above them.
 struct Rig {
   std::shared_ptr<const CameraModel> cam =

@@ -555,7 +555,9 @@ TEST(TileMatcher, GlobalSearchOnAnOpenedDatabaseRanksByItsIndexAndLocalizes) {
     ok_opened += within(a), ok_loaded += within(m);
     EXPECT_FALSE(a.pose.status == msg::FixStatus::kOk && !within(a)) << "a false fix";
     EXPECT_LE(a.candidates.size(), static_cast<std::size_t>(o.candidates) * (1 + f.levels.size()));
-    if (a.pose.status == msg::FixStatus::kOk) ASSERT_TRUE(a.map_tile) << "the fix carries its tile";
+    if (a.pose.status == msg::FixStatus::kOk) {
+      ASSERT_TRUE(a.map_tile) << "the fix carries its tile";
+    }
   }
   std::printf("localized: %d of %zu by the index, %d by the vote\n", ok_opened, queries.size(), ok_loaded);
   EXPECT_GE(ok_opened, ok_loaded - 1);

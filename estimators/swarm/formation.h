@@ -1,4 +1,4 @@
-// Leader-follower formation, the swarm paper's equations (seed 002):
+// Leader-follower formation, the swarm paper's equations (docs/references.md):
 //
 //   eq. 3  X_target = X_L - D [sin psi_L, cos psi_L]      (east, north; psi_L the leader's
 //                                                          compass heading: D behind it)

@@ -1,4 +1,4 @@
-// The ground stereo tracker's nodes (issue 13): multi-camera labels and their reconstruction here;
+// The ground stereo tracker's nodes: multi-camera labels and their reconstruction here;
 // the online stereo nodes in stereo.cc.
 // Thin adapters over sensors/io/multiview_dataset.h and estimators/ground/.
 

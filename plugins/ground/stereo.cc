@@ -1,4 +1,4 @@
-// The ground stereo tracker's online nodes (issue 13): a detector per camera, the cameras'
+// The ground stereo tracker's online nodes: a detector per camera, the cameras'
 // detections joined at one time, pixels to 3D (triangulation or a learned SVR), and a track.
 // Thin adapters over estimators/ground/ (blob_detector.h, detection_sync.h, triangulation.h,
 // svr_mapper.h, track_filter.h).
@@ -273,7 +273,7 @@ class SvrMapperNode final : public Node {
   static void declare(ContractBuilder& c) {
     c.doc("maps each set of pixels to a 3D point with a learned SVR (no calibration)")
         .description(
-            "estimators/ground/svr_mapper.h, the seed-003 method: one epsilon-SVR per axis (RBF kernel) on "
+            "estimators/ground/svr_mapper.h, the ground stereo tracker paper's method: one epsilon-SVR per axis (RBF kernel) on "
             "standardized pixels, trained on motion capture by `skyfix train-mapper`. It holds only for the "
             "cameras' poses and the volume it was trained in. The sets must carry as many cameras, in the "
             "same order, as the training pixels.")

@@ -74,7 +74,7 @@ class CageSimNode final : public Node {
   static void declare(ContractBuilder& c) {
     c.doc("a simulated drone in a motion-capture cage over upward-looking ground cameras: frames, detections, truth")
         .description(
-            "The seed-003 cage (sensors/sim/cage.h): the drone flies a smooth random path inside the cage; each "
+            "The ground stereo tracker paper's cage (sensors/sim/cage.h): the drone flies a smooth random path inside the cage; each "
             "camera exposes at camera_hz on its own phase with jitter, and every packet is stamped with its true "
             "exposure time (a host clock), so the cameras' frames are not simultaneous. Images "
             "(sensors/sim/cage_render.h): sky, clouds, the structure overhead, the drone as a dark sphere; gray, "

@@ -83,7 +83,9 @@ TEST(Track, CameraPositionsOnASimulatedFlightAreWithin1cmOfTheTruthBeforeNoise) 
     EXPECT_LT(worst, 0.01) << (method == Interpolation::kLinear ? "linear" : "hermite");
     // Without the lever arm the camera is off by about its length (24 cm).
     EXPECT_GT(worst_no_lever, 0.2);
-    if (method == Interpolation::kHermite) EXPECT_LT(worst, 0.002);
+    if (method == Interpolation::kHermite) {
+      EXPECT_LT(worst, 0.002);
+    }
   }
 }
 

@@ -366,7 +366,9 @@ void GeoRaster::save_geotiff(const fs::path& file) const {
   }
   if (masked) {
     cv::Mat m = mask_.isContinuous() ? mask_ : mask_.clone();
-    ds->GetRasterBand(colour + 1)->RasterIO(GF_Write, 0, 0, width(), height(), m.data, width(), height(), GDT_Byte, 0, 0);
+    if (ds->GetRasterBand(colour + 1)->RasterIO(GF_Write, 0, 0, width(), height(), m.data, width(), height(), GDT_Byte,
+                                                0, 0) != CE_None)
+      throw Error("cannot write '" + file.string() + "' (its mask band)");
   }
 }
 

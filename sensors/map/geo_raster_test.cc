@@ -91,7 +91,7 @@ TEST(GeoRaster, WarpToUtmKeepsGeolocation) {
   EXPECT_NEAR(u.gsd_m(), 0.5, 1e-6);
   EXPECT_FALSE(u.is_geographic());
   // A pixel of the warped raster shows the same ground as the original at that place.
-  for (const Eigen::Vector2d px : {Eigen::Vector2d(300, 200), Eigen::Vector2d(700, 600)}) {
+  for (const Eigen::Vector2d& px : {Eigen::Vector2d(300, 200), Eigen::Vector2d(700, 600)}) {
     const Eigen::Vector2d src = a.latlon_to_pixel(u.pixel_to_latlon(px));
     const cv::Vec3b w = u.image().at<cv::Vec3b>(int(px.y()), int(px.x()));
     const cv::Vec3b o = a.image().at<cv::Vec3b>(int(std::lround(src.y())), int(std::lround(src.x())));

@@ -1,5 +1,5 @@
-// A drone in a motion-capture cage over upward-looking ground cameras (the fisheye stereo
-// paper, seed 003), as what the tracker sees: each camera's detections of the drone at its own
+// A drone in a motion-capture cage over upward-looking ground cameras (the ground stereo
+// tracker paper, docs/references.md), as what the tracker sees: each camera's detections of the drone at its own
 // frame times, and the motion-capture truth. Geometry only; no images are rendered.
 //
 //   CageSim s = simulate_cage(CageOptions{});       // 2 fisheye cameras 0.72 m apart, 120 s
