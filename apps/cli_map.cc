@@ -249,13 +249,10 @@ int make_query_frames(const QueryArgs& a) {
 
 }  // namespace
 
-std::function<int()> add_map_commands(CLI::App& app, std::function<void()> load_plugins) {
-  auto db_args = std::make_shared<DbArgs>();
-  auto q_args = std::make_shared<QueryArgs>();
-  auto* db = app.add_subcommand("db", "tile databases for map localization (SQLite, R*Tree)");
-  db->require_subcommand(1);
+namespace {
+
+CLI::App* add_db_build(CLI::App* db, DbArgs& a) {
   auto* build = db->add_subcommand("build", "tile a map and store every tile's georeference and features; resumable");
-  auto& a = *db_args;
   build->add_option("--map", a.maps,
                     "any raster GDAL reads with a georeference (GeoTIFF, COG, VRT mosaic, GeoPackage, MBTiles; any "
                     "CRS or UTM zone), a folder of them, or aero-vloc map_metadata.txt; several (--map A --map B, or "
@@ -291,8 +288,10 @@ std::function<int()> add_map_commands(CLI::App& app, std::function<void()> load_
   build->add_flag("--force", a.force, "replace a database built with other settings");
   build->add_flag("-q,--quiet", a.quiet, "no progress or summary");
   build->add_flag("--json", a.json, "print the summary as one JSON object");
-  auto p_args = std::make_shared<PrepareArgs>();
-  auto& p = *p_args;
+  return build;
+}
+
+CLI::App* add_db_prepare(CLI::App* db, PrepareArgs& p) {
   auto* prepare = db->add_subcommand(
       "prepare",
       "reference views from a mapping flight: select photos (blur, height, overlap), store each with its features and "
@@ -312,10 +311,10 @@ std::function<int()> add_map_commands(CLI::App& app, std::function<void()> load_
   prepare->add_flag("--force", p.force, "replace a database written with other settings");
   prepare->add_flag("-q,--quiet", p.quiet, "no progress or summary");
   prepare->add_flag("--json", p.json, "print the summary as one JSON object");
-  auto* info = db->add_subcommand("info", "what a tile database holds");
-  info->add_option("file", a.file, "database file")->required();
-  auto i_args = std::make_shared<IndexArgs>();
-  auto& ia = *i_args;
+  return prepare;
+}
+
+CLI::App* add_db_index(CLI::App* db, IndexArgs& ia) {
   auto* index = db->add_subcommand(
       "index", "(re)train a database's global index: the vocabulary tree and each tile's words, which rank tiles for a "
                "global search without reading them (db build does this; use it on a database built before, or to "
@@ -333,8 +332,10 @@ std::function<int()> add_map_commands(CLI::App& app, std::function<void()> load_
   index->add_option("--train-tiles", ia.o.train_tiles, "tiles they are drawn from, spread over the map")
       ->capture_default_str()->check(CLI::Range(1, 100000000));
   index->add_flag("-q,--quiet", ia.quiet, "no progress or summary");
-  auto m_args = std::make_shared<MergeArgs>();
-  auto& ma = *m_args;
+  return index;
+}
+
+CLI::App* add_db_merge(CLI::App* db, MergeArgs& ma) {
   auto* merge = db->add_subcommand("merge",
                                    "join the parts of a sharded build (db build --shard K/N) into one database and train "
                                    "its global index; the parts must be all N, complete, and built with the same settings");
@@ -342,13 +343,11 @@ std::function<int()> add_map_commands(CLI::App& app, std::function<void()> load_
   merge->add_option("--out", ma.out, "the merged database")->required();
   merge->add_flag("--force", ma.force, "replace --out when it exists");
   merge->add_flag("-q,--quiet", ma.quiet, "no progress or summary");
-  auto* query = db->add_subcommand("query", "tiles near a point, from the R*Tree");
-  query->add_option("file", a.file, "database file")->required();
-  query->add_option("--near", a.near, "LAT,LON in degrees")->required();
-  query->add_option("--radius", a.radius, "metres")->capture_default_str();
+  return merge;
+}
 
+CLI::App* add_queries(CLI::App& app, QueryArgs& q) {
   auto* queries = app.add_subcommand("queries", "render test frames from a map raster, with ground truth (truth.csv)");
-  auto& q = *q_args;
   queries->add_option("--map", q.map, "GeoTIFF to cut frames from")->required();
   queries->add_option("--out", q.out, "folder for NNNN.png and truth.csv")->required();
   queries->add_option("--count", q.o.count, "frames")->capture_default_str();
@@ -358,6 +357,32 @@ std::function<int()> add_map_commands(CLI::App& app, std::function<void()> load_
   queries->add_option("--tilt", q.o.tilt_deg, "tilt of the corner jitter, degrees")->capture_default_str();
   queries->add_option("--seed", q.o.seed, "names the set")->capture_default_str();
   queries->footer("The protocol of ../shared/data/naip-nd/README.md (sensors/sim/query_frames.h).");
+  return queries;
+}
+
+}  // namespace
+
+std::function<int()> add_map_commands(CLI::App& app, std::function<void()> load_plugins) {
+  auto db_args = std::make_shared<DbArgs>();
+  auto q_args = std::make_shared<QueryArgs>();
+  auto p_args = std::make_shared<PrepareArgs>();
+  auto i_args = std::make_shared<IndexArgs>();
+  auto m_args = std::make_shared<MergeArgs>();
+  auto& a = *db_args;
+  auto* db = app.add_subcommand("db", "tile databases for map localization (SQLite, R*Tree)");
+  db->require_subcommand(1);
+  auto* build = add_db_build(db, a);
+  auto* prepare = add_db_prepare(db, *p_args);
+  auto* info = db->add_subcommand("info", "what a tile database holds");
+  info->add_option("file", a.file, "database file")->required();
+  auto* index = add_db_index(db, *i_args);
+  auto* merge = add_db_merge(db, *m_args);
+  auto* query = db->add_subcommand("query", "tiles near a point, from the R*Tree");
+  query->add_option("file", a.file, "database file")->required();
+  query->add_option("--near", a.near, "LAT,LON in degrees")->required();
+  query->add_option("--radius", a.radius, "metres")->capture_default_str();
+
+  auto* queries = add_queries(app, *q_args);
 
   return [=]() -> int {
     if (build->parsed()) return db_build(*db_args, load_plugins);

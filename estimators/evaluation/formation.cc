@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "skyfix/core/base/diagnostics.h"
+#include "skyfix/estimators/evaluation/trajectory.h"
 #include "skyfix/sensors/io/csv.h"
 #include "skyfix/sensors/map/geo_raster.h"
 
@@ -33,7 +34,8 @@ bool sample_at(const std::vector<AgentSample>& track, Timestamp t, AgentSample& 
   return true;
 }
 
-double percentile(std::vector<double> v, double q) {
+// The nearest-rank quantile (trajectory.h's percentile() interpolates).
+double nearest_rank_percentile(std::vector<double> v, double q) {
   if (v.empty()) return NAN;
   const std::size_t k = std::min(v.size() - 1, static_cast<std::size_t>(q * double(v.size() - 1) + 0.5));
   std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
@@ -57,8 +59,8 @@ OwnFixError fix_errors(const AgentTracks& a, Timestamp from) {
     if (std::isfinite(d)) tilt.push_back(d);
   }
   OwnFixError r;
-  r.p50_m = percentile(e, 0.5), r.p90_m = percentile(e, 0.9);
-  r.tilt_p50_deg = percentile(tilt, 0.5), r.tilt_p90_deg = percentile(tilt, 0.9);
+  r.p50_m = nearest_rank_percentile(e, 0.5), r.p90_m = nearest_rank_percentile(e, 0.9);
+  r.tilt_p50_deg = nearest_rank_percentile(tilt, 0.5), r.tilt_p90_deg = nearest_rank_percentile(tilt, 0.9);
   return r;
 }
 
@@ -123,7 +125,7 @@ FormationReport evaluate_formation(const AgentTracks& leader, const std::vector<
     m.distance_rms_m = rms(dist);
     m.distance_max_m = dist.empty() ? NAN : *std::max_element(dist.begin(), dist.end());
     m.slot_rms_m = rms(slot);
-    m.slot_p50_m = percentile(slot, 0.5);
+    m.slot_p50_m = nearest_rank_percentile(slot, 0.5);
     m.slot_max_m = slot.empty() ? NAN : *std::max_element(slot.begin(), slot.end());
     m.fix = fix_errors(f, from);
     r.followers.push_back(m);
@@ -179,26 +181,10 @@ cv::Mat plot_formation(const AgentTracks& leader, const std::vector<AgentTracks>
     for (const auto* v : {&a->truth, &a->estimate})
       for (const auto& s : *v) lo = lo.cwiseMin(s.en), hi = hi.cwiseMax(s.en);
   if (lo.x() > hi.x()) throw Error("plot_formation: no samples");
-  const double margin = std::max(3.0, 0.06 * (hi - lo).maxCoeff());
-  lo.array() -= margin;
-  hi.array() += margin;
-  const double scale = size_px / std::max(1.0, (hi - lo).maxCoeff());
-  const cv::Size size(std::max(64, int((hi.x() - lo.x()) * scale)), std::max(64, int((hi.y() - lo.y()) * scale)));
-  auto to_px = [&](const Eigen::Vector2d& p) { return cv::Point2d((p.x() - lo.x()) * scale, (hi.y() - p.y()) * scale); };
-  cv::Mat img(size, CV_8UC3, cv::Scalar(255, 255, 255));
-  if (map) {
-    cv::Mat mx(size, CV_32F), my(size, CV_32F);
-    for (int y = 0; y < size.height; ++y)
-      for (int x = 0; x < size.width; ++x) {
-        const Eigen::Vector2d px = map->crs_to_pixel({lo.x() + x / scale, hi.y() - y / scale});
-        mx.at<float>(y, x) = static_cast<float>(px.x());
-        my.at<float>(y, x) = static_cast<float>(px.y());
-      }
-    cv::Mat src = map->image();
-    if (src.channels() == 1) cv::cvtColor(src, src, cv::COLOR_GRAY2BGR);
-    cv::remap(src, img, mx, my, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(255, 255, 255));
-    img = img * 0.45 + cv::Scalar(140, 140, 140);
-  }
+  const PlotFrame f = plot_frame(lo, hi, std::max(3.0, 0.06 * (hi - lo).maxCoeff()), size_px);
+  const cv::Size size = f.size;
+  auto to_px = [&](const Eigen::Vector2d& p) { return f.to_px(p); };
+  cv::Mat img = plot_canvas(f, map, 0.45, 140);
   const cv::Scalar colours[] = {{30, 30, 200}, {200, 90, 20}, {20, 150, 20}, {160, 40, 160}, {0, 140, 200}};
   const double fs = std::clamp(size.width / 900.0, 0.4, 0.8);
   const int lh = static_cast<int>(36 * fs);
@@ -219,11 +205,7 @@ cv::Mat plot_formation(const AgentTracks& leader, const std::vector<AgentTracks>
   }
   cv::putText(img, "thick: truth, thin: own visual fixes, circle: start", {10, int(all.size() + 1) * lh},
               cv::FONT_HERSHEY_SIMPLEX, fs * 0.8, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
-  const double bar = std::pow(10, std::floor(std::log10((hi.x() - lo.x()) / 4)));
-  const cv::Point b0(20, size.height - 20), b1(20 + int(bar * scale), size.height - 20);
-  cv::line(img, b0, b1, cv::Scalar(0, 0, 0), 3);
-  cv::putText(img, fmt::format("{:.0f} m", bar), b0 + cv::Point(0, -8), cv::FONT_HERSHEY_SIMPLEX, 0.6,
-              cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  draw_scale_bar(img, f);
   return img;
 }
 

@@ -181,6 +181,42 @@ std::string to_text(const TrajectoryMetrics& m) {
       m.rpe_segments);
 }
 
+PlotFrame plot_frame(Eigen::Vector2d lo, Eigen::Vector2d hi, double margin_m, int size_px) {
+  PlotFrame f;
+  lo.array() -= margin_m;
+  hi.array() += margin_m;
+  f.lo = lo, f.hi = hi;
+  f.scale = size_px / std::max(1.0, (hi - lo).maxCoeff());  // px per metre
+  f.size = cv::Size(std::max(64, int((hi.x() - lo.x()) * f.scale)), std::max(64, int((hi.y() - lo.y()) * f.scale)));
+  return f;
+}
+
+cv::Mat plot_canvas(const PlotFrame& f, const GeoRaster* map, double keep, double add) {
+  cv::Mat img(f.size, CV_8UC3, cv::Scalar(255, 255, 255));
+  if (!map) return img;
+  // Resample the map into the plot frame (a picture, not a product).
+  cv::Mat mx(f.size, CV_32F), my(f.size, CV_32F);
+  for (int y = 0; y < f.size.height; ++y)
+    for (int x = 0; x < f.size.width; ++x) {
+      const Eigen::Vector2d px = map->crs_to_pixel({f.lo.x() + x / f.scale, f.hi.y() - y / f.scale});
+      mx.at<float>(y, x) = static_cast<float>(px.x());
+      my.at<float>(y, x) = static_cast<float>(px.y());
+    }
+  cv::Mat src = map->image();
+  if (src.channels() == 1) cv::cvtColor(src, src, cv::COLOR_GRAY2BGR);
+  if (src.depth() != CV_8U) src.convertTo(src, CV_8U);
+  cv::remap(src, img, mx, my, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(255, 255, 255));
+  return img * keep + cv::Scalar(add, add, add);
+}
+
+void draw_scale_bar(cv::Mat& img, const PlotFrame& f) {
+  const double bar = std::pow(10, std::floor(std::log10((f.hi.x() - f.lo.x()) / 4)));
+  const cv::Point b0(20, f.size.height - 20), b1(20 + int(bar * f.scale), f.size.height - 20);
+  cv::line(img, b0, b1, cv::Scalar(0, 0, 0), 3);
+  cv::putText(img, fmt::format("{:.0f} m", bar), b0 + cv::Point(0, -8), cv::FONT_HERSHEY_SIMPLEX, 0.6,
+              cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+}
+
 cv::Mat plot_tracks(const std::vector<PlotTrack>& tracks, const std::vector<PlotLegend>& legend, const GeoRaster* map,
                     int size_px) {
   Eigen::Vector2d lo = Eigen::Vector2d::Constant(1e300), hi = -lo;
@@ -192,42 +228,17 @@ cv::Mat plot_tracks(const std::vector<PlotTrack>& tracks, const std::vector<Plot
   if (lo.x() > hi.x()) lo = hi = Eigen::Vector2d::Zero();
   // 5 % on each side; at least 20 m for a flight, less for a small one (a cage: half its size).
   const double extent = (hi - lo).maxCoeff();
-  const double margin = std::max(0.05 * extent, std::min(20.0, 0.5 * extent + 0.5));
-  lo.array() -= margin;
-  hi.array() += margin;
-  const double scale = size_px / std::max(1.0, (hi - lo).maxCoeff());  // px per metre
-  const cv::Size size(std::max(64, int((hi.x() - lo.x()) * scale)), std::max(64, int((hi.y() - lo.y()) * scale)));
-  auto to_px = [&](const Eigen::Vector2d& p) {
-    return cv::Point2d((p.x() - lo.x()) * scale, (hi.y() - p.y()) * scale);
-  };
-  cv::Mat img(size, CV_8UC3, cv::Scalar(255, 255, 255));
-  if (map) {
-    // Resample the map into the plot frame (nearest pixel; a picture, not a product).
-    cv::Mat mx(size, CV_32F), my(size, CV_32F);
-    for (int y = 0; y < size.height; ++y)
-      for (int x = 0; x < size.width; ++x) {
-        const Eigen::Vector2d en(lo.x() + x / scale, hi.y() - y / scale);
-        const Eigen::Vector2d px = map->crs_to_pixel(en);
-        mx.at<float>(y, x) = static_cast<float>(px.x());
-        my.at<float>(y, x) = static_cast<float>(px.y());
-      }
-    cv::Mat src = map->image();
-    if (src.channels() == 1) cv::cvtColor(src, src, cv::COLOR_GRAY2BGR);
-    if (src.depth() != CV_8U) src.convertTo(src, CV_8U);
-    cv::remap(src, img, mx, my, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(255, 255, 255));
-    img = img * 0.6 + cv::Scalar(102, 102, 102);  // lighten under the lines
-  }
+  const PlotFrame f = plot_frame(lo, hi, std::max(0.05 * extent, std::min(20.0, 0.5 * extent + 0.5)), size_px);
+  const cv::Size size = f.size;
+  auto to_px = [&](const Eigen::Vector2d& p) { return f.to_px(p); };
+  cv::Mat img = plot_canvas(f, map, 0.6, 102);  // lightened under the lines
   for (const auto& t : tracks) {
     std::vector<cv::Point> pts;
     for (const auto& p : t.en) pts.push_back(to_px(p));
     if (pts.size() > 1) cv::polylines(img, pts, false, t.color, t.width, cv::LINE_AA);
   }
   // Legend and scale bar.
-  const double bar = std::pow(10, std::floor(std::log10((hi.x() - lo.x()) / 4)));
-  const cv::Point b0(20, size.height - 20), b1(20 + int(bar * scale), size.height - 20);
-  cv::line(img, b0, b1, cv::Scalar(0, 0, 0), 3);
-  cv::putText(img, fmt::format("{:.0f} m", bar), b0 + cv::Point(0, -8), cv::FONT_HERSHEY_SIMPLEX, 0.6, cv::Scalar(0, 0, 0), 1,
-              cv::LINE_AA);
+  draw_scale_bar(img, f);
   const double fs = std::clamp(size.width / 700.0, 0.35, 0.7);
   const int lh = static_cast<int>(40 * fs);
   if (map && !legend.empty()) {  // a pale box under the legend, so that it reads over the map

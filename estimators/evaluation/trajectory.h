@@ -86,6 +86,24 @@ struct PlotLegend {
 cv::Mat plot_tracks(const std::vector<PlotTrack>& tracks, const std::vector<PlotLegend>& legend, const GeoRaster* map,
                     int size_px);
 
+// A plot's frame: east/north metres in [lo, hi] drawn `scale` px per metre, north up.
+struct PlotFrame {
+  Eigen::Vector2d lo, hi;
+  double scale = 1;
+  cv::Size size;
+  cv::Point2d to_px(const Eigen::Vector2d& en) const {
+    return cv::Point2d((en.x() - lo.x()) * scale, (hi.y() - en.y()) * scale);
+  }
+};
+// The frame of points spanning [lo, hi], `margin_m` added on every side, about `size_px` on its
+// long side (at least 64 px on each).
+PlotFrame plot_frame(Eigen::Vector2d lo, Eigen::Vector2d hi, double margin_m, int size_px);
+// The plot's canvas: `map` resampled into the frame and lightened (pixel x keep + add, so the
+// lines read over it), or white without a map.
+cv::Mat plot_canvas(const PlotFrame& f, const GeoRaster* map, double keep, double add);
+// A round-numbered scale bar at the bottom left.
+void draw_scale_bar(cv::Mat& img, const PlotFrame& f);
+
 // Linear-interpolated quantile q in [0, 1] of v; NaN when empty.
 double percentile(std::vector<double> v, double q);
 

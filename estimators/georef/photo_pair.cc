@@ -8,16 +8,14 @@
 
 #include <cmath>
 
+#include "skyfix/sensors/camera/gray_image.h"
+
 namespace skyfix {
 namespace {
 
 // Gray, at most `max_side` pixels on its long side; returns the scale applied.
 double prepare(const cv::Mat& in, cv::Mat& out, int max_side) {
-  cv::Mat gray;
-  if (in.channels() == 3)
-    cv::cvtColor(in, gray, cv::COLOR_BGR2GRAY);
-  else
-    gray = in;
+  const cv::Mat gray = gray_image(in);
   const double s = std::min(1.0, double(max_side) / std::max(in.cols, in.rows));
   if (s < 1)
     cv::resize(gray, out, {}, s, s, cv::INTER_AREA);

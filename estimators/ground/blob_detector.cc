@@ -5,16 +5,13 @@
 #include <algorithm>
 
 #include "skyfix/core/base/diagnostics.h"
+#include "skyfix/sensors/camera/gray_image.h"
 
 namespace skyfix {
 
 std::optional<Blob> BlobDetector::detect(const cv::Mat& image) {
   if (image.empty()) throw Error("blob detector: empty image");
-  cv::Mat gray;
-  if (image.channels() == 1)
-    gray = image;
-  else
-    cv::cvtColor(image, gray, image.channels() == 4 ? cv::COLOR_BGRA2GRAY : cv::COLOR_BGR2GRAY);
+  const cv::Mat gray = gray_image(image);
   cv::Mat g;
   gray.convertTo(g, CV_32F);
   if (model_.empty()) {

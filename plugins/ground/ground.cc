@@ -1,6 +1,7 @@
 // The ground stereo tracker's nodes: multi-camera labels and their reconstruction here;
 // the online stereo nodes in stereo.cc.
-// Thin adapters over sensors/io/multiview_dataset.h and estimators/ground/.
+// Thin adapters over sensors/io/multiview_dataset.h and estimators/ground/. Over 250 lines:
+// two node types, with their declarations and docs.
 
 #include <cmath>
 #include <fstream>

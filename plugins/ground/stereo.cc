@@ -1,7 +1,7 @@
 // The ground stereo tracker's online nodes: a detector per camera, the cameras'
 // detections joined at one time, pixels to 3D (triangulation or a learned SVR), and a track.
 // Thin adapters over estimators/ground/ (blob_detector.h, detection_sync.h, triangulation.h,
-// svr_mapper.h, track_filter.h).
+// svr_mapper.h, track_filter.h). Over 250 lines: six node types, each an adapter.
 
 #include <cmath>
 #include <iterator>

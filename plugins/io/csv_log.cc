@@ -3,6 +3,8 @@
 // Each output port is fed from the columns listed in the parameter of the same name; a row
 // emits on a port only when all of that port's cells are filled, so one file can hold
 // several rates (blank cells where a sensor had no sample).
+// Over 250 lines: one port per message type, each with its column parameters, their docs and
+// checks; reading the table is sensors/io/csv.h.
 #include <algorithm>
 #include <cerrno>
 #include <cmath>

@@ -18,6 +18,7 @@
 #include "skyfix/sensors/io/csv.h"
 #include "skyfix/sensors/camera/camera_model.h"
 #include "skyfix/sensors/io/dataset.h"
+#include "skyfix/sensors/io/merged_records.h"
 #include "skyfix/sensors/io/image_folder.h"
 #include "skyfix/sensors/map/geo_raster.h"
 
@@ -96,7 +97,7 @@ class DatasetSource final : public Node {
     // Each table in time order: a row at or before the last one, or whose time does not
     // parse, is bad input.
     const CsvTable* tables[3] = {&frames_, &sensors_, &truth_};
-    std::vector<Event> rows[3];
+    std::vector<MergedRecords::Record> rows[3];
     for (int k = 0; k < 3; ++k) {
       TimeOrderCheck order;
       const CsvTable& t = *tables[k];
@@ -115,25 +116,16 @@ class DatasetSource final : public Node {
     if (o_.max_frames > 0 && rows[0].size() > static_cast<std::size_t>(o_.max_frames)) rows[0].resize(o_.max_frames);
     end_ = rows[0].empty() ? 0 : rows[0].back().t;
     for (int k = 0; k < 3; ++k)
-      for (const Event& e : rows[k])
-        if (k == 0 || e.t <= end_ || o_.max_frames == 0) events_.push_back(e);
-    std::stable_sort(events_.begin(), events_.end(),
-                     [](const Event& a, const Event& b) { return std::tie(a.t, a.kind) < std::tie(b.t, b.kind); });
+      for (const auto& e : rows[k])
+        if (k == 0 || e.t <= end_ || o_.max_frames == 0) records_.add(e);
+    records_.sort();
   }
 
   bool produce(Outputs& out) override {
-    if (next_ >= events_.size()) return false;
-    const Timestamp t = events_[next_].t;
-    while (next_ < events_.size() && events_[next_].t == t) emit(events_[next_++], out);
-    return next_ < events_.size();
+    return records_.next([&](const MergedRecords::Record& r) { emit(r, out); });
   }
 
  private:
-  struct Event {
-    Timestamp t;
-    int kind;  // 0 frame, 1 sensors row, 2 truth row
-    std::size_t row;
-  };
   // The named columns of row r (all filled and finite), or nullopt: reported unless empty.
   template <std::size_t N>
   std::optional<std::array<double, N>> cells(const CsvTable& t, const std::map<std::string, int>& col,
@@ -146,10 +138,10 @@ class DatasetSource final : public Node {
     std::copy(v.begin(), v.end(), a.begin());
     return a;
   }
-  void emit(const Event& e, Outputs& out) {
-    if (e.kind == 0) {
+  void emit(const MergedRecords::Record& e, Outputs& out) {  // stream 0 frame, 1 sensors row, 2 truth row
+    if (e.stream == 0) {
       if (!o_.images) return;
-      const auto file = m_.frames.parent_path() / "frames" / frames_.cell(e.row, frame_col_);
+      const auto file = m_.frames.parent_path() / "frames" / frames_.cell(e.index, frame_col_);
       ImageFile f = read_image_file(file, o_.grayscale ? cv::IMREAD_GRAYSCALE : cv::IMREAD_COLOR);
       if (!f.problem.empty()) return bad_->report(f.problem, file.string());
       msg::Image img;
@@ -158,33 +150,33 @@ class DatasetSource final : public Node {
       img.source = file.filename().string();
       img.focal_px = focal_px_;
       out.emit("image", e.t, std::move(img));
-    } else if (e.kind == 1) {
+    } else if (e.stream == 1) {
       static const char* const kImu[] = {"gx", "gy", "gz", "ax", "ay", "az"};
       static const char* const kBaro[] = {"baro_alt_m"};
       static const char* const kGnss[] = {"lat", "lon", "alt_m"};
       static const char* const kStd[] = {"h_std_m", "v_std_m"};
       static const char* const kAtt[] = {"aqw", "aqx", "aqy", "aqz"};
-      if (auto v = cells(sensors_, scol_, e.row, "imu", kImu))
+      if (auto v = cells(sensors_, scol_, e.index, "imu", kImu))
         out.emit("imu", e.t, msg::ImuSample{{(*v)[0], (*v)[1], (*v)[2]}, {(*v)[3], (*v)[4], (*v)[5]}});
-      if (auto b = cells(sensors_, scol_, e.row, "baro", kBaro)) out.emit("baro", e.t, msg::BaroSample{(*b)[0], 0});
-      if (auto g = cells(sensors_, scol_, e.row, "gnss", kGnss)) {
+      if (auto b = cells(sensors_, scol_, e.index, "baro", kBaro)) out.emit("baro", e.t, msg::BaroSample{(*b)[0], 0});
+      if (auto g = cells(sensors_, scol_, e.index, "gnss", kGnss)) {
         msg::GnssFix f;
         f.lat_deg = (*g)[0];
         f.lon_deg = (*g)[1];
         f.alt_m = (*g)[2];
-        if (auto sd = cells(sensors_, scol_, e.row, "gnss", kStd)) {
+        if (auto sd = cells(sensors_, scol_, e.index, "gnss", kStd)) {
           f.h_std_m = (*sd)[0];
           f.v_std_m = (*sd)[1];
         }
         out.emit("gnss", e.t, f);
       }
       if (scol_.count("aqw"))
-        if (auto q = cells(sensors_, scol_, e.row, "attitude", kAtt))
+        if (auto q = cells(sensors_, scol_, e.index, "attitude", kAtt))
           out.emit("attitude", e.t, msg::Attitude{Eigen::Quaterniond((*q)[0], (*q)[1], (*q)[2], (*q)[3])});
     } else {
       static const char* const kTruth[] = {"lat",         "lon", "alt_m", "east_m", "north_m",
                                            "heading_deg", "qw",  "qx",    "qy",     "qz"};
-      const auto v = cells(truth_, tcol_, e.row, "truth", kTruth);
+      const auto v = cells(truth_, tcol_, e.index, "truth", kTruth);
       if (!v) return;
       const Eigen::Quaterniond q((*v)[6], (*v)[7], (*v)[8], (*v)[9]);
       msg::PoseEstimate p;
@@ -214,8 +206,7 @@ class DatasetSource final : public Node {
   std::map<std::string, int> scol_, tcol_;
   int frame_col_ = 0;
   std::shared_ptr<BadInputLog> bad_;
-  std::vector<Event> events_;
-  std::size_t next_ = 0;
+  MergedRecords records_;
   Timestamp end_ = 0;
   double center_e_ = 0, center_n_ = 0;
   double focal_px_ = 0;  // the rig camera's, stamped on frames

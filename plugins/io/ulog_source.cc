@@ -8,6 +8,7 @@
 #include "skyfix/core/geo/frames.h"
 #include "skyfix/core/msg/sensors.h"
 #include "skyfix/plugins/io/io_nodes.h"
+#include "skyfix/sensors/io/merged_records.h"
 #include "skyfix/sensors/io/ulog.h"
 
 namespace skyfix::io {
@@ -56,7 +57,7 @@ class ULogSource final : public Node {
         TimeOrderCheck order;  // per topic: a sample at or before the last one is bad input
         for (std::size_t i = 0; i < t->size(); ++i) {
           const Timestamp ts = static_cast<Timestamp>(t->timestamp_us(i)) * 1000;
-          if (order.accept(ts, *bad_, where(*t, i))) events_.push_back({ts, port, i});
+          if (order.accept(ts, *bad_, where(*t, i))) records_.add({ts, port, i});
         }
       }
     };
@@ -64,16 +65,11 @@ class ULogSource final : public Node {
     add(o_.baro_topic, 1);
     add(o_.gnss_topic, 2);
     add(o_.attitude_topic, 3);
-    std::stable_sort(events_.begin(), events_.end(), [](const Event& a, const Event& b) {
-      return std::tie(a.t, a.port) < std::tie(b.t, b.port);
-    });
+    records_.sort();
   }
 
   bool produce(Outputs& out) override {
-    if (next_ >= events_.size()) return false;
-    const Timestamp t = events_[next_].t;
-    while (next_ < events_.size() && events_[next_].t == t) emit(events_[next_++], out);
-    return next_ < events_.size();
+    return records_.next([&](const MergedRecords::Record& r) { emit(r, out); });
   }
 
  private:
@@ -93,42 +89,37 @@ class ULogSource final : public Node {
     }
     return v;
   }
-  struct Event {
-    Timestamp t;
-    int port;
-    std::size_t i;
-  };
-  void emit(const Event& e, Outputs& out) {
-    const ULog::Topic& t = *topics_[e.port];
+  void emit(const MergedRecords::Record& e, Outputs& out) {  // stream: the output port
+    const ULog::Topic& t = *topics_[e.stream];
     static const char* const kImu[] = {"gyro_rad[0]",           "gyro_rad[1]",           "gyro_rad[2]",
                                        "accelerometer_m_s2[0]", "accelerometer_m_s2[1]", "accelerometer_m_s2[2]"};
     static const char* const kBaro[] = {"baro_alt_meter", "baro_pressure_pa"};
     static const char* const kGnss[] = {"lat", "lon"};
     static const char* const kQ[] = {"q[0]", "q[1]", "q[2]", "q[3]"};
-    switch (e.port) {
+    switch (e.stream) {
       case 0:
-        if (auto v = values(t, e.i, kImu))
+        if (auto v = values(t, e.index, kImu))
           out.emit("imu", e.t, msg::ImuSample{{(*v)[0], (*v)[1], (*v)[2]}, {(*v)[3], (*v)[4], (*v)[5]}});
         break;
       case 1:
-        if (auto v = values(t, e.i, kBaro)) out.emit("baro", e.t, msg::BaroSample{(*v)[0], (*v)[1]});
+        if (auto v = values(t, e.index, kBaro)) out.emit("baro", e.t, msg::BaroSample{(*v)[0], (*v)[1]});
         break;
       case 2: {
-        const auto ll = values(t, e.i, kGnss);
+        const auto ll = values(t, e.index, kGnss);
         if (!ll) break;
         msg::GnssFix f;
         f.lat_deg = (*ll)[0] * 1e-7;
         f.lon_deg = (*ll)[1] * 1e-7;
-        f.alt_m = (t.has("alt_ellipsoid") ? t.value(e.i, "alt_ellipsoid") : t.value(e.i, "alt")) * 1e-3;
-        if (t.has("eph")) f.h_std_m = t.value(e.i, "eph");
-        if (t.has("epv")) f.v_std_m = t.value(e.i, "epv");
-        if (t.has("fix_type")) f.fix_type = static_cast<int>(t.value(e.i, "fix_type"));
-        if (t.has("satellites_used")) f.num_sats = static_cast<int>(t.value(e.i, "satellites_used"));
+        f.alt_m = (t.has("alt_ellipsoid") ? t.value(e.index, "alt_ellipsoid") : t.value(e.index, "alt")) * 1e-3;
+        if (t.has("eph")) f.h_std_m = t.value(e.index, "eph");
+        if (t.has("epv")) f.v_std_m = t.value(e.index, "epv");
+        if (t.has("fix_type")) f.fix_type = static_cast<int>(t.value(e.index, "fix_type"));
+        if (t.has("satellites_used")) f.num_sats = static_cast<int>(t.value(e.index, "satellites_used"));
         out.emit("gnss", e.t, f);
         break;
       }
       case 3:
-        if (auto q = values(t, e.i, kQ))
+        if (auto q = values(t, e.index, kQ))
           out.emit("attitude", e.t, msg::Attitude{geo::attitude_from_px4((*q)[0], (*q)[1], (*q)[2], (*q)[3])});
         break;
     }
@@ -137,8 +128,7 @@ class ULogSource final : public Node {
   Options o_;
   ULog log_;
   const ULog::Topic* topics_[4] = {nullptr, nullptr, nullptr, nullptr};
-  std::vector<Event> events_;
-  std::size_t next_ = 0;
+  MergedRecords records_;
   std::shared_ptr<BadInputLog> bad_;
 };
 

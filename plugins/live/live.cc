@@ -1,7 +1,8 @@
 // Live sources: a camera (or a video file, an RTSP stream, a GStreamer pipeline) and gpsd.
 // Thin adapters over sensors/io/video_capture.h and sensors/io/gpsd.h. Both stamp their data
 // in UTC, the time base of `[executor] clock = "utc"`: run them in the realtime executor with
-// that clock (docs/deploy.md).
+// that clock (docs/deploy.md). Over 250 lines: two node types, with their declarations, docs
+// and the threads that read a device without blocking the graph.
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -15,6 +16,7 @@
 #include "skyfix/core/msg/image.h"
 #include "skyfix/core/msg/sensors.h"
 #include "skyfix/core/plugin/plugin_abi.h"
+#include "skyfix/sensors/camera/gray_image.h"
 #include "skyfix/sensors/io/gpsd.h"
 #include "skyfix/sensors/io/video_capture.h"
 
@@ -118,10 +120,7 @@ class VideoCaptureNode final : public Node {
       return false;
     }
     msg::Image img;
-    if (o_.grayscale && f->pixels.channels() == 3)
-      cv::cvtColor(f->pixels, img.pixels, cv::COLOR_BGR2GRAY);
-    else
-      img.pixels = f->pixels;
+    img.pixels = o_.grayscale ? gray_image(f->pixels) : f->pixels;
     img.camera_id = o_.camera_id;
     img.source = o_.source + "#" + std::to_string(count_);
     img.focal_px = o_.focal_px;

@@ -1,5 +1,7 @@
 // tile_matcher: where is this frame on the map? A thin adapter over
-// estimators/localization (TileMatcher, MapDatabase, map_store, draw).
+// estimators/localization (TileMatcher, MapDatabase, map_store, draw). Over 250 lines: the
+// map's three forms (a database, a raster tiled on the first frame, aero-vloc metadata), the
+// declarations of the node's own options and the match pictures.
 #include <fmt/format.h>
 #include <opencv2/imgcodecs.hpp>
 
@@ -18,7 +20,7 @@
 #include "skyfix/estimators/localization/map_store.h"
 #include "skyfix/estimators/localization/tile_matcher.h"
 #include "skyfix/plugins/map_localization/map_localization_nodes.h"
-#include "skyfix/sensors/sim/renderer.h"
+#include "skyfix/sensors/camera/camera_model.h"
 
 namespace skyfix::map_localization {
 namespace {
@@ -231,11 +233,11 @@ class TileMatcherNode final : public Node {
     return std::clamp(px, 256, 2048);
   }
 
-  // The nadir of a downward camera (sim::downward_camera_mount) with its principal point at
+  // The nadir of a downward camera (downward_camera_mount, sensors/camera/camera_model.h) with its principal point at
   // the frame centre.
   std::optional<Eigen::Vector2d> nadir_pixel(const msg::Attitude& a, cv::Size size, double focal_px) const {
     const Eigen::Vector2d c = frame_centre(size);
-    return skyfix::nadir_pixel(a.q_world_body * sim::downward_camera_mount(), focal_px, focal_px, c.x(), c.y());
+    return skyfix::nadir_pixel(a.q_world_body * downward_camera_mount(), focal_px, focal_px, c.x(), c.y());
   }
 
   void draw(const msg::Features& f, const LocalizeResult& r, Timestamp t) {

@@ -1,7 +1,9 @@
 // vehicle_sim: a simulated multirotor in the loop. It flies either a flight plan (a leader) or
 // the Setpoints that come back on its feedback port (a follower), and renders what it senses
 // as it flies: the downward camera from the world raster, attitude, barometer, GNSS and the
-// truth. The dynamics are sensors/sim/vehicle.h; the camera is sensors/sim/renderer.h.
+// truth. The dynamics are sensors/sim/vehicle.h; the camera is sensors/sim/renderer.h; the
+// path, limits and sensor noise are sensors/sim's options. Over 250 lines: the step that emits
+// six streams at their rates, and the feedback that turns a Setpoint into a command.
 
 #include <cmath>
 
