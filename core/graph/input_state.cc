@@ -85,8 +85,8 @@ std::size_t InputState::prune_samples(Port& p, std::size_t capacity) {
   // Still full: thin the future evenly, sparing the samples around pending triggers. The
   // sample whose neighbours are closest goes (the oldest of equals), so a consumer that lags
   // far behind still finds samples spread over the whole span it will ask for, at a lower
-  // rate, instead of a gap where the oldest were dropped (in the realtime executor, attitude
-  // was once dropped for the frames a lagging odometry had yet to see).
+  // rate, instead of a gap where the oldest were dropped (in the realtime executor, a lagging
+  // odometry would otherwise find no attitude for the frames it has yet to see).
   std::size_t victim = q.size();
   Timestamp best_gap = kTimestampDone;
   for (std::size_t k = 1; k + 1 < q.size(); ++k) {
