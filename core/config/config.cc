@@ -110,6 +110,17 @@ void set_on_bad_input(NodeSpec& n, const std::string* value, const SourceLocatio
   n.on_bad_input_where = where;
 }
 
+// A file's top-level `kind` against the kind its reader takes: false, and reported, when the
+// file is another kind of config (its other keys would then be noise).
+bool kind_matches(const toml::table& root, const std::string& file, const std::string& expected, Diagnostics& d) {
+  const toml::node* k = root.get("kind");
+  if (!k) return true;
+  const int before = d.error_count();
+  if (const auto* str = k->as_string()) check_config_kind(str->get(), loc(k->source(), file), expected, d);
+  else d.error(loc(k->source(), file), "kind must be a string (\"" + expected + "\" for this command)");
+  return d.error_count() == before;
+}
+
 class Loader {
  public:
   Loader(GraphSpec& spec, Diagnostics& d) : spec_(spec), d_(d) {}
@@ -159,12 +170,7 @@ class Loader {
       }
       (void)where;
     }
-    if (const toml::node* kind = root.get("kind")) {  // another kind of config: its other keys would be noise
-      const int before = d_.error_count();
-      if (const auto* str = kind->as_string()) check_config_kind(str->get(), loc(kind->source(), name), "pipeline", d_);
-      else d_.error(loc(kind->source(), name), "kind must be a string (\"pipeline\" for a pipeline)");
-      if (d_.error_count() > before) return;
-    }
+    if (!kind_matches(root, name, "pipeline", d_)) return;
     for (auto&& [key, value] : root) {
       const std::string k(key.str());
       const SourceLocation where = loc(key.source(), name);
@@ -346,12 +352,7 @@ std::map<std::string, ParamMap> load_sections(const fs::path& file, const std::s
       d.error(loc(e.source(), name), std::string("TOML syntax: ") + std::string(e.description()));
       return out;
     }
-  if (const toml::node* k = root.get("kind")) {  // another kind of config: its other keys would be noise
-    const int before = d.error_count();
-    if (const auto* str = k->as_string()) check_config_kind(str->get(), loc(k->source(), name), kind, d);
-    else d.error(loc(k->source(), name), "kind must be a string (\"" + kind + "\" for this command)");
-    if (d.error_count() > before) return out;
-  }
+  if (!kind_matches(root, name, kind, d)) return out;
   for (auto&& [key, value] : root) {
     const std::string k(key.str());
     const SourceLocation where = loc(key.source(), name);

@@ -14,7 +14,7 @@ const std::vector<ConfigKind>& config_kinds() {
       {"db-prepare", "skyfix db prepare", "reference views from a mapping flight into a map database"},
       {"swarm", "skyfix swarm", "a leader and followers, each a pipeline in its own process, joined by links"},
       {"bench", "skyfix bench", "a features x matchers x filters x data sets comparison"},
-      {"rig", "the pipelines' `rig` parameters", "cameras: intrinsics, mounts, positions"},
+      {"rig", "", "cameras: intrinsics, mounts, positions; a pipeline's `rig` parameter names it"},
   };
   return kinds;
 }
@@ -66,8 +66,9 @@ void check_config_kind(const std::string& found, const SourceLocation& where, co
                        " (this command reads kind = \"" + expected + "\")");
     return;
   }
-  d.error(where, std::string("this is a ") + f->name + " config (" + f->what + "), read by `" + f->command +
-                     " FILE`; " + (e ? std::string("`") + e->command + "` reads kind = \"" + e->name + "\"" : ""));
+  const std::string read_by = *f->command ? std::string(", read by `") + f->command + " FILE`" : std::string();
+  d.error(where, std::string("this is a ") + f->name + " config (" + f->what + ")" + read_by + "; " +
+                     (e ? std::string("`") + e->command + "` reads kind = \"" + e->name + "\"" : ""));
 }
 
 }  // namespace skyfix

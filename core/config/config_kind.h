@@ -17,7 +17,7 @@ namespace skyfix {
 
 struct ConfigKind {
   const char* name;     // the value of `kind`
-  const char* command;  // what reads it
+  const char* command;  // the command that reads it ("" for a file other configs point at)
   const char* what;     // one line for configs/README.md and messages
 };
 const std::vector<ConfigKind>& config_kinds();
