@@ -36,6 +36,14 @@
 #include "skyfix/apps/progress.h"
 
 namespace skyfix::cli {
+
+bool print_diagnostics(const std::string& file, const Diagnostics& d) {
+  if (!d.items().empty()) std::cerr << d.str();
+  if (!d.has_errors()) return true;
+  std::cerr << fmt::format("{}: {} error{}\n", file, d.error_count(), d.error_count() == 1 ? "" : "s");
+  return false;
+}
+
 namespace {
 
 std::atomic<bool> g_stop{false};
@@ -83,10 +91,7 @@ class Session {
       check_graph_files(spec, NodeRegistry::global(), d);
       if (d.has_errors()) graph.reset();
     }
-    print(d);
-    if (d.has_errors())
-      std::cerr << fmt::format("{}: {} error{}\n", file == kEmbedded ? embedded_name() : file, d.error_count(),
-                               d.error_count() == 1 ? "" : "s");
+    print_diagnostics(display_name(file), d);
     return graph;
   }
 

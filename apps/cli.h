@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "skyfix/core/base/diagnostics.h"
 #include "skyfix/core/plugin/plugin_abi.h"
 
 namespace skyfix::cli {
@@ -31,5 +32,9 @@ int run_cli(int argc, char** argv, const Setup& setup);
 std::string shipped_config(const std::string& name);
 
 enum ExitCode { kOk = 0, kRunFailed = 1, kInvalid = 2, kInterrupted = 130 };
+
+// Prints every diagnostic in `d` (file:line:col, in order) on stderr and, when there are
+// errors, "FILE: N errors" after them. True when there were none.
+bool print_diagnostics(const std::string& file, const Diagnostics& d);
 
 }  // namespace skyfix::cli

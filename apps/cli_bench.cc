@@ -9,6 +9,7 @@
 #include <csignal>
 #include <iostream>
 #include <mutex>
+#include <optional>
 
 #include "skyfix/apps/bench/bench_config.h"
 #include "skyfix/apps/bench/bench_cells.h"
@@ -96,15 +97,21 @@ struct StopOnSignal {
   }
 };
 
-int run_bench(const BenchArgs& a, const std::function<void(const std::vector<fs::path>&)>& load_plugins) {
-  load_plugins(bench_plugin_paths(a.config));
+// The config read and checked, its plugins loaded first (its stages may be theirs); nothing
+// when it has errors (printed).
+std::optional<BenchConfig> checked_bench(const std::string& config, const std::vector<std::string>& sets,
+                                         const std::function<void(const std::vector<fs::path>&)>& load_plugins) {
+  load_plugins(bench_plugin_paths(config));
   Diagnostics d;
-  const BenchConfig c = load_bench(a.config, a.sets, d);
-  if (!d.items().empty()) std::cerr << d.str();
-  if (d.has_errors()) {
-    std::cerr << fmt::format("{}: {} error{}\n", a.config, d.error_count(), d.error_count() == 1 ? "" : "s");
-    return kInvalid;
-  }
+  BenchConfig c = load_bench(config, sets, d);
+  if (!print_diagnostics(config, d)) return std::nullopt;
+  return c;
+}
+
+int run_bench(const BenchArgs& a, const std::function<void(const std::vector<fs::path>&)>& load_plugins) {
+  const std::optional<BenchConfig> checked = checked_bench(a.config, a.sets, load_plugins);
+  if (!checked) return kInvalid;
+  const BenchConfig& c = *checked;
   const int jobs = a.jobs > 0 ? a.jobs : c.bench.jobs;
   const fs::path out = a.output.empty() ? c.bench.output : fs::path(a.output);
   std::mutex say_mu;
@@ -158,15 +165,10 @@ int run_bench(const BenchArgs& a, const std::function<void(const std::vector<fs:
 
 int validate_bench(const std::string& config, const std::vector<std::string>& sets,
                    const std::function<void(const std::vector<fs::path>&)>& load_plugins) {
-  load_plugins(bench::bench_plugin_paths(config));
-  Diagnostics d;
-  const bench::BenchConfig c = bench::load_bench(config, sets, d);
-  if (!d.items().empty()) std::cerr << d.str();
-  if (d.has_errors()) {
-    std::cerr << fmt::format("{}: {} error{}\n", config, d.error_count(), d.error_count() == 1 ? "" : "s");
-    return kInvalid;
-  }
-  std::cout << fmt::format("{}: ok (bench, {} data set{})\n", config, c.datasets.size(), c.datasets.size() == 1 ? "" : "s");
+  const std::optional<bench::BenchConfig> c = checked_bench(config, sets, load_plugins);
+  if (!c) return kInvalid;
+  std::cout << fmt::format("{}: ok (bench, {} data set{})\n", config, c->datasets.size(),
+                           c->datasets.size() == 1 ? "" : "s");
   return kOk;
 }
 

@@ -1,7 +1,5 @@
 #include "skyfix/apps/cli_validate.h"
 
-#include <fmt/format.h>
-
 #include <iostream>
 
 #include "skyfix/apps/cli.h"
@@ -16,11 +14,7 @@ namespace skyfix::cli {
 namespace {
 
 int report(const std::string& config, const Diagnostics& d, const std::string& ok_what) {
-  if (!d.items().empty()) std::cerr << d.str();
-  if (d.has_errors()) {
-    std::cerr << fmt::format("{}: {} error{}\n", config, d.error_count(), d.error_count() == 1 ? "" : "s");
-    return kInvalid;
-  }
+  if (!print_diagnostics(config, d)) return kInvalid;
   std::cout << config << ": ok (" << ok_what << ")\n";
   return kOk;
 }
