@@ -2,7 +2,6 @@
 
 #include <fmt/format.h>
 
-#include <cstdio>
 #include <iostream>
 #include <map>
 #include <memory>
@@ -86,8 +85,6 @@ int db_build(const DbArgs& a, const std::function<void()>& load_plugins) {
     o.keep_images = !a.no_images;
     o.threads = a.threads;
     o.map_sigma_m = a.map_sigma_m;
-    // Read a window a tile at a time: a raster (or a VRT mosaic) larger than memory builds.
-    const auto rasters = load_map_rasters(std::vector<std::filesystem::path>(a.maps.begin(), a.maps.end()), true);
     Progress progress("db build: tiles", a.quiet || a.json);
     MapStoreWrite w;
     w.force = a.force;
@@ -95,13 +92,15 @@ int db_build(const DbArgs& a, const std::function<void()>& load_plugins) {
     w.index = a.index;
     w.index_progress = stage_progress("db build", a.quiet || a.json);
     if (!a.shard.empty()) {
-      char rest = 0;
-      if (std::sscanf(a.shard.c_str(), "%d/%d%c", &w.shard, &w.shards, &rest) != 2 || w.shards < 1 || w.shard < 0 ||
-          w.shard >= w.shards) {
+      const auto kn = parse_shard(a.shard);
+      if (!kn) {
         std::cerr << "skyfix db build: --shard '" << a.shard << "': give K/N, the K-th of N parts, 0 <= K < N\n";
         return kInvalid;
       }
+      std::tie(w.shard, w.shards) = *kn;
     }
+    // Read a window a tile at a time: a raster (or a VRT mosaic) larger than memory builds.
+    const auto rasters = load_map_rasters(std::vector<std::filesystem::path>(a.maps.begin(), a.maps.end()), true);
     const MapStoreBuildReport r = build_map_store(rasters, o, a.out, w);
     if (a.json)
       std::cout << fmt::format("{{\"file\": \"{}\", \"tiles\": {}, \"reused\": {}, \"features\": {}}}\n", a.out, r.tiles,

@@ -511,6 +511,15 @@ std::size_t tile_memory_bytes(const MapTile& t) {
          t.data_cells.total();
 }
 
+std::optional<std::pair<int, int>> parse_shard(const std::string& text) {
+  int k = 0, n = 0;
+  char rest = 0;
+  if (std::sscanf(text.c_str(), "%d/%d%c", &k, &n, &rest) != 2 || n < 1 || k < 0 || k >= n) return std::nullopt;
+  return std::make_pair(k, n);
+}
+
+std::string shard_text(int k, int n) { return std::to_string(k) + "/" + std::to_string(n); }
+
 MapStoreBuildReport build_map_store(const std::vector<NamedRaster>& rasters, const MapBuildOptions& o,
                                     const std::filesystem::path& out, const MapStoreWrite& w) {
   if (rasters.empty()) throw Error("db build: no rasters");
@@ -520,14 +529,14 @@ MapStoreBuildReport build_map_store(const std::vector<NamedRaster>& rasters, con
 MapStoreBuildReport write_map_store(const MapBuildPlan& plan, const MapBuildOptions& o, const std::filesystem::path& out,
                                     const MapStoreWrite& w) {
   if (w.shards < 1 || w.shard < 0 || w.shard >= w.shards)
-    throw Error("db build: part " + std::to_string(w.shard) + "/" + std::to_string(w.shards) +
+    throw Error("db build: part " + shard_text(w.shard, w.shards) +
                 ": give K/N with 0 <= K < N");
   const bool force = w.force;
   const auto& progress = w.progress;
   std::map<std::string, std::string> want = plan.settings;
   want["kind"] = plan.kind;
   want["format"] = std::to_string(kFormat);
-  if (w.shards > 1) want["shard"] = std::to_string(w.shard) + "/" + std::to_string(w.shards);
+  if (w.shards > 1) want["shard"] = shard_text(w.shard, w.shards);
   if (std::filesystem::exists(out)) {
     if (!is_map_database(out))
       throw Error(out.string() + ": exists and is not a tile database; choose another --out (nothing was written)");
@@ -662,8 +671,9 @@ MapStoreBuildReport merge_map_stores(const std::vector<std::filesystem::path>& p
     if (!has_table(db, "meta")) throw Error(f.string() + ": not a skyfix tile database");
     Part p{f, read_meta(db)};
     const std::string& shard = p.meta["shard"];
-    if (shard.empty() || std::sscanf(shard.c_str(), "%d/%d", &p.k, &p.n) != 2 || p.n < 1 || p.k < 0 || p.k >= p.n)
-      throw Error(f.string() + ": a whole map, not a part of one (parts come from `skyfix db build ... --shard K/N`)");
+    const auto kn = parse_shard(shard);
+    if (!kn) throw Error(f.string() + ": a whole map, not a part of one (parts come from `skyfix db build ... --shard K/N`)");
+    std::tie(p.k, p.n) = *kn;
     if (p.meta["complete"] != "1")
       throw Error(f.string() + ": part " + shard + " is unfinished; run its `skyfix db build ... --shard " + shard +
                   "` again to resume it");
@@ -693,8 +703,8 @@ MapStoreBuildReport merge_map_stores(const std::vector<std::filesystem::path>& p
   }
   for (int k = 0; k < ref.n; ++k)
     if (!by_k[k])
-      throw Error("db merge: part " + std::to_string(k) + "/" + std::to_string(ref.n) + " is missing (build it with " +
-                  "`skyfix db build ... --shard " + std::to_string(k) + "/" + std::to_string(ref.n) + "`)");
+      throw Error("db merge: part " + shard_text(k, ref.n) + " is missing (build it with " +
+                  "`skyfix db build ... --shard " + shard_text(k, ref.n) + "`)");
   if (std::filesystem::exists(out)) {
     if (!force) throw Error(out.string() + ": exists; pass --force to replace it, or choose another --out");
     std::filesystem::remove(out);

@@ -38,6 +38,7 @@
 
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <map>
 #include <memory>
 #include <string>
@@ -72,6 +73,11 @@ struct MapStoreWrite {
   // joined by merge_map_stores, which trains it. 1 part: the whole map.
   int shard = 0, shards = 1;
 };
+
+// "K/N" (db build --shard, a part's `shard` meta value): part K of N, 0 <= K < N. Nothing when
+// the text is not one.
+std::optional<std::pair<int, int>> parse_shard(const std::string& text);
+std::string shard_text(int k, int n);
 
 // Writes (or resumes) `out` from `plan`, tiles extracted in parallel, each committed on its own,
 // then its global index.
