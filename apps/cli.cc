@@ -15,6 +15,7 @@
 #include <unistd.h>
 
 #include "skyfix/core/base/log.h"
+#include "skyfix/core/base/strings.h"
 #include "skyfix/core/config/config.h"
 #include "skyfix/core/config/config_kind.h"
 #include "skyfix/core/graph/describe.h"
@@ -124,8 +125,7 @@ class Session {
         }
         actual = sha256_hex(std::string(std::istreambuf_iterator<char>(in), {}));
       }
-      std::string want = pins[i];
-      std::transform(want.begin(), want.end(), want.begin(), [](unsigned char c) { return std::tolower(c); });
+      const std::string want = to_lower(pins[i]);
       if (actual != want) {
         std::cerr << fmt::format("{}: error: {} has SHA-256 {}, not the expected {}: the config changed, so it is "
                                  "refused (check what changed; pin the new hash with `sha256sum {}`)\n",

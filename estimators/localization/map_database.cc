@@ -4,7 +4,6 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
-#include <cctype>
 #include <atomic>
 #include <fstream>
 #include <mutex>
@@ -14,11 +13,12 @@
 #include <tuple>
 
 #include "skyfix/core/base/diagnostics.h"
+#include "skyfix/sensors/io/image_folder.h"
 
 namespace skyfix {
 namespace {
 // The files a --map folder contributes: rasters GDAL reads with a georeference.
-const std::set<std::string> kMapRasterExtensions{".tif", ".tiff", ".vrt", ".gpkg", ".mbtiles", ".jp2"};
+const std::vector<std::string> kMapRasterExtensions{".tif", ".tiff", ".vrt", ".gpkg", ".mbtiles", ".jp2"};
 }  // namespace
 
 std::vector<int> nearest_tiles(const std::vector<std::pair<int, Eigen::AlignedBox2d>>& boxes, const Eigen::Vector2d& utm,
@@ -134,13 +134,7 @@ std::vector<NamedRaster> load_map_rasters(const std::filesystem::path& path, boo
   if (std::filesystem::is_directory(path)) {
     // A folder: every raster in it (not below it), by name; each source named by its path in
     // the folder, so that two folders' files of one name stay apart.
-    std::vector<std::filesystem::path> files;
-    for (const auto& e : std::filesystem::directory_iterator(path)) {
-      std::string ext = e.path().extension().string();
-      std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
-      if (e.is_regular_file() && kMapRasterExtensions.count(ext)) files.push_back(e.path());
-    }
-    std::sort(files.begin(), files.end());
+    const std::vector<std::filesystem::path> files = list_images(path, kMapRasterExtensions);
     if (files.empty())
       throw Error(path.string() + ": a folder with no raster in it (looked for .tif, .tiff, .vrt, .gpkg, .mbtiles, .jp2)");
     for (const auto& f : files) {

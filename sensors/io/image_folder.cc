@@ -10,6 +10,7 @@
 #include <fstream>
 
 #include "skyfix/core/base/diagnostics.h"
+#include "skyfix/core/base/strings.h"
 
 namespace fs = std::filesystem;
 
@@ -95,12 +96,9 @@ std::vector<fs::path> list_images(const fs::path& dir, const std::vector<std::st
   std::vector<fs::path> out;
   for (const auto& e : fs::directory_iterator(dir, ec)) {
     if (!e.is_regular_file()) continue;
-    std::string ext = e.path().extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+    const std::string ext = to_lower(e.path().extension().string());
     for (const auto& want : extensions) {
-      std::string w = want;
-      std::transform(w.begin(), w.end(), w.begin(), [](unsigned char c) { return std::tolower(c); });
-      if (ext == w) {
+      if (ext == to_lower(want)) {
         out.push_back(e.path());
         break;
       }
