@@ -66,8 +66,6 @@ class AnchoredOdometry {
   // The run's summary in the log: failed pairs, distance since the anchor, yaw contradictions.
   void log_summary() const;
   int failed() const { return failed_; }
-  const YawCheck& yaw() const { return yaw_; }
-  const DeadReckoning& dead_reckoning() const { return dr_; }
 
  private:
   struct Prev {

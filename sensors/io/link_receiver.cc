@@ -6,12 +6,6 @@
 
 namespace skyfix {
 namespace {
-LinkReceipt dropped(std::string reason, std::string detail) {
-  LinkReceipt r;
-  r.reason = std::move(reason);
-  r.detail = std::move(detail);
-  return r;
-}
 const char* verify_detail(LinkCheck c) {
   switch (c) {
     case LinkCheck::kForged: return "its HMAC does not verify under this key";
@@ -23,31 +17,28 @@ const char* verify_detail(LinkCheck c) {
 }  // namespace
 
 LinkReceipt LinkReceiver::accept(std::string& d, Timestamp now_utc_ns) {
+  LinkReceipt r;  // kDropped until the end
+  const auto drop = [&r](std::string reason, std::string detail) {
+    r.reason = std::move(reason);
+    r.detail = std::move(detail);
+    return r;
+  };
   bool is_signed = false;
   std::string problem;
-  if (!check_link_prefix(d, is_signed, problem)) return dropped("malformed", problem);
-  bool unverified = false;
+  if (!check_link_prefix(d, is_signed, problem)) return drop("malformed", problem);
   if (verifier_) {
-    if (!is_signed) return dropped("unsigned", "the sender has no key_file, this udp_source requires one");
+    if (!is_signed) return drop("unsigned", "the sender has no key_file, this udp_source requires one");
     const LinkCheck c = verifier_->verify(d, now_utc_ns);
-    if (c != LinkCheck::kOk) return dropped(to_string(c), verify_detail(c));
+    if (c != LinkCheck::kOk) return drop(to_string(c), verify_detail(c));
   } else if (is_signed) {
-    unverified = true;
-    if (d.size() < kLinkPrefixBytes + kLinkTrailerBytes) {
-      LinkReceipt r = dropped("malformed", "too short for its signature");
-      r.unverified = true;
-      return r;
-    }
+    r.unverified = true;
+    if (d.size() < kLinkPrefixBytes + kLinkTrailerBytes) return drop("malformed", "too short for its signature");
     d.resize(d.size() - kLinkTrailerBytes);
   }
-  LinkReceipt r;
-  r.unverified = unverified;
   try {
     r.body = read_link_body(d);
   } catch (const Error& e) {  // a truncated or garbled body
-    LinkReceipt m = dropped("malformed", e.what());
-    m.unverified = unverified;
-    return m;
+    return drop("malformed", e.what());
   }
   if (r.body.seq > expected_) lost_ += r.body.seq - expected_;
   expected_ = std::max(expected_, r.body.seq + 1);
@@ -55,12 +46,9 @@ LinkReceipt LinkReceiver::accept(std::string& d, Timestamp now_utc_ns) {
     r.kind = LinkReceipt::kEnd;
     return r;
   }
-  if (r.body.type != type_) {
-    LinkReceipt w = dropped("wrong-type", "expected " + type_ + " but received " + r.body.type + " (set message = \"" +
-                                              r.body.type + "\")");
-    w.unverified = unverified;
-    return w;
-  }
+  if (r.body.type != type_)
+    return drop("wrong-type",
+                "expected " + type_ + " but received " + r.body.type + " (set message = \"" + r.body.type + "\")");
   r.kind = LinkReceipt::kData;
   return r;
 }

@@ -37,7 +37,6 @@ class MergedRecords {
     while (next_ < records_.size() && records_[next_].t == t) each(records_[next_++]);
     return next_ < records_.size();
   }
-  std::size_t size() const { return records_.size(); }
 
  private:
   std::vector<Record> records_;
