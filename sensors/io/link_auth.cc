@@ -16,18 +16,23 @@
 namespace skyfix {
 namespace fs = std::filesystem;
 
-LinkKey LinkKey::read(const fs::path& file) {
+std::string read_secret_file(const fs::path& file, const char* what) {
   std::ifstream in(file, std::ios::binary);
-  if (!in) throw Error(file.string() + ": cannot read the link key file");
+  if (!in) throw Error(file.string() + ": cannot read the " + what + " file");
   std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   while (!bytes.empty() && (bytes.back() == '\n' || bytes.back() == '\r')) bytes.pop_back();
-  if (bytes.size() < 16)
-    throw Error(file.string() + ": a link key needs at least 16 bytes, this one has " + std::to_string(bytes.size()) +
-                " (make one with: head -c 32 /dev/urandom | base64 > " + file.filename().string() + ")");
   std::error_code ec;
   const fs::perms p = fs::status(file, ec).permissions();
   if (!ec && (p & (fs::perms::group_read | fs::perms::others_read)) != fs::perms::none)
-    SKYFIX_LOG_WARN("{}: the link key can be read by other users (chmod 600 it)", file.string());
+    SKYFIX_LOG_WARN("{}: the {} can be read by other users (chmod 600 it)", file.string(), what);
+  return bytes;
+}
+
+LinkKey LinkKey::read(const fs::path& file) {
+  std::string bytes = read_secret_file(file, "link key");
+  if (bytes.size() < 16)
+    throw Error(file.string() + ": a link key needs at least 16 bytes, this one has " + std::to_string(bytes.size()) +
+                " (make one with: head -c 32 /dev/urandom | base64 > " + file.filename().string() + ")");
   return LinkKey(std::move(bytes));
 }
 
@@ -40,15 +45,19 @@ std::string hmac_sha256(const std::string& key, const std::string& data) {
   return std::string(reinterpret_cast<const char*>(out), n);
 }
 
-std::string sha256_hex(const std::string& data) {
+std::string sha256(std::string_view data) {
   unsigned char out[EVP_MAX_MD_SIZE];
   unsigned int n = 0;
   if (!EVP_Digest(data.data(), data.size(), out, &n, EVP_sha256(), nullptr)) throw Error("SHA-256 failed (OpenSSL)");
+  return std::string(reinterpret_cast<const char*>(out), n);
+}
+
+std::string sha256_hex(const std::string& data) {
   static const char* hex = "0123456789abcdef";
   std::string s;
-  for (unsigned int i = 0; i < n; ++i) {
-    s += hex[out[i] >> 4];
-    s += hex[out[i] & 15];
+  for (unsigned char c : sha256(data)) {
+    s += hex[c >> 4];
+    s += hex[c & 15];
   }
   return s;
 }

@@ -22,6 +22,7 @@
 #include <filesystem>
 #include <map>
 #include <string>
+#include <string_view>
 
 namespace skyfix {
 
@@ -37,8 +38,14 @@ class LinkKey {
   std::string bytes_;
 };
 
+// The bytes of a key file, a trailing newline removed. Throws Error naming the file when it
+// cannot be read; warns when others may read it. `what` names the secret in messages.
+std::string read_secret_file(const std::filesystem::path& file, const char* what);
+
 // HMAC-SHA256 of `data` under `key` (32 bytes).
 std::string hmac_sha256(const std::string& key, const std::string& data);
+// SHA-256 of `data` (32 bytes).
+std::string sha256(std::string_view data);
 // SHA-256 of `data` as 64 lowercase hex digits, as sha256sum prints it (skyfix-deploy's
 // --expect-sha256 pins a config with it).
 std::string sha256_hex(const std::string& data);

@@ -61,10 +61,25 @@ std::optional<std::string> UdpSocket::receive(int timeout_ms) {
   const int r = ::poll(&p, 1, timeout_ms);
   if (r <= 0) return std::nullopt;
   std::string buf(65536, '\0');
-  const ssize_t n = ::recv(fd_, buf.data(), buf.size(), 0);
+  sockaddr_in from{};
+  socklen_t from_len = sizeof from;
+  const ssize_t n = ::recvfrom(fd_, buf.data(), buf.size(), 0, reinterpret_cast<sockaddr*>(&from), &from_len);
   if (n < 0) return std::nullopt;
+  if (from_len == sizeof from && from.sin_family == AF_INET) peer_ = {from.sin_addr.s_addr, from.sin_port};
   buf.resize(static_cast<std::size_t>(n));
   return buf;
+}
+
+bool UdpSocket::reply(const std::string& datagram) {
+  if (!peer_) return false;
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = peer_->first;
+  a.sin_port = peer_->second;
+  if (::sendto(fd_, datagram.data(), datagram.size(), 0, reinterpret_cast<const sockaddr*>(&a), sizeof a) < 0 &&
+      errno != ECONNREFUSED)
+    throw Error(std::string("UDP send failed: ") + std::strerror(errno));
+  return true;
 }
 
 int UdpSocket::port() const {

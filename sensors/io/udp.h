@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <utility>
 
 namespace skyfix {
 
@@ -20,12 +21,16 @@ class UdpSocket {
   void connect(const std::string& host, int port);
   // Sends one datagram; throws Error when the datagram is too large or the send fails.
   void send(const std::string& datagram);
-  // Waits up to timeout_ms for one datagram; nullopt on timeout.
+  // Waits up to timeout_ms for one datagram; nullopt on timeout. Remembers who sent it.
   std::optional<std::string> receive(int timeout_ms);
+  // Sends one datagram to the sender of the last datagram received (a bound socket answering
+  // its peer, as MAVLink's udpin does); false when nothing has been received yet.
+  bool reply(const std::string& datagram);
   int port() const;
 
  private:
   int fd_ = -1;
+  std::optional<std::pair<std::uint32_t, std::uint16_t>> peer_;  // address, port (network order)
 };
 
 }  // namespace skyfix
