@@ -4,7 +4,7 @@
 #     fuzz/regressions/<name>: any compiler, no libFuzzer;
 #   SKYFIX_FUZZ=ON (clang, `make fuzz`): <name>_fuzz, a libFuzzer binary, every library
 #     instrumented for coverage and built with ASan and UBSan.
-set(SKYFIX_FUZZ_TARGETS config csv ulog photo_metadata nmea link tile_db)
+set(SKYFIX_FUZZ_TARGETS config csv ulog photo_metadata nmea link tile_db mavlink dataflash)
 set(fuzz_libs_config skyfix::core)
 set(fuzz_libs_csv skyfix::sensors)
 set(fuzz_libs_ulog skyfix::sensors)
@@ -12,6 +12,8 @@ set(fuzz_libs_photo_metadata skyfix::sensors)
 set(fuzz_libs_nmea skyfix::sensors)
 set(fuzz_libs_link skyfix::sensors)
 set(fuzz_libs_tile_db skyfix::estimators)
+set(fuzz_libs_mavlink skyfix::sensors)
+set(fuzz_libs_dataflash skyfix::sensors)
 
 foreach(t ${SKYFIX_FUZZ_TARGETS})
   if(SKYFIX_FUZZ)

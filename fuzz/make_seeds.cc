@@ -15,6 +15,8 @@
 #include "skyfix/core/msg/message.h"
 #include "skyfix/sensors/io/link_auth.h"
 #include "skyfix/sensors/io/link_datagram.h"
+#include "skyfix/sensors/io/mavlink_frame.h"
+#include "skyfix/sensors/io/mavlink_sensors.h"
 
 namespace fs = std::filesystem;
 using namespace skyfix;
@@ -88,6 +90,58 @@ void photo(const fs::path& p) {
 
 }  // namespace
 
+// MAVLink seeds: the first byte is the fuzz target's chunk size (and datagram flag).
+std::string mavlink_stream(bool sign) {
+  using namespace skyfix::mavlink;
+  Signer signer(SigningKey::from_passphrase("fuzz"), 1);
+  Signer* s = sign ? &signer : nullptr;
+  const std::int64_t t = 1'780'000'000'000'000'000;
+  Message imu = Message::make("HIGHRES_IMU");
+  imu.set_uint("time_usec", 1'000'000);
+  imu.set("zacc", -9.81);
+  imu.set("fields_updated", 0x3f);
+  Message gps = Message::make("GPS_RAW_INT");
+  gps.set("lat", 470000000);
+  gps.set("lon", 90000000);
+  gps.set("alt_ellipsoid", 450000);
+  gps.set("fix_type", 3);
+  Message att = Message::make("ATTITUDE_QUATERNION");
+  att.set("q1", 1);
+  std::string out(1, static_cast<char>(sign ? 7 : 0x85));
+  out += encode_frame(heartbeat_onboard_controller(), {0, 1, 1}, s, t);
+  out += encode_frame(imu, {1, 1, 1}, s, t);
+  out += encode_frame(gps, {2, 1, 1}, s, t);
+  out += encode_frame(att, {3, 1, 1}, s, t);
+  return out;
+}
+
+// A DataFlash log: FMT of FMT, FMT of GPS, two GPS records.
+std::string dataflash() {
+  auto fmt = [](std::uint8_t type, std::uint8_t length, const char* name, const char* format, const char* columns) {
+    std::string r = {'\xA3', '\x95', '\x80', static_cast<char>(type), static_cast<char>(length)};
+    std::string n(4, '\0'), f(16, '\0'), c(64, '\0');
+    std::memcpy(n.data(), name, std::strlen(name));
+    std::memcpy(f.data(), format, std::strlen(format));
+    std::memcpy(c.data(), columns, std::strlen(columns));
+    return r + n + f + c;
+  };
+  std::string out = fmt(128, 89, "FMT", "BBnNZ", "Type,Length,Name,Format,Columns");
+  out += fmt(130, 3 + 8 + 1 + 4 + 2 + 4 + 4 + 4, "GPS", "QBIHLLf", "TimeUS,Status,GMS,GWk,Lat,Lng,Alt");
+  for (int k = 0; k < 2; ++k) {
+    std::string r = {'\xA3', '\x95', '\x82'};
+    auto put = [&r](const void* p, std::size_t n) { r.append(static_cast<const char*>(p), n); };
+    const std::uint64_t us = 1'000'000 + k * 200'000;
+    const std::uint8_t status = 3;
+    const std::uint32_t gms = 6'448'000 + k * 200;
+    const std::uint16_t week = 1973;
+    const std::int32_t lat = -353626277, lng = 1491653034;
+    const float alt = 588.8f;
+    put(&us, 8), put(&status, 1), put(&gms, 4), put(&week, 2), put(&lat, 4), put(&lng, 4), put(&alt, 4);
+    out += r;
+  }
+  return out;
+}
+
 int main(int argc, char** argv) {
   if (argc != 2) {
     std::cerr << "usage: fuzz_make_seeds CORPUS_DIR (fuzz/corpus)\n";
@@ -104,6 +158,9 @@ int main(int argc, char** argv) {
   write(root / "link" / "pose_signed.bin", datagram(pose, 3, 2000000000, true));
   write(root / "link" / "end.bin", encode_link_header(false, LinkKind::kEnd, 9, "", 0));
   write(root / "ulog" / "small.ulg", ulog());
+  write(root / "mavlink" / "stream.bin", mavlink_stream(false));
+  write(root / "mavlink" / "signed.bin", mavlink_stream(true));
+  write(root / "dataflash" / "gps.bin", dataflash());
   photo(root / "photo_metadata" / "dji.jpg");
   std::cout << "seeds written under " << root << "\n";
   return 0;

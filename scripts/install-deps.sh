@@ -25,6 +25,9 @@ PACKAGES=(
   # tests and benchmarks (gpsd: the NMEA output's and gpsd_source's integration tests;
   # GStreamer's base plugins and tools: video_capture's test pipeline, videotestsrc)
   libgtest-dev libgmock-dev libbenchmark-dev gpsd gpsd-clients gstreamer1.0-plugins-base gstreamer1.0-tools
+  # the MAVLink tests' stand-in autopilot runs node-mavlink (npm) on Node.js
+  # (scripts/mavlink/install.sh; Debian's nodejs has no npm of its own: the npm package below)
+  nodejs
   # fuzzing (make fuzz): clang with libFuzzer and its sanitizer runtimes
   clang libclang-rt-14-dev
   # plots and scripts
@@ -32,6 +35,10 @@ PACKAGES=(
 )
 
 source "$(dirname "$0")/lib/install-packages.sh"
+# Debian's nodejs comes without npm (the npm package); NodeSource's nodejs has it inside.
+if ! command -v npm >/dev/null && ! dpkg-query -W -f='${Version}' nodejs 2>/dev/null | grep -q nodesource; then
+  PACKAGES+=(npm)
+fi
 if [[ ${1:-} == --check ]]; then
   install_packages install-deps --check "${PACKAGES[@]}"
 else

@@ -46,4 +46,18 @@ Timestamp utc_now_ns() {
       .count();
 }
 
+namespace {
+constexpr std::int64_t kGpsEpochUnixMs = 315'964'800'000LL;  // 1980-01-06T00:00:00Z
+constexpr std::int64_t kWeekMs = 604'800'000LL;
+}  // namespace
+
+GpsWeekTime gps_week_time(Timestamp utc_ns, int leap_seconds) {
+  const std::int64_t gps_ms = utc_ns / 1'000'000 - kGpsEpochUnixMs + leap_seconds * 1000LL;
+  return {static_cast<int>(gps_ms / kWeekMs), gps_ms % kWeekMs};
+}
+
+Timestamp utc_from_gps_week(int week, std::int64_t ms, int leap_seconds) {
+  return (kGpsEpochUnixMs + week * kWeekMs + ms - leap_seconds * 1000LL) * 1'000'000;
+}
+
 }  // namespace skyfix

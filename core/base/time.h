@@ -26,6 +26,15 @@ std::int64_t utc_ns(int year, int month, int day, int hour = 0, int minute = 0, 
 // An ISO 8601 UTC time, "2026-06-01T10:00:00Z" or with fractions "...:00.250Z" (the Z, or
 // +00:00, is required: a local time is refused): nanoseconds since the epoch, or nullopt.
 std::optional<Timestamp> parse_iso8601_utc(const std::string& text);
+// GPS time: weeks and milliseconds since 1980-01-06T00:00:00Z, `leap_seconds` ahead of UTC (18
+// since 2017-01-01). What GNSS receivers, GPS_INPUT and ArduPilot's logs (GWk, GMS) count in.
+struct GpsWeekTime {
+  int week = 0;
+  std::int64_t ms = 0;
+};
+GpsWeekTime gps_week_time(Timestamp utc_ns, int leap_seconds = 18);
+Timestamp utc_from_gps_week(int week, std::int64_t ms, int leap_seconds = 18);
+
 // The system clock now: nanoseconds since the Unix epoch (UTC), the time base of live links and
 // of `[executor] clock = "utc"`.
 Timestamp utc_now_ns();

@@ -18,3 +18,19 @@ TEST(Time, UtcCalendarTimesAndIso8601) {
 
 }  // namespace
 }  // namespace skyfix
+
+namespace skyfix {
+namespace {
+
+TEST(Time, GpsWeekTimeBothWays) {
+  // pymavlink's test log (test/data/dataflash): GWk 1973, GMS 6448000 with 18 leap seconds is
+  // 2017-10-29T01:47:10Z (1980-01-06 + 1973 weeks = 2017-10-29T00:00:00 GPS; + 6448 s - 18 s).
+  EXPECT_EQ(utc_from_gps_week(1973, 6'448'000), utc_ns(2017, 10, 29, 1, 47, 10));
+  const GpsWeekTime g = gps_week_time(utc_ns(2017, 10, 29, 1, 47, 10));
+  EXPECT_EQ(g.week, 1973);
+  EXPECT_EQ(g.ms, 6'448'000);
+  EXPECT_EQ(gps_week_time(utc_ns(1980, 1, 6), 0).week, 0);
+}
+
+}  // namespace
+}  // namespace skyfix

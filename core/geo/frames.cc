@@ -36,4 +36,9 @@ Eigen::Quaterniond attitude_from_px4(double w, double x, double y, double z) {
   return Eigen::Quaterniond(rotation_enu_from_ned() * q_ned_frd.normalized().toRotationMatrix()).normalized();
 }
 
+Eigen::Quaterniond ned_attitude(const Eigen::Quaterniond& q_enu_body) {
+  return Eigen::Quaterniond(rotation_enu_from_ned().transpose() * q_enu_body.normalized().toRotationMatrix())
+      .normalized();
+}
+
 }  // namespace skyfix::geo

@@ -18,5 +18,7 @@ Eigen::Quaterniond attitude_from_ypr_deg(double yaw_deg, double pitch_deg, doubl
 Eigen::Vector3d ypr_deg_from_attitude(const Eigen::Quaterniond& q_enu_body);
 // A PX4 attitude (q = [w, x, y, z], FRD body -> NED) as q_world(ENU)_body(FRD).
 Eigen::Quaterniond attitude_from_px4(double w, double x, double y, double z);
+// The inverse: q_NED_body(FRD) of a q_world(ENU)_body(FRD), as PX4 and MAVLink write attitudes.
+Eigen::Quaterniond ned_attitude(const Eigen::Quaterniond& q_enu_body);
 
 }  // namespace skyfix::geo

@@ -3,6 +3,8 @@
 
 #include <Eigen/Core>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -34,6 +36,17 @@ struct PoseEstimate {
   double heading_var_deg2 = NAN;
   Eigen::Vector3d velocity_enu = Eigen::Vector3d::Constant(NAN);  // m/s, east/north/up; NaN when not estimated
 };
+
+// An estimate's 1-sigma horizontal radius, sqrt(var_e + var_n), and vertical sigma; NaN when its
+// covariance is not known. What NMEA's HDOP and MAVLink's horiz_accuracy are made of.
+inline double horizontal_sigma_m(const PoseEstimate& p) {
+  const Eigen::Matrix3d& c = p.covariance_enu;
+  return c.allFinite() ? std::sqrt(std::max(0.0, c(0, 0) + c(1, 1))) : NAN;
+}
+inline double vertical_sigma_m(const PoseEstimate& p) {
+  const Eigen::Matrix3d& c = p.covariance_enu;
+  return c.allFinite() ? std::sqrt(std::max(0.0, c(2, 2))) : NAN;
+}
 
 // A relative motion between two camera frames (visual odometry): the camera's displacement in
 // world ENU from the previous frame to this one, with its covariance.

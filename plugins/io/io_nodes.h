@@ -23,6 +23,7 @@ NodeType drop_windows_type();
 NodeType udp_sink_type();
 NodeType udp_source_type();
 NodeType ulog_source_type();
+NodeType dataflash_source_type();
 NodeType dataset_source_type();
 NodeType health_type();
 

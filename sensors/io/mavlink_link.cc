@@ -1,8 +1,32 @@
 #include "skyfix/sensors/io/mavlink_link.h"
 
+#include <map>
+
 #include "skyfix/core/base/diagnostics.h"
+#include "skyfix/sensors/io/mavlink_sensors.h"
 
 namespace skyfix::mavlink {
+
+std::shared_ptr<Link> Link::shared(const LinkOptions& o, bool reader) {
+  static std::mutex m;
+  static std::map<std::string, std::weak_ptr<Link>> links;
+  std::lock_guard<std::mutex> lock(m);
+  std::shared_ptr<Link> l = links[o.url].lock();
+  if (!l) {
+    l = std::make_shared<Link>(o);
+    links[o.url] = l;
+  } else if (l->o_.key_file != o.key_file || l->o_.require_signing != o.require_signing || l->o_.link_id != o.link_id ||
+             l->o_.sysid != o.sysid || l->o_.compid != o.compid) {
+    throw Error("MAVLink link " + o.url + " is opened by two nodes with different key_file, require_signing, link_id, "
+                "sysid or compid: give both the same");
+  }
+  if (reader) {
+    if (l->has_reader_)
+      throw Error("MAVLink link " + o.url + " has two mavlink_source nodes: one reads a link (use its several outputs)");
+    l->has_reader_ = true;
+  }
+  return l;
+}
 
 Link::Link(const LinkOptions& o) : Link(o, open_transport(parse_endpoint(o.url))) {}
 
@@ -63,7 +87,18 @@ std::optional<Received> Link::receive(int timeout_ms, std::int64_t now_utc_ns) {
   return next_good(now_utc_ns);
 }
 
+void Link::heartbeat_if_due(std::int64_t now_utc_ns) {
+  const auto now = std::chrono::steady_clock::now();
+  {
+    std::lock_guard<std::mutex> lock(send_mutex_);
+    if (now < next_heartbeat_) return;
+    next_heartbeat_ = now + std::chrono::seconds(1);
+  }
+  send(heartbeat_onboard_controller(), now_utc_ns);
+}
+
 void Link::send(const Message& m, std::int64_t now_utc_ns) {
+  std::lock_guard<std::mutex> lock(send_mutex_);
   Header h{seq_++, o_.sysid, o_.compid};
   transport_->write(encode_frame(m, h, signer_ ? &*signer_ : nullptr, now_utc_ns));
   ++sent_;

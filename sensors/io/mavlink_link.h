@@ -6,6 +6,10 @@
 //   while (auto r = link.receive(100, utc_now_ns())) handle(r->message);
 //   link.send(Message::make("HEARTBEAT"), utc_now_ns());
 //
+// One link per URL in a process: mavlink_source and mavlink_sink on the same URL share it
+// (Link::shared), since an autopilot has one serial port or one UDP peer for its companion.
+// Sending is safe from several threads; one node receives.
+//
 // With a key, every packet sent is signed (MAVLink 2 signing, link id `link_id`); with
 // require_signing, an unsigned packet is dropped (kUnsigned), as ArduPilot drops them once
 // signing is set up. A signed packet is checked against the key whether signing is required or
@@ -13,6 +17,8 @@
 #pragma once
 
 #include <array>
+#include <chrono>
+#include <mutex>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -46,6 +52,10 @@ struct Received {
 
 class Link {
  public:
+  // The process's link for o.url, opened on first use. Throws Error when another node opened the
+  // same URL with other settings (key, ids), or when `reader` and the URL already has one.
+  static std::shared_ptr<Link> shared(const LinkOptions& o, bool reader);
+
   explicit Link(const LinkOptions& o);
   // For tests: a link over a transport made elsewhere.
   Link(const LinkOptions& o, std::unique_ptr<Transport> t);
@@ -53,8 +63,10 @@ class Link {
   // The next good message, waiting up to timeout_ms for bytes; nullopt when none came. Drops
   // on the way are counted and handed to on_drop. Throws Error when the link closed.
   std::optional<Received> receive(int timeout_ms, std::int64_t now_utc_ns);
-  // Frames (sequence numbers per link), signs with a key, and writes.
+  // Frames (sequence numbers per link), signs with a key, and writes. Thread-safe.
   void send(const Message& m, std::int64_t now_utc_ns);
+  // skyfix's HEARTBEAT (an onboard controller) at 1 Hz of wall time, whoever calls it.
+  void heartbeat_if_due(std::int64_t now_utc_ns);
 
   // Called for every drop, with the reason (the source passes it to its bad-input policy).
   std::function<void(Drop)> on_drop;
@@ -79,6 +91,9 @@ class Link {
   std::uint64_t received_ = 0, sent_ = 0;
   std::uint8_t seq_ = 0;
   std::string chunk_;
+  std::mutex send_mutex_;
+  std::chrono::steady_clock::time_point next_heartbeat_{};
+  bool has_reader_ = false;
 };
 
 }  // namespace skyfix::mavlink

@@ -5,6 +5,7 @@
 #include <cstring>
 #include <limits>
 
+#include "skyfix/core/base/bytes.h"
 #include "skyfix/core/base/diagnostics.h"
 
 namespace skyfix::mavlink {
@@ -91,16 +92,6 @@ std::vector<MessageDef> build_table() {
   return t;
 }
 
-template <class V>
-V load(const char* p) {
-  V v;
-  std::memcpy(&v, p, sizeof v);  // the wire is little-endian, as every host skyfix builds on
-  return v;
-}
-template <class V>
-void store(char* p, V v) {
-  std::memcpy(p, &v, sizeof v);
-}
 template <class V>
 V clamp_round(double v) {
   if (std::isnan(v)) return 0;
@@ -206,9 +197,9 @@ double Message::get(std::string_view name, int i) const {
   const FieldDef& f = def_->field(name);
   const char* p = at(f, i);
   switch (f.type) {
-    case T::kF32: return load<float>(p);
-    case T::kF64: return load<double>(p);
-    case T::kU64: return static_cast<double>(load<std::uint64_t>(p));
+    case T::kF32: return load_le<float>(p);
+    case T::kF64: return load_le<double>(p);
+    case T::kU64: return static_cast<double>(load_le<std::uint64_t>(p));
     default: return static_cast<double>(get_int(name, i));
   }
 }
@@ -217,23 +208,23 @@ std::int64_t Message::get_int(std::string_view name, int i) const {
   const FieldDef& f = def_->field(name);
   const char* p = at(f, i);
   switch (f.type) {
-    case T::kU8: case T::kChar: return load<std::uint8_t>(p);
-    case T::kI8: return load<std::int8_t>(p);
-    case T::kU16: return load<std::uint16_t>(p);
-    case T::kI16: return load<std::int16_t>(p);
-    case T::kU32: return load<std::uint32_t>(p);
-    case T::kI32: return load<std::int32_t>(p);
-    case T::kU64: return static_cast<std::int64_t>(load<std::uint64_t>(p));
-    case T::kI64: return load<std::int64_t>(p);
-    case T::kF32: return static_cast<std::int64_t>(load<float>(p));
-    case T::kF64: return static_cast<std::int64_t>(load<double>(p));
+    case T::kU8: case T::kChar: return load_le<std::uint8_t>(p);
+    case T::kI8: return load_le<std::int8_t>(p);
+    case T::kU16: return load_le<std::uint16_t>(p);
+    case T::kI16: return load_le<std::int16_t>(p);
+    case T::kU32: return load_le<std::uint32_t>(p);
+    case T::kI32: return load_le<std::int32_t>(p);
+    case T::kU64: return static_cast<std::int64_t>(load_le<std::uint64_t>(p));
+    case T::kI64: return load_le<std::int64_t>(p);
+    case T::kF32: return static_cast<std::int64_t>(load_le<float>(p));
+    case T::kF64: return static_cast<std::int64_t>(load_le<double>(p));
   }
   return 0;
 }
 
 std::uint64_t Message::get_uint(std::string_view name, int i) const {
   const FieldDef& f = def_->field(name);
-  if (f.type == T::kU64) return load<std::uint64_t>(at(f, i));
+  if (f.type == T::kU64) return load_le<std::uint64_t>(at(f, i));
   return static_cast<std::uint64_t>(get_int(name, i));
 }
 
@@ -247,28 +238,28 @@ void Message::set(std::string_view name, double v, int i) {
   const FieldDef& f = def_->field(name);
   char* p = at(f, i);
   switch (f.type) {
-    case T::kU8: case T::kChar: store(p, clamp_round<std::uint8_t>(v)); break;
-    case T::kI8: store(p, clamp_round<std::int8_t>(v)); break;
-    case T::kU16: store(p, clamp_round<std::uint16_t>(v)); break;
-    case T::kI16: store(p, clamp_round<std::int16_t>(v)); break;
-    case T::kU32: store(p, clamp_round<std::uint32_t>(v)); break;
-    case T::kI32: store(p, clamp_round<std::int32_t>(v)); break;
-    case T::kU64: store(p, clamp_round<std::uint64_t>(v)); break;
-    case T::kI64: store(p, clamp_round<std::int64_t>(v)); break;
-    case T::kF32: store(p, static_cast<float>(v)); break;
-    case T::kF64: store(p, v); break;
+    case T::kU8: case T::kChar: store_le(p, clamp_round<std::uint8_t>(v)); break;
+    case T::kI8: store_le(p, clamp_round<std::int8_t>(v)); break;
+    case T::kU16: store_le(p, clamp_round<std::uint16_t>(v)); break;
+    case T::kI16: store_le(p, clamp_round<std::int16_t>(v)); break;
+    case T::kU32: store_le(p, clamp_round<std::uint32_t>(v)); break;
+    case T::kI32: store_le(p, clamp_round<std::int32_t>(v)); break;
+    case T::kU64: store_le(p, clamp_round<std::uint64_t>(v)); break;
+    case T::kI64: store_le(p, clamp_round<std::int64_t>(v)); break;
+    case T::kF32: store_le(p, static_cast<float>(v)); break;
+    case T::kF64: store_le(p, v); break;
   }
 }
 
 void Message::set_int(std::string_view name, std::int64_t v, int i) {
   const FieldDef& f = def_->field(name);
-  if (f.type == T::kI64 || f.type == T::kU64) return store(at(f, i), v);
+  if (f.type == T::kI64 || f.type == T::kU64) return store_le(at(f, i), v);
   set(name, static_cast<double>(v), i);
 }
 
 void Message::set_uint(std::string_view name, std::uint64_t v, int i) {
   const FieldDef& f = def_->field(name);
-  if (f.type == T::kI64 || f.type == T::kU64) return store(at(f, i), v);
+  if (f.type == T::kI64 || f.type == T::kU64) return store_le(at(f, i), v);
   set(name, static_cast<double>(v), i);
 }
 

@@ -15,7 +15,10 @@
 #include "skyfix/core/base/diagnostics.h"
 #include "skyfix/sensors/io/mavlink_clock.h"
 #include "skyfix/sensors/io/mavlink_frame.h"
+#include "skyfix/core/geo/frames.h"
 #include "skyfix/sensors/io/mavlink_link.h"
+#include "skyfix/sensors/io/mavlink_sensors.h"
+#include "skyfix/sensors/io/mavlink_streams.h"
 #include "skyfix/sensors/io/mavlink_transport.h"
 #include "skyfix/test/kit/temp_dir.h"
 
@@ -230,6 +233,7 @@ constexpr std::int64_t kNow = 1'780'000'000'000'000'000;
 TEST(MavlinkLink, UdpBothWaysWithSigningRequired) {
   testing::TempDir dir("mavlink");
   dir.write("k", "skyfix-test\n");
+  std::filesystem::permissions(dir / "k", std::filesystem::perms::owner_read | std::filesystem::perms::owner_write);
   // The peer needs the port in its URL: the first free one from 24550.
   std::unique_ptr<Link> server;
   int port = 0;
@@ -290,6 +294,82 @@ TEST(MavlinkLink, SerialOverAPseudoTerminalPair) {
   EXPECT_EQ(n, a.size()) << "skyfix's heartbeat came out of the other end";
   ::close(master);
   ::close(slave);
+}
+
+TEST(MavlinkSensors, MessagesInSkyfixsTermsAndBack) {
+  EXPECT_NEAR(isa_height_m(isa_pressure_pa(123.4, 101325), 101325), 123.4, 1e-9);
+  EXPECT_NEAR(isa_pressure_pa(0, 101325), 101325, 1e-9);
+  EXPECT_NEAR(isa_height_m(89875, 101325), 1000, 1) << "the standard atmosphere at 1 km: 898.75 hPa";
+  // An attitude written as MAVLink's NED quaternion comes back as it was.
+  const Eigen::Quaterniond q = geo::attitude_from_ypr_deg(30, 5, -3);
+  const Eigen::Quaterniond ned = geo::ned_attitude(q);
+  Message aq = Message::make("ATTITUDE_QUATERNION");
+  aq.set("q1", ned.w()), aq.set("q2", ned.x()), aq.set("q3", ned.y()), aq.set("q4", ned.z());
+  EXPECT_LT(attitude_from(aq)->q_world_body.angularDistance(q), 1e-6);
+  Message e = Message::make("ATTITUDE");
+  e.set("yaw", 30 * M_PI / 180), e.set("pitch", 5 * M_PI / 180), e.set("roll", -3 * M_PI / 180);
+  EXPECT_LT(attitude_from(e)->q_world_body.angularDistance(q), 1e-6);
+  Message imu = Message::make("SCALED_IMU");
+  imu.set("zacc", -1000), imu.set("xgyro", 100);
+  EXPECT_NEAR(imu_from(imu)->accel_mps2.z(), -9.80665, 1e-9) << "mG";
+  EXPECT_NEAR(imu_from(imu)->gyro_radps.x(), 0.1, 1e-12) << "mrad/s";
+  Message gps = Message::make("GPS_RAW_INT");
+  gps.set("lat", 470000001), gps.set("alt", 400000), gps.set("alt_ellipsoid", 448000), gps.set("h_acc", 1500);
+  gps.set("fix_type", 6);
+  bool ellipsoidal = false;
+  const msg::GnssFix f = gnss_from_gps_raw(gps, &ellipsoidal);
+  EXPECT_TRUE(ellipsoidal);
+  EXPECT_DOUBLE_EQ(f.alt_m, 448.0);
+  EXPECT_DOUBLE_EQ(f.h_std_m, 1.5);
+  EXPECT_EQ(f.fix_type, 4) << "RTK fixed";
+
+  msg::PoseEstimate p;
+  p.status = msg::FixStatus::kOk;
+  p.lat_deg = 47.0001, p.lon_deg = 9.0, p.alt_m = 500;
+  p.covariance_enu = Eigen::Vector3d(4, 9, 16).asDiagonal();
+  p.velocity_enu = {1, 2, -0.5};
+  p.heading_deg = 90;
+  const Timestamp t = utc_ns(2026, 6, 1, 10);
+  const Message g = gps_input_from(p, t, {});
+  EXPECT_EQ(g.get("lat"), 470001000);
+  EXPECT_FLOAT_EQ(g.get("horiz_accuracy"), std::sqrt(13.0));
+  EXPECT_FLOAT_EQ(g.get("vert_accuracy"), 4);
+  EXPECT_FLOAT_EQ(g.get("vn"), 2);
+  EXPECT_FLOAT_EQ(g.get("vd"), 0.5);
+  EXPECT_EQ(g.get_int("ignore_flags"), 32) << "only the speed accuracy is unknown";
+  EXPECT_EQ(g.get_int("time_week"), gps_week_time(t).week);
+  p.status = msg::FixStatus::kLost;
+  EXPECT_EQ(gps_input_from(p, t, {}).get_int("fix_type"), 1) << "no fix";
+  p.status = msg::FixStatus::kOk;
+  // ODOMETRY: 0.0001 deg north of the origin is 11.1 m north.
+  const LocalNed frame({47.0, 9.0, 500});
+  const Message o = odometry_from(p, t, frame, std::nullopt, {});
+  EXPECT_NEAR(o.get("x"), 11.12, 0.01);
+  EXPECT_NEAR(o.get("y"), 0, 1e-3);
+  EXPECT_NEAR(o.get("pose_covariance", 0), 9, 1e-5) << "north variance first";
+  EXPECT_NEAR(o.get("pose_covariance", 6), 4, 1e-5) << "then east (index 6 of the upper triangle)";
+  EXPECT_NEAR(o.get("q", 0), std::cos(M_PI / 4), 1e-6) << "heading 90: yaw about down";
+  EXPECT_NEAR(o.get("vx"), 1, 1e-5) << "body forward = east at heading 90";
+  EXPECT_EQ(o.get_int("quality"), std::lround(100 / (1 + std::sqrt(13.0) / 5)));
+}
+
+TEST(MavlinkStreams, ARefusedStreamFallsBackAndTheFirstHeardIsKept) {
+  StreamPlan plan;
+  plan.add("imu", {105, 26, 27}, 50);
+  const auto t0 = StreamPlan::Clock::now();
+  auto r = plan.due(t0, 1, 1);
+  ASSERT_EQ(r.size(), 1u);
+  EXPECT_EQ(r[0].get("param1"), 105);
+  EXPECT_EQ(r[0].get("param2"), 20000) << "interval in us";
+  Message nack = Message::make("COMMAND_ACK");
+  nack.set("command", 511), nack.set("result", 3);
+  plan.on_ack(nack);
+  r = plan.due(t0, 1, 1);
+  ASSERT_EQ(r.size(), 1u);
+  EXPECT_EQ(r[0].get("param1"), 26) << "SCALED_IMU next";
+  EXPECT_EQ(plan.accept(27), 0) << "RAW_IMU came first: it is the stream's";
+  EXPECT_EQ(plan.accept(105), -1) << "another candidate is then ignored";
+  EXPECT_EQ(plan.accept(30), -1) << "not a stream's message";
 }
 
 }  // namespace

@@ -172,9 +172,7 @@ std::vector<std::string> NmeaEncoder::encode(Timestamp t, const msg::PoseEstimat
   prev_t_ = t;
   prev_lat_ = p.lat_deg;
   prev_lon_ = p.lon_deg;
-  const Eigen::Matrix3d& c = p.covariance_enu;
-  const double h_sigma = c.allFinite() ? std::sqrt(std::max(0.0, c(0, 0) + c(1, 1))) : NAN;
-  const double v_sigma = c.allFinite() ? std::sqrt(std::max(0.0, c(2, 2))) : NAN;
+  const double h_sigma = horizontal_sigma_m(p), v_sigma = vertical_sigma_m(p);
   const double hdop = std::isfinite(h_sigma) ? std::max(o_.min_hdop, h_sigma / o_.uere_m) : 1.0;
   const double vdop = std::isfinite(v_sigma) ? std::max(o_.min_hdop, v_sigma / o_.uere_m) : hdop;
   const bool has_alt = std::isfinite(p.alt_m);

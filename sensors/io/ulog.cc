@@ -6,6 +6,7 @@
 #include <functional>
 #include <sstream>
 
+#include "skyfix/core/base/bytes.h"
 #include "skyfix/core/base/diagnostics.h"
 #include "skyfix/core/base/strings.h"
 #include "skyfix/core/msg/message.h"
@@ -21,24 +22,17 @@ std::size_t basic_size(const std::string& t) {
   return 0;
 }
 
-template <class T>
-T load(const std::uint8_t* p) {
-  T v;
-  std::memcpy(&v, p, sizeof v);
-  return v;
-}
-
 double decode(const std::string& t, const std::uint8_t* p) {
-  if (t == "float") return load<float>(p);
-  if (t == "double") return load<double>(p);
-  if (t == "int8_t") return load<std::int8_t>(p);
-  if (t == "uint8_t" || t == "bool" || t == "char") return load<std::uint8_t>(p);
-  if (t == "int16_t") return load<std::int16_t>(p);
-  if (t == "uint16_t") return load<std::uint16_t>(p);
-  if (t == "int32_t") return load<std::int32_t>(p);
-  if (t == "uint32_t") return load<std::uint32_t>(p);
-  if (t == "int64_t") return static_cast<double>(load<std::int64_t>(p));
-  if (t == "uint64_t") return static_cast<double>(load<std::uint64_t>(p));
+  if (t == "float") return load_le<float>(p);
+  if (t == "double") return load_le<double>(p);
+  if (t == "int8_t") return load_le<std::int8_t>(p);
+  if (t == "uint8_t" || t == "bool" || t == "char") return load_le<std::uint8_t>(p);
+  if (t == "int16_t") return load_le<std::int16_t>(p);
+  if (t == "uint16_t") return load_le<std::uint16_t>(p);
+  if (t == "int32_t") return load_le<std::int32_t>(p);
+  if (t == "uint32_t") return load_le<std::uint32_t>(p);
+  if (t == "int64_t") return static_cast<double>(load_le<std::int64_t>(p));
+  if (t == "uint64_t") return static_cast<double>(load_le<std::uint64_t>(p));
   return 0;
 }
 
@@ -55,7 +49,7 @@ std::uint64_t ULog::Topic::timestamp_us(std::size_t i) const {
   if (i >= size()) throw Error("topic '" + name + "' has no sample " + std::to_string(i));
   const std::uint8_t* p = data_.data() + i * sample_size + f.offset;
   // PX4 writes uint64_t; a log may declare another type, and its size is what the sample holds.
-  if (f.type == "uint64_t" || f.type == "int64_t") return load<std::uint64_t>(p);
+  if (f.type == "uint64_t" || f.type == "int64_t") return load_le<std::uint64_t>(p);
   const double v = decode(f.type, p);
   return std::isfinite(v) && v > 0 ? (v < 1.8e19 ? static_cast<std::uint64_t>(v) : UINT64_MAX) : 0;
 }
@@ -102,7 +96,7 @@ ULog ULog::parse(const std::vector<std::uint8_t>& buf, const std::string& name) 
   static const std::uint8_t kMagic[7] = {'U', 'L', 'o', 'g', 0x01, 0x12, 0x35};
   if (buf.size() < 16 || std::memcmp(buf.data(), kMagic, 7) != 0) throw fail(0, "not a ULog file (bad magic)");
   ULog log;
-  log.start_us_ = load<std::uint64_t>(buf.data() + 8);
+  log.start_us_ = load_le<std::uint64_t>(buf.data() + 8);
 
   std::map<std::string, std::vector<FormatField>> formats;
   struct Sub {
@@ -168,7 +162,7 @@ ULog ULog::parse(const std::vector<std::uint8_t>& buf, const std::string& name) 
 
   std::size_t pos = 16;
   while (pos + 3 <= buf.size()) {
-    const std::uint16_t size = load<std::uint16_t>(buf.data() + pos);
+    const std::uint16_t size = load_le<std::uint16_t>(buf.data() + pos);
     const char type = static_cast<char>(buf[pos + 2]);
     const std::size_t body = pos + 3;
     if (body + size > buf.size()) break;  // a log cut short: keep what was complete
@@ -192,7 +186,7 @@ ULog ULog::parse(const std::vector<std::uint8_t>& buf, const std::string& name) 
       case 'A': {
         if (size < 3) throw fail(pos, "subscription message too short");
         const int multi = b[0];
-        const std::uint16_t id = load<std::uint16_t>(b + 1);
+        const std::uint16_t id = load_le<std::uint16_t>(b + 1);
         const std::string topic(reinterpret_cast<const char*>(b + 3), size - 3);
         subs[id] = {topic, multi};
         Topic& t = log.topics_[{topic, multi}];
@@ -207,7 +201,7 @@ ULog ULog::parse(const std::vector<std::uint8_t>& buf, const std::string& name) 
       }
       case 'D': {
         if (size < 2) throw fail(pos, "data message too short");
-        const std::uint16_t id = load<std::uint16_t>(b);
+        const std::uint16_t id = load_le<std::uint16_t>(b);
         auto it = subs.find(id);
         if (it == subs.end()) break;  // data before its subscription: skip
         Topic& t = log.topics_[{it->second.topic, it->second.multi_id}];

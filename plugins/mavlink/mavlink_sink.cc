@@ -1,0 +1,181 @@
+// mavlink_sink: the fused estimate to the autopilot as GPS_INPUT, ODOMETRY or
+// VISION_POSITION_ESTIMATE, with STATUSTEXT when GNSS is flagged, lost or back. A thin node over
+// sensors/io/mavlink_link.h and mavlink_sensors.h.
+#include <cmath>
+#include <optional>
+
+#include "skyfix/core/base/log.h"
+#include "skyfix/core/geo/frames.h"
+#include "skyfix/core/graph/node_type.h"
+#include "skyfix/core/msg/estimates.h"
+#include "skyfix/core/msg/sensors.h"
+#include "skyfix/plugins/mavlink/mavlink_nodes.h"
+#include "skyfix/sensors/io/mavlink_sensors.h"
+
+namespace skyfix::mavlink {
+namespace {
+
+class MavlinkSink final : public Node {
+ public:
+  struct Options : LinkNodeOptions {
+    double gps_input_hz = 5, odometry_hz = 0, vision_position_hz = 0;
+    int satellites = 10;
+    double uere_m = 1.0;
+    double geoid_height_m = 0;
+    int leap_seconds = 18;
+    int gps_id = 0;
+    bool gps_yaw = false;
+    double attitude_std_deg = 2;
+    double origin_lat = NAN, origin_lon = NAN, origin_alt_m = NAN;
+    double gnss_timeout_s = 2;
+    bool statustext = true;
+    static void declare(Schema<Options>& s) {
+      LinkNodeOptions::declare_fields(s);
+      s.param("gps_input_hz", &Options::gps_input_hz)
+          .range(0, 50)
+          .unit("Hz")
+          .doc("GPS_INPUT at most this often (ArduPilot GPS1_TYPE = 14: skyfix as a GPS receiver); 0: none");
+      s.param("odometry_hz", &Options::odometry_hz)
+          .range(0, 100)
+          .unit("Hz")
+          .doc("ODOMETRY at most this often (ArduPilot VISO_TYPE = 1, PX4 EKF2_EV_CTRL): position in a local NED "
+               "frame about the origin, attitude, body velocity, covariance, quality; 0: none");
+      s.param("vision_position_hz", &Options::vision_position_hz)
+          .range(0, 100)
+          .unit("Hz")
+          .doc("VISION_POSITION_ESTIMATE at most this often (older autopilots); 0: none");
+      s.param("satellites", &Options::satellites).range(0, 255).doc("GPS_INPUT satellites_visible (ArduPilot wants >= 6)");
+      s.param("uere_m", &Options::uere_m).range(0.01, 100).unit("m").doc("GPS_INPUT HDOP = horizontal 1-sigma / uere_m");
+      s.param("geoid_height_m", &Options::geoid_height_m)
+          .range(-120, 100)
+          .unit("m")
+          .doc("the geoid's height above the ellipsoid at the site (N): GPS_INPUT alt (MSL) = the estimate's "
+               "ellipsoidal height - N");
+      s.param("leap_seconds", &Options::leap_seconds).range(0, 60).unit("s").doc("GPS time - UTC, for GPS_INPUT's week and ms");
+      s.param("gps_id", &Options::gps_id)
+          .range(0, 1)
+          .doc("GPS_INPUT gps_id: which of the autopilot's GPS instances skyfix is (1: GPS2_TYPE = 14, beside a real GNSS)");
+      s.param("gps_yaw", &Options::gps_yaw).doc("send the fused heading as GPS_INPUT yaw (ArduPilot EK3_SRC1_YAW = 2)");
+      s.param("attitude_std_deg", &Options::attitude_std_deg)
+          .range(0, 90)
+          .unit("deg")
+          .doc("roll and pitch sigma in ODOMETRY's and VISION_POSITION_ESTIMATE's covariance (the heading's is the "
+               "estimate's)");
+      s.param("origin_lat", &Options::origin_lat).unit("deg").doc("origin of the local NED frame (NaN: the first ok estimate)");
+      s.param("origin_lon", &Options::origin_lon).unit("deg").doc("origin longitude");
+      s.param("origin_alt_m", &Options::origin_alt_m).unit("m").doc("origin ellipsoidal height (NaN: the first ok estimate's)");
+      s.param("gnss_timeout_s", &Options::gnss_timeout_s)
+          .range(0.1, 60)
+          .unit("s")
+          .doc("with the gnss input connected: no fix for this long is \"GNSS lost\" (STATUSTEXT)");
+      s.param("statustext", &Options::statustext).doc("send STATUSTEXT when GNSS is flagged, lost or back");
+    }
+  };
+  static constexpr const char* kType = "mavlink_sink";
+  static void declare(ContractBuilder& c) {
+    c.doc("sends the fused estimate to an autopilot over MAVLink: GPS_INPUT, ODOMETRY, VISION_POSITION_ESTIMATE")
+        .description(
+            "Each selected message at most at its rate, by the estimates' times: GPS_INPUT (fix type, "
+            "horizontal/vertical accuracy = the estimate's sigmas, velocity, ignore flags for what is not known, GPS "
+            "week time; an estimate that is not ok sends no fix), ODOMETRY (frame LOCAL_FRD with north-east-down "
+            "axes about the origin, child BODY_FRD, covariance, quality 100/(1 + sigma_h/5 m), reset_counter raised "
+            "when the estimate comes back after being lost) and VISION_POSITION_ESTIMATE. A HEARTBEAT each second "
+            "as an onboard controller. STATUSTEXT when the fusion flags GNSS, and, with `gnss` connected, when "
+            "GNSS is lost and back. Parameters per autopilot: docs/deploy.md.")
+        .input<msg::PoseEstimate>("in", InputPolicy::kAny, "the estimate (fusion.pose)")
+        .input<msg::Attitude>("attitude", InputPolicy::kLatest, "the vehicle's attitude for ODOMETRY's q (else the heading, level)", true)
+        .input<msg::GnssFix>("gnss", InputPolicy::kAny, "the GNSS fixes the fusion sees, for \"GNSS lost\" and \"back\"", true);
+  }
+  MavlinkSink(const Options& o, const NodeContext& ctx) : o_(o), name_(ctx.name), bad_(ctx.bad_input) {
+    gps_.satellites = o.satellites;
+    gps_.uere_m = o.uere_m;
+    gps_.geoid_height_m = o.geoid_height_m;
+    gps_.leap_seconds = o.leap_seconds;
+    gps_.send_yaw = o.gps_yaw;
+    gps_.gps_id = static_cast<std::uint8_t>(o.gps_id);
+    nav_.attitude_std_deg = o.attitude_std_deg;
+    if (std::isfinite(o.origin_lat) && std::isfinite(o.origin_lon))
+      frame_.emplace(geo::LatLonAlt{o.origin_lat, o.origin_lon, std::isfinite(o.origin_alt_m) ? o.origin_alt_m : 0});
+  }
+  void open() override {
+    link_ = Link::shared(o_.link_options(), false);
+    SKYFIX_LOG_INFO("{}: MAVLink to {}{}", name_, link_->describe(), link_->signing() ? ", signed" : "");
+  }
+  void process(const InputSet& in, Outputs&) override {
+    const Timestamp t = in.timestamp();
+    const std::int64_t now = utc_now_ns();
+    link_->heartbeat_if_due(now);
+    if (in.trigger_port() == 2) {
+      if (gnss_lost_ && o_.statustext) say(Severity::kNotice, "skyfix: GNSS back", now);
+      gnss_lost_ = false;
+      last_gnss_ = t;
+      return;
+    }
+    const auto& p = in.get<msg::PoseEstimate>(0);
+    if (p.status == msg::FixStatus::kOk && !(std::isfinite(p.lat_deg) && std::isfinite(p.lon_deg))) {
+      bad_->report("non-finite position", "estimate at " + format_number(ns_to_seconds(t)) + " s (" + p.source + ")");
+      return;
+    }
+    watch_gnss(p, t, in.has(2) || last_gnss_ != kTimestampMin, now);
+    const bool ok = p.status == msg::FixStatus::kOk;
+    if (ok && !frame_) frame_.emplace(geo::LatLonAlt{p.lat_deg, p.lon_deg, std::isfinite(p.alt_m) ? p.alt_m : 0});
+    if (ok && was_lost_) ++nav_.reset_counter;  // a jump: the autopilot resets its fusion of us
+    was_lost_ = !ok;
+    std::optional<Eigen::Quaterniond> q;
+    if (in.has(1)) q = geo::ned_attitude(in.get<msg::Attitude>(1).q_world_body);
+    if (due(o_.gps_input_hz, t, next_gps_)) send(gps_input_from(p, t, gps_), now);
+    if (!ok) return;
+    if (due(o_.odometry_hz, t, next_odometry_)) send(odometry_from(p, t, *frame_, q, nav_), now);
+    if (due(o_.vision_position_hz, t, next_vision_)) send(vision_position_from(p, t, *frame_, q, nav_), now);
+  }
+  void close(Outputs&) override {
+    if (link_)
+      SKYFIX_LOG_INFO("{}: {} messages sent on {}, {} not written (no peer yet, or a slow one)", name_, sent_,
+                      link_->describe(), link_->send_dropped());
+  }
+
+ private:
+  static bool due(double rate_hz, Timestamp t, Timestamp& next) {
+    if (rate_hz <= 0 || t < next) return false;
+    next = t + seconds_to_ns(1 / rate_hz) - seconds_to_ns(0.002);  // a little early: frame-time jitter
+    return true;
+  }
+  void send(const Message& m, std::int64_t now) {
+    link_->send(m, now);
+    ++sent_;
+  }
+  void say(Severity s, const std::string& text, std::int64_t now) {
+    SKYFIX_LOG_INFO("{}: STATUSTEXT \"{}\"", name_, text);
+    send(statustext(s, text), now);
+  }
+  void watch_gnss(const msg::PoseEstimate& p, Timestamp t, bool gnss_connected, std::int64_t now) {
+    if (!o_.statustext) return;
+    const bool flagged = p.reason.rfind("GNSS flagged", 0) == 0;
+    if (flagged && !flagged_) say(Severity::kWarning, "skyfix: " + p.reason.substr(0, 40), now);
+    if (!flagged && flagged_) say(Severity::kNotice, "skyfix: GNSS agrees again", now);
+    flagged_ = flagged;
+    if (gnss_connected && !gnss_lost_ && last_gnss_ != kTimestampMin &&
+        t - last_gnss_ > seconds_to_ns(o_.gnss_timeout_s)) {
+      gnss_lost_ = true;
+      say(Severity::kWarning, "skyfix: GNSS lost, navigating on vision", now);
+    }
+  }
+
+  Options o_;
+  std::string name_;
+  std::shared_ptr<BadInputLog> bad_;
+  std::shared_ptr<Link> link_;
+  GpsInputOptions gps_;
+  ExternalNavOptions nav_;
+  std::optional<LocalNed> frame_;
+  Timestamp next_gps_ = kTimestampMin, next_odometry_ = kTimestampMin, next_vision_ = kTimestampMin;
+  Timestamp last_gnss_ = kTimestampMin;
+  bool gnss_lost_ = false, flagged_ = false, was_lost_ = false;
+  std::uint64_t sent_ = 0;
+};
+
+}  // namespace
+
+NodeType mavlink_sink_type() { return make_node_type<MavlinkSink>(); }
+
+}  // namespace skyfix::mavlink
