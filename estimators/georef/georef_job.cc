@@ -50,14 +50,16 @@ void GeorefPhotoOptions::declare(Schema<GeorefPhotoOptions>& s) {
   s.param("times", &GeorefPhotoOptions::times)
       .doc(
           "a CSV of capture times for photos without EXIF ones (video or simulated frames): a column image (or "
-          "file, name) and a time column as [track] reads it (timestamp_ns, ISO 8601, ...); empty: EXIF "
-          "DateTimeOriginal. A `skyfix simulate` dataset as path sets it to frames.csv");
+          "file, name) and a time column as [track] reads it (timestamp_ns, ISO 8601, ...); or an ArduPilot "
+          "log (.bin) whose CAM (else TRIG) records are the exposures, one per photo in the photos' order, in UTC "
+          "(clock_offset_s 0); empty: EXIF DateTimeOriginal. A `skyfix simulate` dataset as path sets it to "
+          "frames.csv");
 }
 
 void GeorefTrackOptions::declare(Schema<GeorefTrackOptions>& s) {
   s.param("path", &GeorefTrackOptions::path)
       .doc(
-          "GNSS track: CSV, PX4 ULog (.ulg) or NMEA 0183 (a file of sentences, any name); empty: each photo's own EXIF "
+          "GNSS track: CSV, PX4 ULog (.ulg), ArduPilot DataFlash (.bin) or NMEA 0183 (a file of sentences, any name); empty: each photo's own EXIF "
           "GPS");
   s.param("interpolation", &GeorefTrackOptions::interpolation)
       .choices({"linear", "hermite"})

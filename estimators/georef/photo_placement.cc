@@ -87,8 +87,19 @@ std::shared_ptr<const CameraModel> photo_camera(const CameraSource& src, const G
   return cam;
 }
 
-// Capture times by file name from a CSV (GeorefPhotoOptions::times).
-std::map<std::string, Timestamp> read_capture_times(const fs::path& file) {
+// Capture times by file name from a CSV, or from an ArduPilot log's exposures in the photos'
+// order (GeorefPhotoOptions::times).
+std::map<std::string, Timestamp> read_capture_times(const fs::path& file, const std::vector<fs::path>& photos) {
+  if (to_lower(file.extension().string()) == ".bin") {
+    const std::vector<Timestamp> exposures = read_dataflash_exposures(file);
+    if (exposures.size() != photos.size())
+      throw Error(file.string() + ": " + std::to_string(exposures.size()) + " exposures (CAM or TRIG records) for " +
+                  std::to_string(photos.size()) + " photos: [photos] times from a log needs one record per photo, "
+                  "in the photos' order (remove the photos of failed triggers, or give a CSV)");
+    std::map<std::string, Timestamp> out;
+    for (std::size_t i = 0; i < photos.size(); ++i) out[photos[i].filename().string()] = exposures[i];
+    return out;
+  }
   const CsvTable t = CsvTable::read(file);
   const int ci = t.column_of_any({"image", "file", "filename", "name", "photo"});
   const int ct = t.column_of_any(time_column_names());
@@ -145,7 +156,7 @@ class PhotoPlacement {
     }
     if (!o.ground.dem.empty()) dem = std::make_shared<const Dem>(Dem::load(o.ground.dem, o.ground.dem_offset_m));
     lever = Eigen::Vector3d(o.camera.lever_arm_m[0], o.camera.lever_arm_m[1], o.camera.lever_arm_m[2]);
-    if (!o.photos.times.empty()) times = read_capture_times(o.photos.times);
+    if (!o.photos.times.empty()) times = read_capture_times(o.photos.times, files);
   }
   PhotoPlacement(const PhotoPlacement&) = delete;
   PhotoPlacement& operator=(const PhotoPlacement&) = delete;

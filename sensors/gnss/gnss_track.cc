@@ -9,6 +9,7 @@
 #include "skyfix/core/geo/frames.h"
 #include "skyfix/core/msg/message.h"
 #include "skyfix/sensors/io/csv.h"
+#include "skyfix/sensors/io/dataflash.h"
 #include "skyfix/sensors/io/image_folder.h"
 #include "skyfix/sensors/io/nmea.h"
 #include "skyfix/sensors/io/track_files.h"
@@ -167,6 +168,53 @@ GnssTrack read_ulog_track(const fs::path& file) {
   return finish(std::move(track), {});
 }
 
+GnssTrack read_dataflash_track(const fs::path& file, int leap_seconds) {
+  const DataFlash log = DataFlash::read(file);
+  const DataFlash::Type* gps = log.type("GPS");
+  if (!gps || !gps->has("GWk") || !gps->has("GMS"))
+    throw Error(file.string() + ": the log has no GPS records with a week time (GWk, GMS)");
+  GnssTrack track;
+  track.source = file.string();
+  std::vector<double> boot_us;
+  for (std::size_t i = 0; i < gps->size(); ++i) {
+    if (gps->value(i, "Status") < 3) continue;
+    TrackSample s;
+    s.t_ns = utc_from_gps_week(static_cast<int>(gps->value(i, "GWk")), static_cast<std::int64_t>(gps->value(i, "GMS")),
+                               leap_seconds);
+    s.pos = {gps->value(i, "Lat"), gps->value(i, "Lng"), gps->value(i, "Alt")};
+    if (gps->has("Spd") && gps->has("GCrs") && gps->has("VZ")) {
+      const double v = gps->value(i, "Spd"), c = gps->value(i, "GCrs") * M_PI / 180;
+      s.vel_enu = Eigen::Vector3d(v * std::sin(c), v * std::cos(c), -gps->value(i, "VZ"));
+    }
+    track.samples.push_back(s);
+    boot_us.push_back(static_cast<double>(gps->time_us(i)));
+  }
+  // Attitude: the nearest ATT record (they come at 10-25 Hz), by the log's boot time.
+  if (const DataFlash::Type* att = log.type("ATT"); att && att->size() > 0) {
+    std::size_t j = 0;
+    for (std::size_t k = 0; k < track.samples.size(); ++k) {
+      const double us = boot_us[k];
+      auto dt = [&](std::size_t a) { return std::fabs(static_cast<double>(att->time_us(a)) - us); };
+      while (j + 1 < att->size() && dt(j + 1) <= dt(j)) ++j;
+      if (dt(j) < 1e5)
+        track.samples[k].q_world_body =
+            geo::attitude_from_ypr_deg(att->value(j, "Yaw"), att->value(j, "Pitch"), att->value(j, "Roll"));
+    }
+  }
+  return finish(std::move(track), {});
+}
+
+std::vector<Timestamp> read_dataflash_exposures(const fs::path& file, int leap_seconds) {
+  const DataFlash log = DataFlash::read(file);
+  const DataFlash::Type* cam = log.type("CAM") ? log.type("CAM") : log.type("TRIG");
+  if (!cam) throw Error(file.string() + ": the log has no CAM or TRIG records (is CAM_FEEDBACK or triggering set up?)");
+  const auto offset = log.utc_offset_ns(leap_seconds);
+  if (!offset) throw Error(file.string() + ": the log has no GPS fix with a week time to put its exposures in UTC");
+  std::vector<Timestamp> out;
+  for (std::size_t i = 0; i < cam->size(); ++i) out.push_back(static_cast<Timestamp>(cam->time_us(i)) * 1000 + *offset);
+  return out;
+}
+
 GnssTrack read_nmea_track(const fs::path& file) {
   std::ifstream in(file);
   if (!in) throw Error("cannot read '" + file.string() + "'");
@@ -215,6 +263,7 @@ GnssTrack read_gnss_track(const fs::path& file, const TrackCsvColumns& columns) 
   if (!fs::exists(file)) throw Error("track '" + file.string() + "' does not exist");
   const std::string ext = to_lower(file.extension().string());
   if (ext == ".ulg") return read_ulog_track(file);
+  if (ext == ".bin") return read_dataflash_track(file);
   if (ext == ".nmea" || ext == ".gps") return read_nmea_track(file);
   // Anything else: NMEA when its first non-blank line is a sentence ("$GPGGA,..."), else CSV.
   std::ifstream in(file);

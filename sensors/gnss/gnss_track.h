@@ -60,7 +60,7 @@ struct TrackCsvColumns {
   std::string time, lat, lon, alt;
 };
 
-// .ulg: PX4 ULog; .nmea, .gps, or any file whose first line is a sentence ("$GPGGA,..."):
+// .ulg: PX4 ULog; .bin: ArduPilot DataFlash; .nmea, .gps, or any file whose first line is a sentence ("$GPGGA,..."):
 // NMEA 0183 (GGA with RMC dates); anything else: CSV.
 // Throws Error "file:line: ..." naming what is wrong; a track with fewer than two samples is
 // an error. Samples out of time order are an error; a repeated time keeps the first sample.
@@ -70,6 +70,13 @@ GnssTrack read_csv_track(const std::filesystem::path& file, const TrackCsvColumn
 // vehicle_attitude q. Times: time_utc_usec when the receiver gives it (UTC), else the log's
 // time since boot. Messages without a 2D or 3D fix (fix_type < 2) are skipped.
 GnssTrack read_ulog_track(const std::filesystem::path& file);
+// An ArduPilot DataFlash log (.bin): GPS records with a 3D fix, at their GPS week time (GWk, GMS)
+// in UTC; Lat, Lng, Alt (ArduPilot logs the MSL altitude: no geoid model is applied); velocity
+// from Spd, GCrs and VZ; attitude from the nearest ATT record.
+GnssTrack read_dataflash_track(const std::filesystem::path& file, int leap_seconds = 18);
+// Exposure times of an ArduPilot log, in UTC: its CAM records (the camera's feedback), else its
+// TRIG records, in log order. Throws Error when the log has neither, or no GPS time.
+std::vector<Timestamp> read_dataflash_exposures(const std::filesystem::path& file, int leap_seconds = 18);
 // GGA (time, position, altitude + geoid separation = ellipsoidal height) with the date of the
 // latest RMC (and its speed and course as velocity). Bad checksums are skipped.
 GnssTrack read_nmea_track(const std::filesystem::path& file);

@@ -9,6 +9,7 @@
 
 #include "skyfix/core/base/diagnostics.h"
 #include "skyfix/core/base/time.h"
+#include "skyfix/sensors/gnss/gnss_track.h"
 #include "skyfix/sensors/io/dataflash.h"
 
 namespace skyfix {
@@ -68,6 +69,18 @@ TEST(DataFlash, ARealArduPilotLogReadsAsPymavlinkDumpsIt) {
       << "the median over the fixes: within the receiver's 20 ms of latency jitter";
   ASSERT_FALSE(log.messages().empty());
   EXPECT_EQ(log.messages().front(), "ArduPlane V3.8.2-dev (8178ab40)");
+}
+
+TEST(DataFlash, ALogIsAGnssTrackForGeoref) {
+  const GnssTrack track = read_gnss_track(kLog);  // by its extension
+  ASSERT_EQ(track.samples.size(), 5u);
+  EXPECT_EQ(track.samples[0].t_ns, utc_ns(2017, 10, 29, 1, 47, 10)) << "GWk 1973, GMS 6448000";
+  EXPECT_EQ(track.samples[1].t_ns - track.samples[0].t_ns, 200'000'000) << "5 Hz";
+  EXPECT_NEAR(track.samples[0].pos.lat_deg, -35.3626277, 1e-9);
+  EXPECT_NEAR(track.samples[0].pos.alt_m, 588.82, 1e-4);
+  ASSERT_TRUE(track.samples[0].q_world_body && track.samples[0].vel_enu);
+  EXPECT_NEAR(track.samples[0].vel_enu->norm(), std::hypot(0.2, 0.35), 1e-6) << "Spd 0.2, VZ 0.35";
+  EXPECT_THROW(read_dataflash_exposures(kLog), Error) << "this log has no CAM or TRIG";
 }
 
 TEST(DataFlash, NotALogAndABrokenFormatAreErrorsNamingTheFile) {
