@@ -10,6 +10,7 @@
 #   make fuzz                  each libFuzzer target for FUZZ_SECONDS (20), clang build in build-fuzz/ (not in CI)
 #   make soak                  a one-hour simulated flight in the realtime executor at speed 10 (~7 min)
 #   make live-run              10 min of flight at 10 Hz on one core: a video file, gpsd, the health report (~14 min)
+#   make live-run-mavlink      the same flight with its IMU, attitude, baro and GNSS from an autopilot stand-in over MAVLink (~14 min)
 #   make bench                 micro benchmarks; figures go to docs/results.md by hand
 #   make install PREFIX=/opt/skyfix
 #   make docs                  regenerate docs/plugins.md, simulate.md, bench.md, georef.md and swarm.md from the code
@@ -24,7 +25,7 @@ JOBS ?= $(shell nproc)
 BUILD_TYPE ?= RelWithDebInfo
 CMAKE_FLAGS ?=
 
-.PHONY: all deps configure build test test-slurm test-long test-asan test-tsan fuzz soak live-run demo bench install docs clean swarm-trial
+.PHONY: all deps configure build test test-slurm test-long test-asan test-tsan fuzz soak live-run live-run-mavlink demo bench install docs clean swarm-trial
 
 all: build
 
@@ -105,6 +106,9 @@ soak: build
 # GNSS through a real gpsd on loopback, the health report in a CSV (about 14 minutes).
 live-run: build
 	scripts/live_run.sh $(BUILD)
+
+live-run-mavlink: build
+	scripts/live_run_mavlink.sh $(BUILD)
 
 # The main job: a 3-minute simulated flight, GNSS lost for 2 minutes and then spoofed, through
 # visual GPS, odometry and fusion; a ten-second summary and a picture (out/demo/).

@@ -22,3 +22,6 @@ target_link_libraries(ground_bench PRIVATE skyfix::estimators benchmark::benchma
 # kidnapped localization); scripts/map_scale.sh runs the study for docs/results.md.
 add_executable(map_scale map_scale.cc)
 target_link_libraries(map_scale PRIVATE skyfix::estimators CLI11::CLI11)
+
+add_executable(mavlink_bench mavlink_bench.cc)
+target_link_libraries(mavlink_bench PRIVATE skyfix::sensors benchmark::benchmark)

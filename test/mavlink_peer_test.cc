@@ -152,11 +152,18 @@ TEST_F(MavlinkPeer, NodeMavlinkDecodesTheFusedEstimateSignedAndExact) {
       frame.emplace(geo::LatLonAlt{num(fused, i, "lat"), num(fused, i, "lon"), num(fused, i, "alt_m")});
   }
   ASSERT_TRUE(frame);
-  int gps_inputs = 0, odometry = 0, lost = 0, back_msgs = 0;
+  int gps_inputs = 0, odometry = 0, lost = 0, back_msgs = 0, origins = 0;
   for (std::size_t i = 0; i < back.rows(); ++i) {
     const std::string msg = back.cell(i, back.require_column("msg"));
     EXPECT_EQ(back.cell(i, back.require_column("signed")), "true") << "row " << i;
     EXPECT_EQ(back.cell(i, back.require_column("signature_ok")), "true") << "row " << i;
+    if (msg == "SET_GPS_GLOBAL_ORIGIN") {  // ODOMETRY's frame, for an EKF without GPS
+      ++origins;
+      EXPECT_NEAR(num(back, i, "lat") * 1e-7, frame->origin().lat_deg, 1e-7);
+      EXPECT_NEAR(num(back, i, "lon") * 1e-7, frame->origin().lon_deg, 1e-7);
+      EXPECT_NEAR(num(back, i, "alt"), frame->origin().alt_m, 1e-3);
+      continue;
+    }
     if (msg == "STATUSTEXT") {
       const std::string text = back.cell(i, back.require_column("text"));
       lost += text.find("GNSS lost") != std::string::npos;
@@ -187,6 +194,7 @@ TEST_F(MavlinkPeer, NodeMavlinkDecodesTheFusedEstimateSignedAndExact) {
   std::printf("node-mavlink decoded %d GPS_INPUT and %d ODOMETRY, all signed and verified\n", gps_inputs, odometry);
   EXPECT_GE(gps_inputs, 500) << "10 Hz for the 75 s flight";
   EXPECT_GE(odometry, 500);
+  EXPECT_EQ(origins, 5) << "1 Hz for the first 5 s";
   EXPECT_EQ(lost, 1) << "one GNSS outage";
   EXPECT_EQ(back_msgs, 1);
   EXPECT_EQ(summary("", "unsigned_from_skyfix"), 0);

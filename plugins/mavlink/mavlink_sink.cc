@@ -26,9 +26,18 @@ class MavlinkSink final : public Node {
     int gps_id = 0;
     bool gps_yaw = false;
     double attitude_std_deg = 2;
-    double origin_lat = NAN, origin_lon = NAN, origin_alt_m = NAN;
+    std::string odometry_frame = "local_frd";
+    std::vector<double> origin;
     double gnss_timeout_s = 2;
     bool statustext = true;
+    bool set_origin = true;
+    int target_system = 1;
+    void validate(std::vector<std::string>& problems) const {
+      if (!origin.empty() && origin.size() != 3)
+        problems.push_back("origin takes [lat_deg, lon_deg, height_m], or nothing (the first ok estimate)");
+      else if (origin.size() == 3 && (std::abs(origin[0]) > 90 || std::abs(origin[1]) > 180))
+        problems.push_back("origin: latitude within +-90 and longitude within +-180 degrees");
+    }
     static void declare(Schema<Options>& s) {
       LinkNodeOptions::declare_fields(s);
       s.param("gps_input_hz", &Options::gps_input_hz)
@@ -61,14 +70,23 @@ class MavlinkSink final : public Node {
           .unit("deg")
           .doc("roll and pitch sigma in ODOMETRY's and VISION_POSITION_ESTIMATE's covariance (the heading's is the "
                "estimate's)");
-      s.param("origin_lat", &Options::origin_lat).unit("deg").doc("origin of the local NED frame (NaN: the first ok estimate)");
-      s.param("origin_lon", &Options::origin_lon).unit("deg").doc("origin longitude");
-      s.param("origin_alt_m", &Options::origin_alt_m).unit("m").doc("origin ellipsoidal height (NaN: the first ok estimate's)");
+      s.param("odometry_frame", &Options::odometry_frame)
+          .choices({"local_frd", "local_ned"})
+          .doc("ODOMETRY's frame_id: local_frd (MAV_FRAME_LOCAL_FRD, what ArduPilot takes) or local_ned "
+               "(MAV_FRAME_LOCAL_NED, for PX4); the axes are north, east, down about the origin either way");
+      s.param("origin", &Options::origin)
+          .doc("origin of ODOMETRY's local NED frame: [lat_deg, lon_deg, ellipsoidal height m]; empty: the first ok "
+               "estimate");
       s.param("gnss_timeout_s", &Options::gnss_timeout_s)
           .range(0.1, 60)
           .unit("s")
           .doc("with the gnss input connected: no fix for this long is \"GNSS lost\" (STATUSTEXT)");
       s.param("statustext", &Options::statustext).doc("send STATUSTEXT when GNSS is flagged, lost or back");
+      s.param("set_origin", &Options::set_origin)
+          .doc("with ODOMETRY or VISION_POSITION_ESTIMATE: send the local frame's origin as SET_GPS_GLOBAL_ORIGIN "
+               "(once a second for the first 5 s of estimates), which ArduPilot needs to navigate on them without "
+               "GPS");
+      s.param("target_system", &Options::target_system).range(1, 255).doc("the autopilot's system id, for SET_GPS_GLOBAL_ORIGIN");
     }
   };
   static constexpr const char* kType = "mavlink_sink";
@@ -79,7 +97,8 @@ class MavlinkSink final : public Node {
             "horizontal/vertical accuracy = the estimate's sigmas, velocity, ignore flags for what is not known, GPS "
             "week time; an estimate that is not ok sends no fix), ODOMETRY (frame LOCAL_FRD with north-east-down "
             "axes about the origin, child BODY_FRD, covariance, quality 100/(1 + sigma_h/5 m), reset_counter raised "
-            "when the estimate comes back after being lost) and VISION_POSITION_ESTIMATE. A HEARTBEAT each second "
+            "when the estimate comes back after being lost) and VISION_POSITION_ESTIMATE, with the frame's origin as "
+            "SET_GPS_GLOBAL_ORIGIN. A HEARTBEAT each second "
             "as an onboard controller. STATUSTEXT when the fusion flags GNSS, and, with `gnss` connected, when "
             "GNSS is lost and back. Parameters per autopilot: docs/deploy.md.")
         .input<msg::PoseEstimate>("in", InputPolicy::kAny, "the estimate (fusion.pose)")
@@ -94,8 +113,8 @@ class MavlinkSink final : public Node {
     gps_.send_yaw = o.gps_yaw;
     gps_.gps_id = static_cast<std::uint8_t>(o.gps_id);
     nav_.attitude_std_deg = o.attitude_std_deg;
-    if (std::isfinite(o.origin_lat) && std::isfinite(o.origin_lon))
-      frame_.emplace(geo::LatLonAlt{o.origin_lat, o.origin_lon, std::isfinite(o.origin_alt_m) ? o.origin_alt_m : 0});
+    nav_.frame_id = o.odometry_frame == "local_ned" ? 1 : 20;
+    if (o.origin.size() == 3) frame_.emplace(geo::LatLonAlt{o.origin[0], o.origin[1], o.origin[2]});
   }
   void open() override {
     link_ = Link::shared(o_.link_options(), false);
@@ -119,6 +138,7 @@ class MavlinkSink final : public Node {
     watch_gnss(p, t, in.has(2) || last_gnss_ != kTimestampMin, now);
     const bool ok = p.status == msg::FixStatus::kOk;
     if (ok && !frame_) frame_.emplace(geo::LatLonAlt{p.lat_deg, p.lon_deg, std::isfinite(p.alt_m) ? p.alt_m : 0});
+    if (ok) send_origin(t, now);
     if (ok && was_lost_) ++nav_.reset_counter;  // a jump: the autopilot resets its fusion of us
     was_lost_ = !ok;
     std::optional<Eigen::Quaterniond> q;
@@ -143,6 +163,14 @@ class MavlinkSink final : public Node {
   void send(const Message& m, std::int64_t now) {
     link_->send(m, now);
     ++sent_;
+  }
+  // SET_GPS_GLOBAL_ORIGIN, 1 Hz for 5 s of estimate time from the first ok one (UDP may lose one).
+  void send_origin(Timestamp t, std::int64_t now) {
+    if (!o_.set_origin || (o_.odometry_hz <= 0 && o_.vision_position_hz <= 0)) return;
+    if (origin_sent_ == 0) first_ok_ = t;
+    if (origin_sent_ >= 5 || t < first_ok_ + seconds_to_ns(origin_sent_)) return;
+    ++origin_sent_;
+    send(gps_global_origin(static_cast<std::uint8_t>(o_.target_system), frame_->origin(), o_.geoid_height_m), now);
   }
   void say(Severity s, const std::string& text, std::int64_t now) {
     SKYFIX_LOG_INFO("{}: STATUSTEXT \"{}\"", name_, text);
@@ -171,6 +199,8 @@ class MavlinkSink final : public Node {
   Timestamp next_gps_ = kTimestampMin, next_odometry_ = kTimestampMin, next_vision_ = kTimestampMin;
   Timestamp last_gnss_ = kTimestampMin;
   bool gnss_lost_ = false, flagged_ = false, was_lost_ = false;
+  int origin_sent_ = 0;
+  Timestamp first_ok_ = 0;
   std::uint64_t sent_ = 0;
 };
 

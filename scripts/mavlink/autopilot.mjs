@@ -17,7 +17,7 @@
 // MavLinkPacketSignature.matches. --faults N: N bad packets among the genuine ones, spread over
 // the flight, of six kinds (garbage, bad CRC, truncated, unsigned, forged, replayed); the
 // summary counts each kind sent, so a test can compare them with skyfix's bad-input counts.
-// --log: one CSV line per GPS_INPUT, ODOMETRY and STATUSTEXT received.
+// --log: one CSV line per GPS_INPUT, ODOMETRY, SET_GPS_GLOBAL_ORIGIN and STATUSTEXT received.
 import dgram from 'node:dgram';
 import fs from 'node:fs';
 import path from 'node:path';
@@ -201,6 +201,8 @@ input.pipe(new MavLinkPacketSplitter()).pipe(new MavLinkPacketParser()).on('data
     log?.write(`${wall},GPS_INPUT,${m.timeUsec},${m.lat},${m.lon},${m.alt},${m.horizAccuracy},${m.vertAccuracy},${m.fixType},,,,,,${signed},${ok}\n`);
   } else if (name === 'ODOMETRY') {
     log?.write(`${wall},ODOMETRY,${m.timeUsec},,,,,,,${m.x},${m.y},${m.z},${m.quality},,${signed},${ok}\n`);
+  } else if (name === 'SET_GPS_GLOBAL_ORIGIN') {
+    log?.write(`${wall},SET_GPS_GLOBAL_ORIGIN,,${m.latitude},${m.longitude},${m.altitude / 1000},,,,,,,,,${signed},${ok}\n`);
   } else if (name === 'STATUSTEXT') {
     log?.write(`${wall},STATUSTEXT,,,,,,,,,,,,"${m.text.replace(/\0.*$/, '')}",${signed},${ok}\n`);
   }

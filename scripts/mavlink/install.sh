@@ -9,7 +9,7 @@ here="$(cd "$(dirname "$0")" && pwd)"
 dest=${1:?usage: install.sh DEST}
 command -v npm >/dev/null || { echo "mavlink peer: npm is not installed (scripts/install-deps.sh installs nodejs)"; exit 1; }
 mkdir -p "$dest"
-cp "$here/package.json" "$here/package-lock.json" "$here/autopilot.mjs" "$dest/"
+cp "$here/package.json" "$here/package-lock.json" "$here/autopilot.mjs" "$here/parse_bench.mjs" "$dest/"
 if [[ -f $dest/node_modules/.package-lock.json ]] && cmp -s "$here/package-lock.json" "$dest/.installed-lock.json"; then
   exit 0  # already installed from this lock file
 fi

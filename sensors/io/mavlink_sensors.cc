@@ -140,6 +140,15 @@ Message timesync_request(std::int64_t now_ns) {
   return m;
 }
 
+Message gps_global_origin(std::uint8_t target_system, const geo::LatLonAlt& origin, double geoid_height_m) {
+  Message m = Message::make("SET_GPS_GLOBAL_ORIGIN");
+  m.set("target_system", target_system);
+  m.set("latitude", std::round(origin.lat_deg * 1e7));
+  m.set("longitude", std::round(origin.lon_deg * 1e7));
+  m.set("altitude", std::round((origin.alt_m - geoid_height_m) * 1000));
+  return m;
+}
+
 Message heartbeat_onboard_controller() {
   Message m = Message::make("HEARTBEAT");
   m.set("type", 18);       // MAV_TYPE_ONBOARD_CONTROLLER
@@ -217,7 +226,7 @@ Message odometry_from(const msg::PoseEstimate& p, Timestamp t, const LocalNed& f
                       const std::optional<Eigen::Quaterniond>& q_ned_body, const ExternalNavOptions& o) {
   Message m = Message::make("ODOMETRY");
   m.set_uint("time_usec", static_cast<std::uint64_t>(t / 1000));
-  m.set("frame_id", 20);        // MAV_FRAME_LOCAL_FRD (axes north, east, down about the origin)
+  m.set("frame_id", o.frame_id);  // LOCAL_FRD or LOCAL_NED: axes north, east, down about the origin
   m.set("child_frame_id", 12);  // MAV_FRAME_BODY_FRD
   const Eigen::Vector3d x = frame.ned(p.lat_deg, p.lon_deg, p.alt_m);
   m.set("x", x.x());

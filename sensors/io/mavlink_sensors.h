@@ -28,7 +28,7 @@ namespace skyfix::mavlink {
 namespace id {
 constexpr std::uint32_t kHeartbeat = 0, kSystemTime = 2, kGpsRawInt = 24, kScaledImu = 26, kRawImu = 27,
                         kScaledPressure = 29, kAttitude = 30, kAttitudeQuaternion = 31, kGlobalPositionInt = 33,
-                        kCommandLong = 76, kCommandAck = 77, kVisionPositionEstimate = 102, kHighresImu = 105,
+                        kSetGpsGlobalOrigin = 48, kCommandLong = 76, kCommandAck = 77, kVisionPositionEstimate = 102, kHighresImu = 105,
                         kTimesync = 111, kGpsInput = 232, kStatustext = 253, kOdometry = 331;
 constexpr std::uint16_t kCmdSetMessageInterval = 511;
 }  // namespace id
@@ -61,6 +61,9 @@ msg::GnssFix gnss_from_global_position(const Message& m);
 Message set_message_interval(std::uint8_t target_system, std::uint8_t target_component, std::uint32_t msgid,
                              double rate_hz);
 Message timesync_request(std::int64_t now_ns);
+// The EKF origin of an autopilot navigating without GPS (ArduPilot needs one for ODOMETRY):
+// the local frame's origin, altitude as MSL (ellipsoidal - geoid_height_m) in mm.
+Message gps_global_origin(std::uint8_t target_system, const geo::LatLonAlt& origin, double geoid_height_m);
 // skyfix's HEARTBEAT: an onboard controller (MAV_TYPE_ONBOARD_CONTROLLER, MAV_AUTOPILOT_INVALID).
 Message heartbeat_onboard_controller();
 enum class Severity : std::uint8_t { kEmergency, kAlert, kCritical, kError, kWarning, kNotice, kInfo, kDebug };
@@ -92,10 +95,13 @@ class LocalNed {
 };
 
 struct ExternalNavOptions {
+  // ODOMETRY's frame_id: MAV_FRAME_LOCAL_FRD (20, what ArduPilot takes) or MAV_FRAME_LOCAL_NED (1,
+  // for PX4: the axes are north-east-down either way).
+  std::uint8_t frame_id = 20;
   double attitude_std_deg = 2;  // roll and pitch sigma put in the covariance
   int reset_counter = 0;        // raised by the caller when the estimate jumps
 };
-// ODOMETRY (frame LOCAL_FRD with NED axes about the origin, child BODY_FRD) of an ok estimate;
+// ODOMETRY (frame_id LOCAL_FRD or LOCAL_NED, NED axes about the origin; child BODY_FRD) of an ok estimate;
 // q_ned_body the attitude when known (else the estimate's heading with level roll and pitch,
 // else unknown: q[0] NaN). Quality: 100 / (1 + horizontal sigma / 5 m).
 Message odometry_from(const msg::PoseEstimate& p, Timestamp t, const LocalNed& frame,
