@@ -33,7 +33,7 @@ wait $ap || true
 {
   tail -1 "$OUT/autopilot.log"
   echo "GPS_INPUT decoded by node-mavlink: $(grep -c ',GPS_INPUT,' "$OUT/back.csv"), ODOMETRY: $(grep -c ',ODOMETRY,' "$OUT/back.csv"), signature failures: $(grep -c ',false$' "$OUT/back.csv" || true)"
-  grep STATUSTEXT "$OUT/back.csv" | cut -d, -f1,15 || true
+  grep STATUSTEXT "$OUT/back.csv" | sed -E 's/^([0-9.]+),STATUSTEXT,.*"([^"]*)".*/STATUSTEXT at \1 s: \2/' || true
   grep -E "^late source batches|^  ap " "$OUT/stats.txt" || true
   head -3 "$OUT/eval.txt"
 } | tee "$OUT/summary.txt"

@@ -156,14 +156,17 @@ class MavlinkSource final : public Node {
     while (target_ == 0 || clock_.samples() == 0) {
       if (stop_ && stop_->load()) return;
       if (seconds_since(started_at_) > o_.wait_s)
-        throw Error("mavlink_source '" + name_ + "': " +
-                    (target_ == 0 ? "no autopilot HEARTBEAT" : "no " + std::string(o_.clock == "timesync" ? "TIMESYNC answer" : "SYSTEM_TIME with a UTC time")) +
+        throw Error("mavlink_source '" + name_ + "': " + (target_ == 0 ? "no autopilot HEARTBEAT" : missing_clock()) +
                     " on " + link_->describe() + " in " + format_number(o_.wait_s) +
                     " s (is the autopilot connected and streaming to this port? its sysid? raise wait_s)");
       service();
       if (auto r = link_->receive(20, utc_now_ns())) handle(*r);
     }
     SKYFIX_LOG_INFO("{}: autopilot {} heard; its boot clock is {} s behind UTC", name_, target_, clock_.offset_s());
+  }
+
+  std::string missing_clock() const {
+    return o_.clock == "timesync" ? "no TIMESYNC answer" : "no SYSTEM_TIME with a UTC time (has the autopilot a GNSS fix?)";
   }
 
   // Heartbeat, rate requests, time sync: what is due now.
@@ -194,7 +197,17 @@ class MavlinkSource final : public Node {
     if (target_ != 0 && r.header.sysid != target_) return;  // another vehicle on the link
     if (msg_id == id::kCommandAck) return plan_.on_ack(m);
     if (msg_id == id::kTimesync) {
-      if (m.get_int("tc1") != 0) clock_.add_timesync(m.get_int("tc1"), m.get_int("ts1"), utc_now_ns());
+      const std::int64_t now = utc_now_ns();
+      if (m.get_int("tc1") != 0) {  // the answer to ours
+        clock_.add_timesync(m.get_int("tc1"), m.get_int("ts1"), now);
+      } else {  // the autopilot's own request (PX4 and ArduPilot time their companions): answered
+        Message answer = Message::make("TIMESYNC");
+        answer.set_int("tc1", now);
+        answer.set_int("ts1", m.get_int("ts1"));
+        answer.set("target_system", r.header.sysid);
+        answer.set("target_component", r.header.compid);
+        link_->send(answer, now);
+      }
       return;
     }
     if (msg_id == id::kSystemTime) {
