@@ -9,6 +9,7 @@
 #include <termios.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cerrno>
 #include <cstring>
 
@@ -155,27 +156,31 @@ class TcpServer final : public Transport {
     if (client_ >= 0) ::close(client_);
     ::close(listen_);
   }
+  // The client is accepted and let go by the reading thread; a writer on another thread sees it
+  // through the atomic (Link serializes the writers).
   bool read(std::string& out, int timeout_ms) override {
-    if (client_ < 0) {
-      if (!wait_readable(listen_, timeout_ms)) return true;
-      client_ = ::accept(listen_, nullptr, nullptr);
+    const int c = client_.load();
+    if (c < 0) {
+      if (wait_readable(listen_, timeout_ms)) client_.store(::accept(listen_, nullptr, nullptr));
       return true;
     }
-    if (!wait_readable(client_, timeout_ms)) return true;
-    if (!read_stream(client_, out)) {  // the client left: wait for the next one
-      ::close(client_);
-      client_ = -1;
+    if (!wait_readable(c, timeout_ms)) return true;
+    if (!read_stream(c, out)) {  // the client left: wait for the next one
+      client_.store(-1);
+      ::close(c);
     }
     return true;
   }
   void write(const std::string& bytes) override {
-    if (client_ < 0 || write_stream(client_, bytes, true) > 0) ++dropped_;
+    const int c = client_.load();
+    if (c < 0 || write_stream(c, bytes, true) > 0) ++dropped_;
   }
   bool datagrams() const override { return false; }
   std::string describe() const override { return where_; }
 
  private:
-  int listen_ = -1, client_ = -1;
+  int listen_ = -1;
+  std::atomic<int> client_{-1};
   std::string where_;
 };
 

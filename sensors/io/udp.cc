@@ -65,17 +65,19 @@ std::optional<std::string> UdpSocket::receive(int timeout_ms) {
   socklen_t from_len = sizeof from;
   const ssize_t n = ::recvfrom(fd_, buf.data(), buf.size(), 0, reinterpret_cast<sockaddr*>(&from), &from_len);
   if (n < 0) return std::nullopt;
-  if (from_len == sizeof from && from.sin_family == AF_INET) peer_ = {from.sin_addr.s_addr, from.sin_port};
+  if (from_len == sizeof from && from.sin_family == AF_INET)
+    peer_.store(static_cast<std::uint64_t>(from.sin_addr.s_addr) << 16 | from.sin_port, std::memory_order_relaxed);
   buf.resize(static_cast<std::size_t>(n));
   return buf;
 }
 
 bool UdpSocket::reply(const std::string& datagram) {
-  if (!peer_) return false;
+  const std::uint64_t peer = peer_.load(std::memory_order_relaxed);
+  if (peer == 0) return false;
   sockaddr_in a{};
   a.sin_family = AF_INET;
-  a.sin_addr.s_addr = peer_->first;
-  a.sin_port = peer_->second;
+  a.sin_addr.s_addr = static_cast<std::uint32_t>(peer >> 16);
+  a.sin_port = static_cast<std::uint16_t>(peer & 0xFFFF);
   if (::sendto(fd_, datagram.data(), datagram.size(), 0, reinterpret_cast<const sockaddr*>(&a), sizeof a) < 0 &&
       errno != ECONNREFUSED)
     throw Error(std::string("UDP send failed: ") + std::strerror(errno));

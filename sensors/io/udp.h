@@ -4,7 +4,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
-#include <utility>
+#include <atomic>
 
 namespace skyfix {
 
@@ -24,13 +24,16 @@ class UdpSocket {
   // Waits up to timeout_ms for one datagram; nullopt on timeout. Remembers who sent it.
   std::optional<std::string> receive(int timeout_ms);
   // Sends one datagram to the sender of the last datagram received (a bound socket answering
-  // its peer, as MAVLink's udpin does); false when nothing has been received yet.
+  // its peer, as MAVLink's udpin does); false when nothing has been received yet. Safe from
+  // another thread than the one receiving.
   bool reply(const std::string& datagram);
   int port() const;
 
  private:
   int fd_ = -1;
-  std::optional<std::pair<std::uint32_t, std::uint16_t>> peer_;  // address, port (network order)
+  // The last sender: address << 16 | port (network order), 0 for none; written by receive(),
+  // read by reply() on another thread.
+  std::atomic<std::uint64_t> peer_{0};
 };
 
 }  // namespace skyfix
