@@ -10,7 +10,7 @@
 //     accuracies, every ODOMETRY the fused position in the local NED frame;
 //   - each bad packet is counted under its reason, and every genuine sample is used;
 //   - skyfix's packets are all signed, and node-mavlink's signature check passes on each.
-// Runs serially (it paces itself on the wall clock): a 300 m flight, about 80 s.
+// Runs serially (it paces itself on the wall clock): the replay, then the 86 s flight, about 155 s.
 #include <gtest/gtest.h>
 
 #include <cmath>
