@@ -100,7 +100,8 @@ class MavlinkSink final : public Node {
             "when the estimate comes back after being lost) and VISION_POSITION_ESTIMATE, with the frame's origin as "
             "SET_GPS_GLOBAL_ORIGIN. A HEARTBEAT each second "
             "as an onboard controller. STATUSTEXT when the fusion flags GNSS, and, with `gnss` connected, when "
-            "GNSS is lost and back. Parameters per autopilot: docs/deploy.md.")
+            "GNSS is lost and back. Without a mavlink_source on the same url, use udpout:, tcp: or a serial port: "
+            "an udpin link learns where to send only from what it reads. Parameters per autopilot: docs/deploy.md.")
         .input<msg::PoseEstimate>("in", InputPolicy::kAny, "the estimate (fusion.pose)")
         .input<msg::Attitude>("attitude", InputPolicy::kLatest, "the vehicle's attitude for ODOMETRY's q (else the heading, level)", true)
         .input<msg::GnssFix>("gnss", InputPolicy::kAny, "the GNSS fixes the fusion sees, for \"GNSS lost\" and \"back\"", true);
