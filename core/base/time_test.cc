@@ -16,12 +16,6 @@ TEST(Time, UtcCalendarTimesAndIso8601) {
     EXPECT_FALSE(parse_iso8601_utc(bad)) << bad;
 }
 
-}  // namespace
-}  // namespace skyfix
-
-namespace skyfix {
-namespace {
-
 TEST(Time, GpsWeekTimeBothWays) {
   // pymavlink's test log (test/data/dataflash): GWk 1973, GMS 6448000 with 18 leap seconds is
   // 2017-10-29T01:47:10Z (1980-01-06 + 1973 weeks = 2017-10-29T00:00:00 GPS; + 6448 s - 18 s).

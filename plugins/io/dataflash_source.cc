@@ -9,6 +9,7 @@
 #include "skyfix/core/msg/sensors.h"
 #include "skyfix/plugins/io/io_nodes.h"
 #include "skyfix/sensors/io/dataflash.h"
+#include "skyfix/sensors/io/mavlink_sensors.h"
 #include "skyfix/sensors/io/merged_records.h"
 
 namespace skyfix::io {
@@ -102,8 +103,8 @@ class DataFlashSource final : public Node {
         f.lat_deg = v(t, i, "Lat");
         f.lon_deg = v(t, i, "Lng");
         f.alt_m = v(t, i, "Alt");
-        const double status = v(t, i, "Status");  // 3 3D, 4 DGPS, 5 RTK float, 6 RTK fixed
-        f.fix_type = status >= 6 ? 4 : status == 5 ? 5 : status >= 3 ? 3 : status == 2 ? 2 : 0;
+        const double status = v(t, i, "Status");
+        f.fix_type = std::isfinite(status) ? mavlink::fix_type_from_gps_fix_type(static_cast<int>(status)) : 0;
         f.num_sats = std::isfinite(v(t, i, "NSats")) ? static_cast<int>(v(t, i, "NSats")) : 0;
         if (!std::isfinite(f.lat_deg) || !std::isfinite(f.lon_deg)) return bad_->report("non-finite value", where(t, i));
         return out.emit("gnss", r.t, f);

@@ -17,14 +17,8 @@ namespace {
 
 class MavlinkSink final : public Node {
  public:
-  struct Options : LinkNodeOptions {
+  struct Options : LinkNodeOptions, GpsInputOptions {
     double gps_input_hz = 5, odometry_hz = 0, vision_position_hz = 0;
-    int satellites = 10;
-    double uere_m = 1.0;
-    double geoid_height_m = 0;
-    int leap_seconds = 18;
-    int gps_id = 0;
-    bool gps_yaw = false;
     double attitude_std_deg = 2;
     std::string odometry_frame = "local_frd";
     std::vector<double> origin;
@@ -53,18 +47,7 @@ class MavlinkSink final : public Node {
           .range(0, 100)
           .unit("Hz")
           .doc("VISION_POSITION_ESTIMATE at most this often (older autopilots); 0: none");
-      s.param("satellites", &Options::satellites).range(0, 255).doc("GPS_INPUT satellites_visible (ArduPilot wants >= 6)");
-      s.param("uere_m", &Options::uere_m).range(0.01, 100).unit("m").doc("GPS_INPUT HDOP = horizontal 1-sigma / uere_m");
-      s.param("geoid_height_m", &Options::geoid_height_m)
-          .range(-120, 100)
-          .unit("m")
-          .doc("the geoid's height above the ellipsoid at the site (N): GPS_INPUT alt (MSL) = the estimate's "
-               "ellipsoidal height - N");
-      s.param("leap_seconds", &Options::leap_seconds).range(0, 60).unit("s").doc("GPS time - UTC, for GPS_INPUT's week and ms");
-      s.param("gps_id", &Options::gps_id)
-          .range(0, 1)
-          .doc("GPS_INPUT gps_id: which of the autopilot's GPS instances skyfix is (1: GPS2_TYPE = 14, beside a real GNSS)");
-      s.param("gps_yaw", &Options::gps_yaw).doc("send the fused heading as GPS_INPUT yaw (ArduPilot EK3_SRC1_YAW = 2)");
+      GpsInputOptions::declare_fields(s);
       s.param("attitude_std_deg", &Options::attitude_std_deg)
           .range(0, 90)
           .unit("deg")
@@ -107,12 +90,6 @@ class MavlinkSink final : public Node {
         .input<msg::GnssFix>("gnss", InputPolicy::kAny, "the GNSS fixes the fusion sees, for \"GNSS lost\" and \"back\"", true);
   }
   MavlinkSink(const Options& o, const NodeContext& ctx) : o_(o), name_(ctx.name), bad_(ctx.bad_input) {
-    gps_.satellites = o.satellites;
-    gps_.uere_m = o.uere_m;
-    gps_.geoid_height_m = o.geoid_height_m;
-    gps_.leap_seconds = o.leap_seconds;
-    gps_.send_yaw = o.gps_yaw;
-    gps_.gps_id = static_cast<std::uint8_t>(o.gps_id);
     nav_.attitude_std_deg = o.attitude_std_deg;
     nav_.frame_id = o.odometry_frame == "local_ned" ? 1 : 20;
     if (o.origin.size() == 3) frame_.emplace(geo::LatLonAlt{o.origin[0], o.origin[1], o.origin[2]});
@@ -125,18 +102,18 @@ class MavlinkSink final : public Node {
     const Timestamp t = in.timestamp();
     const std::int64_t now = utc_now_ns();
     link_->heartbeat_if_due(now);
-    if (in.trigger_port() == 2) {
+    if (in.has(2)) {  // a fix, alone or at the same time as an estimate
       if (gnss_lost_ && o_.statustext) say(Severity::kNotice, "skyfix: GNSS back", now);
       gnss_lost_ = false;
       last_gnss_ = t;
-      return;
     }
+    if (!in.has(0)) return;
     const auto& p = in.get<msg::PoseEstimate>(0);
     if (p.status == msg::FixStatus::kOk && !(std::isfinite(p.lat_deg) && std::isfinite(p.lon_deg))) {
       bad_->report("non-finite position", "estimate at " + format_number(ns_to_seconds(t)) + " s (" + p.source + ")");
       return;
     }
-    watch_gnss(p, t, in.has(2) || last_gnss_ != kTimestampMin, now);
+    watch_gnss(p, t, now);
     const bool ok = p.status == msg::FixStatus::kOk;
     if (ok && !frame_) frame_.emplace(geo::LatLonAlt{p.lat_deg, p.lon_deg, std::isfinite(p.alt_m) ? p.alt_m : 0});
     if (ok) send_origin(t, now);
@@ -144,7 +121,7 @@ class MavlinkSink final : public Node {
     was_lost_ = !ok;
     std::optional<Eigen::Quaterniond> q;
     if (in.has(1)) q = geo::ned_attitude(in.get<msg::Attitude>(1).q_world_body);
-    if (due(o_.gps_input_hz, t, next_gps_)) send(gps_input_from(p, t, gps_), now);
+    if (due(o_.gps_input_hz, t, next_gps_)) send(gps_input_from(p, t, o_), now);
     if (!ok) return;
     if (due(o_.odometry_hz, t, next_odometry_)) send(odometry_from(p, t, *frame_, q, nav_), now);
     if (due(o_.vision_position_hz, t, next_vision_)) send(vision_position_from(p, t, *frame_, q, nav_), now);
@@ -177,13 +154,13 @@ class MavlinkSink final : public Node {
     SKYFIX_LOG_INFO("{}: STATUSTEXT \"{}\"", name_, text);
     send(statustext(s, text), now);
   }
-  void watch_gnss(const msg::PoseEstimate& p, Timestamp t, bool gnss_connected, std::int64_t now) {
+  void watch_gnss(const msg::PoseEstimate& p, Timestamp t, std::int64_t now) {
     if (!o_.statustext) return;
     const bool flagged = p.reason.rfind("GNSS flagged", 0) == 0;
     if (flagged && !flagged_) say(Severity::kWarning, "skyfix: " + p.reason.substr(0, 40), now);
     if (!flagged && flagged_) say(Severity::kNotice, "skyfix: GNSS agrees again", now);
     flagged_ = flagged;
-    if (gnss_connected && !gnss_lost_ && last_gnss_ != kTimestampMin &&
+    if (!gnss_lost_ && last_gnss_ != kTimestampMin &&  // gnss connected, and a fix heard
         t - last_gnss_ > seconds_to_ns(o_.gnss_timeout_s)) {
       gnss_lost_ = true;
       say(Severity::kWarning, "skyfix: GNSS lost, navigating on vision", now);
@@ -194,7 +171,6 @@ class MavlinkSink final : public Node {
   std::string name_;
   std::shared_ptr<BadInputLog> bad_;
   std::shared_ptr<Link> link_;
-  GpsInputOptions gps_;
   ExternalNavOptions nav_;
   std::optional<LocalNed> frame_;
   Timestamp next_gps_ = kTimestampMin, next_odometry_ = kTimestampMin, next_vision_ = kTimestampMin;

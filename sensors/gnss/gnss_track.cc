@@ -33,6 +33,19 @@ int need_column(const CsvTable& t, const std::string& chosen, const std::vector<
   return c;
 }
 
+// Gives each sample the attitude of the nearest of `n` attitude records, when one is within
+// 0.1 s: sample_us(k) and record_us(j) on one clock, records in time order; q(j) the record's.
+template <class SampleUs, class RecordUs, class Q>
+void attach_nearest_attitude(GnssTrack& track, std::size_t n, SampleUs sample_us, RecordUs record_us, Q q) {
+  if (n == 0) return;
+  std::size_t j = 0;
+  for (std::size_t k = 0; k < track.samples.size(); ++k) {
+    const double us = sample_us(k);
+    while (j + 1 < n && std::fabs(record_us(j + 1) - us) <= std::fabs(record_us(j) - us)) ++j;
+    if (std::fabs(record_us(j) - us) < 1e5) track.samples[k].q_world_body = q(j);
+  }
+}
+
 // Sorts by time; a repeated time keeps the first sample; descending order is an error.
 GnssTrack finish(GnssTrack track, const std::vector<int>& lines) {
   std::vector<TrackSample> out;
@@ -154,17 +167,14 @@ GnssTrack read_ulog_track(const fs::path& file) {
     track.samples.push_back(s);
   }
   // Attitude: the nearest vehicle_attitude sample (they come at 50-250 Hz).
-  if (const ULog::Topic* att = log.topic("vehicle_attitude"); att && att->size() > 0) {
-    std::size_t j = 0;
-    for (TrackSample& s : track.samples) {
-      const double us = static_cast<double>(s.t_ns - offset_ns) * 1e-3;
-      while (j + 1 < att->size() && std::fabs(att->timestamp_us(j + 1) - us) <= std::fabs(att->timestamp_us(j) - us))
-        ++j;
-      if (std::fabs(att->timestamp_us(j) - us) < 1e5)
-        s.q_world_body = geo::attitude_from_px4(att->value(j, "q[0]"), att->value(j, "q[1]"), att->value(j, "q[2]"),
-                                                att->value(j, "q[3]"));
-    }
-  }
+  if (const ULog::Topic* att = log.topic("vehicle_attitude"))
+    attach_nearest_attitude(
+        track, att->size(), [&](std::size_t k) { return static_cast<double>(track.samples[k].t_ns - offset_ns) * 1e-3; },
+        [&](std::size_t j) { return static_cast<double>(att->timestamp_us(j)); },
+        [&](std::size_t j) {
+          return geo::attitude_from_px4(att->value(j, "q[0]"), att->value(j, "q[1]"), att->value(j, "q[2]"),
+                                        att->value(j, "q[3]"));
+        });
   return finish(std::move(track), {});
 }
 
@@ -190,17 +200,11 @@ GnssTrack read_dataflash_track(const fs::path& file, int leap_seconds) {
     boot_us.push_back(static_cast<double>(gps->time_us(i)));
   }
   // Attitude: the nearest ATT record (they come at 10-25 Hz), by the log's boot time.
-  if (const DataFlash::Type* att = log.type("ATT"); att && att->size() > 0) {
-    std::size_t j = 0;
-    for (std::size_t k = 0; k < track.samples.size(); ++k) {
-      const double us = boot_us[k];
-      auto dt = [&](std::size_t a) { return std::fabs(static_cast<double>(att->time_us(a)) - us); };
-      while (j + 1 < att->size() && dt(j + 1) <= dt(j)) ++j;
-      if (dt(j) < 1e5)
-        track.samples[k].q_world_body =
-            geo::attitude_from_ypr_deg(att->value(j, "Yaw"), att->value(j, "Pitch"), att->value(j, "Roll"));
-    }
-  }
+  if (const DataFlash::Type* att = log.type("ATT"))
+    attach_nearest_attitude(
+        track, att->size(), [&](std::size_t k) { return boot_us[k]; },
+        [&](std::size_t j) { return static_cast<double>(att->time_us(j)); },
+        [&](std::size_t j) { return geo::attitude_from_ypr_deg(att->value(j, "Yaw"), att->value(j, "Pitch"), att->value(j, "Roll")); });
   return finish(std::move(track), {});
 }
 

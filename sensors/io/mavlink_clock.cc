@@ -59,10 +59,4 @@ std::optional<std::int64_t> BootClock::to_utc(std::int64_t boot_ns) const {
   return boot_ns + offset_ + static_cast<std::int64_t>(std::llround(rate_ * dx));
 }
 
-std::optional<std::int64_t> BootClock::usec_to_utc(std::uint64_t time_usec) const {
-  constexpr std::uint64_t kUnix2001us = 978'307'200ULL * 1'000'000ULL;
-  if (time_usec >= kUnix2001us) return static_cast<std::int64_t>(time_usec) * 1000;
-  return to_utc(static_cast<std::int64_t>(time_usec) * 1000);
-}
-
 }  // namespace skyfix::mavlink

@@ -36,9 +36,6 @@ class BootClock {
 
   // UTC ns of a boot time (ns), or nullopt before the first sample.
   std::optional<std::int64_t> to_utc(std::int64_t boot_ns) const;
-  // A MAVLink time_usec field: a Unix time (after 2001) is taken as it is, a smaller one is time
-  // since boot (MAVLink's rule for these fields).
-  std::optional<std::int64_t> usec_to_utc(std::uint64_t time_usec) const;
 
   std::size_t samples() const { return s_.size(); }
   double drift_ppm() const { return rate_ * 1e6; }

@@ -123,10 +123,7 @@ void FrameParser::feed(std::string_view bytes) {
 }
 
 void FrameParser::end_of_datagram() {
-  if (pos_ < buf_.size()) {
-    const std::uint8_t b = byte_at(buf_, pos_);
-    if (!in_garbage_ || b == kMagicV1 || b == kMagicV2) drop(b == kMagicV1 || b == kMagicV2 ? Drop::kTruncated : Drop::kGarbage);
-  }
+  if (pos_ < buf_.size()) drop(Drop::kTruncated);  // next() stops only at a marker it cannot complete
   buf_.clear();
   pos_ = 0;
   in_garbage_ = false;
@@ -191,8 +188,8 @@ std::optional<Frame> FrameParser::next() {
       const std::size_t s = pos_ + header + len + 2;
       f.link_id = byte_at(buf_, s);
       f.timestamp = get_le(buf_, s + 1, 6);
+      f.wire = buf_.substr(pos_, total);
     }
-    f.wire = buf_.substr(pos_, total);
     pos_ += total;
     return f;
   }

@@ -80,7 +80,7 @@ struct Frame {
   bool is_signed = false;
   std::uint8_t link_id = 0;
   std::uint64_t timestamp = 0;  // signing timestamp
-  std::string wire;             // the whole packet
+  std::string wire;             // signed packets: the whole packet (what the signature covers)
 };
 
 // Why a packet, or bytes, were not delivered.

@@ -203,12 +203,13 @@ double Message::get(std::string_view name, int i) const {
     case T::kF32: return load_le<float>(p);
     case T::kF64: return load_le<double>(p);
     case T::kU64: return static_cast<double>(load_le<std::uint64_t>(p));
-    default: return static_cast<double>(get_int(name, i));
+    default: return static_cast<double>(int_at(f, i));
   }
 }
 
-std::int64_t Message::get_int(std::string_view name, int i) const {
-  const FieldDef& f = def_->field(name);
+std::int64_t Message::get_int(std::string_view name, int i) const { return int_at(def_->field(name), i); }
+
+std::int64_t Message::int_at(const FieldDef& f, int i) const {
   const char* p = at(f, i);
   switch (f.type) {
     case T::kU8: case T::kChar: return load_le<std::uint8_t>(p);
@@ -228,7 +229,7 @@ std::int64_t Message::get_int(std::string_view name, int i) const {
 std::uint64_t Message::get_uint(std::string_view name, int i) const {
   const FieldDef& f = def_->field(name);
   if (f.type == T::kU64) return load_le<std::uint64_t>(at(f, i));
-  return static_cast<std::uint64_t>(get_int(name, i));
+  return static_cast<std::uint64_t>(int_at(f, i));
 }
 
 std::string Message::text(std::string_view name) const {

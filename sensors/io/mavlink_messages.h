@@ -89,6 +89,7 @@ class Message {
   const std::string& payload() const { return bytes_; }
 
  private:
+  std::int64_t int_at(const FieldDef& f, int i) const;
   char* at(const FieldDef& f, int i);
   const char* at(const FieldDef& f, int i) const;
   const MessageDef* def_;

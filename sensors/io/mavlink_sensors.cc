@@ -10,17 +10,6 @@ namespace {
 constexpr double kG = 9.80665;
 constexpr double kDeg = M_PI / 180;
 
-// GPS_FIX_TYPE -> skyfix's fix_type (0 none, 2 2D, 3 3D, 4 RTK fixed, 5 RTK float).
-int fix_type_from_mavlink(int t) {
-  switch (t) {
-    case 2: return 2;
-    case 3: case 4: case 7: case 8: return 3;  // 3D, DGPS, static, PPP
-    case 5: return 5;                          // RTK float
-    case 6: return 4;                          // RTK fixed
-    default: return 0;
-  }
-}
-
 // The 6x6 covariance of [x y z roll pitch yaw] (NED, radians) as MAVLink's 21-element upper triangle.
 void put_pose_covariance(Message& m, const char* field, const msg::PoseEstimate& p, const ExternalNavOptions& o) {
   if (!p.covariance_enu.allFinite()) {
@@ -42,10 +31,20 @@ void put_pose_covariance(Message& m, const char* field, const msg::PoseEstimate&
 std::optional<Eigen::Quaterniond> body_attitude(const msg::PoseEstimate& p, const std::optional<Eigen::Quaterniond>& q) {
   if (q) return q;
   if (!std::isfinite(p.heading_deg)) return std::nullopt;
-  return Eigen::Quaterniond(Eigen::AngleAxisd(p.heading_deg * kDeg, Eigen::Vector3d::UnitZ()));
+  return geo::ned_attitude(geo::attitude_from_ypr_deg(p.heading_deg, 0, 0));
 }
 
 }  // namespace
+
+int fix_type_from_gps_fix_type(int t) {
+  switch (t) {
+    case 2: return 2;
+    case 3: case 4: case 7: case 8: return 3;  // 3D, DGPS, static, PPP
+    case 5: return 5;                          // RTK float
+    case 6: return 4;                          // RTK fixed
+    default: return 0;
+  }
+}
 
 double isa_height_m(double p_pa, double p0_pa) { return 44330.77 * (1 - std::pow(p_pa / p0_pa, 0.190263)); }
 double isa_pressure_pa(double h_m, double p0_pa) { return p0_pa * std::pow(1 - h_m / 44330.77, 1 / 0.190263); }
@@ -107,7 +106,7 @@ msg::GnssFix gnss_from_gps_raw(const Message& m, bool* ellipsoidal) {
   if (ellipsoidal) *ellipsoidal = has_ellipsoid;
   f.h_std_m = m.get("h_acc") * 1e-3;  // 0: unknown
   f.v_std_m = m.get("v_acc") * 1e-3;
-  f.fix_type = fix_type_from_mavlink(static_cast<int>(m.get_int("fix_type")));
+  f.fix_type = fix_type_from_gps_fix_type(static_cast<int>(m.get_int("fix_type")));
   const auto sats = m.get_int("satellites_visible");
   f.num_sats = sats == 255 ? 0 : static_cast<int>(sats);
   return f;
@@ -210,7 +209,7 @@ Message gps_input_from(const msg::PoseEstimate& p, Timestamp t, const GpsInputOp
   else ignore |= kVelV;
   m.set("ignore_flags", ignore);
   m.set("satellites_visible", o.satellites);
-  if (o.send_yaw && std::isfinite(p.heading_deg)) {
+  if (o.gps_yaw && std::isfinite(p.heading_deg)) {
     const double cdeg = std::round(geo::wrap_360(p.heading_deg) * 100);
     m.set("yaw", cdeg == 0 ? 36000 : cdeg);  // 0 means "no yaw"; north is 36000
   }
@@ -262,7 +261,7 @@ Message vision_position_from(const msg::PoseEstimate& p, Timestamp t, const Loca
   const Eigen::Vector3d x = frame.ned(p.lat_deg, p.lon_deg, p.alt_m);
   m.set("x", x.x()), m.set("y", x.y()), m.set("z", x.z());
   if (const auto q = body_attitude(p, q_ned_body)) {
-    const Eigen::Vector3d ypr = geo::ypr_deg_from_attitude(Eigen::Quaterniond(geo::rotation_enu_from_ned() * q->toRotationMatrix()));
+    const Eigen::Vector3d ypr = geo::ypr_deg_from_attitude(geo::attitude_from_px4(q->w(), q->x(), q->y(), q->z()));
     m.set("roll", ypr[2] * kDeg), m.set("pitch", ypr[1] * kDeg), m.set("yaw", geo::wrap_pi(ypr[0] * kDeg));
   }
   put_pose_covariance(m, "covariance", p, o);

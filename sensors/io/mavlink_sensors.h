@@ -20,6 +20,7 @@
 #include "skyfix/core/geo/geodesy.h"
 #include "skyfix/core/msg/estimates.h"
 #include "skyfix/core/msg/sensors.h"
+#include "skyfix/core/params/params.h"
 #include "skyfix/sensors/io/mavlink_messages.h"
 
 namespace skyfix::mavlink {
@@ -33,12 +34,17 @@ constexpr std::uint32_t kHeartbeat = 0, kSystemTime = 2, kGpsRawInt = 24, kScale
 constexpr std::uint16_t kCmdSetMessageInterval = 511;
 }  // namespace id
 
+// MAVLink's GPS_FIX_TYPE (which ArduPilot's logs write as GPS Status too) as skyfix's fix_type:
+// 0 none, 2 2D, 3 3D (also DGPS, static, PPP), 4 RTK fixed, 5 RTK float.
+int fix_type_from_gps_fix_type(int t);
+
 // The standard atmosphere (ISA, troposphere): the height of pressure p above the level of
 // pressure p0, and back.
 double isa_height_m(double p_pa, double p0_pa);
 double isa_pressure_pa(double height_m, double p0_pa);
 
-// A sensor message's own time: boot nanoseconds, or (time_usec after 2001) Unix nanoseconds.
+// A sensor message's own time: boot nanoseconds, or Unix nanoseconds when its time_usec is after
+// 2001 (MAVLink's rule: a receiver tells the two by their magnitude).
 struct SampleTime {
   std::int64_t ns = 0;
   bool unix_time = false;
@@ -69,14 +75,44 @@ Message heartbeat_onboard_controller();
 enum class Severity : std::uint8_t { kEmergency, kAlert, kCritical, kError, kWarning, kNotice, kInfo, kDebug };
 Message statustext(Severity s, const std::string& text);
 
+// How GPS_INPUT is filled; mavlink_sink's parameters of the same names.
 struct GpsInputOptions {
-  int satellites = 10;          // satellites_visible (ArduPilot wants >= 6 for a 3D fix)
-  double uere_m = 1.0;          // HDOP = horizontal 1-sigma / uere_m
-  double geoid_height_m = 0;    // N at the site: alt (MSL) = ellipsoidal height - N
-  int leap_seconds = 18;        // GPS - UTC
-  bool send_yaw = false;        // the fused heading as GPS yaw (EK3_SRC1_YAW = 2)
-  std::uint8_t gps_id = 0;
+  int satellites = 10;
+  double uere_m = 1.0;
+  double geoid_height_m = 0;
+  int leap_seconds = 18;
+  int gps_id = 0;
+  bool gps_yaw = false;
+  template <class O>
+  static void declare_fields(Schema<O>& s);
 };
+
+template <class O>
+void GpsInputOptions::declare_fields(Schema<O>& s) {
+  using T = GpsInputOptions;
+  s.template param<int>("satellites", &T::satellites)
+      .range(0, 255)
+      .doc("GPS_INPUT satellites_visible (ArduPilot wants >= 6)");
+  s.template param<double>("uere_m", &T::uere_m)
+      .range(0.01, 100)
+      .unit("m")
+      .doc("GPS_INPUT HDOP = horizontal 1-sigma / uere_m");
+  s.template param<double>("geoid_height_m", &T::geoid_height_m)
+      .range(-120, 100)
+      .unit("m")
+      .doc("the geoid's height above the ellipsoid at the site (N): GPS_INPUT alt (MSL) = the estimate's "
+           "ellipsoidal height - N");
+  s.template param<int>("leap_seconds", &T::leap_seconds)
+      .range(0, 60)
+      .unit("s")
+      .doc("GPS time - UTC, for GPS_INPUT's week and ms");
+  s.template param<int>("gps_id", &T::gps_id)
+      .range(0, 1)
+      .doc("GPS_INPUT gps_id: which of the autopilot's GPS instances skyfix is (1: GPS2_TYPE = 14, beside a real GNSS)");
+  s.template param<bool>("gps_yaw", &T::gps_yaw)
+      .doc("send the fused heading as GPS_INPUT yaw (ArduPilot EK3_SRC1_YAW = 2)");
+}
+
 // GPS_INPUT of an estimate at UTC time t. Not ok: fix_type 1 (no fix). Accuracies are the
 // estimate's sigmas (horizontal: sqrt(var_e + var_n), vertical: sqrt(var_u)); what is not known
 // is flagged in ignore_flags.

@@ -204,7 +204,6 @@ TEST(MavlinkClock, FollowsADriftingBootClockAndARestart) {
   c.add_system_time(static_cast<std::uint64_t>(utc0 / 1000) + 100'000'000, 200);
   EXPECT_EQ(c.reboots(), 1);
   EXPECT_EQ(c.samples(), 1u);
-  EXPECT_EQ(*c.usec_to_utc(1'780'000'000'000'000ULL), 1'780'000'000'000'000'000LL) << "a Unix time_usec";
 
   BootClock t(BootClock::Reference::kTimesync);
   t.add_timesync(5'000'000'000, utc0, utc0 + 2'000'000);  // answered in 2 ms
@@ -299,6 +298,12 @@ TEST(MavlinkLink, SerialOverAPseudoTerminalPair) {
 TEST(MavlinkSensors, MessagesInSkyfixsTermsAndBack) {
   EXPECT_NEAR(isa_height_m(isa_pressure_pa(123.4, 101325), 101325), 123.4, 1e-9);
   EXPECT_NEAR(isa_pressure_pa(0, 101325), 101325, 1e-9);
+  Message hr = Message::make("HIGHRES_IMU");
+  hr.set_uint("time_usec", 1'780'000'000'000'000ULL);
+  EXPECT_TRUE(sample_time(hr)->unix_time) << "a Unix time_usec";
+  EXPECT_EQ(sample_time(hr)->ns, 1'780'000'000'000'000'000LL);
+  hr.set_uint("time_usec", 12'000'000);
+  EXPECT_FALSE(sample_time(hr)->unix_time) << "12 s since boot";
   EXPECT_NEAR(isa_height_m(89875, 101325), 1000, 1) << "the standard atmosphere at 1 km: 898.75 hPa";
   // An attitude written as MAVLink's NED quaternion comes back as it was.
   const Eigen::Quaterniond q = geo::attitude_from_ypr_deg(30, 5, -3);

@@ -112,34 +112,42 @@ class UdpTransport final : public Transport {
   std::string where_;
 };
 
-class TcpClient final : public Transport {
+// A byte stream on one file descriptor (a TCP connection, a serial device), owned.
+class StreamFd : public Transport {
  public:
-  explicit TcpClient(const Endpoint& e) : where_("tcp " + e.host + ":" + std::to_string(e.port)) {
-    const sockaddr_in a = ipv4(e.host, e.port);
-    fd_ = ::socket(AF_INET, SOCK_STREAM, 0);
-    if (fd_ < 0) throw Error("MAVLink " + where_ + ": socket: " + err());
-    if (::connect(fd_, reinterpret_cast<const sockaddr*>(&a), sizeof a) != 0) {
-      const std::string why = err();
-      ::close(fd_);
-      throw Error("MAVLink " + where_ + ": cannot connect: " + why + " (is the autopilot or SITL listening?)");
-    }
-    const int one = 1;
-    ::setsockopt(fd_, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+  ~StreamFd() override {
+    if (fd_ >= 0) ::close(fd_);
   }
-  ~TcpClient() override { ::close(fd_); }
   bool read(std::string& out, int timeout_ms) override {
     if (!wait_readable(fd_, timeout_ms)) return true;
     return read_stream(fd_, out);
   }
   void write(const std::string& bytes) override {
-    if (write_stream(fd_, bytes, true) > 0) ++dropped_;
+    if (write_stream(fd_, bytes, socket_) > 0) ++dropped_;
   }
   bool datagrams() const override { return false; }
   std::string describe() const override { return where_; }
 
- private:
+ protected:
+  StreamFd(std::string where, bool socket) : where_(std::move(where)), socket_(socket) {}
   int fd_ = -1;
   std::string where_;
+
+ private:
+  bool socket_;
+};
+
+class TcpClient final : public StreamFd {
+ public:
+  explicit TcpClient(const Endpoint& e) : StreamFd("tcp " + e.host + ":" + std::to_string(e.port), true) {
+    const sockaddr_in a = ipv4(e.host, e.port);
+    fd_ = ::socket(AF_INET, SOCK_STREAM, 0);
+    if (fd_ < 0) throw Error("MAVLink " + where_ + ": socket: " + err());
+    if (::connect(fd_, reinterpret_cast<const sockaddr*>(&a), sizeof a) != 0)
+      throw Error("MAVLink " + where_ + ": cannot connect: " + err() + " (is the autopilot or SITL listening?)");
+    const int one = 1;
+    ::setsockopt(fd_, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+  }
 };
 
 class TcpServer final : public Transport {
@@ -184,18 +192,15 @@ class TcpServer final : public Transport {
   std::string where_;
 };
 
-class SerialPort final : public Transport {
+class SerialPort final : public StreamFd {
  public:
-  SerialPort(const Endpoint& e, const std::string& url) : where_(e.device + " at " + std::to_string(e.baud) + " baud") {
+  SerialPort(const Endpoint& e, const std::string& url)
+      : StreamFd("serial " + e.device + " at " + std::to_string(e.baud) + " baud", false) {
     const speed_t speed = baud_constant(e.baud, url);
     fd_ = ::open(e.device.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK);
     if (fd_ < 0) throw Error("MAVLink serial " + e.device + ": cannot open: " + err() + " (is it plugged in, and are you in group dialout?)");
     termios t{};
-    if (::tcgetattr(fd_, &t) != 0) {
-      const std::string why = err();
-      ::close(fd_);
-      throw Error("MAVLink serial " + e.device + ": not a terminal device: " + why);
-    }
+    if (::tcgetattr(fd_, &t) != 0) throw Error("MAVLink serial " + e.device + ": not a terminal device: " + err());
     ::cfmakeraw(&t);
     t.c_cflag |= CLOCAL | CREAD;
     t.c_cflag &= ~static_cast<tcflag_t>(CRTSCTS | CSTOPB);
@@ -203,26 +208,9 @@ class SerialPort final : public Transport {
     ::cfsetospeed(&t, speed);
     t.c_cc[VMIN] = 0;
     t.c_cc[VTIME] = 0;
-    if (::tcsetattr(fd_, TCSANOW, &t) != 0) {
-      const std::string why = err();
-      ::close(fd_);
-      throw Error("MAVLink serial " + e.device + ": cannot set " + std::to_string(e.baud) + " baud raw 8N1: " + why);
-    }
+    if (::tcsetattr(fd_, TCSANOW, &t) != 0)
+      throw Error("MAVLink serial " + e.device + ": cannot set " + std::to_string(e.baud) + " baud raw 8N1: " + err());
   }
-  ~SerialPort() override { ::close(fd_); }
-  bool read(std::string& out, int timeout_ms) override {
-    if (!wait_readable(fd_, timeout_ms)) return true;
-    return read_stream(fd_, out);
-  }
-  void write(const std::string& bytes) override {
-    if (write_stream(fd_, bytes, false) > 0) ++dropped_;
-  }
-  bool datagrams() const override { return false; }
-  std::string describe() const override { return "serial " + where_; }
-
- private:
-  int fd_ = -1;
-  std::string where_;
 };
 
 }  // namespace
