@@ -9,6 +9,7 @@
 #include <chrono>
 #include <thread>
 
+#include "skyfix/core/base/diagnostics.h"
 #include "skyfix/core/base/time.h"
 #include "skyfix/core/geo/frames.h"
 #include "skyfix/core/msg/sensors.h"
@@ -104,6 +105,21 @@ TEST(MavlinkSource, TimesyncMapsTheBootClockToThisComputersAndTheStreamIsInOrder
   }
   const Eigen::Vector3d ypr = geo::ypr_deg_from_attitude(att.back().get<msg::Attitude>().q_world_body);
   EXPECT_NEAR(ypr[0], 0.01 * 99 * 180 / M_PI, 1e-3) << "the last yaw";
+}
+
+TEST(MavlinkSource, ABadUrlOrSigningWithoutAKeyIsAConfigErrorAtItsLine) {
+  for (const char* body : {"url = \"udpin:127.0.0.1\"", "url = \"/dev/ttyUSB0\"", "require_signing = true"}) {
+    testing::NodeRunner r(std::string("type = \"mavlink_source\"\n") + body + "\n");
+    try {
+      r.run();
+      ADD_FAILURE() << body << " ran";
+    } catch (const ConfigError& e) {
+      const std::string what = e.what();
+      EXPECT_TRUE(what.find("HOST:PORT") != std::string::npos || what.find("baud rate") != std::string::npos ||
+                  what.find("needs a key_file") != std::string::npos)
+          << what;
+    }
+  }
 }
 
 }  // namespace

@@ -3,9 +3,11 @@
 
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "skyfix/core/graph/node_type.h"
 #include "skyfix/core/params/params.h"
+#include "skyfix/core/base/diagnostics.h"
 #include "skyfix/sensors/io/mavlink_link.h"
 
 namespace skyfix::mavlink {
@@ -23,6 +25,15 @@ struct LinkNodeOptions {
   int compid = kCompOnboardComputer;
   template <class O>
   static void declare_fields(Schema<O>& s);
+  // A url that does not parse, or signing required without a key (checked by `skyfix validate`).
+  void validate_link(std::vector<std::string>& problems) const {
+    try {
+      (void)parse_endpoint(url);
+    } catch (const Error& e) {
+      problems.push_back(e.what());
+    }
+    if (require_signing && key_file.empty()) problems.push_back("require_signing needs a key_file (the link's secret)");
+  }
   LinkOptions link_options() const {
     LinkOptions o;
     o.url = url;

@@ -27,6 +27,7 @@ class MavlinkSink final : public Node {
     bool set_origin = true;
     int target_system = 1;
     void validate(std::vector<std::string>& problems) const {
+      validate_link(problems);
       if (!origin.empty() && origin.size() != 3)
         problems.push_back("origin takes [lat_deg, lon_deg, height_m], or nothing (the first ok estimate)");
       else if (origin.size() == 3 && (std::abs(origin[0]) > 90 || std::abs(origin[1]) > 180))

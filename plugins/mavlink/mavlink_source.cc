@@ -33,6 +33,7 @@ class MavlinkSource final : public Node {
     double wait_s = 30;
     double duration_s = 0;
     double end_after_s = 0;
+    void validate(std::vector<std::string>& problems) const { validate_link(problems); }
     static void declare(Schema<Options>& s) {
       LinkNodeOptions::declare_fields(s);
       s.param("target_system", &Options::target_system)
