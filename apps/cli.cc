@@ -296,7 +296,7 @@ int cmd_simulate(const std::string& config, const std::vector<std::string>& sets
 }
 
 struct LocateArgs {
-  std::string map, images, out, config, draw;
+  std::string map, images, out, config, draw, dem;
   std::vector<std::string> sets;
   bool stats = false;
 };
@@ -312,6 +312,7 @@ int cmd_locate(Session& s, const LocateArgs& a) {
   // one's own may have no such node.
   if (a.config.empty()) sets.push_back("scale.map=" + a.map);
   if (!a.draw.empty()) sets.push_back("map.draw_dir=" + a.draw);
+  if (!a.dem.empty()) sets.push_back("map.dem=" + a.dem);
   sets.insert(sets.end(), a.sets.begin(), a.sets.end());
   const int rc = cmd_run(s, {config}, sets, a.stats, "", {});
   if (rc != kOk) return rc;
@@ -425,6 +426,9 @@ int run_cli(int argc, char** argv, const Setup& setup) {
   locate->add_option("--out", loc.out, "fixes CSV to write")->required();
   locate->add_option("--config", loc.config, "pipeline to run (default: configs/vgps.toml); needs nodes camera, map, fixes");
   locate->add_option("--draw", loc.draw, "write a match picture per frame into this folder");
+  locate->add_option("--dem", loc.dem,
+                     "the ground's elevation model (any GDAL raster; its vertical datum stated, or set with --set "
+                     "map.dem_datum=...): fixes are solved over it and their alt_m is WGS84 ellipsoidal");
   locate->add_option("--set", loc.sets, "override a parameter: node.param=value (repeatable)");
   locate->add_flag("--stats", loc.stats, "per-node statistics at the end");
 

@@ -1,6 +1,6 @@
 # skyfix::estimators — the algorithms as plain libraries, no plugin glue.
 skyfix_add_module(estimators
-  SOURCES features/extractor.cc features/feature_stage.cc matching/matcher.cc matching/matching_stages.cc geometry/robust_fit.cc geometry/a_contrario.cc geometry/gradient_alignment.cc geometry/single_match_fit.cc geometry/plane_pose.cc fgm/fgm.cc
+  SOURCES features/extractor.cc features/feature_stage.cc matching/matcher.cc matching/matching_stages.cc geometry/robust_fit.cc geometry/a_contrario.cc geometry/gradient_alignment.cc geometry/single_match_fit.cc geometry/plane_pose.cc geometry/terrain_pose.cc fgm/fgm.cc
     localization/map_database.cc localization/tile_map.cc localization/global_index.cc localization/map_store.cc localization/tile_matcher.cc localization/draw.cc
     localization/naive_baseline.cc localization/evaluation.cc localization/ground_scale.cc localization/reference_views.cc
     odometry/klt_tracker.cc odometry/homography_odometry.cc odometry/anchored_odometry.cc odometry/naive_odometry.cc fusion/fusion_filter.cc evaluation/trajectory.cc
@@ -11,7 +11,7 @@ skyfix_add_module(estimators
 
 if(SKYFIX_BUILD_TESTS)
   skyfix_add_test(estimators_test
-    SOURCES fgm/fgm_test.cc features/extractor_test.cc localization/localization_test.cc localization/global_index_test.cc geometry/a_contrario_test.cc geometry/gradient_alignment_test.cc geometry/single_match_fit_test.cc geometry/plane_pose_test.cc geometry/robust_fit_test.cc
+    SOURCES fgm/fgm_test.cc features/extractor_test.cc localization/localization_test.cc localization/global_index_test.cc geometry/a_contrario_test.cc geometry/gradient_alignment_test.cc geometry/single_match_fit_test.cc geometry/plane_pose_test.cc geometry/terrain_pose_test.cc geometry/robust_fit_test.cc
       localization/ground_scale_test.cc localization/reference_views_test.cc
       odometry/odometry_test.cc odometry/anchored_odometry_test.cc fusion/fusion_test.cc evaluation/trajectory_test.cc evaluation/map_benchmark_test.cc
       georef/georef_test.cc georef/image_chain_test.cc swarm/formation_test.cc evaluation/formation_test.cc ground/triangulation_test.cc ground/track_filter_test.cc ground/detection_sync_test.cc ground/dnn_detector_test.cc

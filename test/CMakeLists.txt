@@ -28,6 +28,7 @@ skyfix_add_test(ground_plugins_test SOURCES ground_plugins_test.cc LIBS skyfix_t
 skyfix_add_test(ground_pipeline_test SOURCES ground_pipeline_test.cc LIBS skyfix::estimators LABELS accuracy)
 skyfix_add_test(reference_views_test SOURCES reference_views_test.cc LIBS skyfix::sensors LABELS accuracy)
 skyfix_add_test(odometry_fusion_test SOURCES odometry_fusion_test.cc LIBS skyfix::estimators LABELS accuracy)
+skyfix_add_test(terrain_test SOURCES terrain_test.cc LIBS skyfix::estimators LABELS accuracy)
 skyfix_add_test(realtime_fusion_test SOURCES realtime_fusion_test.cc LIBS skyfix::estimators LABELS realtime SERIAL
   ONE_PROCESS)
 skyfix_add_test(dds_test SOURCES dds_test.cc LIBS skyfix_testkit skyfix::dds CycloneDDS::ddsc LABELS plugins)
@@ -43,7 +44,7 @@ skyfix_add_test(faults_test SOURCES faults_test.cc LIBS skyfix_testkit skyfix::s
   LABELS plugins)
 skyfix_add_test(long_accuracy_test SOURCES long_accuracy_test.cc LIBS skyfix::estimators LABELS long)
 set(pipeline_tests engine_test plugin_loader_test io_plugins_test cli_test docs_test deploy_test configs_test vision_plugins_test vgps_data_test bench_test
-  odometry_fusion_test odometry_plugins_test outputs_test live_test georef_plugins_test realtime_fusion_test mavlink_peer_test mavlink_plugins_test long_accuracy_test
+  odometry_fusion_test terrain_test odometry_plugins_test outputs_test live_test georef_plugins_test realtime_fusion_test mavlink_peer_test mavlink_plugins_test long_accuracy_test
   reference_views_test swarm_test swarm_trial_test dds_test ground_plugins_test ground_pipeline_test faults_test)
 foreach(t ${pipeline_tests})
   target_compile_definitions(${t} PRIVATE ${test_defs})

@@ -176,7 +176,10 @@ TEST(OdometryRealData, SenecaPairsAgreeWithGpsAndTurnsCoastAlongTheHeading) {
 // 2018 raster, GNSS lost after 60 s (configs/sim/naip-nd.toml); visual GPS at 1 Hz against
 // the 2016 raster, with NAIP's absolute error (6 m at 95%) as map_sigma_m = 2.5 m. The two
 // years disagree by metres, so genuine GNSS before the outage must not be flagged, and the
-// altitude comes from the barometer and visual GPS's scale.
+// altitude comes from the barometer and visual GPS's scale. No ground height is given (the
+// ground there is 560 m above the ellipsoid): the fusion learns it while GNSS is good, and the
+// altitude stays inside its own 3 sigma (it slid 63 m low at a stated 2.4 m when the config's
+// 400 m was taken as the ground). A wrong stated ground is flagged and not used.
 TEST(FusionData, NaipDeniedFlightOnAnotherYearsMap) {
   SKYFIX_REQUIRE_DATA(naip, "naip-nd");
   testing::TempDir tmp("fusion_naip");
@@ -190,7 +193,7 @@ TEST(FusionData, NaipDeniedFlightOnAnotherYearsMap) {
   ASSERT_EQ(sh(kBin + "/skyfix run " + kSrc + "/configs/vgps_vo_fusion.toml --set data.path=" + ds +
                    " --set odometry.rig=" + ds + "/rig.toml --set vgps_frames.every=2 --set map.path=" +
                    (naip / "m_4709963_se_14_1_20160816.tif").string() +
-                   " --set map.map_sigma_m=2.5 --set map.ground_alt_m=560 --set vgps_log.path=" +
+                   " --set map.map_sigma_m=2.5 --set vgps_log.path=" +
                    (tmp / "vgps.csv").string() + " --set odometry_log.path=" + (tmp / "odo.csv").string() +
                    " --set fused_log.path=" + (tmp / "fused.csv").string(),
                log),
@@ -204,8 +207,10 @@ TEST(FusionData, NaipDeniedFlightOnAnotherYearsMap) {
   std::printf("visual GPS %d of %zu frames (%.1f %%); fused ATE %.2f m, p95 %.2f m, max %.2f m, altitude RMSE %.2f m\n",
               fixes, vgps.rows(), 100.0 * fixes / std::max<std::size_t>(1, vgps.rows()), f.ate_rmse_m, f.p95_m,
               f.max_m, f.vertical_rmse_m);
+  std::printf("altitude within its 3-sigma at %.1f %% of poses\n", 100 * f.vertical_within_3sigma);
   EXPECT_GT(f.distance_m, 6000);
   EXPECT_LT(f.vertical_rmse_m, 5.0);
+  EXPECT_GE(f.vertical_within_3sigma, 0.99) << "the altitude inside its own 3-sigma";
   EXPECT_GE(fixes, 0.7 * vgps.rows());
   // Within the map's own error: NAIP is 6 m at 95%.
   EXPECT_LT(f.ate_rmse_m, 6.0);

@@ -203,6 +203,35 @@ TEST(ReferenceViewsData, SenecaNorthEastLinesLocalizeTheSouthWestLines) {
   EXPECT_GE(e.ok, 8);
   EXPECT_LT(e.pct(0.5), 20.0);
   EXPECT_LT(e.metres.back(), 50.0) << "within half a footprint (100 m across)";
+  // Heights: each fix's altitude is the view's ground (carried from the mapping flight: 211 m,
+  // the photos' AltitudeWGS84 less their Height) plus its height above it from the scale,
+  // WGS84 ellipsoidal like AltitudeWGS84 (before, the ground was 0 and alt_m 64-88 m). The
+  // height from the scale is what errs: 55-83 m for photos 64-71 m above take-off, because
+  // each view's scale comes from its own photo's GPS and attitude (issue 41 adjusts them).
+  // Issue 38's target, every fix within 10 m, is not met on this set: 7 of 10 are.
+  const CsvTable exif = CsvTable::read(dir / "exif_xmp.csv"), fixes = CsvTable::read(tmp / "fixes.csv");
+  std::map<std::string, double> wgs84;
+  for (std::size_t r = 0; r < exif.rows(); ++r)
+    wgs84[exif.cell(r, exif.require_column("FileName"))] = *exif.number(r, exif.require_column("AltitudeWGS84"));
+  int compared = 0;
+  std::vector<double> errors;
+  for (std::size_t r = 0; r < fixes.rows(); ++r) {
+    if (fixes.cell(r, fixes.require_column("status")) != "ok") continue;
+    const auto alt = fixes.number(r, fixes.require_column("alt_m"));
+    const std::string image = std::filesystem::path(fixes.cell(r, fixes.require_column("image"))).filename().string();
+    ASSERT_TRUE(alt.has_value()) << image << ": no altitude";
+    EXPECT_EQ(fixes.cell(r, fixes.require_column("ground_source")), "views");
+    EXPECT_NEAR(*fixes.number(r, fixes.require_column("ground_alt_m")), 211.4, 1.0) << image;
+    errors.push_back(std::abs(*alt - wgs84.at(image)));
+    ++compared;
+  }
+  std::sort(errors.begin(), errors.end());
+  ASSERT_FALSE(errors.empty());
+  std::printf("seneca fixes' altitude against AltitudeWGS84: %d fixes, median %.1f m, worst %.1f m\n", compared,
+              errors[errors.size() / 2], errors.back());
+  EXPECT_EQ(compared, e.ok);
+  EXPECT_LT(errors[errors.size() / 2], 10.0);
+  EXPECT_LT(errors.back(), 20.0) << "the height from the scale errs by up to 20% here (see above)";
 }
 
 // brighton-beach (DJI, gimbal nadir, 40 m): views from the even-numbered photos, the

@@ -33,7 +33,8 @@ void MessageTraits<msg::PoseEstimate>::csv_row(const msg::PoseEstimate& m, std::
                  std::sqrt(m.covariance_enu(0, 0)), std::sqrt(m.covariance_enu(1, 1)),
                  ok ? std::sqrt(m.covariance_enu(2, 2)) : nan, ok ? m.velocity_enu.x() : nan,
                  ok ? m.velocity_enu.y() : nan, ok ? m.velocity_enu.z() : nan, ok ? m.pitch_deg : nan,
-                 ok ? m.roll_deg : nan});
+                 ok ? m.roll_deg : nan, ok ? m.agl_m : nan, ok ? m.ground_alt_m : nan, ok ? m.ground_sigma_m : nan});
+  c.push_back(m.ground_source);
   c.push_back(m.source);
   c.push_back(m.reason);
 }
@@ -51,6 +52,9 @@ void MessageTraits<msg::PoseEstimate>::serialize(const msg::PoseEstimate& m, Wir
   w.put<std::int32_t>(m.inliers);
   w.put_doubles(m.covariance_enu.data(), 9);
   w.put_doubles(m.velocity_enu.data(), 3);
+  const double g[] = {m.agl_m, m.ground_alt_m, m.ground_sigma_m};
+  w.put_doubles(g, 3);
+  w.put_string(m.ground_source);
 }
 
 msg::PoseEstimate MessageTraits<msg::PoseEstimate>::deserialize(WireReader& r) {
@@ -68,6 +72,10 @@ msg::PoseEstimate MessageTraits<msg::PoseEstimate>::deserialize(WireReader& r) {
   m.inliers = r.get<std::int32_t>();
   r.get_doubles(m.covariance_enu.data(), 9);
   r.get_doubles(m.velocity_enu.data(), 3);
+  double g[3];
+  r.get_doubles(g, 3);
+  m.agl_m = g[0], m.ground_alt_m = g[1], m.ground_sigma_m = g[2];
+  m.ground_source = r.get_string();
   return m;
 }
 

@@ -23,8 +23,15 @@ struct PoseEstimate {
   std::string reason;            // why rejected or lost; empty when ok
   std::string source;            // which estimator produced it ("tile_matcher", "fusion", ...)
   std::string image;             // the frame it belongs to, when there is one
-  double lat_deg = NAN, lon_deg = NAN, alt_m = NAN;  // WGS84; NaN when unknown
+  double lat_deg = NAN, lon_deg = NAN, alt_m = NAN;  // WGS84, alt ellipsoidal; NaN when unknown
   double east_m = NAN, north_m = NAN;                // UTM (or local ENU, see `frame`)
+  // The ground under the reported point, where the estimator knows it: its height above
+  // ground (agl_m, measured: visual GPS from the scale or the 3D pose), and the ground's own
+  // ellipsoidal height with its 1-sigma (from a DEM, reference views, or a stated height;
+  // ground_sigma_m infinite when the ground was assumed, not known). alt_m = ground_alt_m +
+  // agl_m then; the fusion learns the ground where it is not known (docs/fusion.md).
+  double agl_m = NAN, ground_alt_m = NAN, ground_sigma_m = NAN;
+  std::string ground_source;  // "dem", "views" (the map's ground) or "stated" (a configured height); "" none
   int utm_zone = 0;                                  // 0: east/north are local ENU
   bool north_hemisphere = true;
   double heading_deg = NAN;      // compass heading, clockwise from north
@@ -128,7 +135,7 @@ struct MessageTraits<msg::PoseEstimate> {
   static void csv_header(std::vector<std::string>& c) {
     c.insert(c.end(), {"image", "status", "lat", "lon", "alt_m", "east_m", "north_m", "utm_zone", "heading_deg",
                        "inliers", "std_east_m", "std_north_m", "std_up_m", "ve_mps", "vn_mps", "vu_mps", "pitch_deg",
-                       "roll_deg", "source", "reason"});
+                       "roll_deg", "agl_m", "ground_alt_m", "std_ground_m", "ground_source", "source", "reason"});
   }
   static void csv_row(const msg::PoseEstimate& m, std::vector<std::string>& c);
   static void serialize(const msg::PoseEstimate& m, WireWriter& w);

@@ -92,7 +92,12 @@ const char* value_kind(const ParamValue& v) {
 }
 
 std::optional<std::string> check_number(const ParamSpec& spec, double v) {
-  if (std::isnan(v)) return std::string("value is NaN");
+  if (std::isnan(v)) {
+    // NaN is "not given" for a parameter whose default is NaN (a height that may be unknown).
+    const double* d = spec.default_value ? std::get_if<double>(&*spec.default_value) : nullptr;
+    if (d && std::isnan(*d)) return std::nullopt;
+    return std::string("value is NaN");
+  }
   if ((spec.min && v < *spec.min) || (spec.max && v > *spec.max))
     return "value " + num(v) + " is out of range " + spec.range_str();
   return std::nullopt;

@@ -31,6 +31,7 @@ std::vector<TrajectorySample> read_trajectory_csv(const std::filesystem::path& f
                 "; both must be in one frame");
   if (local) zone = kLocalFrame;
   const int alt = local ? t.column("z_m") : t.column("alt_m"), status = t.column("status");
+  const int sigma_up = t.column("std_up_m");
   std::vector<TrajectorySample> out;
   for (std::size_t r = 0; r < t.rows(); ++r) {
     const std::string& st = status >= 0 ? t.cell(r, status) : std::string();
@@ -39,13 +40,14 @@ std::vector<TrajectorySample> read_trajectory_csv(const std::filesystem::path& f
     const auto ts = t.integer(r, ct);
     if (!a || !b || !ts || !std::isfinite(*a) || !std::isfinite(*b)) continue;
     const double h = alt >= 0 ? t.number(r, alt).value_or(NAN) : NAN;
+    const double su = sigma_up >= 0 ? t.number(r, sigma_up).value_or(NAN) : NAN;
     if (local) {
-      out.push_back({*ts, {*a, *b, h}});
+      out.push_back({*ts, {*a, *b, h}, su});
       continue;
     }
     if (zone == 0) zone = geo::to_utm({*a, *b}).zone;
     const geo::UtmCoord u = geo::to_utm({*a, *b}, zone);
-    out.push_back({*ts, {u.easting_m, u.northing_m, h}});
+    out.push_back({*ts, {u.easting_m, u.northing_m, h}, su});
   }
   std::stable_sort(out.begin(), out.end(), [](const auto& x, const auto& y) { return x.t < y.t; });
   if (out.empty()) throw Error(file.string() + ": no rows with a position");
@@ -79,6 +81,7 @@ TrajectoryMetrics evaluate_trajectory(const std::vector<TrajectorySample>& truth
     dist[i] = dist[i - 1] + (truth[i].p.head<2>() - truth[i - 1].p.head<2>()).norm();
   std::vector<Eigen::Vector2d> err;
   std::vector<double> vert;
+  int within = 0;
   std::size_t k = 0;
   Timestamp t_first = 0, t_last = 0;
   for (const auto& e : est) {
@@ -99,8 +102,15 @@ TrajectoryMetrics evaluate_trajectory(const std::vector<TrajectorySample>& truth
     m.distances_m.push_back(dist[k] + a * (dist[j] - dist[k]));
     err.push_back(e.p.head<2>() - p.head<2>());
     m.errors_m.push_back(err.back().norm());
-    if (std::isfinite(e.p.z()) && std::isfinite(p.z())) vert.push_back(e.p.z() - p.z());
+    if (std::isfinite(e.p.z()) && std::isfinite(p.z())) {
+      vert.push_back(e.p.z() - p.z());
+      if (std::isfinite(e.sigma_up_m)) {
+        ++m.vertical_sigma_samples;
+        within += std::abs(vert.back()) <= 3 * e.sigma_up_m ? 1 : 0;
+      }
+    }
   }
+  if (m.vertical_sigma_samples) m.vertical_within_3sigma = double(within) / m.vertical_sigma_samples;
   m.samples = static_cast<int>(err.size());
   if (m.samples == 0) throw Error("eval: no estimate falls inside the truth's time span");
   double s2 = 0;
@@ -149,12 +159,12 @@ TrajectoryMetrics evaluate_trajectory(const std::vector<TrajectorySample>& truth
 std::string to_json(const TrajectoryMetrics& m) {
   return fmt::format(
       "{{\n  \"samples\": {}, \"skipped\": {}, \"duration_s\": {}, \"distance_m\": {},\n"
-      "  \"ate_rmse_m\": {}, \"vertical_rmse_m\": {},\n"
+      "  \"ate_rmse_m\": {}, \"vertical_rmse_m\": {}, \"vertical_within_3sigma\": {},\n"
       "  \"error_m\": {{\"p50\": {}, \"p90\": {}, \"p95\": {}, \"p99\": {}, \"max\": {}, \"final\": {}}},\n"
       "  \"drift_pct\": {}, \"max_drift_pct\": {},\n"
       "  \"rpe\": {{\"segment_m\": {}, \"segments\": {}, \"rmse_m\": {}, \"mean_pct\": {}}}\n}}\n",
       m.samples, m.skipped, num(m.duration_s), num(m.distance_m), num(m.ate_rmse_m), num(m.vertical_rmse_m),
-      num(m.p50_m), num(m.p90_m), num(m.p95_m), num(m.p99_m), num(m.max_m), num(m.final_error_m), num(m.drift_pct),
+      num(m.vertical_within_3sigma), num(m.p50_m), num(m.p90_m), num(m.p95_m), num(m.p99_m), num(m.max_m), num(m.final_error_m), num(m.drift_pct),
       num(m.max_drift_pct), num(m.segment_m), m.rpe_segments, num(m.rpe_rmse_m), num(m.rpe_mean_pct));
 }
 
@@ -172,11 +182,13 @@ std::string to_text(const TrajectoryMetrics& m) {
   return fmt::format(
       "samples      {} ({} outside the truth's time span)\n"
       "travelled    {:.1f} m in {:.1f} s\n"
-      "ATE RMSE     {:.3f} m horizontal, {:.3f} m vertical\n"
+      "ATE RMSE     {:.3f} m horizontal, {:.3f} m vertical{}\n"
       "error        p50 {:.3f}  p90 {:.3f}  p95 {:.3f}  p99 {:.3f}  max {:.3f}  final {:.3f} m\n"
       "drift        {:.3f} % of distance (max {:.3f} %)\n"
       "RPE {:.0f} m    {:.3f} m RMSE, {:.3f} % mean ({} segments)\n",
-      m.samples, m.skipped, m.distance_m, m.duration_s, m.ate_rmse_m, m.vertical_rmse_m, m.p50_m, m.p90_m, m.p95_m,
+      m.samples, m.skipped, m.distance_m, m.duration_s, m.ate_rmse_m, m.vertical_rmse_m,
+      m.vertical_sigma_samples ? fmt::format(" ({:.1f}% within its 3-sigma)", 100 * m.vertical_within_3sigma) : "",
+      m.p50_m, m.p90_m, m.p95_m,
       m.p99_m, m.max_m, m.final_error_m, m.drift_pct, m.max_drift_pct, m.segment_m, m.rpe_rmse_m, m.rpe_mean_pct,
       m.rpe_segments);
 }

@@ -15,6 +15,7 @@
 //   drift %       = 100 |e_last - e_first| / d_last: error gained per distance travelled,
 //                   independent of the starting error (the anchor's GNSS error)
 //   max drift %   = max over d_i >= min_drift_distance_m of 100 |e_i - e_first| / d_i
+//   vertical 3-sigma = share of samples with |dz_i| <= 3 std_up_m_i (estimates with std_up_m)
 //   RPE           = |(est_j - est_i) - (truth_j - truth_i)| for each i and the first j with
 //                   d_j - d_i >= segment_m; reported as RMSE and mean % of the segment
 #pragma once
@@ -36,6 +37,7 @@ class GeoRaster;
 struct TrajectorySample {
   Timestamp t = 0;
   Eigen::Vector3d p = Eigen::Vector3d::Zero();  // UTM easting, northing (m), height (NaN when absent)
+  double sigma_up_m = NAN;                      // the estimate's stated vertical 1-sigma (std_up_m), when given
 };
 
 // Reads a trajectory CSV (see above). `zone`: 0 picks the first row's zone and returns it;
@@ -48,6 +50,10 @@ struct TrajectoryMetrics {
   int samples = 0, skipped = 0;
   double duration_s = 0, distance_m = 0;
   double ate_rmse_m = NAN, vertical_rmse_m = NAN;
+  // The share of samples with a stated vertical sigma whose height error is within 3 of them
+  // (honesty of the vertical covariance: ~99.7% for a Gaussian that is right); NaN without sigmas.
+  double vertical_within_3sigma = NAN;
+  int vertical_sigma_samples = 0;
   double p50_m = NAN, p90_m = NAN, p95_m = NAN, p99_m = NAN, max_m = NAN;
   double drift_pct = NAN, max_drift_pct = NAN, final_error_m = NAN;
   double segment_m = 100, rpe_rmse_m = NAN, rpe_mean_pct = NAN;

@@ -10,7 +10,8 @@
 namespace skyfix {
 namespace {
 
-constexpr int kP = 0, kV = 3, kPsi = 6, kBias = 7, kClone = 8;
+constexpr int kP = 0, kV = 3, kPsi = 6, kBias = 7, kClone = 8, kGround = 11;
+constexpr int kN = FusionFilter::kN;
 
 double wrap(double a) { return std::remainder(a, 2 * M_PI); }
 
@@ -97,27 +98,28 @@ void FusionFilter::predict(Timestamp t) {
   Q.block<3, 3>(kV, kV) = Eigen::Matrix3d::Identity() * q * dt;
   Q(kPsi, kPsi) = o_.heading_rate_psd * dt;
   Q(kBias, kBias) = o_.bias_psd * dt;
+  Q(kGround, kGround) = o_.ground_psd * s_.x.segment<2>(kV).norm() * dt;
   s_.x = F * s_.x;
   s_.P = F * s_.P * F.transpose() + Q;
   s_.t = t;
 }
 
 template <int M>
-double FusionFilter::mahalanobis2(const Eigen::Matrix<double, M, 1>& nu, const Eigen::Matrix<double, M, 11>& H,
+double FusionFilter::mahalanobis2(const Eigen::Matrix<double, M, 1>& nu, const Eigen::Matrix<double, M, kN>& H,
                                   const Eigen::Matrix<double, M, M>& R) const {
   const Eigen::Matrix<double, M, M> S = H * s_.P * H.transpose() + R;
   return nu.dot(S.ldlt().solve(nu));
 }
 
 template <int M>
-bool FusionFilter::update(const Eigen::Matrix<double, M, 1>& nu, const Eigen::Matrix<double, M, 11>& H,
+bool FusionFilter::update(const Eigen::Matrix<double, M, 1>& nu, const Eigen::Matrix<double, M, kN>& H,
                           const Eigen::Matrix<double, M, M>& R) {
   const Eigen::Matrix<double, M, M> S = H * s_.P * H.transpose() + R;
   const auto ldlt = S.ldlt();
   if (nu.dot(ldlt.solve(nu)) > gate_[M]) return false;
-  const Eigen::Matrix<double, M, 11> HP = H * s_.P;
-  const Eigen::Matrix<double, M, 11> SinvHP = ldlt.solve(HP);
-  const Eigen::Matrix<double, 11, M> K = SinvHP.transpose();  // P H^T S^-1 (P, S symmetric)
+  const Eigen::Matrix<double, M, kN> HP = H * s_.P;
+  const Eigen::Matrix<double, M, kN> SinvHP = ldlt.solve(HP);
+  const Eigen::Matrix<double, kN, M> K = SinvHP.transpose();  // P H^T S^-1 (P, S symmetric)
   s_.x += K * nu;
   s_.x[kPsi] = wrap(s_.x[kPsi]);
   const Mat I_KH = Mat::Identity() - K * H;
@@ -131,8 +133,8 @@ void FusionFilter::apply_odometry(const msg::Displacement& d) {
   if (!s_.initialized) return;
   auto clone = [&] {
     s_.x.segment<3>(kClone) = s_.x.segment<3>(kP);
-    s_.P.block<3, 11>(kClone, 0) = s_.P.block<3, 11>(kP, 0);
-    s_.P.block<11, 3>(0, kClone) = s_.P.block<11, 3>(0, kP);
+    s_.P.block<3, kN>(kClone, 0) = s_.P.block<3, kN>(kP, 0);
+    s_.P.block<kN, 3>(0, kClone) = s_.P.block<kN, 3>(0, kP);
     s_.P.block<3, 3>(kClone, kClone) = s_.P.block<3, 3>(kP, kP);
     s_.clone_valid = true;
   };
@@ -144,7 +146,7 @@ void FusionFilter::apply_odometry(const msg::Displacement& d) {
   }
   // The attitude heading the displacement was rotated with: psi_att = psi + b.
   if (s_.attitude_heading) {
-    Eigen::Matrix<double, 1, 11> H = Eigen::Matrix<double, 1, 11>::Zero();
+    Eigen::Matrix<double, 1, kN> H = Eigen::Matrix<double, 1, kN>::Zero();
     H(0, kPsi) = H(0, kBias) = 1;
     const double sig = o_.attitude_heading_sigma_deg * M_PI / 180;
     Eigen::Matrix<double, 1, 1> nu(wrap(*s_.attitude_heading - s_.x[kPsi] - s_.x[kBias])), R(sig * sig);
@@ -161,7 +163,7 @@ void FusionFilter::apply_odometry(const msg::Displacement& d) {
   Rb << cb, -sb, sb, cb;
   Eigen::Matrix2d dRb;
   dRb << -sb, -cb, cb, -sb;
-  Eigen::Matrix<double, 3, 11> H = Eigen::Matrix<double, 3, 11>::Zero();
+  Eigen::Matrix<double, 3, kN> H = Eigen::Matrix<double, 3, kN>::Zero();
   H.block<2, 2>(0, kP) = Rb;
   H.block<2, 2>(0, kClone) = -Rb;
   H.block<2, 1>(0, kBias) = dRb * r.head<2>();
@@ -182,8 +184,8 @@ void FusionFilter::apply_odometry(const msg::Displacement& d) {
       Eigen::Vector3d v;
       v << Rb.transpose() * d.delta_enu.head<2>(), d.delta_enu.z();
       s_.x.segment<3>(kV) = v / d.dt_s;
-      s_.P.block<3, 11>(kV, 0).setZero();
-      s_.P.block<11, 3>(0, kV).setZero();
+      s_.P.block<3, kN>(kV, 0).setZero();
+      s_.P.block<kN, 3>(0, kV).setZero();
       s_.P.block<3, 3>(kV, kV) = R / (d.dt_s * d.dt_s) + Eigen::Matrix3d::Identity() * o_.accel_psd * d.dt_s;
       s_.x.segment<3>(kP) = s_.x.segment<3>(kClone) + v;
       s_.odometry_reject_run = 0;
@@ -216,6 +218,9 @@ void FusionFilter::initialize(const PositionFix& fix) {
   }
   s_.P(kBias, kBias) = std::pow(o_.initial_bias_sigma_deg * M_PI / 180, 2);
   s_.P.block<3, 3>(kClone, kClone) = Eigen::Matrix3d::Identity() * 1e6;
+  s_.P(kGround, kGround) = 1e8;  // unknown until learned or measured
+  s_.ground_known = s_.ground_learned = s_.stated_checked = s_.ground_flagged = false;
+  s_.agl_applied = 0;
 }
 
 bool FusionFilter::sources_agree(Source source, const PositionFix& fix) const {
@@ -257,6 +262,84 @@ bool FusionFilter::reinitialize_if_locked_out(Source source, const PositionFix& 
   return true;
 }
 
+void FusionFilter::apply_vgps_height(const PositionFix& fix) {
+  const bool agl = std::isfinite(fix.agl_m) && std::isfinite(fix.agl_var);
+  const bool ground = std::isfinite(fix.ground_m) && std::isfinite(fix.ground_var);
+  if (!agl) {
+    if (fix.has_height && std::isfinite(fix.enu.z()) && std::isfinite(fix.covariance(2, 2))) {
+      Eigen::Matrix<double, 1, kN> H = Eigen::Matrix<double, 1, kN>::Zero();
+      H(0, kP + 2) = 1;
+      Eigen::Matrix<double, 1, 1> nu(fix.enu.z() - s_.x[kP + 2]), Rz(fix.covariance(2, 2));
+      if (update<1>(nu, H, Rz)) ++s_.counts.vgps_height;
+      else ++s_.counts.vgps_height_rejected;
+    }
+    return;
+  }
+  auto start_ground = [&](double g, double var) {
+    s_.x[kGround] = g;
+    s_.P.row(kGround).setZero();
+    s_.P.col(kGround).setZero();
+    s_.P(kGround, kGround) = var;
+    s_.ground_known = true;
+  };
+  // The map's ground (measured) first: it may start g, or it updates it.
+  if (ground && !fix.ground_stated) {
+    if (!s_.ground_known) {
+      start_ground(fix.ground_m, fix.ground_var);
+    } else {
+      Eigen::Matrix<double, 1, kN> H = Eigen::Matrix<double, 1, kN>::Zero();
+      H(0, kGround) = 1;
+      Eigen::Matrix<double, 1, 1> nu(fix.ground_m - s_.x[kGround]), R(fix.ground_var);
+      if (update<1>(nu, H, R)) ++s_.counts.ground;
+      else ++s_.counts.ground_rejected;
+    }
+  }
+  if (!s_.ground_known && s_.height_known) {
+    // Learned: the ground is the height less the height above it (g and p_up then correlate).
+    s_.x[kGround] = s_.x[kP + 2] - fix.agl_m;
+    s_.P.row(kGround) = s_.P.row(kP + 2);
+    s_.P.col(kGround) = s_.P.col(kP + 2);
+    s_.P(kGround, kGround) = s_.P(kP + 2, kP + 2) + fix.agl_var;
+    s_.ground_known = s_.ground_learned = true;
+    s_.agl_applied = 1;
+    ++s_.counts.vgps_agl;
+    return;
+  }
+  if (!s_.ground_known && ground && fix.ground_stated) start_ground(fix.ground_m, fix.ground_var);  // nothing else
+  if (!s_.ground_known) return;
+  if (!s_.height_known) {
+    // The first height from the ground and the height above it.
+    s_.x[kP + 2] = s_.x[kGround] + fix.agl_m;
+    s_.P.row(kP + 2) = s_.P.row(kGround);
+    s_.P.col(kP + 2) = s_.P.col(kGround);
+    s_.P(kP + 2, kP + 2) = s_.P(kGround, kGround) + fix.agl_var;
+    s_.height_known = true;
+    ++s_.counts.vgps_agl;
+    return;
+  }
+  Eigen::Matrix<double, 1, kN> H = Eigen::Matrix<double, 1, kN>::Zero();
+  H(0, kP + 2) = 1;
+  H(0, kGround) = -1;
+  Eigen::Matrix<double, 1, 1> nu(fix.agl_m - (s_.x[kP + 2] - s_.x[kGround])), R(fix.agl_var);
+  if (update<1>(nu, H, R)) {
+    ++s_.counts.vgps_agl;
+    ++s_.agl_applied;
+  } else {
+    ++s_.counts.vgps_agl_rejected;
+  }
+  // A stated ground, once the learned one has settled: flagged when they disagree.
+  if (ground && fix.ground_stated && s_.ground_learned && !s_.stated_checked &&
+      s_.agl_applied >= o_.stated_check_fixes) {
+    s_.stated_checked = true;
+    const double d = fix.ground_m - s_.x[kGround];
+    if (d * d / (s_.P(kGround, kGround) + fix.ground_var) > gate_[1]) {
+      s_.ground_flagged = true;
+      s_.ground_flag_m = d;
+      ++s_.counts.stated_ground_flagged;
+    }
+  }
+}
+
 void FusionFilter::apply_fix(Source source, const PositionFix& fix) {
   const bool gnss = source == Source::kGnss;
   (gnss ? s_.counts.gnss : s_.counts.vgps)++;
@@ -284,12 +367,12 @@ void FusionFilter::apply_fix(Source source, const PositionFix& fix) {
   auto try_update = [&](bool apply) {
     if (fix.has_height && gnss) {
       const Eigen::Vector3d nu = fix.enu - s_.x.segment<3>(kP);
-      Eigen::Matrix<double, 3, 11> H = Eigen::Matrix<double, 3, 11>::Zero();
+      Eigen::Matrix<double, 3, kN> H = Eigen::Matrix<double, 3, kN>::Zero();
       H.block<3, 3>(0, kP).setIdentity();
       return apply ? update<3>(nu, H, R) : mahalanobis2<3>(nu, H, R) <= gate_[3];
     }
     const Eigen::Vector2d nu = (fix.enu - s_.x.segment<3>(kP)).head<2>();
-    Eigen::Matrix<double, 2, 11> H = Eigen::Matrix<double, 2, 11>::Zero();
+    Eigen::Matrix<double, 2, kN> H = Eigen::Matrix<double, 2, kN>::Zero();
     H.block<2, 2>(0, kP).setIdentity();
     const Eigen::Matrix2d R2 = R.topLeftCorner<2, 2>();
     return apply ? update<2>(nu, H, R2) : mahalanobis2<2>(nu, H, R2) <= gate_[2];
@@ -311,17 +394,21 @@ void FusionFilter::apply_fix(Source source, const PositionFix& fix) {
     s_.disagree_run = 0;
     if (gnss) {
       s_.gnss_reject_run = 0;
+      if (o_.gnss_vertical_floor && fix.has_height && s_.P(kP + 2, kP + 2) < R(2, 2)) {
+        // GNSS heights err together for minutes (the atmosphere, the geometry): their mean is no
+        // better than one of them. The shortfall is added as an offset common to every height
+        // the filter holds (the height, its clone, the ground learned from it), so that
+        // relative heights keep what they know.
+        Vec u = Vec::Zero();
+        u[kP + 2] = u[kClone + 2] = 1;
+        if (s_.ground_learned) u[kGround] = 1;
+        s_.P += (R(2, 2) - s_.P(kP + 2, kP + 2)) * u * u.transpose();
+      }
     } else {
       s_.last_vgps = s_.t;
-      if (fix.has_height && std::isfinite(fix.enu.z()) && std::isfinite(fix.covariance(2, 2))) {
-        Eigen::Matrix<double, 1, 11> H = Eigen::Matrix<double, 1, 11>::Zero();
-        H(0, kP + 2) = 1;
-        Eigen::Matrix<double, 1, 1> nu(fix.enu.z() - s_.x[kP + 2]), Rz(fix.covariance(2, 2));
-        if (update<1>(nu, H, Rz)) ++s_.counts.vgps_height;
-        else ++s_.counts.vgps_height_rejected;
-      }
+      apply_vgps_height(fix);
       if (std::isfinite(fix.heading_rad) && std::isfinite(fix.heading_var)) {
-        Eigen::Matrix<double, 1, 11> H = Eigen::Matrix<double, 1, 11>::Zero();
+        Eigen::Matrix<double, 1, kN> H = Eigen::Matrix<double, 1, kN>::Zero();
         H(0, kPsi) = 1;
         Eigen::Matrix<double, 1, 1> nu(wrap(fix.heading_rad - s_.x[kPsi])), Rh(fix.heading_var);
         update<1>(nu, H, Rh);
@@ -345,8 +432,8 @@ void FusionFilter::apply_fix(Source source, const PositionFix& fix) {
   } else if (!vgps_recent && o_.reset_after > 0 && s_.gnss_reject_run >= o_.reset_after) {
     // Nothing vouches for the filter: trust GNSS again from here.
     s_.x.segment<3>(kP) = fix.enu;
-    s_.P.block<3, 11>(kP, 0).setZero();
-    s_.P.block<11, 3>(0, kP).setZero();
+    s_.P.block<3, kN>(kP, 0).setZero();
+    s_.P.block<kN, 3>(0, kP).setZero();
     s_.P.block<3, 3>(kP, kP) = R;
     s_.clone_valid = false;
     s_.gnss_reject_run = 0;

@@ -2,16 +2,19 @@
 // (absolute), with Mahalanobis gates, a GNSS integrity check against visual GPS, and late
 // measurements replayed inside a window. See docs/fusion.md for the derivation.
 //
-// State (11): p = ENU position (UTM easting, northing, height; m), v = velocity (m/s),
+// State (12): p = ENU position (UTM easting, northing, height; m), v = velocity (m/s),
 // psi = heading (ENU yaw, rad), b = heading bias of the odometry's attitude source (rad),
 // c = a clone of p at the previous camera frame (stochastic cloning, for relative
-// measurements).
+// measurements), g = the ground's ellipsoidal height under the vehicle (m).
 //   Process: constant velocity with white acceleration (accel_psd), heading and bias random
-//   walks (heading_rate_psd, bias_psd); the clone does not move.
+//   walks (heading_rate_psd, bias_psd), the ground a random walk per metre flown
+//   (ground_psd: relief); the clone does not move.
 //   Odometry d over (c -> p), rotated by the attitude heading:  d = R(b) (p - c) + n
 //   The attitude heading the odometry used:                    psi_att = psi + b + n
 //   Absolute fix (visual GPS horizontal; GNSS 3D):              z = p + n
 //   Visual GPS heading:                                         z = psi + n
+//   Visual GPS height above ground (from scale, or its 3D pose): z = p_up - g + n
+//   The map's ground under a fix (a DEM, reference views):      z = g + n
 // Every update is gated: d^2 = nu^T S^-1 nu against the chi-square quantile of `gate_probability`
 // for its dimension; a rejected update is counted and not applied.
 //
@@ -24,8 +27,15 @@
 // Lock-out recovery: when `reinit_after` fixes in a row fail the gate while GNSS and visual GPS
 // agree with each other (within agree_window_s, both covariances), the filter is what went
 // wrong (a bad initialization, a long coast): it re-initializes on the fixes and counts it.
-// Visual GPS altitude (from the scale ratio) updates the height on its own, gated in 1D. The
-// first height of a filter started without one (on visual GPS) sets it, ungated.
+// Heights (docs/fusion.md, "Heights and datums"): a visual GPS fix that states its height above
+// ground updates p_up - g; the first one, while the height is known (GNSS), sets g = p_up - agl
+// (the ground is learned while GNSS and the barometer are good, and carried through an
+// outage). The map's ground (DEM, views) updates g, gated. A *stated* ground (a configured
+// ground_alt_m) is not a measurement: it only starts g when nothing else can, and once g has
+// been learned from stated_check_fixes heights it is checked against it: beyond the gate it is
+// flagged (ground_flagged(), a warning) and never used. A fix with an altitude but no height
+// above ground updates p_up on its own, gated in 1D. The first height of a filter started
+// without one (on visual GPS) sets it, ungated.
 //
 // Late measurements (time before the filter's) within `late_window_s` roll the filter back to
 // the last state before them and replay what followed; older ones are dropped and counted.
@@ -61,6 +71,9 @@ struct FusionOptions {
   double gnss_min_sigma_m = 0.5;  // floor under a fix's stated accuracy
   double agree_window_s = 2;      // a GNSS and a visual GPS fix this close in time may vouch for each other
   int reinit_after = 3;           // consecutive rejected fixes that agree with the other source: re-initialize
+  double ground_psd = 1;          // m^2 per metre flown: the ground's random walk under the vehicle
+  bool gnss_vertical_floor = true;  // the height's variance never below one GNSS fix's
+  int stated_check_fixes = 5;     // heights above ground learned before a stated ground is checked
   template <class O>
   static void declare_fields(Schema<O>& s);
   static void declare(Schema<FusionOptions>& s) { declare_fields(s); }
@@ -72,6 +85,12 @@ struct PositionFix {
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Identity();
   bool has_height = true;  // GNSS: a 3D fix; visual GPS: an altitude from scale (enu.z, covariance(2, 2))
   double heading_rad = NAN, heading_var = NAN;  // ENU yaw (visual GPS), when known
+  // Visual GPS: the height above ground and its variance; the ground under the fix, its
+  // variance and whether it was only stated (a configured height) rather than measured (a
+  // DEM, reference views). NaN when not known.
+  double agl_m = NAN, agl_var = NAN;
+  double ground_m = NAN, ground_var = NAN;
+  bool ground_stated = false;
 };
 
 struct FusionCounts {
@@ -80,13 +99,17 @@ struct FusionCounts {
   int vgps = 0, vgps_rejected = 0;
   int late_replayed = 0, late_dropped = 0;
   int vgps_height = 0, vgps_height_rejected = 0;
+  int vgps_agl = 0, vgps_agl_rejected = 0;  // heights above ground applied / failing the gate
+  int ground = 0, ground_rejected = 0;      // the map's ground applied / failing the gate
+  int stated_ground_flagged = 0;            // stated grounds that contradicted the learned one
   int reinitializations = 0;
 };
 
 class FusionFilter {
  public:
-  using Vec = Eigen::Matrix<double, 11, 1>;
-  using Mat = Eigen::Matrix<double, 11, 11>;
+  static constexpr int kN = 12;
+  using Vec = Eigen::Matrix<double, kN, 1>;
+  using Mat = Eigen::Matrix<double, kN, kN>;
   enum class Source { kGnss, kVgps };
 
   explicit FusionFilter(const FusionOptions& o);
@@ -102,6 +125,13 @@ class FusionFilter {
   double heading_bias_rad() const { return s_.x[7]; }
   Eigen::Matrix3d position_covariance() const { return s_.P.topLeftCorner<3, 3>(); }
   double heading_variance() const { return s_.P(6, 6); }
+  // The ground under the vehicle (ellipsoidal) and its variance, once learned or measured.
+  bool ground_known() const { return s_.ground_known; }
+  double ground_height() const { return s_.x[11]; }
+  double ground_variance() const { return s_.P(11, 11); }
+  // A stated ground contradicted GNSS and the barometer (by ground_flag_m metres): it is not used.
+  bool ground_flagged() const { return s_.ground_flagged; }
+  double ground_flag_m() const { return s_.ground_flag_m; }
   bool gnss_flagged() const { return s_.gnss_flagged; }
   const FusionCounts& counts() const { return s_.counts; }
   // Why the last measurement was not applied ("" when it was).
@@ -122,6 +152,11 @@ class FusionFilter {
   struct State {
     bool initialized = false, clone_valid = false;
     bool height_known = false;  // a height (GNSS 3D, visual GPS altitude) was ever applied
+    bool ground_known = false;  // g was started (learned, measured or stated)
+    bool ground_learned = false;  // g was started from the height (not from a stated ground)
+    int agl_applied = 0;          // heights above ground applied since g was learned
+    bool ground_flagged = false, stated_checked = false;
+    double ground_flag_m = 0;
     Timestamp t = 0;
     Vec x = Vec::Zero();
     Mat P = Mat::Identity();
@@ -147,6 +182,8 @@ class FusionFilter {
   void predict(Timestamp t);
   void apply_odometry(const msg::Displacement& d);
   void apply_fix(Source source, const PositionFix& fix);
+  // A visual GPS fix's height: above ground (with the map's ground) or an altitude alone.
+  void apply_vgps_height(const PositionFix& fix);
   void initialize(const PositionFix& fix);
   // True when the newest fix of the other source, within agree_window_s, agrees with `fix`.
   bool sources_agree(Source source, const PositionFix& fix) const;
@@ -154,10 +191,10 @@ class FusionFilter {
   bool reinitialize_if_locked_out(Source source, const PositionFix& fix);
   // Gated EKF update; returns false (and changes nothing) when the gate rejects it.
   template <int M>
-  bool update(const Eigen::Matrix<double, M, 1>& nu, const Eigen::Matrix<double, M, 11>& H,
+  bool update(const Eigen::Matrix<double, M, 1>& nu, const Eigen::Matrix<double, M, kN>& H,
               const Eigen::Matrix<double, M, M>& R);
   template <int M>
-  double mahalanobis2(const Eigen::Matrix<double, M, 1>& nu, const Eigen::Matrix<double, M, 11>& H,
+  double mahalanobis2(const Eigen::Matrix<double, M, 1>& nu, const Eigen::Matrix<double, M, kN>& H,
                       const Eigen::Matrix<double, M, M>& R) const;
 
   FusionOptions o_;
@@ -222,6 +259,19 @@ void FusionOptions::declare_fields(Schema<O>& s) {
       .range(0, 1000)
       .doc("consecutive fixes the filter rejects while GNSS and visual GPS agree with each other: re-initialize on "
            "them and say so (0: never)");
+  s.template param<double>("ground_psd", &T::ground_psd)
+      .range(0, 1e4)
+      .unit("m^2/m")
+      .doc("random walk of the ground's height under the vehicle, per metre flown (relief: about slope^2 x the "
+           "distance over which the slope holds; 1 = 10 m over 100 m)");
+  s.template param<bool>("gnss_vertical_floor", &T::gnss_vertical_floor)
+      .doc("keep the height's variance at least one GNSS fix's vertical variance while GNSS updates it: GNSS "
+           "height errors are correlated for minutes, so their mean is no better than one fix (false: fixes "
+           "taken as independent, the filter then claims more than it knows)");
+  s.template param<int>("stated_check_fixes", &T::stated_check_fixes)
+      .range(1, 10000)
+      .doc("heights above ground learned (with GNSS or the barometer) before a stated ground (a configured "
+           "ground_alt_m) is checked against the learned one and flagged when it disagrees");
   s.template param<double>("gnss_min_sigma_m", &T::gnss_min_sigma_m)
       .range(0, 100)
       .unit("m")

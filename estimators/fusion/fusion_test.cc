@@ -179,6 +179,95 @@ TEST(FusionFilter, VisualGpsAltitudeFromScaleSetsTheHeight) {
   EXPECT_EQ(f.counts().vgps_height, 10);
 }
 
+// Level flight east at 10 m/s, 1500 m above ground that is 560 m above the ellipsoid; GNSS
+// (3D, sigma 1.5 / 3 m, its height off by a constant 2 m: a correlated error) for the first
+// 10 s, then none; visual GPS at 2 Hz with a height above ground from scale (3%) and, when
+// `stated` is finite, a configured ground of that height (sigma 10 m); odometry at 10 Hz with
+// the barometer's climb. Returns the worst |height error| / sigma after the outage.
+double fly_over_ground(FusionFilter& f, double stated, std::mt19937& rng, double duration_s = 120) {
+  std::normal_distribution<double> n(0, 1);
+  const Eigen::Vector3d start(500000, 5200000, 2060);
+  auto truth = [&](double t) -> Eigen::Vector3d { return start + Eigen::Vector3d(10 * t, 0, 0); };
+  double worst = 0;
+  for (int k = 0; k <= duration_s * 10; ++k) {
+    const double t = k * 0.1;
+    const Timestamp ts = static_cast<Timestamp>(k) * kSec / 10;
+    if (k % 2 == 0 && t < 10) {
+      PositionFix g;
+      g.enu = truth(t) + Eigen::Vector3d(1.5 * n(rng), 1.5 * n(rng), 2 + 1 * n(rng));
+      g.covariance = Eigen::Vector3d(2.25, 2.25, 9).asDiagonal();
+      f.add_fix(ts, FusionFilter::Source::kGnss, g);
+    }
+    if (k % 5 == 2) {
+      PositionFix v;
+      v.enu = truth(t) + Eigen::Vector3d(n(rng), n(rng), 0);
+      v.covariance = Eigen::Matrix3d::Identity();
+      v.has_height = false;
+      v.agl_m = 1500 * (1 + 0.03 * n(rng));
+      v.agl_var = std::pow(0.03 * 1500, 2);
+      if (std::isfinite(stated)) {
+        v.ground_m = stated;
+        v.ground_var = 100;
+        v.ground_stated = true;
+      }
+      f.add_fix(ts, FusionFilter::Source::kVgps, v);
+    }
+    if (k > 0) {
+      msg::Displacement d;
+      d.valid = true;
+      d.dt_s = 0.1;
+      d.delta_enu << 1 + 0.02 * n(rng), 0.02 * n(rng), 0.05 * n(rng);
+      d.covariance = Eigen::Vector3d(4e-4, 4e-4, 0.09).asDiagonal();
+      f.add_odometry(ts, d);
+      if (t > 10)
+        worst = std::max(worst, std::abs(f.position().z() - truth(t).z()) / std::sqrt(f.position_covariance()(2, 2)));
+    }
+  }
+  return worst;
+}
+
+TEST(FusionFilter, TheGroundIsLearnedWhileGnssIsGoodAndCarriedThroughTheOutage) {
+  FusionFilter f{FusionOptions{}};
+  std::mt19937 rng(11);
+  const double worst = fly_over_ground(f, NAN, rng);
+  ASSERT_TRUE(f.ground_known());
+  EXPECT_NEAR(f.ground_height(), 560, 3 * std::sqrt(f.ground_variance()));
+  EXPECT_LT(std::sqrt(f.ground_variance()), 60);
+  EXPECT_NEAR(f.position().z(), 2060, 10);
+  EXPECT_LT(worst, 3.0) << "the height's stated sigma is honest";
+  EXPECT_GT(f.counts().vgps_agl, 200);
+  EXPECT_FALSE(f.ground_flagged());
+}
+
+TEST(FusionFilter, AStatedGroundThatContradictsGnssIsFlaggedAndNotUsed) {
+  FusionFilter f{FusionOptions{}};
+  std::mt19937 rng(12);
+  const double worst = fly_over_ground(f, 400, rng);  // the config says 400; the ground is 560
+  EXPECT_TRUE(f.ground_flagged());
+  EXPECT_NEAR(f.ground_flag_m(), 400 - 560, 40);
+  EXPECT_EQ(f.counts().stated_ground_flagged, 1);
+  EXPECT_NEAR(f.position().z(), 2060, 10) << "the height does not slide to the stated ground";
+  EXPECT_LT(worst, 3.0);
+  // The right stated ground is not flagged.
+  FusionFilter g{FusionOptions{}};
+  std::mt19937 rng2(12);
+  fly_over_ground(g, 562, rng2);
+  EXPECT_FALSE(g.ground_flagged());
+}
+
+TEST(FusionFilter, GnssHeightsAveragedAreNoBetterThanOneFix) {
+  FusionFilter f{FusionOptions{}};
+  std::mt19937 rng(13);
+  fly_over_ground(f, NAN, rng, 9.9);  // GNSS throughout
+  EXPECT_GE(std::sqrt(f.position_covariance()(2, 2)), 3.0 - 1e-6);
+  FusionOptions o;
+  o.gnss_vertical_floor = false;
+  FusionFilter g{o};
+  std::mt19937 rng2(13);
+  fly_over_ground(g, NAN, rng2, 9.9);
+  EXPECT_LT(std::sqrt(g.position_covariance()(2, 2)), 1.5);
+}
+
 TEST(FusionFilter, LateFixInsideTheWindowGivesTheInOrderResult) {
   FusionOptions o;
   FusionFilter in_order(o), late(o);

@@ -307,6 +307,7 @@ TEST(GeorefData, BadInputIsNamedPerPhotoAndTheRestGoesOn) {
   EXPECT_EQ(cams.cell(2, cams.require_column("kept")), "0");
 
   o.ground.dem = dir / "dem.tif";
+  o.ground.dem_datum = "ellipsoidal";  // the file states none; its 215 m are WGS84 heights
   const GeorefSummary with_dem = run_georef(o);
   EXPECT_NE(with_dem.results[0].notes.find("DEM does not cover"), std::string::npos) << with_dem.results[0].notes;
   EXPECT_EQ(with_dem.results[0].dropped, "") << "a photo without a footprint is still geotagged";

@@ -1,5 +1,7 @@
 #include "skyfix/estimators/georef/georef_job.h"
 
+#include "skyfix/sensors/map/dem.h"
+
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -113,12 +115,7 @@ void GeorefGroundOptions::declare(Schema<GeorefGroundOptions>& s) {
       .doc(
           "flat ground's ellipsoidal height; unset: the median of the photos' altitude minus their height above "
           "take-off");
-  s.param("dem", &GeorefGroundOptions::dem).doc("elevation GeoTIFF for footprints and orthophotos (instead of flat)");
-  s.param("dem_offset_m", &GeorefGroundOptions::dem_offset_m)
-      .unit("m")
-      .doc(
-          "added to the DEM's heights to reach the track's vertical datum (the geoid undulation for an orthometric "
-          "DEM)");
+  declare_dem_fields(s);  // footprints and orthophotos on the DEM instead of flat ground
   s.param("flying_height", &GeorefGroundOptions::flying_height)
       .choices({"gnss", "images"})
       .doc(

@@ -65,8 +65,10 @@ struct GeorefCameraOptions {
 
 struct GeorefGroundOptions {
   double height_m = std::numeric_limits<double>::quiet_NaN();  // flat ground, ellipsoidal
-  std::filesystem::path dem;
-  double dem_offset_m = 0;
+  std::filesystem::path dem;  // the DEM (declare_dem_fields: its datum stated or given)
+  std::string dem_datum = "auto";
+  double dem_geoid_height_m = std::numeric_limits<double>::quiet_NaN();
+  double dem_sigma_m = 5;
   std::string flying_height = "gnss";  // gnss | images (image_chain.h)
   static void declare(Schema<GeorefGroundOptions>& s);
 };

@@ -154,7 +154,7 @@ class PhotoPlacement {
                               {o.track.time_column, o.track.lat_column, o.track.lon_column, o.track.alt_column});
       interp.emplace(*track, parse_interpolation(o.track.interpolation), o.track.max_gap_s);
     }
-    if (!o.ground.dem.empty()) dem = std::make_shared<const Dem>(Dem::load(o.ground.dem, o.ground.dem_offset_m));
+    if (!o.ground.dem.empty()) dem = std::make_shared<const Dem>(Dem::load(dem_spec_of(o.ground)));
     lever = Eigen::Vector3d(o.camera.lever_arm_m[0], o.camera.lever_arm_m[1], o.camera.lever_arm_m[2]);
     if (!o.photos.times.empty()) times = read_capture_times(o.photos.times, files);
   }

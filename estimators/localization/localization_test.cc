@@ -733,8 +733,13 @@ TEST(TileMatcher, AltitudeFromScaleHeadingAndPositionOfARenderedFrame) {
     const Eigen::Matrix2d cov = r.pose.covariance_enu.topLeftCorner<2, 2>();
     EXPECT_GT(cov.determinant(), 0);
     EXPECT_LT(std::sqrt(cov.trace()), 0.5);
-    // The altitude's variance: altitude_sigma_rel of the height above ground.
-    EXPECT_NEAR(std::sqrt(r.pose.covariance_enu(2, 2)), o.altitude_sigma_rel * (r.pose.alt_m - 400), 1e-9);
+    // The height above ground from scale, on the stated ground; the altitude's variance is
+    // altitude_sigma_rel of that height and the stated ground's own.
+    EXPECT_NEAR(r.pose.agl_m, r.pose.alt_m - 400, 1e-9);
+    EXPECT_EQ(r.pose.ground_source, "stated");
+    EXPECT_EQ(r.pose.ground_alt_m, 400);
+    EXPECT_NEAR(std::sqrt(r.pose.covariance_enu(2, 2)), std::hypot(o.altitude_sigma_rel * r.pose.agl_m, o.ground_sigma_m),
+                1e-9);
     // A map with 3 m of absolute error: the same fit, and the map's variance on each axis.
     const LocalizeResult r3 = m3.localize(f.features, 0);
     ASSERT_EQ(r3.pose.status, msg::FixStatus::kOk) << r3.pose.reason;

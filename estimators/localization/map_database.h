@@ -23,6 +23,7 @@
 #include <map>
 #include <optional>
 #include <cmath>
+#include <limits>
 #include <string>
 #include <utility>
 #include <vector>
@@ -55,6 +56,9 @@ struct MapTile {
   Eigen::Matrix<double, 2, 3> px_to_utm = Eigen::Matrix<double, 2, 3>::Zero();
   double gsd_m = 0;  // metres per tile pixel
   Eigen::AlignedBox2d bounds;  // UTM extent (E, N)
+  // The ellipsoidal height of the ground the tile shows, when the map knows it: a reference
+  // view's (its camera's altitude less its height above the ground). NaN for raster tiles.
+  double ground_alt_m = std::numeric_limits<double>::quiet_NaN();
   msg::Features features;      // keypoints in tile pixels
   cv::Mat image;               // tile pixels; empty when not kept
   // Where the tile has data: the raster's alpha (an orthophoto's edge, a no-data corner), one

@@ -773,6 +773,7 @@ struct MapStore::Impl {
   Header header;
   std::string columns;
   bool images = false;  // tile() reads the pixels too
+  bool views = false;   // a views map: tile() reads each view's ground height too
   std::size_t budget = 0;
   // LRU: most recent at the front.
   mutable std::list<int> order;
@@ -790,7 +791,13 @@ struct MapStore::Impl {
     Stmt s(const_cast<Db&>(db), "SELECT " + columns + " FROM tiles WHERE id = ?");
     s.bind(1, (long long)id);
     if (!s.step()) throw Error(file.string() + ": tile " + std::to_string(id) + " is missing");
-    return tile_from_row(s, header.format, images, file.string());
+    MapTile t = tile_from_row(s, header.format, images, file.string());
+    if (views) {  // a reference view's ground: its camera's altitude less its height above it
+      Stmt v(const_cast<Db&>(db), "SELECT alt_m - height_m FROM views WHERE id = ?");
+      v.bind(1, (long long)id);
+      if (v.step()) t.ground_alt_m = v.f64(0);
+    }
+    return t;
   }
 
   void load_index() const {
@@ -844,6 +851,7 @@ std::shared_ptr<MapStore> MapStore::open(const std::filesystem::path& file, cons
   impl->header = read_header(impl->db, file);
   impl->images = impl->header.images && o.images;
   impl->columns = tile_columns(impl->db, impl->images);
+  impl->views = impl->header.info.kind == "views" && has_table(impl->db, "views");
   impl->budget = static_cast<std::size_t>(o.cache_mb * 1e6);
   impl->stats.budget = impl->budget;
   const std::size_t largest = impl->images ? impl->header.largest_tile_bytes : impl->header.largest_feature_bytes;
@@ -962,6 +970,8 @@ MapDatabase load_map_store(const std::filesystem::path& file, bool with_images) 
   const bool images = store->has_images() && with_images;
   Stmt s(db, "SELECT " + tile_columns(db, images) + " FROM tiles ORDER BY id");
   while (s.step()) m.tiles.push_back(tile_from_row(s, store->format(), images, file.string()));
+  for (std::size_t i = 0; i < m.views.size() && i < m.tiles.size(); ++i)
+    m.tiles[i].ground_alt_m = m.views[i].alt_m - m.views[i].height_m;
   if (store->size() != static_cast<int>(m.tiles.size()))
     throw Error(file.string() + ": holds " + std::to_string(m.tiles.size()) + " tiles, its header says " +
                 std::to_string(store->size()));

@@ -161,6 +161,7 @@ MapTile make_reference_view(const PlacedPhoto& p, const PlacedPhotos& flight, in
   m.update_bounds();
   m.features = extract(pixels, cv::Mat());
   if (keep_image) m.image = pixels;
+  m.ground_alt_m = p.r.alt_m - p.r.height_m;
   if (view)
     *view =
         ReferenceView{p.r.name, p.r.lat_deg, p.r.lon_deg, p.r.alt_m, heading, p.r.height_m, m.gsd_m, v.georeference};

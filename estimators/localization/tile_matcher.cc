@@ -12,12 +12,14 @@
 #include <sstream>
 
 #include "skyfix/core/base/diagnostics.h"
+#include "skyfix/core/base/log.h"
 #include "skyfix/core/geo/frames.h"
 #include "skyfix/core/geo/geodesy.h"
 #include "skyfix/estimators/geometry/a_contrario.h"
 #include "skyfix/estimators/geometry/gradient_alignment.h"
 #include "skyfix/estimators/geometry/plane_pose.h"
 #include "skyfix/estimators/geometry/single_match_fit.h"
+#include "skyfix/estimators/geometry/terrain_pose.h"
 #include "skyfix/sensors/camera/camera_model.h"
 #include "skyfix/sensors/camera/gray_image.h"
 
@@ -80,6 +82,7 @@ TileMatcher::TileMatcher(std::shared_ptr<const TileMap> map, const TileMatcherOp
   map_sigma_m_ = o_.map_sigma_m >= 0                   ? o_.map_sigma_m
                  : std::isfinite(info.map_sigma_m) ? info.map_sigma_m
                                                    : kDefaultMapSigmaM;
+  if (!o_.dem.empty()) dem_ = std::make_shared<const Dem>(Dem::load(dem_spec_of(o_)));
   if (map_->size() <= o_.exhaustive_tiles) return;
   const bool codes = o_.retrieval != "vote" && map_->global_index();
   if (o_.retrieval == "codes" && !codes)
@@ -627,22 +630,120 @@ void TileMatcher::locate_fix(const msg::Features& q, const CandidateResult& c, c
       A * cov_px * A.transpose() + Eigen::Matrix2d::Identity() * map_sigma_m_ * map_sigma_m_;
   r.pose.heading_var_deg2 = heading_variance_deg2(t, c.fit, a, b, at, q.image_size.height / 4.0, r.pose.heading_var_deg2);
   if (focal_px > 0) {
-    r.pose.alt_m = o_.ground_alt_m + agl_m;
-    r.pose.covariance_enu(2, 2) = std::pow(o_.altitude_sigma_rel * agl_m, 2);
+    r.pose.agl_m = agl_m;
+    const auto ground = ground_at(t, en);
     // The camera's attitude from the frame px -> ground homography (plane_pose.h), in UTM grid
     // axes centred on the reported point; pitch and roll do not depend on the grid's rotation.
     Eigen::Matrix3d Hq;
     cv::cv2eigen(c.fit.H, Hq);
     Eigen::Matrix3d local = Eigen::Matrix3d::Identity();
     local.topRightCorner<2, 1>() = -en;
-    if (const auto p = pose_from_plane_homography(local * t.px_to_utm_homography() * Hq, focal_px, focal_px,
-                                                  centre.x(), centre.y())) {
+    const auto p = pose_from_plane_homography(local * t.px_to_utm_homography() * Hq, focal_px, focal_px,
+                                              centre.x(), centre.y());
+    if (p) {
       r.q_world_camera = p->q_world_camera;
       const Eigen::Vector3d ypr = geo::ypr_deg_from_attitude(p->q_world_camera * downward_camera_mount().conjugate());
       r.pose.pitch_deg = ypr.y();
       r.pose.roll_deg = ypr.z();
     }
+    if (p && dem_ && locate_on_dem(q, t, c, nadir_px, focal_px, en, p->centre, p->q_world_camera, r)) return;
+    r.pose.covariance_enu(2, 2) = std::pow(o_.altitude_sigma_rel * agl_m, 2);
+    if (ground) {
+      r.pose.ground_alt_m = ground->height;
+      r.pose.ground_sigma_m = ground->sigma;
+      r.pose.ground_source = ground->source;
+      r.pose.alt_m = ground->height + agl_m;
+      r.pose.covariance_enu(2, 2) += ground->sigma * ground->sigma;
+    }
   }
+}
+
+std::optional<TileMatcher::Ground> TileMatcher::ground_at(const MapTile& t, const Eigen::Vector2d& en) const {
+  const MapInfo& info = map_->info();
+  if (dem_) {
+    const geo::LatLon ll = geo::from_utm({en.x(), en.y(), info.utm_zone, info.north});
+    if (const auto h = dem_->height(ll)) return Ground{*h, dem_->sigma_m(), "dem"};
+    if (dem_misses_.fetch_add(1) == 0)
+      SKYFIX_LOG_WARN("tile_matcher: the DEM has no height at a fix ({:.6f}, {:.6f}: off it, or NoData); such fixes "
+                      "take their ground from the map's views, ground_alt_m, or none",
+                      ll.lat_deg, ll.lon_deg);
+  }
+  if (std::isfinite(t.ground_alt_m)) return Ground{t.ground_alt_m, o_.ground_sigma_m, "views"};
+  if (std::isfinite(o_.ground_alt_m)) return Ground{o_.ground_alt_m, o_.ground_sigma_m, "stated"};
+  return std::nullopt;
+}
+
+bool TileMatcher::locate_on_dem(const msg::Features& q, const MapTile& t, const CandidateResult& c,
+                                const std::optional<Eigen::Vector2d>& nadir_px, double focal_px,
+                                const Eigen::Vector2d& en, const Eigen::Vector3d& plane_centre,
+                                const Eigen::Quaterniond& plane_q, LocalizeResult& r) const {
+  const MapInfo& info = map_->info();
+  auto dem_at = [&](const Eigen::Vector2d& utm) { return dem_->height(geo::from_utm({utm.x(), utm.y(), info.utm_zone, info.north})); };
+  const auto h0 = dem_at(en);
+  if (!h0) return false;
+  // Every match's map point lifted to the DEM, in a local frame about the homography's point at
+  // its ground height; the frame's point beside it.
+  std::vector<Eigen::Vector2d> img;
+  std::vector<Eigen::Vector3d> world;
+  for (int i = 0; i < static_cast<int>(r.matches.size()); ++i) {
+    const auto& m = r.matches[i];
+    const cv::Point2f tp = t.features.keypoints[m.trainIdx].pt;
+    const Eigen::Vector2d utm = t.utm_of({tp.x, tp.y});
+    const auto h = dem_at(utm);
+    if (!h) continue;
+    const cv::Point2f fp = q.keypoints[m.queryIdx].pt;
+    img.emplace_back(fp.x, fp.y);
+    world.emplace_back(utm.x() - en.x(), utm.y() - en.y(), *h - *h0);
+  }
+  // Ground that is flat across the matches (relief under 1% of the height) is the plane the
+  // homography already solved exactly; a 3D pose over it is ill-conditioned.
+  double lo = INFINITY, hi = -INFINITY;
+  for (const auto& w : world) lo = std::min(lo, w.z()), hi = std::max(hi, w.z());
+  if (!(hi - lo > 0.01 * plane_centre.z())) return false;
+  // The inlier threshold in frame pixels: threshold_px is in map pixels.
+  Eigen::Matrix2d JH;
+  apply_homography(c.fit.H, frame_centre(q.image_size), &JH);
+  const double map_px_per_frame_px = std::sqrt(std::abs(JH.determinant()));
+  TerrainPoseOptions po;
+  po.threshold_px = std::max(1.0, o_.threshold_px / std::max(1e-6, map_px_per_frame_px));
+  po.min_inliers = o_.min_inliers;
+  const Eigen::Vector2d centre = frame_centre(q.image_size);
+  const auto p = pose_from_ground_points(img, world, focal_px, focal_px, centre.x(), centre.y(), plane_q, plane_centre, po);
+  if (!p || !p->centre_covariance.allFinite()) return false;
+  // The reported point: where the ray through the nadir pixel (or the frame's centre) meets the
+  // DEM. Not the camera's own position: a narrow lens leaves the pose's tilt and its position
+  // across the view ambiguous together, while the points it maps from image to ground (and the
+  // height) are well determined.
+  const Eigen::Vector3d cam = p->centre + Eigen::Vector3d(en.x(), en.y(), *h0);
+  const Eigen::Vector2d at = nadir_px.value_or(centre);
+  const Eigen::Vector3d ray = p->q_world_camera * Eigen::Vector3d((at.x() - centre.x()) / focal_px,
+                                                                  (at.y() - centre.y()) / focal_px, 1);
+  const auto hit = intersect_ground([&](const Eigen::Vector2d& xy) { return dem_at(xy); }, cam, ray.normalized(),
+                                    dem_->min_height(), dem_->max_height(), std::max(1.0, t.gsd_m * 8));
+  if (!hit) return false;
+  const Eigen::Vector2d point = hit->head<2>();
+  const auto ground = dem_at(point);
+  if (!ground) return false;
+  r.pose.east_m = point.x(), r.pose.north_m = point.y();
+  const geo::LatLon ll = geo::from_utm({point.x(), point.y(), info.utm_zone, info.north});
+  r.pose.lat_deg = ll.lat_deg, r.pose.lon_deg = ll.lon_deg;
+  r.pose.alt_m = cam.z();
+  r.pose.ground_alt_m = *ground;
+  r.pose.ground_sigma_m = dem_->sigma_m();
+  r.pose.ground_source = "dem";
+  r.pose.agl_m = cam.z() - *ground;
+  // Horizontally the homography's covariance at the point (with the map's error), already in
+  // the pose: the image-to-ground mapping near the nadir is what it measures, and its residuals
+  // carry the relief it does not model. Vertically the 3D pose's height variance and the DEM's
+  // error (it lifts every point alike).
+  r.pose.covariance_enu.row(2).setZero();
+  r.pose.covariance_enu.col(2).setZero();
+  r.pose.covariance_enu(2, 2) = p->centre_covariance(2, 2) + std::pow(dem_->sigma_m(), 2);
+  r.q_world_camera = p->q_world_camera;
+  const Eigen::Vector3d ypr = geo::ypr_deg_from_attitude(p->q_world_camera * downward_camera_mount().conjugate());
+  r.pose.pitch_deg = ypr.y();
+  r.pose.roll_deg = ypr.z();
+  return true;
 }
 
 // The gates, the dense check where the matches are not conclusive, and the ambiguity test: the

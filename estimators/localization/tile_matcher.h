@@ -44,6 +44,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/flann.hpp>
 
+#include <atomic>
 #include <memory>
 #include <optional>
 #include <string>
@@ -58,6 +59,7 @@
 #include "skyfix/estimators/localization/tile_map.h"
 #include "skyfix/estimators/matching/matching_stages.h"
 #include "skyfix/estimators/matching/matcher.h"
+#include "skyfix/sensors/map/dem.h"
 
 namespace skyfix {
 
@@ -110,7 +112,12 @@ struct TileMatcherOptions {
   double ambiguity_distance_m = 50;
   // pose
   double focal_px = 0;
-  double ground_alt_m = 0;
+  double ground_alt_m = std::numeric_limits<double>::quiet_NaN();
+  double ground_sigma_m = 10;
+  std::filesystem::path dem;
+  std::string dem_datum = "auto";
+  double dem_geoid_height_m = std::numeric_limits<double>::quiet_NaN();
+  double dem_sigma_m = 5;
   double map_sigma_m = -1;  // < 0: the map's (MapDatabase::map_sigma_m), else kDefaultMapSigmaM
   double altitude_sigma_rel = 0.03;
 
@@ -182,6 +189,7 @@ class TileMatcher {
   LocalizeResult localize_global(const msg::Features& query, const std::optional<Eigen::Vector2d>& nadir_px = {});
 
   const TileMap& map() const { return *map_; }
+  const Dem* dem() const { return dem_.get(); }
   // The map accuracy in every fix's covariance: the options', the database's, or the default.
   double map_sigma_m() const { return map_sigma_m_; }
   // Tiles ranked for a global search, best first: by the global codes (their best
@@ -221,6 +229,20 @@ class TileMatcher {
   TileMatcherOptions o_;
   TileMatcherStages stages_;
   double map_sigma_m_ = kDefaultMapSigmaM;
+  std::shared_ptr<const Dem> dem_;  // the ground, when `dem` is set
+  mutable std::atomic<int> dem_misses_{0};  // fixes the DEM did not cover (warned once)
+  // Over a DEM: the camera's pose from the matches lifted to the ground (terrain_pose.h), the
+  // fix's point, height and attitude from it. False when it cannot be had (the plane model stands).
+  bool locate_on_dem(const msg::Features& q, const MapTile& t, const CandidateResult& c,
+                     const std::optional<Eigen::Vector2d>& nadir_px, double focal_px, const Eigen::Vector2d& en,
+                     const Eigen::Vector3d& plane_centre, const Eigen::Quaterniond& plane_q, LocalizeResult& r) const;
+  // The ground under a UTM point and its 1-sigma: the DEM's, the tile's (a reference view), or
+  // ground_alt_m's; nullopt when unknown.
+  struct Ground {
+    double height, sigma;
+    const char* source;  // msg::PoseEstimate::ground_source
+  };
+  std::optional<Ground> ground_at(const MapTile& t, const Eigen::Vector2d& en) const;
   // Retrieval index over every tile's descriptors (built when the map has more than
   // exhaustive_tiles tiles).
   cv::Mat all_descriptors_;
@@ -361,7 +383,18 @@ void TileMatcherOptions::declare_fields(Schema<O>& s) {
       .unit("px")
       .doc("camera focal length for altitude from scale and the nadir, when the frames carry none (EXIF, rig, "
            "ground_scale set it; 0: no altitude)");
-  s.template param<double>("ground_alt_m", &T::ground_alt_m).range(-1000, 10000).unit("m").doc("ground height added to the altitude above ground");
+  s.template param<double>("ground_alt_m", &T::ground_alt_m)
+      .range(-1000, 10000)
+      .unit("m")
+      .doc("ellipsoidal (WGS84) height of the ground where neither a DEM nor the map (reference views) gives it: "
+           "alt_m = this + the height above ground. NaN: unknown (the fix reports agl_m, and alt_m is NaN; the "
+           "fusion learns the ground from GNSS and the barometer)");
+  s.template param<double>("ground_sigma_m", &T::ground_sigma_m)
+      .range(0, 10000)
+      .unit("m")
+      .doc("1-sigma of ground_alt_m and of reference views' ground heights (the fusion flags a stated ground that "
+           "GNSS and the barometer contradict beyond it)");
+  declare_dem_fields(s);
   s.template param<double>("map_sigma_m", &T::map_sigma_m)
       .range(-1, 1000)
       .unit("m")

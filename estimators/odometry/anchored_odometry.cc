@@ -11,7 +11,34 @@ namespace skyfix {
 
 AnchoredOdometry::AnchoredOdometry(const AnchoredOdometryOptions& o, std::string name)
     : o_(o), name_(std::move(name)), dr_(o.heading_sigma_deg), height_(o.height_smoothing_s, o.height_sigma_m),
-      yaw_(o) {}
+      yaw_(o) {
+  if (!o_.dem.empty()) dem_ = std::make_shared<const Dem>(Dem::load(dem_spec_of(o_)));
+}
+
+double AnchoredOdometry::height_above_ground(double baro) {
+  last_baro_m_ = baro;
+  ground_m_ = 0;
+  if (!dem_ || !baro_offset_m_ || !dr_.anchored()) return baro - o_.ground_height_m;
+  const Eigen::Vector3d x = dr_.position();
+  const auto h = dem_->height(geo::from_utm({x.x(), x.y(), zone_, north_}));
+  if (!h) {
+    if (off_dem_++ == 0)
+      SKYFIX_LOG_WARN("{}: the DEM does not cover the position ({:.0f} E, {:.0f} N): the barometer less "
+                      "ground_height_m is the height above ground there",
+                      name_, x.x(), x.y());
+    return baro - o_.ground_height_m;
+  }
+  ground_m_ = *h - *baro_offset_m_ - o_.ground_height_m;  // on the barometer's scale: height + ground = baro - ground_height_m
+  const double agl = baro + *baro_offset_m_ - *h;
+  if (!dem_started_ && prev_) {
+    // The first frame over the DEM: the previous frame is seen over this one's ground, so
+    // that neither its altitude (height + ground) nor the ground steps between the two.
+    dem_started_ = true;
+    prev_->g.height_m -= ground_m_ - prev_->g.ground_m;
+    prev_->g.ground_m = ground_m_;
+  }
+  return agl;
+}
 
 bool AnchoredOdometry::add_fix(Timestamp t, const msg::GnssFix& g) {
   if (o_.max_gnss_sigma_m > 0 && g.h_std_m > o_.max_gnss_sigma_m) return false;
@@ -23,7 +50,8 @@ bool AnchoredOdometry::add_fix(Timestamp t, const msg::GnssFix& g) {
 AnchoredOdometry::Step AnchoredOdometry::frame(Timestamp t, const std::vector<cv::Point2f>& a,
                                                const std::vector<cv::Point2f>& b, const CameraModel& cam,
                                                const Eigen::Quaterniond& q_attitude, double baro_alt_m) {
-  FrameGeometry g{yaw_.corrected(q_attitude), baro_alt_m - o_.ground_height_m};
+  FrameGeometry g{yaw_.corrected(q_attitude), height_above_ground(baro_alt_m)};
+  g.ground_m = ground_m_;
   Step s;
   msg::Displacement d;
   if (!prev_) {
@@ -56,8 +84,12 @@ msg::Displacement AnchoredOdometry::homography(Timestamp t, const Eigen::Quatern
   LevelMatches lm = level_matches(a, b, cam, prev_->g.q_world_camera, g.q_world_camera, o_);
   warn_if_tracks_wasted(lm, cam);
   if (yaw_.contradicts(lm)) check_yaw(t, q_attitude, a, b, cam, g, lm);
-  g.height_m = height_.update(g.height_m, lm.reason.empty() ? lm.scale_ratio : NAN, dt);
+  if (dem_started_)  // over a DEM the barometer's altitude is filtered (the images' scale follows the relief)
+    g.height_m = height_.update(g.height_m + g.ground_m, NAN, dt) - g.ground_m;
+  else
+    g.height_m = height_.update(g.height_m, lm.reason.empty() ? lm.scale_ratio : NAN, dt);
   msg::Displacement d = metric_displacement(lm, prev_->g.height_m, g.height_m, height_.sigma_m(), o_);
+  d.delta_enu.z() += g.ground_m - prev_->g.ground_m;  // over relief, the vehicle's climb is not the change of height above ground
   d.dt_s = dt;
   if (!d.valid) ++failed_;
   std::optional<CoastHeadings> headings;
@@ -97,7 +129,7 @@ msg::Displacement AnchoredOdometry::naive(const std::vector<cv::Point2f>& a, con
   msg::Displacement d = naive_displacement(a, b, cam, camera_heading_deg(prev_->g.q_world_camera), prev_->g.height_m,
                                            o_.ransac_px, o_.min_inliers);
   d.dt_s = dt;
-  d.delta_enu.z() = g.height_m - prev_->g.height_m;
+  d.delta_enu.z() = g.height_m + g.ground_m - prev_->g.height_m - prev_->g.ground_m;
   if (d.valid) {
     last_valid_ = d;
     dr_.add(d);
@@ -142,6 +174,9 @@ void AnchoredOdometry::anchor(Timestamp t) {
   if (last_valid_ && last_valid_->dt_s > 0) p += last_valid_->delta_enu * ((t - pending_->t) * 1e-9 / last_valid_->dt_s);
   const double h = f.h_std_m > 0 ? f.h_std_m : 3.0, v = f.v_std_m > 0 ? f.v_std_m : 5.0;
   dr_.anchor(p, Eigen::Vector3d(h * h, h * h, v * v).asDiagonal());
+  // The barometer's zero on the ellipsoid, from the first anchor (a later one would move the
+  // ground under the height filter and show as a climb).
+  if (dem_ && !baro_offset_m_ && std::isfinite(last_baro_m_)) baro_offset_m_ = p.z() - last_baro_m_;
   pending_.reset();
 }
 

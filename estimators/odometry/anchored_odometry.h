@@ -7,6 +7,10 @@
 //   AnchoredOdometry::Step s = odo.frame(t, previous_pts, current_pts, camera, q_world_camera, baro_alt_m);
 //   if (s.delta) ...;  publish(s.pose);                 // no delta on the first frame
 //
+// The height above ground is the barometer less ground_height_m, or, with a `dem`, the
+// barometer brought to the ellipsoid at the last GNSS anchor less the DEM's height under the
+// summed position (relief is then not mistaken for a change of scale).
+//
 // Per frame (method "homography"): the pair is de-rotated and matched on the level plane; a
 // pair that turned otherwise than the attitude's yaw is corrected or refused (YawCheck); the
 // height is the barometer blended with the images' scale (HeightFilter); the displacement is
@@ -30,11 +34,16 @@
 #include "skyfix/core/params/params.h"
 #include "skyfix/estimators/odometry/homography_odometry.h"
 #include "skyfix/sensors/camera/camera_model.h"
+#include "skyfix/sensors/map/dem.h"
 
 namespace skyfix {
 
 struct AnchoredOdometryOptions : HomographyOdometryOptions {
   double ground_height_m = 0;    // the ground above the barometer's zero
+  std::filesystem::path dem;     // the ground's heights: height above ground from the DEM
+  std::string dem_datum = "auto";
+  double dem_geoid_height_m = std::numeric_limits<double>::quiet_NaN();
+  double dem_sigma_m = 5;
   bool reanchor = true;          // at every good fix (false: the first only)
   double max_gnss_sigma_m = 5;   // a fix is good for anchoring at this horizontal 1-sigma or better
   int utm_zone = 0;              // of the output (0: the first fix's)
@@ -100,6 +109,15 @@ class AnchoredOdometry {
   int zone_ = 0;
   bool north_ = true;
   int failed_ = 0;
+  // Over a DEM: the barometer's zero on the ellipsoid (learned at each GNSS anchor), so that the
+  // height above the ground is baro + offset - DEM(under the summed position).
+  std::shared_ptr<const Dem> dem_;
+  std::optional<double> baro_offset_m_;
+  double last_baro_m_ = NAN;
+  double ground_m_ = 0;  // the ground of the last frame, on the barometer's scale
+  bool dem_started_ = false;
+  int off_dem_ = 0;  // frames whose position the DEM did not cover (baro - ground_height_m used)
+  double height_above_ground(double baro_alt_m);
 };
 
 template <class O>
@@ -109,7 +127,9 @@ void AnchoredOdometryOptions::declare_fields(Schema<O>& s) {
   s.template param<double>("ground_height_m", &T::ground_height_m)
       .range(-1e4, 1e4)
       .unit("m")
-      .doc("height of the ground above the barometer's zero (take-off point): height above ground = baro - this");
+      .doc("height of the ground above the barometer's zero (take-off point): height above ground = baro - this "
+           "(without a dem, or before the first GNSS anchor)");
+  declare_dem_fields(s);
   s.template param<bool>("reanchor", &T::reanchor)
       .doc("re-anchor at every good GNSS fix (false: only at the first one, pure odometry after it)");
   s.template param<double>("max_gnss_sigma_m", &T::max_gnss_sigma_m)

@@ -59,7 +59,8 @@ struct HomographyOdometryOptions {
 // The camera's state at one frame: world ENU <- camera rotation and height above the ground.
 struct FrameGeometry {
   Eigen::Quaterniond q_world_camera = Eigen::Quaterniond::Identity();
-  double height_m = 0;
+  double height_m = 0;  // above the ground
+  double ground_m = 0;  // the ground's height (relative or ellipsoidal): a displacement's up = change of both
 };
 
 // Compass heading of image up for a camera with this world ENU <- camera rotation.

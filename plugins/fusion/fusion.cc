@@ -63,17 +63,37 @@ class FusionNode final : public Node {
       fix.covariance = Eigen::Matrix3d::Identity() * 1e4;
       fix.covariance.topLeftCorner<2, 2>() =
           c.allFinite() ? c : Eigen::Matrix2d::Identity() * o_.vgps_sigma_m * o_.vgps_sigma_m;
-      // Altitude from the scale ratio, when the matcher knew the focal length.
-      fix.has_height = std::isfinite(v.alt_m) && std::isfinite(v.covariance_enu(2, 2));
-      if (fix.has_height) {
-        fix.enu.z() = v.alt_m;
-        fix.covariance(2, 2) = v.covariance_enu(2, 2);
+      // The height above ground (from the scale or the 3D pose) with the map's ground under
+      // the fix; an altitude alone from a matcher that gives no height above ground.
+      if (std::isfinite(v.agl_m) && std::isfinite(v.covariance_enu(2, 2))) {
+        fix.has_height = false;
+        fix.agl_m = v.agl_m;
+        const double gv = std::isfinite(v.ground_sigma_m) ? v.ground_sigma_m * v.ground_sigma_m : 0;
+        fix.agl_var = std::max(1e-4, v.covariance_enu(2, 2) - gv);  // the fix's vertical variance less its ground's
+        if (std::isfinite(v.ground_alt_m) && std::isfinite(v.ground_sigma_m)) {
+          fix.ground_m = v.ground_alt_m;
+          fix.ground_var = std::max(1e-4, gv);
+          fix.ground_stated = v.ground_source == "stated";
+        }
+      } else {
+        fix.has_height = std::isfinite(v.alt_m) && std::isfinite(v.covariance_enu(2, 2));
+        if (fix.has_height) {
+          fix.enu.z() = v.alt_m;
+          fix.covariance(2, 2) = v.covariance_enu(2, 2);
+        }
       }
       if (std::isfinite(v.heading_deg) && std::isfinite(v.heading_var_deg2)) {
         fix.heading_rad = geo::heading_deg_to_enu_yaw_rad(v.heading_deg);
         fix.heading_var = v.heading_var_deg2 * std::pow(M_PI / 180, 2);
       }
+      const bool was = f_.ground_flagged();
       add_fix(t, FusionFilter::Source::kVgps, fix);
+      if (f_.ground_flagged() && !was)
+        SKYFIX_LOG_WARN("{}: the stated ground height ({:.1f} m, map.ground_alt_m) disagrees with the ground learned from "
+                        "GNSS and the barometer ({:.1f} +- {:.1f} m) by {:.1f} m at t = {:.1f} s: it is not used; set the "
+                        "right height, or a dem, or leave ground_alt_m unset and the fusion learns it",
+                        name_, v.ground_alt_m, f_.ground_height(), std::sqrt(f_.ground_variance()), f_.ground_flag_m(),
+                        t * 1e-9);
     } else {
       const auto& g = in.get<msg::GnssFix>(2);
       if (g.fix_type < 2) return;
@@ -104,10 +124,12 @@ class FusionNode final : public Node {
     const FusionCounts& c = f_.counts();
     SKYFIX_LOG_INFO(
         "{}: odometry {} (rejected {}, invalid {}, velocity restarts {}), visual GPS {} (rejected {}; heights {}, "
-        "rejected {}), GNSS {} (rejected {}, dropped while flagged {}, flag events {}, resets {}), re-initializations "
-        "{}, late replayed {}, late dropped {}",
+        "rejected {}; above ground {}, rejected {}; map ground {}, rejected {}; stated ground flagged {}), GNSS {} "
+        "(rejected {}, dropped while flagged {}, flag events {}, resets {}), re-initializations {}, late replayed {}, "
+        "late dropped {}",
         name_, c.odometry, c.odometry_rejected, c.odometry_invalid, c.odometry_resets, c.vgps, c.vgps_rejected,
-        c.vgps_height, c.vgps_height_rejected, c.gnss, c.gnss_rejected, c.gnss_dropped_flagged, c.gnss_flag_events,
+        c.vgps_height, c.vgps_height_rejected, c.vgps_agl, c.vgps_agl_rejected, c.ground, c.ground_rejected,
+        c.stated_ground_flagged, c.gnss, c.gnss_rejected, c.gnss_dropped_flagged, c.gnss_flag_events,
         c.gnss_resets, c.reinitializations, c.late_replayed, c.late_dropped);
   }
 
@@ -145,6 +167,12 @@ class FusionNode final : public Node {
     p.heading_var_deg2 = f_.heading_variance() * std::pow(180 / M_PI, 2);
     p.covariance_enu = f_.position_covariance();
     p.velocity_enu = f_.velocity();
+    if (f_.ground_known()) {  // the ground the filter holds under the vehicle
+      p.ground_alt_m = f_.ground_height();
+      p.ground_sigma_m = std::sqrt(f_.ground_variance());
+      p.agl_m = x.z() - p.ground_alt_m;
+      p.ground_source = "fusion";
+    }
     if (f_.gnss_flagged()) p.reason = "GNSS flagged: disagrees with visual GPS";
     return p;
   }

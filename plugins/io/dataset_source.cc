@@ -134,7 +134,7 @@ class DatasetSource final : public Node {
     for (const char* n : names) cols.push_back(col.at(n));
     std::vector<double> v;
     if (!sensor_cells(t, r, cols, output, *bad_, v)) return std::nullopt;
-    std::array<double, N> a;
+    std::array<double, N> a{};
     std::copy(v.begin(), v.end(), a.begin());
     return a;
   }

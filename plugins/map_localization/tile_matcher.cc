@@ -53,6 +53,32 @@ class TileMatcherNode final : public Node {
       } catch (const Error& e) {
         p.add("path", e.what());
       }
+      if (!dem.empty()) check_dem(p);
+    }
+    // The DEM opens with a datum, and covers a raster map (a database's extent is not read here).
+    void check_dem(FileProblems& p) const {
+      try {
+        const Dem d = Dem::load(dem_spec_of(*this));
+        if (is_map_database(path) || path.extension() == ".txt" || !GeoRaster::probe(path).empty()) return;
+        const GeoRaster map = GeoRaster::open(path);
+        double lat0 = 90, lat1 = -90, lon0 = 180, lon1 = -180;
+        for (const Eigen::Vector2d& px : {Eigen::Vector2d(0, 0), Eigen::Vector2d(map.width() - 1, 0),
+                                         Eigen::Vector2d(0, map.height() - 1), Eigen::Vector2d(map.width() - 1, map.height() - 1)}) {
+          const geo::LatLon ll = map.pixel_to_latlon(px);
+          lat0 = std::min(lat0, ll.lat_deg), lat1 = std::max(lat1, ll.lat_deg);
+          lon0 = std::min(lon0, ll.lon_deg), lon1 = std::max(lon1, ll.lon_deg);
+        }
+        const double c = d.coverage({lat0, lon0}, {lat1, lon1});
+        if (c == 0)
+          p.add("dem", "DEM '" + dem.string() + "' does not cover the map '" + path.filename().string() +
+                           "' (no height over it): give the DEM of this area, or leave dem unset");
+        else if (c < 0.98)
+          SKYFIX_LOG_WARN("DEM '{}' covers {:.0f}% of the map '{}': fixes off it take their ground from the next "
+                          "source (reference views, ground_alt_m, or none)",
+                          dem.string(), 100 * c, path.filename().string());
+      } catch (const Error& e) {
+        p.add("dem", e.what());
+      }
     }
     static void declare(Schema<Options>& s) {
       s.param("path", &Options::path).reads()

@@ -8,14 +8,18 @@
 
 namespace skyfix::sim {
 
-Renderer::Renderer(std::shared_ptr<const GeoRaster> map, std::shared_ptr<const CameraModel> camera)
-    : map_(std::move(map)), camera_(std::move(camera)) {
+Renderer::Renderer(std::shared_ptr<const GeoRaster> map, std::shared_ptr<const CameraModel> camera,
+                   std::shared_ptr<const Dem> terrain, double plane_alt_m)
+    : map_(std::move(map)), camera_(std::move(camera)), plane_alt_m_(plane_alt_m) {
+  // A terrain with no relief at the plane's height is the plane: the exact homography path.
+  if (terrain && !(terrain->min_height() == plane_alt_m && terrain->max_height() == plane_alt_m))
+    terrain_ = std::move(terrain);
   if (map_->is_geographic()) throw Error("the simulator needs a projected (metric) map; warp it to UTM first");
   const auto& gt = map_->geotransform();
   if (gt[2] != 0 || gt[4] != 0) throw Error("the simulator needs a north-up map (no rotation terms)");
   center_crs_ = map_->pixel_to_crs({(map_->width() - 1) / 2.0, (map_->height() - 1) / 2.0});
   const auto d = camera_->distortion();
-  homography_ok_ = camera_->model() == "pinhole";
+  homography_ok_ = camera_->model() == "pinhole" && !terrain_;
   for (double k : d) homography_ok_ &= k == 0;
   if (!homography_ok_) {
     rays_.create(camera_->height(), camera_->width(), CV_64FC3);
@@ -25,6 +29,26 @@ Renderer::Renderer(std::shared_ptr<const GeoRaster> map, std::shared_ptr<const C
         rays_.at<cv::Vec3d>(v, u) = cv::Vec3d(r.x(), r.y(), r.z());
       }
   }
+}
+
+std::optional<double> Renderer::ground_z(const Eigen::Vector2d& en) const {
+  if (!terrain_) return 0.0;
+  const auto h = terrain_->height_crs(center_crs_ + en);
+  if (!h) return std::nullopt;
+  return *h - plane_alt_m_;
+}
+
+std::optional<Eigen::Vector3d> Renderer::hit(const Eigen::Vector3d& o, const Eigen::Vector3d& d) const {
+  if (d.z() >= -1e-9) return std::nullopt;  // at or above the horizon: sees no ground
+  if (!terrain_) return o + d * (-o.z() / d.z());
+  const Eigen::Vector3d off(center_crs_.x(), center_crs_.y(), plane_alt_m_);
+  const auto g = terrain_->intersect(o + off, d);
+  if (!g) return std::nullopt;
+  return *g - off;
+}
+
+std::optional<Eigen::Vector3d> Renderer::ground_point(const CameraPose& pose, const Eigen::Vector2d& px) const {
+  return hit(pose.position, pose.q_world_camera * camera_->unproject(px));
 }
 
 Eigen::Vector3d Renderer::map_pixel_to_world(const Eigen::Vector2d& px) const {
@@ -70,22 +94,23 @@ cv::Mat Renderer::render(const CameraPose& pose) const {
   const Eigen::Matrix3d r_wc = r_cw.transpose();
   cv::Mat mapx(camera_->height(), camera_->width(), CV_32F), mapy(camera_->height(), camera_->width(), CV_32F);
   const auto& gt = map_->geotransform();
-  for (int v = 0; v < camera_->height(); ++v) {
-    const cv::Vec3d* rr = rays_.ptr<cv::Vec3d>(v);
-    float* mx = mapx.ptr<float>(v);
-    float* my = mapy.ptr<float>(v);
-    for (int u = 0; u < camera_->width(); ++u) {
-      const Eigen::Vector3d d = r_wc * Eigen::Vector3d(rr[u][0], rr[u][1], rr[u][2]);
-      if (d.z() >= -1e-9) {  // at or above the horizon: sees no ground
-        mx[u] = my[u] = -1e6f;
-        continue;
+  cv::parallel_for_(cv::Range(0, camera_->height()), [&](const cv::Range& rows) {
+    for (int v = rows.start; v < rows.end; ++v) {
+      const cv::Vec3d* rr = rays_.ptr<cv::Vec3d>(v);
+      float* mx = mapx.ptr<float>(v);
+      float* my = mapy.ptr<float>(v);
+      for (int u = 0; u < camera_->width(); ++u) {
+        const auto g = hit(pose.position, r_wc * Eigen::Vector3d(rr[u][0], rr[u][1], rr[u][2]));
+        if (!g) {
+          mx[u] = my[u] = -1e6f;
+          continue;
+        }
+        const double x = g->x() + center_crs_.x(), y = g->y() + center_crs_.y();
+        mx[u] = static_cast<float>((x - gt[0]) / gt[1] - 0.5);
+        my[u] = static_cast<float>((y - gt[3]) / gt[5] - 0.5);
       }
-      const double s = -pose.position.z() / d.z();
-      const double x = pose.position.x() + s * d.x() + center_crs_.x(), y = pose.position.y() + s * d.y() + center_crs_.y();
-      mx[u] = static_cast<float>((x - gt[0]) / gt[1] - 0.5);
-      my[u] = static_cast<float>((y - gt[3]) / gt[5] - 0.5);
     }
-  }
+  });
   cv::remap(src, out, mapx, mapy, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar::all(0));
   return out;
 }

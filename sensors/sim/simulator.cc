@@ -114,8 +114,8 @@ void OutputSimOptions::declare(Schema<OutputSimOptions>& s) {
 }
 
 namespace {
-const std::vector<std::string> kSections = {"world", "map",  "flight",   "camera", "imu",
-                                            "baro",  "ahrs", "gnss", "follower", "output"};
+const std::vector<std::string> kSections = {"world", "map",  "terrain", "flight",   "camera", "imu",
+                                            "baro",  "ahrs", "gnss",    "follower", "output"};
 
 }  // namespace
 
@@ -125,6 +125,7 @@ SimulationOptions load_simulation(const fs::path& file, const std::vector<std::s
   const auto all = load_sections(file, "simulate", kSections, overrides, d, &where);
   bind_section(all, where, "world", o.world, d);
   bind_section(all, where, "map", o.map, d);
+  bind_section(all, where, "terrain", o.terrain, d);
   bind_section(all, where, "flight", o.flight, d);
   bind_section(all, where, "camera", o.camera, d);
   bind_section(all, where, "imu", o.imu, d);
@@ -138,6 +139,7 @@ SimulationOptions load_simulation(const fs::path& file, const std::vector<std::s
 
 std::vector<std::pair<std::string, std::vector<ParamSpec>>> simulation_schema() {
   return {{"world", Schema<WorldOptions>::get().specs()},         {"map", Schema<MapOptions>::get().specs()},
+          {"terrain", Schema<TerrainOptions>::get().specs()},
           {"flight", Schema<FlightPlanOptions>::get().specs()},   {"camera", Schema<CameraSimOptions>::get().specs()},
           {"imu", Schema<ImuSimOptions>::get().specs()},          {"baro", Schema<BaroSimOptions>::get().specs()},
           {"ahrs", Schema<AhrsSimOptions>::get().specs()},
@@ -169,6 +171,12 @@ class VehicleWriter {
     zone_ = map_.utm_zone();
     epoch_ = parse_iso8601_utc(o_.flight.start_utc).value_or(0);  // validated on load
     north_ = map_.pixel_to_latlon({(map_.width() - 1) / 2.0, (map_.height() - 1) / 2.0}).lat_deg >= 0;
+  }
+
+  // Height above the ground straight below (blank off the terrain).
+  std::string agl(const Eigen::Vector3d& p) const {
+    const auto z = renderer_.ground_z(p.head<2>());
+    return z ? n(p.z() - *z) : "";
   }
 
   geo::LatLon latlon(const Eigen::Vector3d& p) const {
@@ -301,13 +309,13 @@ class VehicleWriter {
         }
         if (o_.camera.motion_blur && o_.camera.exposure_s > 0) {
           // Image motion of the ground point under the image centre during the exposure.
-          const Eigen::Vector3d ray = pose.q_world_camera * cam_->unproject({cam_->cx(), cam_->cy()});
-          const Eigen::Vector3d g = s.p + ray * (-s.p.z() / ray.z());
-          const double h = o_.camera.exposure_s / 2;
-          const TrajectoryState a = traj.state(ts - h), b = traj.state(ts + h);
-          auto pa = cam_->project((a.q_world_body * mount).conjugate() * (g - a.p));
-          auto pb = cam_->project((b.q_world_body * mount).conjugate() * (g - b.p));
-          if (pa && pb) ph.blur_px = *pb - *pa;
+          if (const auto g = renderer_.ground_point(pose, {cam_->cx(), cam_->cy()})) {
+            const double h = o_.camera.exposure_s / 2;
+            const TrajectoryState a = traj.state(ts - h), b = traj.state(ts + h);
+            auto pa = cam_->project((a.q_world_body * mount).conjugate() * (*g - a.p));
+            auto pb = cam_->project((b.q_world_body * mount).conjugate() * (*g - b.p));
+            if (pa && pb) ph.blur_px = *pb - *pa;
+          }
         }
       }
       const cv::Mat img = renderer_.render(pose, ph, rc);
@@ -348,13 +356,13 @@ class VehicleWriter {
     CsvWriter tw;
     tw.open(dir / "truth.csv");
     tw.write({"timestamp_ns", "east_m", "north_m", "up_m", "lat", "lon", "alt_m", "qw", "qx", "qy", "qz", "ve", "vn",
-              "vu", "heading_deg"});
+              "vu", "heading_deg", "agl_m"});
     for (const auto& [t, s] : truth) {
       const geo::LatLon ll = latlon(s.p);
       const auto& qq = s.q_world_body;
       tw.write({std::to_string(epoch_ + t), n(s.p.x()), n(s.p.y()), n(s.p.z()), n(ll.lat_deg), n(ll.lon_deg),
                 n(s.p.z() + o_.map.ground_alt_m), n(qq.w()), n(qq.x()), n(qq.y()), n(qq.z()), n(s.v.x()), n(s.v.y()),
-                n(s.v.z()), n(geo::enu_yaw_rad_to_heading_deg(s.yaw_enu))});
+                n(s.v.z()), n(geo::enu_yaw_rad_to_heading_deg(s.yaw_enu)), agl(s.p)});
     }
     tw.close();
     return sum;
@@ -398,7 +406,9 @@ void write_manifest(const fs::path& dir, const SimulationOptions& o, const GeoRa
     << "\ndistance_m = " << format_value(s.distance_m) << "\n\n[dataset.origin]\n# The world frame: the map's UTM grid "
     << "about its centre (east, north, up above the ground plane).\nlat = " << format_value(c.lat_deg)
     << "\nlon = " << format_value(c.lon_deg) << "\nutm_zone = " << map.utm_zone()
-    << "\nground_alt_m = " << format_value(o.map.ground_alt_m) << "\n"
+    << "\nground_alt_m = " << format_value(o.map.ground_alt_m) << "  # ellipsoidal height of the ground plane (up = 0)\n"
+    << "dem = \"" << fs::relative(world.parent_path() / "dem.tif", dir).string()
+    << "\"  # the ground's heights (WGS84 ellipsoidal): [terrain] kind = \"" << o.terrain.kind << "\"\n"
     << "\n[dataset.gnss]\n# What the simulator did to GNSS, seconds after start_utc (for reports such as "
     << "`skyfix report`).\noutages_s = " << format_value(o.gnss.outages) << "\nspoofs = " << format_value(o.gnss.spoofs)
     << "\n";
@@ -416,6 +426,7 @@ SimulationSummary simulate(const SimulationOptions& o, const std::function<void(
   } else {
     *map = generate_world(o.world);
   }
+  const auto terrain = make_terrain(o.terrain, *map, o.map.ground_alt_m);  // before anything is written
   const fs::path root = o.output.path;
   // Replace only what is ours: an empty folder or a previous dataset; never other data.
   std::error_code ec;
@@ -428,10 +439,11 @@ SimulationSummary simulate(const SimulationOptions& o, const std::function<void(
   fs::create_directories(root);
   const fs::path world = root / "world.tif";
   map->save_geotiff(world);
+  terrain->save(root / "dem.tif");
 
   const auto cam = make_camera(o.camera.model, o.camera.width, o.camera.height, o.camera.fx, o.camera.fy, o.camera.cx,
                                o.camera.cy, o.camera.distortion);
-  const Renderer renderer(map, cam);
+  const Renderer renderer(map, cam, terrain, o.map.ground_alt_m);
   const auto leader = make_flight(o.flight);
   Rng rng(static_cast<std::uint64_t>(o.output.seed));
   VehicleWriter lw(o, renderer, cam, *map, rng.fork(1));

@@ -4,16 +4,18 @@
 //
 // Dataset layout (one folder per vehicle; a two-vehicle run adds follower/):
 //   manifest.toml      what is here: files, rates, camera, origin, seed
-//   world.tif          the map (GeoTIFF, UTM), shared by both vehicles
+//   world.tif          the map (GeoTIFF, UTM), shared by both vehicles: a true orthophoto
+//   dem.tif            its ground heights (Float32, WGS84 ellipsoidal; [terrain]; flat by default)
 //   rig.toml           [camera.down] intrinsics; the mount is downward_camera_mount()
 //   frames/NNNNNN.jpg  camera frames (or .png); frames.csv: image,timestamp_ns (every timestamp_ns:
 //                      nanoseconds since the Unix epoch, UTC, from [flight] start_utc)
 //   sensors.csv        timestamp_ns, IMU (gx..az), baro_alt_m, GNSS (lat, lon, alt_m, h_std_m,
 //                      v_std_m), the autopilot's attitude estimate (aqw..aqz, q_world_body):
 //                      blank cells where a sensor has no sample at that time
-//   truth.csv          timestamp_ns, east/north/up (m, grid frame about the map centre), lat,
-//                      lon, alt_m, qw..qz (q_world_body, ENU <- FRD), ve/vn/vu, heading_deg
-//                      (grid), at the IMU rate and at every frame
+//   truth.csv          timestamp_ns, east/north/up (m, grid frame about the map centre; up above
+//                      the ground plane), lat, lon, alt_m (ellipsoidal), qw..qz (q_world_body,
+//                      ENU <- FRD), ve/vn/vu, heading_deg (grid), agl_m (height above the
+//                      ground straight below), at the IMU rate and at every frame
 //
 // The world frame is the map's UTM grid, origin at the map centre: "north" is grid north
 // (the default world sits on its zone's central meridian, where grid and true north agree).
@@ -25,6 +27,7 @@
 #include <vector>
 
 #include "skyfix/core/params/params.h"
+#include "skyfix/sensors/sim/terrain.h"
 #include "skyfix/sensors/sim/trajectory.h"
 #include "skyfix/sensors/sim/world.h"
 
@@ -108,6 +111,7 @@ struct OutputSimOptions {
 struct SimulationOptions {
   WorldOptions world;
   MapOptions map;
+  TerrainOptions terrain;
   FlightPlanOptions flight;
   CameraSimOptions camera;
   ImuSimOptions imu;
@@ -119,7 +123,7 @@ struct SimulationOptions {
   bool noise_free = false;  // every error model off (tests)
 };
 
-// Reads a simulation config (sections world, map, flight, camera, imu, baro, ahrs, gnss, follower,
+// Reads a simulation config (sections world, map, terrain, flight, camera, imu, baro, ahrs, gnss, follower,
 // output). Every problem goes to `diagnostics` with its location.
 SimulationOptions load_simulation(const std::filesystem::path& file, const std::vector<std::string>& overrides,
                                   Diagnostics& diagnostics);

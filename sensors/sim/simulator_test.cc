@@ -6,6 +6,7 @@
 #include <cmath>
 #include <fstream>
 #include <iterator>
+#include <optional>
 
 #include "skyfix/core/base/time.h"
 #include "skyfix/core/geo/geodesy.h"
@@ -79,13 +80,34 @@ TEST(Simulator, WorldIsDeterministicPerSeed) {
 
 // A bright dot at a known world point is rendered, found by its intensity centroid, and
 // compared with the camera model's projection of that point.
-TEST(Simulator, KnownWorldPointLandsAtItsPredictedPixel) {
+// A 2000 x 2000 black map with one Gaussian dot (sigma 2.5 px) at `dot`.
+cv::Mat dot_map(const cv::Point2d& dot) {
   cv::Mat img(2000, 2000, CV_8UC1, cv::Scalar(0));
-  const cv::Point2d dot(1234.0, 876.0);
   for (int y = -12; y <= 12; ++y)
     for (int x = -12; x <= 12; ++x)
       img.at<std::uint8_t>(int(dot.y) + y, int(dot.x) + x) =
           static_cast<std::uint8_t>(250 * std::exp(-(x * x + y * y) / (2 * 2.5 * 2.5)));
+  return img;
+}
+
+// The intensity centroid of the brightest spot of a rendered frame (nullopt: no dot seen).
+std::optional<Eigen::Vector2d> bright_spot(const cv::Mat& out) {
+  double max_v;
+  cv::Point max_p;
+  cv::minMaxLoc(out, nullptr, &max_v, nullptr, &max_p);
+  if (!(max_v > 100)) return std::nullopt;
+  double sw = 0, sx = 0, sy = 0;
+  for (int y = std::max(0, max_p.y - 20); y < std::min(out.rows, max_p.y + 21); ++y)
+    for (int x = std::max(0, max_p.x - 20); x < std::min(out.cols, max_p.x + 21); ++x) {
+      const double w = out.at<std::uint8_t>(y, x);
+      sw += w, sx += w * x, sy += w * y;
+    }
+  return Eigen::Vector2d(sx / sw, sy / sw);
+}
+
+TEST(Simulator, KnownWorldPointLandsAtItsPredictedPixel) {
+  const cv::Point2d dot(1234.0, 876.0);
+  const cv::Mat img = dot_map(dot);
   auto map = std::make_shared<GeoRaster>(img, cv::Mat(), GeoRaster::GeoTransform{500000, 0.25, 0, 5200000, 0, -0.25},
                                          crs_wkt_from_epsg(32632));
   const std::vector<std::shared_ptr<const CameraModel>> cams = {
@@ -104,19 +126,79 @@ TEST(Simulator, KnownWorldPointLandsAtItsPredictedPixel) {
     const auto predicted = r.project(pose, world);
     ASSERT_TRUE(predicted.has_value());
     const cv::Mat out = r.render(pose);
-    double max_v;
-    cv::Point max_p;
-    cv::minMaxLoc(out, nullptr, &max_v, nullptr, &max_p);
-    ASSERT_GT(max_v, 100);
-    double sw = 0, sx = 0, sy = 0;
-    for (int y = std::max(0, max_p.y - 20); y < std::min(out.rows, max_p.y + 21); ++y)
-      for (int x = std::max(0, max_p.x - 20); x < std::min(out.cols, max_p.x + 21); ++x) {
-        const double w = out.at<std::uint8_t>(y, x);
-        sw += w, sx += w * x, sy += w * y;
-      }
-    const Eigen::Vector2d found(sx / sw, sy / sw);
+    const auto found_dot = bright_spot(out);
+    ASSERT_TRUE(found_dot.has_value());
+    const Eigen::Vector2d found = *found_dot;
     EXPECT_LT((found - *predicted).norm(), 0.5) << "found " << found.transpose() << " predicted " << predicted->transpose();
   }
+}
+
+// Over relief the camera sees the 3D ground: a dot painted on a true orthophoto of a hillside
+// lands where the camera projects the dot's 3D point (not where a flat ground would put it).
+TEST(Simulator, TerrainIsRenderedWithItsParallax) {
+  const cv::Point2d dot(1234.0, 876.0);
+  const cv::Mat img = dot_map(dot);
+  const GeoRaster::GeoTransform gt{500000, 0.25, 0, 5200000, 0, -0.25};
+  const std::string crs = crs_wkt_from_epsg(32632);
+  auto map = std::make_shared<GeoRaster>(img, cv::Mat(), gt, crs);
+  // A hillside: 400 m at the map's west edge rising 0.4 m per metre east, with a bump, on 2 m posts.
+  cv::Mat h(260, 260, CV_64F);
+  for (int y = 0; y < h.rows; ++y)
+    for (int x = 0; x < h.cols; ++x)
+      h.at<double>(y, x) = 400 + 0.4 * (x * 2 - 10) + 15 * std::sin(y * 0.05) * std::cos(x * 0.04);
+  const auto dem = std::make_shared<const Dem>(h, GeoRaster::GeoTransform{499990, 2, 0, 5200010, 0, -2}, crs);
+  const auto cam = PinholeCamera::make(640, 480, 500, 510, 322, 236);
+  Renderer flat(map, cam), hills(map, cam, dem, 400);
+  ASSERT_TRUE(flat.flat());
+  ASSERT_FALSE(hills.flat());
+  Eigen::Vector3d world = hills.map_pixel_to_world({dot.x, dot.y});
+  world.z() = *hills.ground_z(world.head<2>());
+  ASSERT_GT(world.z(), 100);  // the dot is 100+ m above the plane
+  CameraPose pose;
+  pose.position = world + Eigen::Vector3d(-30, 20, 90);
+  pose.q_world_camera = Eigen::AngleAxisd(0.6, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(0.12, Eigen::Vector3d::UnitY()) *
+                        Eigen::AngleAxisd(M_PI - 0.17, Eigen::Vector3d::UnitX());
+  const auto predicted = hills.project(pose, world);
+  ASSERT_TRUE(predicted.has_value());
+  // The ray back through that pixel meets the ground at the dot.
+  const auto back = hills.ground_point(pose, *predicted);
+  ASSERT_TRUE(back.has_value());
+  EXPECT_LT((*back - world).norm(), 0.05);
+  const cv::Mat out = hills.render(pose);
+  const auto found_dot = bright_spot(out);
+  ASSERT_TRUE(found_dot.has_value());
+  const Eigen::Vector2d found = *found_dot;
+  EXPECT_LT((found - *predicted).norm(), 0.5) << "found " << found.transpose() << " predicted " << predicted->transpose();
+  // Where flat ground would have put it: far away (the parallax is real).
+  const auto on_plane = flat.project(pose, Eigen::Vector3d(world.x(), world.y(), 0));
+  EXPECT_TRUE(!on_plane || (*on_plane - found).norm() > 50);
+}
+
+// Hills span the stated amplitude about the plane; a flat terrain renders exactly as no terrain.
+TEST(Simulator, HillsSpanTheirAmplitudeAndFlatTerrainChangesNothing) {
+  cv::Mat img(512, 512, CV_8UC1);
+  cv::randu(img, 0, 255);
+  auto map = std::make_shared<GeoRaster>(img, cv::Mat(), GeoRaster::GeoTransform{500000, 2, 0, 5200000, 0, -2},
+                                         crs_wkt_from_epsg(32632));
+  TerrainOptions t;
+  t.kind = "hills";
+  t.amplitude_m = 120;
+  t.wavelength_m = 400;
+  const auto hills = make_terrain(t, *map, 300);
+  EXPECT_NEAR(hills->min_height(), 180, 1e-6);
+  EXPECT_NEAR(hills->max_height(), 420, 1e-6);
+  t.kind = "flat";
+  const auto flat = make_terrain(t, *map, 300);
+  EXPECT_EQ(flat->min_height(), 300);
+  EXPECT_EQ(flat->max_height(), 300);
+  const auto cam = PinholeCamera::make(320, 240, 300, 300, 160, 120);
+  CameraPose pose;
+  pose.position = Eigen::Vector3d(10, -20, 150);
+  pose.q_world_camera = Eigen::AngleAxisd(M_PI - 0.1, Eigen::Vector3d::UnitX());
+  const cv::Mat a = Renderer(map, cam).render(pose), b = Renderer(map, cam, flat, 300).render(pose);
+  EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0);
+  t.kind = "dem";  // no file
+  EXPECT_THROW(make_terrain(t, *map, 300), Error);
 }
 
 // Strapdown integration (RK4; midpoint samples by 4-point cubic interpolation) of the IMU the
@@ -264,6 +346,34 @@ TEST(Simulator, FollowerHoldsItsDistanceBehindTheLeader) {
     EXPECT_NEAR(foll[i][3], lead[i][3], 1e-9);
   }
   EXPECT_TRUE(std::filesystem::exists(dir / "ds" / "follower" / "manifest.toml"));
+}
+
+// The dataset carries its relief: dem.tif (ellipsoidal, stated), and truth's agl_m is the
+// height above that ground.
+TEST(Simulator, WritesItsDemAndTheTruthsHeightAboveGround) {
+  testing::TempDir dir("sim_dem");
+  SimulationOptions o = small(dir);
+  o.terrain.kind = "hills";
+  o.terrain.amplitude_m = 40;
+  o.terrain.wavelength_m = 300;
+  o.flight.max_duration_s = 10;
+  o.noise_free = true;
+  simulate(o);
+  const Dem dem = Dem::load(DemSpec{dir.path() / "ds" / "dem.tif"});  // auto: the file states its datum
+  EXPECT_NEAR(dem.min_height(), o.map.ground_alt_m - 40, 1e-3);
+  EXPECT_NEAR(dem.max_height(), o.map.ground_alt_m + 40, 1e-3);
+  const CsvTable truth = CsvTable::read(dir.path() / "ds" / "truth.csv");
+  const int lat = truth.require_column("lat"), lon = truth.require_column("lon"), alt = truth.require_column("alt_m"),
+            agl = truth.require_column("agl_m");
+  ASSERT_GT(truth.rows(), 10u);
+  double spread_lo = 1e9, spread_hi = -1e9;
+  for (std::size_t r = 0; r < truth.rows(); r += 50) {
+    const auto g = dem.height({*truth.number(r, lat), *truth.number(r, lon)});
+    ASSERT_TRUE(g.has_value());
+    EXPECT_NEAR(*truth.number(r, agl), *truth.number(r, alt) - *g, 0.01);
+    spread_lo = std::min(spread_lo, *truth.number(r, agl)), spread_hi = std::max(spread_hi, *truth.number(r, agl));
+  }
+  EXPECT_GT(spread_hi - spread_lo, 5);  // level flight over hills: the height above ground changes
 }
 
 TEST(Simulator, FlightPlansDoWhatTheySay) {
