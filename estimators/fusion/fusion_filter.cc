@@ -249,7 +249,24 @@ bool FusionFilter::reinitialize_if_locked_out(Source source, const PositionFix& 
   const FusionCounts counts = s_.counts;
   const Eigen::Vector3d v = s_.x.segment<3>(kV);
   const Eigen::Matrix3d Pv = s_.P.block<3, 3>(kV, kV);
+  // The ground is the terrain's, not the filter's mistake: it is kept (its correlations with the
+  // rest dropped), and with it the height when the fixes give none.
+  const State before = s_;
   initialize(from);
+  if (before.ground_known) {
+    s_.x[kGround] = before.x[kGround];
+    s_.P(kGround, kGround) = before.P(kGround, kGround);
+    s_.ground_known = true;
+    s_.ground_learned = before.ground_learned;
+    s_.agl_applied = before.agl_applied;
+    s_.ground_flagged = before.ground_flagged, s_.stated_checked = before.stated_checked;
+    s_.ground_flag_m = before.ground_flag_m;
+  }
+  if (!s_.height_known && before.height_known) {
+    s_.x[kP + 2] = before.x[kP + 2];
+    s_.P(kP + 2, kP + 2) = before.P(kP + 2, kP + 2);
+    s_.height_known = true;
+  }
   s_.x.segment<3>(kV) = v;
   s_.P.block<3, 3>(kV, kV) = Pv + Eigen::Matrix3d::Identity() * std::pow(o_.initial_speed_sigma_mps, 2);
   s_.attitude_heading = heading;

@@ -255,6 +255,33 @@ TEST(FusionFilter, AStatedGroundThatContradictsGnssIsFlaggedAndNotUsed) {
   EXPECT_FALSE(g.ground_flagged());
 }
 
+// A re-initialization (GNSS and visual GPS agree with each other, not with the filter) starts
+// the position again; the ground under the vehicle is the terrain's and is kept.
+TEST(FusionFilter, AReinitializationKeepsTheLearnedGround) {
+  FusionFilter f{FusionOptions{}};
+  std::mt19937 rng(14);
+  fly_over_ground(f, NAN, rng, 30);
+  ASSERT_TRUE(f.ground_known());
+  const double g = f.ground_height(), gv = f.ground_variance();
+  const Eigen::Vector3d off = f.position() + Eigen::Vector3d(400, 0, 0);
+  for (int k = 1; k <= 4; ++k) {
+    const Timestamp t = 30 * kSec + k * kSec / 5;
+    PositionFix v;
+    v.enu = off;
+    v.covariance = Eigen::Matrix3d::Identity();
+    v.has_height = false;
+    f.add_fix(t, FusionFilter::Source::kVgps, v);
+    PositionFix n = v;
+    n.has_height = true;
+    n.covariance = Eigen::Vector3d(2.25, 2.25, 9).asDiagonal();
+    f.add_fix(t + 1000, FusionFilter::Source::kGnss, n);
+  }
+  ASSERT_GE(f.counts().reinitializations, 1);
+  EXPECT_TRUE(f.ground_known());
+  EXPECT_NEAR(f.ground_height(), g, 0.5);          // kept, not started again from nothing
+  EXPECT_LT(f.ground_variance(), 1.5 * gv);         // grown only by the ground's random walk since
+}
+
 TEST(FusionFilter, GnssHeightsAveragedAreNoBetterThanOneFix) {
   FusionFilter f{FusionOptions{}};
   std::mt19937 rng(13);
