@@ -96,11 +96,6 @@ Dem::Dem(GeoRaster heights, double offset_m, double sigma_m, std::string note)
 Dem::Dem(const cv::Mat& heights, const GeoRaster::GeoTransform& gt, const std::string& crs_wkt, double sigma_m)
     : Dem(height_raster(heights, gt, crs_wkt), 0, sigma_m, "ellipsoidal (given)") {}
 
-Dem Dem::load(const std::filesystem::path& file, double offset_m) {
-  Loaded l = read_file(file);
-  return Dem(height_raster(l.heights, l.gt, l.crs), offset_m, 0, "as stated, offset by the given amount");
-}
-
 Dem Dem::load(const DemSpec& s) {
   Loaded l = read_file(s.path);
   const std::string f = "DEM '" + s.path.string() + "'";
@@ -129,8 +124,9 @@ Dem Dem::load(const DemSpec& s) {
   return Dem(height_raster(l.heights, l.gt, l.crs), offset, s.sigma_m, note);
 }
 
-std::optional<double> Dem::height_crs(const Eigen::Vector2d& xy) const {
-  const Eigen::Vector2d px = r_.crs_to_pixel(xy);
+std::optional<double> Dem::height_crs(const Eigen::Vector2d& xy) const { return height_px(r_.crs_to_pixel(xy)); }
+
+std::optional<double> Dem::height_px(const Eigen::Vector2d& px) const {
   const int x0 = static_cast<int>(std::floor(px.x())), y0 = static_cast<int>(std::floor(px.y()));
   if (x0 < 0 || y0 < 0 || x0 + 1 >= r_.width() || y0 + 1 >= r_.height()) return std::nullopt;
   const cv::Mat& h = r_.image();
@@ -142,10 +138,7 @@ std::optional<double> Dem::height_crs(const Eigen::Vector2d& xy) const {
   return v + offset_;
 }
 
-std::optional<double> Dem::height(const geo::LatLon& p) const {
-  const Eigen::Vector2d px = r_.latlon_to_pixel(p);
-  return height_crs(r_.pixel_to_crs(px));
-}
+std::optional<double> Dem::height(const geo::LatLon& p) const { return height_px(r_.latlon_to_pixel(p)); }
 
 std::optional<Eigen::Vector3d> intersect_ground(const std::function<std::optional<double>(const Eigen::Vector2d&)>& height,
                                                 const Eigen::Vector3d& o, const Eigen::Vector3d& d, double lo, double hi,

@@ -43,7 +43,6 @@ class Dem {
   // Throws Error naming the file and what to set: no georeference, no vertical datum, an
   // orthometric DEM without geoid_height_m.
   static Dem load(const DemSpec& spec);
-  static Dem load(const std::filesystem::path& file, double offset_m = 0);  // heights + offset, as stated
   // A DEM from a CV_64F grid of ellipsoidal heights (NaN: NoData) in `crs_wkt` (tests, the simulator).
   Dem(const cv::Mat& heights, const GeoRaster::GeoTransform& gt, const std::string& crs_wkt, double sigma_m = 0);
 
@@ -69,6 +68,7 @@ class Dem {
 
  private:
   Dem(GeoRaster heights, double offset_m, double sigma_m, std::string note);
+  std::optional<double> height_px(const Eigen::Vector2d& px) const;  // bilinear at a raster pixel
   GeoRaster r_;  // CV_64F heights, mask = valid
   double offset_ = 0, sigma_ = 0, min_ = 0, max_ = 0;
   std::string note_;
