@@ -5,7 +5,7 @@ skyfix_add_module(estimators
     localization/naive_baseline.cc localization/evaluation.cc localization/ground_scale.cc localization/reference_views.cc
     odometry/klt_tracker.cc odometry/homography_odometry.cc odometry/anchored_odometry.cc odometry/naive_odometry.cc fusion/fusion_filter.cc evaluation/trajectory.cc
     evaluation/map_benchmark.cc georef/blur.cc georef/helmert.cc georef/footprint.cc georef/selection.cc georef/clock_offset.cc georef/yaw_check.cc georef/photo_pair.cc georef/image_chain.cc
-    georef/georef_job.cc georef/photo_placement.cc swarm/formation.cc evaluation/formation.cc ground/triangulation.cc ground/track_filter.cc ground/frame_sync.cc ground/multiview.cc ground/multiview_job.cc ground/svr_mapper.cc ground/detection_sync.cc ground/blob_detector.cc ground/dnn_detector.cc evaluation/curve_alignment.cc evaluation/flight_report.cc
+    georef/georef_job.cc georef/photo_placement.cc swarm/formation.cc evaluation/formation.cc ground/triangulation.cc ground/track_filter.cc ground/frame_sync.cc ground/multiview.cc ground/multiview_job.cc ground/cage_dataset.cc ground/svr_mapper.cc ground/detection_sync.cc ground/blob_detector.cc ground/dnn_detector.cc evaluation/curve_alignment.cc evaluation/flight_report.cc
   PUBLIC_LIBS skyfix::core skyfix::sensors opencv_features2d opencv_calib3d opencv_flann opencv_video
   PRIVATE_LIBS SQLite::SQLite3 Ceres::ceres opencv_ml opencv_dnn)
 

@@ -5,8 +5,10 @@
 //   - configs/ground/stereo_triangulate.toml and stereo_svr.toml on the rendered cage.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
+#include <random>
 
 #include "skyfix/core/base/strings.h"
 #include "skyfix/sensors/sim/cage.h"
@@ -76,12 +78,12 @@ TEST(GroundPipeline, MultiviewConfigReconstructsADataSetFolderAndReportsTheSync)
   std::ifstream csv(out);
   std::string line;
   std::getline(csv, line);
-  EXPECT_EQ(line, "frame,time_s,east_m,north_m,up_m,distance_m");
+  EXPECT_EQ(line, "frame,time_s,east_m,north_m,up_m,distance_m,time_error_m");
   int rows = 0;
   double worst = 0;
   while (std::getline(csv, line)) {
     ++rows;
-    worst = std::max(worst, std::stod(split(line, ',').back()));
+    worst = std::max(worst, std::stod(split(line, ',')[5]));
   }
   EXPECT_GT(rows, 2000);
   EXPECT_LT(worst, 1.0);
@@ -92,6 +94,83 @@ TEST(GroundPipeline, MultiviewConfigReconstructsADataSetFolderAndReportsTheSync)
   EXPECT_NE(report.find("\"survey_row\": 2"), std::string::npos) << report;  // camera a is row 2
   EXPECT_NE(report.find("\"metric\": true"), std::string::npos);
   EXPECT_NE(r.output.find("the rows do not follow the camera order"), std::string::npos) << r.output;
+}
+
+// A researcher's mistake: every camera's labels file is a copy of one camera's. Nothing about the
+// scene can be measured from it; the run must fail and say why, never report a distance.
+testing::ShellResult run_copied(const std::string& name, double noise_px) {
+  testing::TempDir dir(name);
+  const auto cams = testing::cameras();
+  auto views = testing::render(cams, 120, 1.0, 13);
+  std::mt19937 rng(3);
+  std::normal_distribution<double> n(0, noise_px);
+  for (auto& v : views) {
+    v.pixels = views[0].pixels;
+    if (noise_px > 0)
+      for (auto& p : v.pixels) p += Eigen::Vector2d(n(rng), n(rng));
+  }
+  write_dataset(dir / "data", cams, views, {0, 1, 2, 3});
+  std::filesystem::remove_all(dir / "data" / "camera-locations");
+  return testing::run_shell(std::string(SKYFIX_BIN_DIR) + "/skyfix run " + SKYFIX_SOURCE_DIR +
+                            "/configs/ground/multiview.toml --set labels.path=" + (dir / "data").string() +
+                            " --set trajectory.path=" + (dir / "t.csv").string());
+}
+
+TEST(GroundPipeline, MultiviewRefusesOneCamerasLabelsCopiedIntoAll) {
+  const testing::ShellResult r = run_copied("multiview_copied", 0);
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_NE(r.output.find("cameras 'a' and 'b' have the same labels, frame for frame"), std::string::npos) << r.output;
+}
+
+// The same copies with 1 px of noise each, so that no two files are equal: the reconstruction
+// itself must be refused, and no distance reported.
+TEST(GroundPipeline, MultiviewRefusesAReconstructionThatCollapses) {
+  const testing::ShellResult r = run_copied("multiview_collapse", 1.0);
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_NE(r.output.find("explains"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("distance to the reference track median"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("at the same time as the reference track"), std::string::npos) << r.output;
+}
+
+// The acceptance field: seven cameras of mixed lenses (pinhole and fisheye) and frame rates (25,
+// 29.97, 30, 50, 59.94, 60 fps) started at random, no survey, 30 s rendered and labelled by the
+// blob detector (skyfix cage-dataset), reconstructed by the shipped config, scored at the same
+// time against the truth's time-stamped track.
+TEST(GroundPipeline, MultiviewReconstructsARenderedSevenCameraFieldWithMixedFrameRates) {
+  testing::TempDir dir("multiview_field7");
+  const std::string bin = std::string(SKYFIX_BIN_DIR) + "/skyfix ";
+  const testing::ShellResult sim = testing::run_shell(bin + "cage-dataset --rig " + SKYFIX_SOURCE_DIR +
+                                                      "/configs/rigs/field7.toml --duration-s 30 --seed 4 --out " +
+                                                      (dir / "field7").string());
+  ASSERT_EQ(sim.code, 0) << sim.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "field7" / "camera-locations"));
+  const auto out = dir / "out" / "field7.csv";
+  const testing::ShellResult r = testing::run_shell(bin + "run " + SKYFIX_SOURCE_DIR +
+                                                    "/configs/ground/multiview.toml --set labels.path=" +
+                                                    (dir / "field7").string() + " --set trajectory.path=" + out.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  std::ifstream csv(out);
+  std::string line;
+  std::getline(csv, line);
+  std::vector<double> at_time;
+  while (std::getline(csv, line)) {
+    const auto cells = split(line, ',');
+    if (cells.size() == 7 && !cells[6].empty()) at_time.push_back(std::stod(cells[6]));
+  }
+  ASSERT_GT(at_time.size(), 800u);
+  std::sort(at_time.begin(), at_time.end());
+  std::ifstream js(std::filesystem::path(out).replace_extension(".json"));
+  const std::string report((std::istreambuf_iterator<char>(js)), std::istreambuf_iterator<char>());
+  const auto traj = report.find("\"trajectory\": {");
+  ASSERT_NE(traj, std::string::npos) << report;
+  const auto key = report.find("\"reprojection_rms_px\": ", traj);
+  const double rms = std::stod(report.substr(key + 23));
+  std::printf("field7 rendered, 30 s: %zu points, at the same time median %.3f m, p90 %.3f m; reprojection %.2f px\n",
+              at_time.size(), at_time[at_time.size() / 2], at_time[at_time.size() * 9 / 10], rms);
+  EXPECT_LT(at_time[at_time.size() / 2], 0.05);  // measured 0.013 m; the issue asks 0.2 m
+  EXPECT_LT(rms, 2.0);
+  EXPECT_EQ(report.find("\"posed\": false"), std::string::npos) << report;  // all seven
+  EXPECT_NE(report.find("\"time_stamps\": true"), std::string::npos);
 }
 
 TEST(GroundPipeline, MultiviewLabelsNamesAMissingCalibration) {

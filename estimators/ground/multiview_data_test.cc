@@ -6,6 +6,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <random>
 
 #include "skyfix/estimators/ground/multiview_job.h"
 #include "skyfix/test/kit/data.h"
@@ -46,11 +47,12 @@ TEST(MultiviewData, Dataset3FromTheLabelsAloneWithAndWithoutTheSurvey) {
     // Compared at the middle of the frames where the camera sees the drone: the tables give
     // alpha to 4 decimals, which alone is up to a frame at the ends of a 20000-frame video.
     // The pairwise search, from two views: within a frame for every camera that follows one
-    // linear time map (its reprojection error after the adjustment says so). The Mate 7, which
-    // recorded at a variable frame rate (upstream's warning), comes out about 2 frames off.
+    // linear time map (how far its map had to bend says so). The Mate 7, which recorded at a
+    // variable frame rate (upstream's warning), bends to the 3-frame limit, and its pairwise
+    // search comes out about 2 frames off.
     const SyncTableError s =
         sync_table_error(d.cameras[c], searched.back(), d.sync_alpha[m.reference][c], d.sync_beta[m.reference][c]);
-    if (cam.reprojection_rms_px < 5) {
+    if (cam.time_bend_frames < 2.5) {
       EXPECT_LT(std::abs(s.middle), 1.0) << cam.id;
     }
     // Refined against the trajectory of all six: within one frame, every camera.
@@ -74,6 +76,70 @@ TEST(MultiviewData, Dataset3FromTheLabelsAloneWithAndWithoutTheSurvey) {
   ASSERT_TRUE(without.aligned);
   EXPECT_LT(without.alignment.median_m, 0.5);
   EXPECT_LT(without.alignment.p90_m, 1.0);
+}
+
+// Another camera set, as a researcher brings one: dataset 3 without its survey, with each one of
+// its cameras removed in turn (so the reference, the first pair and the variable-rate Mate 7
+// change), and with every calibration perturbed. Measured against the RTK track, across it
+// (the track has no time stamps). Figures in docs/results.md.
+MultiviewJobResult run_quiet(const MultiviewDataset& d) {
+  MultiviewJobOptions o;
+  o.surveyed = "off";
+  return run_multiview_job(d, o);
+}
+
+TEST(MultiviewData, Dataset3WithoutTheSurveyAndWithAnyOneCameraRemoved) {
+  SKYFIX_REQUIRE_DATA(root, "drone-tracking");
+  const MultiviewDataset full = read_multiview_dataset(root / "dataset3");
+  for (std::size_t drop = 0; drop <= full.cameras.size(); ++drop) {
+    MultiviewDataset d = full;
+    d.surveyed_centres.clear();
+    d.sync_alpha.clear(), d.sync_beta.clear();
+    std::string what = "all six cameras";
+    if (drop < full.cameras.size()) {
+      what = "without " + full.cameras[drop].id;
+      d.cameras.erase(d.cameras.begin() + static_cast<long>(drop));
+    }
+    const MultiviewJobResult r = run_quiet(d);
+    ASSERT_TRUE(r.aligned) << what << ": " << r.refused;
+    int posed = 0;
+    for (const auto& c : r.reconstruction.cameras) posed += c.posed;
+    std::printf("dataset 3 %-14s no survey: %d of %zu cameras posed, reprojection %.2f px, distance to the track "
+                "median %.3f m, p90 %.3f m (%.0f s)\n",
+                what.c_str(), posed, d.cameras.size(), r.reconstruction.reprojection_rms_px, r.alignment.median_m,
+                r.alignment.p90_m, r.seconds);
+    EXPECT_EQ(posed, static_cast<int>(d.cameras.size())) << what;
+    EXPECT_LT(r.alignment.median_m, 0.2) << what;
+    EXPECT_LT(r.reconstruction.reprojection_rms_px, 3.0) << what;
+  }
+}
+
+TEST(MultiviewData, Dataset3WithEveryCalibrationPerturbed) {
+  SKYFIX_REQUIRE_DATA(root, "drone-tracking");
+  MultiviewDataset d = read_multiview_dataset(root / "dataset3");
+  d.surveyed_centres.clear();
+  // What a calibration from another session may be off by: focal length 2 %, the principal
+  // point 10 px, k1 by 0.02; each camera a different way.
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (auto& c : d.cameras) {
+    const auto& m = *c.camera;
+    auto dist = m.distortion();
+    if (!dist.empty()) dist[0] += 0.02 * u(rng);
+    const double s = 1 + 0.02 * u(rng);
+    c.camera = make_camera(m.model(), m.width(), m.height(), s * m.fx(), s * m.fy(), m.cx() + 10 * u(rng),
+                           m.cy() + 10 * u(rng), dist);
+  }
+  const MultiviewJobResult r = run_quiet(d);
+  for (const auto& c : r.reconstruction.cameras)
+    std::printf("  %s: %s, reprojection %.2f px, focal %.4f of the perturbed calibration's %s\n", c.id.c_str(),
+                c.posed ? "posed" : "not posed", c.reprojection_rms_px, c.focal_scale, c.why.c_str());
+  ASSERT_TRUE(r.aligned) << r.refused;
+  std::printf("dataset 3, calibrations perturbed, no survey: reprojection %.2f px, distance to the track median "
+              "%.3f m, p90 %.3f m\n",
+              r.reconstruction.reprojection_rms_px, r.alignment.median_m, r.alignment.p90_m);
+  for (const auto& c : r.reconstruction.cameras) EXPECT_TRUE(c.posed) << c.id << ": " << c.why;
+  EXPECT_LT(r.alignment.median_m, 0.2);
 }
 
 }  // namespace

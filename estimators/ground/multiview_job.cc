@@ -6,6 +6,7 @@
 
 #include <chrono>
 #include <fstream>
+#include <numeric>
 #include <sstream>
 
 #include "skyfix/core/base/diagnostics.h"
@@ -83,9 +84,33 @@ MultiviewJobResult run_multiview_job(const MultiviewDataset& d, const MultiviewJ
   if (o.align && !d.reference_track.empty()) {
     // Surveyed: the survey's z is up (campos.txt is a levelled local grid). Else the cameras' plane.
     const Eigen::Vector3d up = r.metric ? Eigen::Vector3d::UnitZ() : up_of(r);
+    CurveAlignmentOptions ao;
+    if (r.metric) ao.min_scale = 0.5, ao.max_scale = 2;  // metres already: the alignment hardly scales
     if (up.norm() > 0) {
-      out.alignment = align_to_curve(r.points, d.reference_track, up);
+      out.alignment = align_to_curve(r.points, d.reference_track, up, ao);
       out.aligned = out.alignment.ok;
+      if (!out.alignment.ok) out.refused = "alignment to the reference track refused: " + out.alignment.why;
+    } else {
+      out.refused = "alignment to the reference track refused: fewer than three cameras posed, so no vertical";
+    }
+    if (out.aligned && !d.reference_times_s.empty()) {
+      out.timed = align_in_time(r.points, r.times_s, d.reference_track, d.reference_times_s, out.alignment, ao);
+      if (!out.timed.ok) {
+        out.aligned = false;
+        out.refused = "alignment in time to the reference track refused: " + out.timed.why;
+      } else {
+        // Under the time-indexed transform, the distance across the track too.
+        out.alignment.transform = out.timed.transform;
+        out.alignment.scale = out.timed.scale;
+        for (std::size_t k = 0; k < r.points.size(); ++k)
+          out.alignment.distances_m[k] = distance_to_polyline(out.timed.apply(r.points[k]), d.reference_track);
+        std::vector<double> e = out.alignment.distances_m;
+        std::sort(e.begin(), e.end());
+        out.alignment.median_m = e[e.size() / 2];
+        out.alignment.p90_m = e[static_cast<std::size_t>(0.9 * (e.size() - 1) + 0.5)];
+        out.alignment.max_m = e.back();
+        out.alignment.mean_m = std::accumulate(e.begin(), e.end(), 0.0) / static_cast<double>(e.size());
+      }
     }
     if (out.aligned)
       for (auto& p : out.points) p = out.alignment.apply(p);
@@ -102,12 +127,14 @@ void write_multiview_trajectory(const std::filesystem::path& csv, const Multivie
   if (csv.has_parent_path()) std::filesystem::create_directories(csv.parent_path());
   std::ofstream f(csv);
   if (!f) throw Error("cannot write '" + csv.string() + "'");
-  f << "frame,time_s,east_m,north_m,up_m,distance_m\n";
+  f << "frame,time_s,east_m,north_m,up_m,distance_m,time_error_m\n";
   const auto& m = r.reconstruction;
   for (std::size_t k = 0; k < r.points.size(); ++k) {
     f << num(m.frames[k], 2) << ',' << num(m.times_s[k], 4) << ',' << num(r.points[k].x()) << ','
       << num(r.points[k].y()) << ',' << num(r.points[k].z()) << ',';
     if (r.aligned) f << num(r.alignment.distances_m[k]);
+    f << ',';
+    if (r.aligned && r.timed.ok && std::isfinite(r.timed.errors_m[k])) f << num(r.timed.errors_m[k]);
     f << '\n';
   }
   if (!f) throw Error("error writing '" + csv.string() + "'");
@@ -158,9 +185,15 @@ void write_multiview_picture(const std::filesystem::path& png, const MultiviewDa
   std::string title = "reconstruction from " + std::to_string(d.cameras.size()) + " cameras" +
                       (r.surveyed ? " with the survey" : ", labels only");
   cv::putText(img, title, {10, 22}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
-  if (r.aligned)
+  if (!r.refused.empty())
+    cv::putText(img, "REFUSED: " + r.refused.substr(0, 140), {10, 44}, cv::FONT_HERSHEY_SIMPLEX, 0.45,
+                cv::Scalar(0, 0, 220), 1, cv::LINE_AA);
+  else if (r.aligned)
     cv::putText(img,
-                "distance to the reference track (grey): median " + format_fixed(r.alignment.median_m, 2) + " m, p90 " +
+                (r.timed.ok ? "at the same time as the reference track: median " + format_fixed(r.timed.median_m, 2) +
+                                  " m; across it (grey): median "
+                            : std::string("distance to the reference track (grey): median ")) +
+                    format_fixed(r.alignment.median_m, 2) + " m, p90 " +
                     format_fixed(r.alignment.p90_m, 2) + " m; colour 0 m (blue) to 1 m (red)",
                 {10, 44}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
   const double bar = std::pow(10, std::floor(std::log10((hi.x() - lo.x()) / 4)));
@@ -188,7 +221,9 @@ std::string multiview_report_json(const MultiviewDataset& d, const MultiviewJobR
       << "\", \"fps\": " << num(cam.fps) << ", \"detections\": " << cam.seen()
       << ",\n     \"sync\": {\"ok\": " << (cr.sync.ok ? "true" : "false") << ", \"alpha\": " << num(cr.sync.alpha, 6)
       << ", \"beta\": " << num(cr.sync.beta, 3) << ", \"searched_alpha\": " << num(cr.searched_alpha, 6)
-      << ", \"searched_beta\": " << num(cr.searched_beta, 3) << ", \"pairs\": " << cr.sync.pairs
+      << ", \"searched_beta\": " << num(cr.searched_beta, 3) << ", \"method\": \"" << cr.sync_method
+      << "\", \"time_segments\": " << cr.time_segments << ", \"time_bend_frames\": " << num(cr.time_bend_frames, 2)
+      << ", \"pairs\": " << cr.sync.pairs
       << ", \"inliers\": " << cr.sync.inliers;
     if (tables) {
       const double ta = d.sync_alpha[m.reference][c], tb = d.sync_beta[m.reference][c];
@@ -200,20 +235,34 @@ std::string multiview_report_json(const MultiviewDataset& d, const MultiviewJobR
     if (!cr.why.empty()) j << ", \"why\": \"" << json_escape(cr.why) << "\"";
     if (cr.posed)
       j << ", \"centre\": " << vec(cr.centre) << ", \"observations\": " << cr.observations
-        << ", \"reprojection_rms_px\": " << num(cr.reprojection_rms_px, 3)
+        << ", \"reprojection_rms_px\": " << num(cr.reprojection_rms_px, 3) << ", \"focal_scale\": " << num(cr.focal_scale, 4)
         << ", \"surveyed_error_m\": " << num(r.surveyed_error_m[c], 3);
     if (cr.posed && m.metric) j << ", \"survey_row\": " << m.survey_rows[c] + 1;
     j << "}" << (c + 1 < d.cameras.size() ? "," : "") << "\n";
   }
   j << "  ],\n  \"trajectory\": {\"points\": " << m.points.size() << ", \"observations\": " << m.observations
     << ", \"reprojection_rms_px\": " << num(m.reprojection_rms_px, 3) << "},\n";
+  j << "  \"refused\": " << (r.refused.empty() ? "null" : "\"" + json_escape(r.refused) + "\"") << ",\n";
   j << "  \"reference_track\": ";
-  if (r.aligned) {
-    j << "{\"points\": " << d.reference_track.size() << ", \"scale\": " << num(r.alignment.scale, 5)
-      << ", \"median_m\": " << num(r.alignment.median_m, 3) << ", \"mean_m\": " << num(r.alignment.mean_m, 3)
-      << ", \"p90_m\": " << num(r.alignment.p90_m, 3) << ", \"max_m\": " << num(r.alignment.max_m, 3)
-      << ",\n    \"method\": \"similarity by ICP to the track's polyline; distance across the track (the track has no "
-         "time stamps, so an error along it is not measured)\"}";
+  const auto& a = r.alignment;
+  if (!d.reference_track.empty() && (r.aligned || !r.refused.empty())) {
+    const bool timed = !d.reference_times_s.empty();
+    j << "{\"points\": " << d.reference_track.size() << ", \"time_stamps\": " << (timed ? "true" : "false")
+      << ", \"scale\": " << num(a.scale, 5) << ", \"median_m\": " << num(a.median_m, 3)
+      << ", \"mean_m\": " << num(a.mean_m, 3) << ", \"p90_m\": " << num(a.p90_m, 3)
+      << ", \"max_m\": " << num(a.max_m, 3);
+    if (timed && r.timed.matched > 0)
+      j << ",\n    \"at_the_same_time\": {\"points\": " << r.timed.matched << ", \"median_m\": "
+        << num(r.timed.median_m, 3) << ", \"mean_m\": " << num(r.timed.mean_m, 3) << ", \"p90_m\": "
+        << num(r.timed.p90_m, 3) << ", \"max_m\": " << num(r.timed.max_m, 3) << ", \"clock_rate\": "
+        << num(r.timed.rate, 7) << ", \"clock_offset_s\": " << num(r.timed.offset_s, 3) << "}";
+    j << ",\n    \"method\": \""
+      << (timed ? "the track has time stamps: the clock map and a similarity on the points at the same time "
+                  "(at_the_same_time, the error along the track too); median_m..max_m: the distance across the "
+                  "track under the same transform"
+                : "similarity by ICP to the track's polyline; distance across the track (the track has no time "
+                  "stamps, so an error along it is not measured)")
+      << "\"}";
   } else {
     j << "null";
   }

@@ -25,13 +25,21 @@ struct MultiviewJobResult {
   bool surveyed = false;  // the surveyed centres were used
   bool aligned = false;   // the points are in the reference track's frame
   CurveAlignment alignment;
+  // With time stamps on the reference track: the error at the same time (then `points` and the
+  // alignment's distances are under its transform). timed.ok false and why "" when not tried.
+  TimedAlignment timed;
+  // Not empty: the result is degenerate and must not be reported as a measurement (which check,
+  // and its figures). The outputs are still written, so that it can be looked at.
+  std::string refused;
   std::vector<Eigen::Vector3d> points;   // in the reference track's frame when aligned
   std::vector<double> surveyed_error_m;  // per camera: |centre - its survey row| after adjustment (NaN: none)
   double seconds = 0;
 };
 
 // Throws Error when `surveyed = "on"` and the data set has no campos.txt, or when the
-// reconstruction fails (multiview.h).
+// reconstruction fails (multiview.h). An alignment that is degenerate (curve_alignment.h: a scale
+// outside 0.5-2 for a metric reconstruction, a spread far from the track's, a single point) is
+// returned with `refused` set.
 MultiviewJobResult run_multiview_job(const MultiviewDataset& d, const MultiviewJobOptions& o);
 
 // How far an estimated sync is from a table's, in frames of the camera: at the middle of the

@@ -4,6 +4,7 @@
 
 #include <Eigen/Dense>
 
+#include <algorithm>
 #include <cmath>
 
 namespace skyfix {
@@ -52,6 +53,10 @@ TriangulatedPoint triangulate(const std::vector<TriangulationView>& views, const
     return t;
   }
   Eigen::Vector3d x = A.ldlt().solve(b);
+  if (!x.allFinite()) {
+    t.why = "the rays do not meet (a camera's pose or ray is not finite)";
+    return t;
+  }
   for (std::size_t i = 0; i < views.size(); ++i)
     if (dirs[i].dot(x - views[i].centre) <= 0) {
       t.why = "the rays meet behind camera " + std::to_string(i);
@@ -77,6 +82,12 @@ TriangulatedPoint triangulate(const std::vector<TriangulationView>& views, const
   double cost = 0;
   std::vector<double> residuals;
   problem.Evaluate(ceres::Problem::EvaluateOptions(), &cost, &residuals, nullptr, nullptr);
+  // A point the lens model cannot project (its sentinel error is 1e302) or a wild one: no
+  // covariance is defined there (and Eigen's SVD does not survive it).
+  if (!x.allFinite() || !std::all_of(residuals.begin(), residuals.end(), [](double r) { return std::abs(r) < 1e8; })) {
+    t.why = "the point does not project into every camera (reprojection error not finite)";
+    return t;
+  }
   double sum2 = 0;
   for (std::size_t i = 0; i < views.size(); ++i)
     sum2 += (std::pow(residuals[2 * i], 2) + std::pow(residuals[2 * i + 1], 2)) * std::pow(views[i].sigma_px, 2);

@@ -101,12 +101,16 @@ class MultiviewReconstruction final : public Node {
     std::string reference;
     std::string surveyed = "auto";
     bool align = true;
-    int knot_step = 2;
-    double accel_sigma = 0.05;
-    double detection_sigma_px = 2;
-    double huber_px = 3;
-    double sync_max_offset_s = 0;
-    double sync_threshold_px = 4;
+    int knot_step = MultiviewOptions{}.knot_step;
+    double accel_sigma = MultiviewOptions{}.accel_sigma;
+    double detection_sigma_px = MultiviewOptions{}.detection_sigma_px;
+    double huber_px = MultiviewOptions{}.huber_px;
+    double sync_max_offset_s = SyncOptions{}.max_offset_s;
+    double sync_threshold_px = SyncOptions{}.threshold_px;
+    double time_segment_s = MultiviewOptions{}.time_segment_s;
+    double max_camera_rms_px = MultiviewOptions{}.max_camera_rms_px;
+    double min_explained = MultiviewOptions{}.min_explained;
+    bool sync_to_trajectory = MultiviewOptions{}.sync_to_trajectory;
     static void declare(Schema<Options>& s) {
       s.param("path", &Options::path).writes_file()
           .required()
@@ -131,7 +135,8 @@ class MultiviewReconstruction final : public Node {
       s.param("knot_step", &Options::knot_step).range(1, 100).doc("reference frames between trajectory knots");
       s.param("accel_sigma", &Options::accel_sigma)
           .range(1e-4, 10)
-          .doc("motion prior: 1-sigma acceleration in camera-layout sizes per s^2 (0.05: about 2-3 m/s^2 over 100 m)");
+          .doc("motion prior: 1-sigma acceleration in camera-layout sizes per s^2 (0.5: about 15-25 m/s^2 over 100 m; "
+               "too stiff shows as a large reprojection error of the reference camera)");
       s.param("detection_sigma_px", &Options::detection_sigma_px).range(0.01, 100).unit("px").doc("1-sigma of a label");
       s.param("huber_px", &Options::huber_px).range(0.1, 1000).unit("px").doc("robust loss of the detections");
       s.param("sync_max_offset_s", &Options::sync_max_offset_s)
@@ -142,6 +147,23 @@ class MultiviewReconstruction final : public Node {
           .range(0.1, 100)
           .unit("px")
           .doc("epipolar threshold of the sync search and the first pair");
+      s.param("time_segment_s", &Options::time_segment_s)
+          .range(0, 3600)
+          .unit("s")
+          .doc(
+              "a variable frame rate: each camera's time map may bend, an offset per this many seconds of its video, "
+              "kept when it lowers the camera's error by 10 %; 0: straight maps only");
+      s.param("max_camera_rms_px", &Options::max_camera_rms_px)
+          .range(0, 1000)
+          .unit("px")
+          .doc(
+              "a camera above this reprojection RMS after the adjustment is left out (worst first) and the rest adjusted "
+              "again; the reference above it fails the run; 0: keep every camera");
+      s.param("min_explained", &Options::min_explained)
+          .range(0, 1)
+          .doc("refuse a reconstruction that explains less than this fraction of its posed cameras' detections");
+      s.param("sync_to_trajectory", &Options::sync_to_trajectory)
+          .doc("sync a camera the pairwise search could not place against the trajectory of the others (PnP)");
     }
   };
   static constexpr const char* kType = "multiview_reconstruction";
@@ -209,6 +231,10 @@ class MultiviewReconstruction final : public Node {
     r.huber_px = o_.huber_px;
     r.sync.max_offset_s = o_.sync_max_offset_s;
     r.sync.threshold_px = o_.sync_threshold_px;
+    r.time_segment_s = o_.time_segment_s;
+    r.max_camera_rms_px = o_.max_camera_rms_px;
+    r.min_explained = o_.min_explained;
+    r.sync_to_trajectory = o_.sync_to_trajectory;
     r.progress = [this](const std::string& s) { SKYFIX_LOG_INFO("{}: {}", name_, s); };
     SKYFIX_LOG_INFO("{}: reconstructing from {} detections of {} cameras", name_, received_, d_.cameras.size());
     const MultiviewJobResult res = run_multiview_job(d_, jo);
@@ -218,8 +244,18 @@ class MultiviewReconstruction final : public Node {
     std::ofstream(json) << multiview_report_json(d_, res);
     std::filesystem::path png = o_.path;
     write_multiview_picture(png.replace_extension(".png"), d_, res);
-    if (res.aligned)
-      SKYFIX_LOG_INFO("{}: {} points, distance to the reference track median {:.3f} m, p90 {:.3f} m; {}, {} and {}",
+    if (!res.refused.empty())
+      throw Error(name_ + ": " + res.refused + ". Not a measurement: the reconstruction or its alignment is "
+                  "degenerate (docs/ground-tracker.md, \"Refusals\"); what was found is in " + json.string() + " and " +
+                  png.string());
+    if (res.aligned && res.timed.ok)
+      SKYFIX_LOG_INFO("{}: {} points; at the same time as the reference track: median {:.3f} m, p90 {:.3f} m (clock "
+                      "offset {:.3f} s); across it: median {:.3f} m; {}, {} and {}",
+                      name_, res.points.size(), res.timed.median_m, res.timed.p90_m, res.timed.offset_s,
+                      res.alignment.median_m, o_.path.string(), json.string(), png.string());
+    else if (res.aligned)
+      SKYFIX_LOG_INFO("{}: {} points, distance to the reference track median {:.3f} m, p90 {:.3f} m (across the "
+                      "track: it has no time stamps, so an error along it is not measured); {}, {} and {}",
                       name_, res.points.size(), res.alignment.median_m, res.alignment.p90_m, o_.path.string(),
                       json.string(), png.string());
     else

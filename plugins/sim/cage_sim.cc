@@ -40,7 +40,7 @@ class CageSimNode final : public Node {
           .doc("which cameras of the rig, in output order (cam0, cam1, ...); empty: every posed camera, by name");
       s.param("size_m", &Options::size_m).doc("the cage: [x, y, z] metres; the drone keeps 0.3 m from its walls");
       s.param("duration_s", &Options::duration_s).range(0.1, 36000).unit("s").doc("length of the flight");
-      s.param("camera_hz", &Options::camera_hz).range(0.1, 1000).unit("Hz").doc("frame rate of every camera");
+      s.param("camera_hz", &Options::camera_hz).range(0.1, 1000).unit("Hz").doc("frame rate of every camera without its own `fps` in the rig file");
       s.param("mocap_hz", &Options::mocap_hz).range(0.1, 10000).unit("Hz").doc("rate of the motion-capture truth");
       s.param("phase_s", &Options::phase_s)
           .doc(
@@ -106,6 +106,7 @@ class CageSimNode final : public Node {
       for (const auto& p : load_posed_cameras(o_.rig, o_.cameras)) {
         cams.push_back({p.model, p.pose.centre, p.pose.q_world_camera});
         names_.push_back(p.name);
+        c.rates_hz.push_back(p.fps);  // 0: camera_hz
       }
     if (cams.size() > kMaxCameras)
       throw Error(o_.rig.string() + ": " + std::to_string(cams.size()) + " cameras; cage_sim has outputs for " +

@@ -192,6 +192,7 @@ std::map<std::string, RigPose> load_rig_poses(const std::filesystem::path& file)
 }
 
 std::vector<PosedCamera> load_posed_cameras(const std::filesystem::path& file, const std::vector<std::string>& names) {
+  const toml::table root = parse_rig(file);
   const auto models = load_rig_cameras(file);
   const auto poses = load_rig_poses(file);
   std::vector<std::string> want = names;
@@ -205,7 +206,15 @@ std::vector<PosedCamera> load_posed_cameras(const std::filesystem::path& file, c
     const auto p = poses.find(name);
     if (p == poses.end())
       throw Error(file.string() + ": camera." + name + " has no centre_m = [x, y, z] (where it stands, metres)");
-    out.push_back({name, m->second, p->second});
+    double fps = 0;
+    if (const auto* t = root["camera"][name].as_table(); t && t->contains("fps")) {
+      const auto v = (*t)["fps"].value<double>();
+      if (!v || !(*v > 0))
+        throw Error(file.string() + ":" + std::to_string((*t)["fps"].node()->source().begin.line) + ": camera." +
+                    name + ".fps must be a number of frames per second above 0");
+      fps = *v;
+    }
+    out.push_back({name, m->second, p->second, fps});
   }
   return out;
 }

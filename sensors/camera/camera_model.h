@@ -140,6 +140,7 @@ struct PosedCamera {
   std::string name;
   std::shared_ptr<const CameraModel> model;
   RigPose pose;
+  double fps = 0;  // the camera's optional `fps` (frames per second); 0: not given
 };
 std::vector<PosedCamera> load_posed_cameras(const std::filesystem::path& file,
                                             const std::vector<std::string>& names = {});

@@ -97,6 +97,56 @@ double read_fps(const fs::path& file) {
 
 }  // namespace
 
+void read_reference_track(const fs::path& file, std::vector<Eigen::Vector3d>* track, std::vector<double>* times_s) {
+  std::ifstream in(file);
+  if (!in) throw Error("cannot open '" + file.string() + "'");
+  track->clear();
+  times_s->clear();
+  std::string line;
+  std::size_t columns = 0;
+  int first_row = 0;
+  for (int n = 1; std::getline(in, line); ++n) {
+    std::replace(line.begin(), line.end(), ',', ' ');
+    const std::string t = trim(line);
+    if (t.empty() || t[0] == '#') continue;
+    std::istringstream s(t);
+    std::vector<double> v;
+    std::string cell;
+    bool numbers = true;
+    while (s >> cell) {
+      try {
+        std::size_t used = 0;
+        v.push_back(std::stod(cell, &used));
+        numbers = numbers && used == cell.size();
+      } catch (const std::exception&) {
+        numbers = false;
+      }
+    }
+    if (!numbers) {
+      if (!columns && track->empty()) continue;  // a header
+      throw Error(where(file, n) + "expected numbers, got '" + t + "'");
+    }
+    if (!columns) {
+      if (v.size() != 3 && v.size() != 4)
+        throw Error(where(file, n) + std::to_string(v.size()) +
+                    " columns; a reference track has 3 (E N U, metres) or 4 (t E N U: seconds, then metres)");
+      columns = v.size();
+      first_row = n;
+    } else if (v.size() != columns) {
+      throw Error(where(file, n) + std::to_string(v.size()) + " columns where line " + std::to_string(first_row) +
+                  " has " + std::to_string(columns));
+    }
+    const std::size_t o = columns - 3;
+    if (o) {
+      if (!times_s->empty() && !(v[0] > times_s->back()))
+        throw Error(where(file, n) + "time " + format_fixed(v[0], 3) + " s does not follow " +
+                    format_fixed(times_s->back(), 3) + " s (4 columns are read as t E N U, t increasing)");
+      times_s->push_back(v[0]);
+    }
+    track->emplace_back(v[o], v[o + 1], v[o + 2]);
+  }
+}
+
 int MultiviewCamera::seen() const {
   return static_cast<int>(
       std::count_if(pixels.begin(), pixels.end(), [](const auto& p) { return std::isfinite(p.x()); }));
@@ -178,9 +228,21 @@ MultiviewDataset read_multiview_dataset(const fs::path& dir, const fs::path& cal
     d.cameras.push_back(std::move(c));
   }
   if (d.cameras.empty()) throw Error(list.string() + ": no cameras");
+  for (std::size_t a = 0; a < d.cameras.size(); ++a)
+    for (std::size_t b = a + 1; b < d.cameras.size(); ++b) {
+      const auto& A = d.cameras[a];
+      const auto& B = d.cameras[b];
+      if (A.first_frame != B.first_frame || A.pixels.size() != B.pixels.size() || A.seen() == 0) continue;
+      bool same = true;
+      for (std::size_t k = 0; same && k < A.pixels.size(); ++k)
+        same = (!std::isfinite(A.pixels[k].x()) && !std::isfinite(B.pixels[k].x())) || A.pixels[k] == B.pixels[k];
+      if (same)
+        throw Error(list.string() + ": cameras '" + A.id + "' and '" + B.id + "' have the same labels, frame for " +
+                    "frame (detections/" + A.id + ".txt and detections/" + B.id +
+                    ".txt): one camera's labels copied under another's name?");
+    }
   if (fs::exists(dir / "trajectory" / "rtk.txt"))
-    for (const auto& r : read_numbers(dir / "trajectory" / "rtk.txt", 3))
-      d.reference_track.emplace_back(r[0], r[1], r[2]);
+    read_reference_track(dir / "trajectory" / "rtk.txt", &d.reference_track, &d.reference_times_s);
   const fs::path campos = dir / "camera-locations" / "campos.txt";
   if (fs::exists(campos)) {
     for (const auto& r : read_numbers(campos, 3)) d.surveyed_centres.emplace_back(r[0], r[1], r[2]);

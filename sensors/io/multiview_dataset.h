@@ -4,7 +4,8 @@
 //   DIR/cameras.txt                   "cam0 - gopro3", one camera per line: id and device
 //   DIR/detections/<id>.txt           a header line, then "frame x y" per video frame (frame from 1;
 //                                     "0 0" = not seen)
-//   DIR/trajectory/rtk.txt            optional reference track "E N U" per row ('#' comments)
+//   DIR/trajectory/rtk.txt            optional reference track "E N U" per row ('#' comments), or
+//                                     "t E N U" (4 columns: time stamps in seconds, on any clock)
 //   DIR/camera-locations/campos.txt   optional surveyed camera centres "X Y Z", one row per camera (in
 //                                     cameras.txt order, says upstream; the reconstruction checks)
 //   DIR/sync_alpha.csv, sync_beta.csv optional true sync: frame i of row camera r is frame
@@ -46,15 +47,23 @@ struct MultiviewDataset {
   std::filesystem::path dir;
   std::vector<MultiviewCamera> cameras;
   std::vector<Eigen::Vector3d> reference_track;   // rtk.txt, empty when absent
+  std::vector<double> reference_times_s;          // its time stamps (4 columns), empty when it has none
   std::vector<Eigen::Vector3d> surveyed_centres;  // campos.txt, empty when absent
   // sync_alpha/beta.csv as [reference camera][camera], by index into `cameras`; empty when absent.
   std::vector<std::vector<double>> sync_alpha, sync_beta;
 };
 
-// Throws Error "file:line: ..." for a missing cameras.txt or labels file, a malformed row, or a
-// device without a calibration (naming the folders searched).
+// Throws Error "file:line: ..." for a missing cameras.txt or labels file, a malformed row, a
+// device without a calibration (naming the folders searched), or two cameras with the same
+// labels frame for frame (a copied file).
 MultiviewDataset read_multiview_dataset(const std::filesystem::path& dir,
                                         const std::filesystem::path& calibration_dir = {});
+
+// A reference track: rows of 3 numbers (E N U) or 4 (t E N U, t increasing); '#' comments and a
+// header line are skipped. Throws Error "file:line: ..." for another column count, a row unlike
+// the first, or a time that does not increase.
+void read_reference_track(const std::filesystem::path& file, std::vector<Eigen::Vector3d>* track,
+                          std::vector<double>* times_s);
 
 // One labels file: "frame x y" rows after a header; frames not listed and "0 0" become NaN.
 // Returns the pixels from frame `first_frame` on. A row whose frame was already given (dataset

@@ -48,7 +48,10 @@ CageSim simulate_cage(const CageOptions& o, const std::vector<CageCamera>& camer
   std::normal_distribution<double> jitter(0, o.jitter_s), noise(0, o.noise_px);
   for (int c = 0; c < n_cameras; ++c) {
     const double offset = c < static_cast<int>(o.clock_offset_s.size()) ? o.clock_offset_s[c] : 0;
-    for (double tc = 0; tc <= o.duration_s + 1e-9; tc += 1 / o.camera_hz) {
+    const double hz = c < static_cast<int>(o.rates_hz.size()) && o.rates_hz[c] > 0 ? o.rates_hz[c] : o.camera_hz;
+    const auto n = static_cast<long>(std::floor(o.duration_s * hz + 1e-9));
+    for (long k = 0; k <= n; ++k) {
+      const double tc = static_cast<double>(k) / hz;
       CageFrame f;
       f.camera = c;
       f.t_s = tc;

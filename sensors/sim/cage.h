@@ -9,7 +9,7 @@
 // World frame: x east, y north, z up, the floor at z = 0 and the cage centred on the cameras.
 // Each camera lies on the floor looking straight up (its x east, y north, z up). The drone
 // flies a smooth random path (sums of slow sines) inside the cage, `margin_m` from the walls.
-// Camera frames: `camera_hz` on the camera's clock, which runs `clock_offset_s` ahead of the
+// Camera frames: `camera_hz` (or the camera's own `rates_hz`) on the camera's clock, which runs `clock_offset_s` ahead of the
 // truth's, each frame's true time jittered by `jitter_s` (1-sigma). Detections get `noise_px`
 // (1-sigma per axis). `occlusions` hide the drone from one camera for a time span.
 #pragma once
@@ -35,6 +35,7 @@ struct CageOptions {
   double duration_s = 120;
   double mocap_hz = 120;
   double camera_hz = 30;
+  std::vector<double> rates_hz;  // per camera (a mix of frame rates); missing entries camera_hz
   double baseline_m = 0.72;  // cameras at x = -b/2, +b/2 (two), or spread on x
   int cameras = 2;
   int width = 1280, height = 960;
