@@ -9,7 +9,7 @@ skyfix_add_module(sensors
 if(SKYFIX_BUILD_TESTS)
   skyfix_add_test(sensors_test
     SOURCES camera/camera_model_test.cc io/photo_metadata_test.cc io/ulog_test.cc io/byte_stream_test.cc map/geo_raster_test.cc map/dem_test.cc sim/simulator_test.cc
-      gnss/gnss_test.cc io/link_auth_test.cc io/link_receiver_test.cc io/merged_records_test.cc io/mavlink_test.cc io/dataflash_test.cc sim/vehicle_test.cc sim/sensor_noise_test.cc sim/cage_test.cc
+      gnss/gnss_test.cc io/link_auth_test.cc io/link_receiver_test.cc io/merged_records_test.cc io/mavlink_test.cc io/dataflash_test.cc sim/vehicle_test.cc sim/sensor_noise_test.cc sim/cage_test.cc io/multiview_dataset_test.cc
     LIBS skyfix::sensors opencv_calib3d GDAL::GDAL
     LABELS unit)
   target_compile_definitions(sensors_test PRIVATE SKYFIX_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

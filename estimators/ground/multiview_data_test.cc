@@ -88,31 +88,35 @@ MultiviewJobResult run_quiet(const MultiviewDataset& d) {
   return run_multiview_job(d, o);
 }
 
-TEST(MultiviewData, Dataset3WithoutTheSurveyAndWithAnyOneCameraRemoved) {
+// Parameter: the camera removed (0-5), or 6 for none. One test each, so that ctest runs them side
+// by side.
+class Dataset3WithoutTheSurvey : public ::testing::TestWithParam<int> {};
+
+TEST_P(Dataset3WithoutTheSurvey, AndWithAnyOneCameraRemoved) {
   SKYFIX_REQUIRE_DATA(root, "drone-tracking");
-  const MultiviewDataset full = read_multiview_dataset(root / "dataset3");
-  for (std::size_t drop = 0; drop <= full.cameras.size(); ++drop) {
-    MultiviewDataset d = full;
-    d.surveyed_centres.clear();
-    d.sync_alpha.clear(), d.sync_beta.clear();
-    std::string what = "all six cameras";
-    if (drop < full.cameras.size()) {
-      what = "without " + full.cameras[drop].id;
-      d.cameras.erase(d.cameras.begin() + static_cast<long>(drop));
-    }
-    const MultiviewJobResult r = run_quiet(d);
-    ASSERT_TRUE(r.aligned) << what << ": " << r.refused;
-    int posed = 0;
-    for (const auto& c : r.reconstruction.cameras) posed += c.posed;
-    std::printf("dataset 3 %-14s no survey: %d of %zu cameras posed, reprojection %.2f px, distance to the track "
-                "median %.3f m, p90 %.3f m (%.0f s)\n",
-                what.c_str(), posed, d.cameras.size(), r.reconstruction.reprojection_rms_px, r.alignment.median_m,
-                r.alignment.p90_m, r.seconds);
-    EXPECT_EQ(posed, static_cast<int>(d.cameras.size())) << what;
-    EXPECT_LT(r.alignment.median_m, 0.2) << what;
-    EXPECT_LT(r.reconstruction.reprojection_rms_px, 3.0) << what;
+  MultiviewDataset d = read_multiview_dataset(root / "dataset3");
+  d.surveyed_centres.clear();
+  d.sync_alpha.clear(), d.sync_beta.clear();
+  const auto drop = static_cast<std::size_t>(GetParam());
+  std::string what = "all six cameras";
+  if (drop < d.cameras.size()) {
+    what = "without " + d.cameras[drop].id;
+    d.cameras.erase(d.cameras.begin() + static_cast<long>(drop));
   }
+  const MultiviewJobResult r = run_quiet(d);
+  ASSERT_TRUE(r.aligned) << what << ": " << r.refused;
+  int posed = 0;
+  for (const auto& c : r.reconstruction.cameras) posed += c.posed;
+  std::printf("dataset 3 %-14s no survey: %d of %zu cameras posed, reprojection %.2f px, distance to the track "
+              "median %.3f m, p90 %.3f m (%.0f s)\n",
+              what.c_str(), posed, d.cameras.size(), r.reconstruction.reprojection_rms_px, r.alignment.median_m,
+              r.alignment.p90_m, r.seconds);
+  EXPECT_EQ(posed, static_cast<int>(d.cameras.size())) << what;
+  EXPECT_LT(r.alignment.median_m, 0.12) << what;  // measured 0.067-0.094 m; the issue asks 0.2 m
+  EXPECT_LT(r.reconstruction.reprojection_rms_px, 3.0) << what;
 }
+
+INSTANTIATE_TEST_SUITE_P(MultiviewData, Dataset3WithoutTheSurvey, ::testing::Range(0, 7));
 
 TEST(MultiviewData, Dataset3WithEveryCalibrationPerturbed) {
   SKYFIX_REQUIRE_DATA(root, "drone-tracking");
@@ -139,7 +143,7 @@ TEST(MultiviewData, Dataset3WithEveryCalibrationPerturbed) {
               "%.3f m, p90 %.3f m\n",
               r.reconstruction.reprojection_rms_px, r.alignment.median_m, r.alignment.p90_m);
   for (const auto& c : r.reconstruction.cameras) EXPECT_TRUE(c.posed) << c.id << ": " << c.why;
-  EXPECT_LT(r.alignment.median_m, 0.2);
+  EXPECT_LT(r.alignment.median_m, 0.15);  // measured 0.116 m; the issue asks 0.2 m
 }
 
 }  // namespace

@@ -190,11 +190,11 @@ void write_multiview_picture(const std::filesystem::path& png, const MultiviewDa
                 cv::Scalar(0, 0, 220), 1, cv::LINE_AA);
   else if (r.aligned)
     cv::putText(img,
-                (r.timed.ok ? "at the same time as the reference track: median " + format_fixed(r.timed.median_m, 2) +
+                (r.timed.ok ? "same time as the track: median " + format_fixed(r.timed.median_m, 2) +
                                   " m; across it (grey): median "
                             : std::string("distance to the reference track (grey): median ")) +
-                    format_fixed(r.alignment.median_m, 2) + " m, p90 " +
-                    format_fixed(r.alignment.p90_m, 2) + " m; colour 0 m (blue) to 1 m (red)",
+                    format_fixed(r.alignment.median_m, 2) + " m, p90 " + format_fixed(r.alignment.p90_m, 2) +
+                    " m; colour 0 m (blue) to 1 m (red)",
                 {10, 44}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
   const double bar = std::pow(10, std::floor(std::log10((hi.x() - lo.x()) / 4)));
   cv::line(img, {20, size.height - 20}, {20 + int(bar * scale), size.height - 20}, cv::Scalar(0, 0, 0), 3);

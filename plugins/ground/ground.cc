@@ -111,6 +111,8 @@ class MultiviewReconstruction final : public Node {
     double max_camera_rms_px = MultiviewOptions{}.max_camera_rms_px;
     double min_explained = MultiviewOptions{}.min_explained;
     bool sync_to_trajectory = MultiviewOptions{}.sync_to_trajectory;
+    bool refine_focal = MultiviewOptions{}.refine_focal;
+    double focal_sigma = MultiviewOptions{}.focal_sigma;
     static void declare(Schema<Options>& s) {
       s.param("path", &Options::path).writes_file()
           .required()
@@ -164,6 +166,11 @@ class MultiviewReconstruction final : public Node {
           .doc("refuse a reconstruction that explains less than this fraction of its posed cameras' detections");
       s.param("sync_to_trajectory", &Options::sync_to_trajectory)
           .doc("sync a camera the pairwise search could not place against the trajectory of the others (PnP)");
+      s.param("refine_focal", &Options::refine_focal)
+          .doc("adjust each camera's focal length once all are posed (a calibration from another session or mode)");
+      s.param("focal_sigma", &Options::focal_sigma)
+          .range(1e-4, 0.3)
+          .doc("1-sigma of the focal length's prior, relative to the calibration's (refine_focal)");
     }
   };
   static constexpr const char* kType = "multiview_reconstruction";
@@ -235,6 +242,8 @@ class MultiviewReconstruction final : public Node {
     r.max_camera_rms_px = o_.max_camera_rms_px;
     r.min_explained = o_.min_explained;
     r.sync_to_trajectory = o_.sync_to_trajectory;
+    r.refine_focal = o_.refine_focal;
+    r.focal_sigma = o_.focal_sigma;
     r.progress = [this](const std::string& s) { SKYFIX_LOG_INFO("{}: {}", name_, s); };
     SKYFIX_LOG_INFO("{}: reconstructing from {} detections of {} cameras", name_, received_, d_.cameras.size());
     const MultiviewJobResult res = run_multiview_job(d_, jo);
