@@ -86,6 +86,10 @@ find_package(SQLite3 REQUIRED)
 find_package(Ceres REQUIRED)
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)  # link signing (HMAC-SHA256)
 find_package(CycloneDDS REQUIRED)                 # ROS 2 pose topics (dds_sink, dds_source)
+find_package(ZLIB REQUIRED)                       # MCAP: CRC32
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)  # MCAP chunk compression
+pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
 find_library(GEOGRAPHICLIB_LIBRARY GeographicLib REQUIRED)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_SOURCE_DIR}/cmake)

@@ -39,12 +39,14 @@ skyfix_add_test(mavlink_plugins_test SOURCES mavlink_plugins_test.cc LIBS skyfix
 # The autopilot link against node-mavlink (npm, installed by scripts/mavlink/install.sh).
 skyfix_add_test(mavlink_peer_test SOURCES mavlink_peer_test.cc LIBS skyfix::estimators skyfix::sensors LABELS realtime SERIAL
   ONE_PROCESS)
+# MCAP recordings against @mcap/core (npm, installed by scripts/mcap/install.sh).
+skyfix_add_test(mcap_peer_test SOURCES mcap_peer_test.cc LIBS skyfix::sensors LABELS plugins)
 skyfix_add_test(swarm_trial_test SOURCES swarm_trial_test.cc LIBS skyfix::sensors LABELS realtime SERIAL ONE_PROCESS)
 skyfix_add_test(faults_test SOURCES faults_test.cc LIBS skyfix_testkit skyfix::sensors opencv_imgcodecs opencv_imgproc
   LABELS plugins)
 skyfix_add_test(long_accuracy_test SOURCES long_accuracy_test.cc LIBS skyfix::estimators LABELS long)
 set(pipeline_tests engine_test plugin_loader_test io_plugins_test cli_test docs_test deploy_test configs_test vision_plugins_test vgps_data_test bench_test
-  odometry_fusion_test terrain_test odometry_plugins_test outputs_test live_test georef_plugins_test realtime_fusion_test mavlink_peer_test mavlink_plugins_test long_accuracy_test
+  odometry_fusion_test terrain_test odometry_plugins_test outputs_test live_test georef_plugins_test realtime_fusion_test mavlink_peer_test mcap_peer_test mavlink_plugins_test long_accuracy_test
   reference_views_test swarm_test swarm_trial_test dds_test ground_plugins_test ground_pipeline_test faults_test)
 foreach(t ${pipeline_tests})
   target_compile_definitions(${t} PRIVATE ${test_defs})
