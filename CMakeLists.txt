@@ -87,6 +87,7 @@ find_package(Ceres REQUIRED)
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)  # link signing (HMAC-SHA256)
 find_package(CycloneDDS REQUIRED)                 # ROS 2 pose topics (dds_sink, dds_source)
 find_package(ZLIB REQUIRED)                       # MCAP: CRC32
+find_package(nlohmann_json 3 REQUIRED)            # the Foxglove server: what clients send
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)  # MCAP chunk compression
 pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)

@@ -78,13 +78,21 @@ class Session {
   // Config → validated graph; prints every diagnostic; nullptr on errors. `check_files`: also
   // the files the parameters name (file_checks.h), in the same pass.
   // The embedded config (Setup::embedded_config) when `file` is kEmbedded.
+  // `extra`: nodes added to the graph after the overrides (`run --record`, `--foxglove`).
   std::unique_ptr<Graph> load_graph(const std::string& file, const std::vector<std::string>& sets,
-                                    bool check_files = false) {
+                                    bool check_files = false, const std::vector<NodeSpec>& extra = {}) {
     Diagnostics d;
     GraphSpec spec = file == kEmbedded ? parse_config(setup_.embedded_config, embedded_name(),
                                                       std::filesystem::path(setup_.embedded_config_path).parent_path(), d)
                                        : load_config(file, d);
     apply_overrides(spec, sets, d);
+    for (const auto& n : extra) {
+      if (spec.find(n.name)) {
+        d.error(n.where, "the graph already has a node named '" + n.name + "'; rename it to use " + n.where.file);
+        continue;
+      }
+      spec.nodes.push_back(n);
+    }
     load_plugins(spec.plugin_paths);
     auto graph = Graph::build(spec, NodeRegistry::global(), d,
                               [this](std::string_view t) { return loader_.unknown_type_message(t); });
@@ -144,13 +152,49 @@ class Session {
   bool loaded_ = false;
 };
 
+// What `run --record` and `--foxglove` add to a graph: recorder nodes (docs/foxglove.md).
+struct LiveOptions {
+  std::string record;                      // an MCAP file; "" none
+  std::vector<std::string> record_ports;  // none: every port
+  int foxglove_port = -1;                 // -1: no server
+};
+
+// A recorder node for graph `i` of a run: graph i > 0 records to "<stem>.<i>.mcap", serves on port + i.
+std::vector<NodeSpec> live_nodes(const LiveOptions& o, std::size_t i) {
+  std::vector<NodeSpec> out;
+  auto node = [&](const std::string& name, const std::string& type, const std::string& flag) {
+    NodeSpec n;
+    n.name = name;
+    n.type = type;
+    n.where = SourceLocation{flag, 0, 0};
+    n.type_where = n.where;
+    n.base_dir = std::filesystem::current_path();
+    if (!o.record_ports.empty()) n.params["ports"] = {o.record_ports, n.where, n.base_dir};
+    return n;
+  };
+  if (!o.record.empty()) {
+    std::filesystem::path p(o.record);
+    if (i > 0) p = p.parent_path() / (p.stem().string() + "." + std::to_string(i) + p.extension().string());
+    NodeSpec n = node("record", "mcap_sink", "--record");
+    n.params["path"] = {p.string(), n.where, n.base_dir};
+    out.push_back(std::move(n));
+  }
+  if (o.foxglove_port >= 0) {
+    NodeSpec n = node("foxglove", "foxglove_server", "--foxglove");
+    n.params["port"] = {std::int64_t(o.foxglove_port == 0 ? 0 : o.foxglove_port + static_cast<int>(i)), n.where,
+                        n.base_dir};
+    out.push_back(std::move(n));
+  }
+  return out;
+}
+
 int cmd_run(Session& s, const std::vector<std::string>& configs, const std::vector<std::string>& sets, bool stats,
-            const std::string& trace, const std::vector<std::string>& pins) {
+            const std::string& trace, const std::vector<std::string>& pins, const LiveOptions& live) {
   if (!s.check_pins(configs, pins)) return kInvalid;
   std::vector<std::unique_ptr<Graph>> graphs;
   bool valid = true;
   for (const auto& c : configs) {
-    graphs.push_back(s.load_graph(c, sets));
+    graphs.push_back(s.load_graph(c, sets, false, live_nodes(live, graphs.size())));
     valid &= graphs.back() != nullptr;
   }
   if (!valid) return kInvalid;
@@ -314,7 +358,7 @@ int cmd_locate(Session& s, const LocateArgs& a) {
   if (!a.draw.empty()) sets.push_back("map.draw_dir=" + a.draw);
   if (!a.dem.empty()) sets.push_back("map.dem=" + a.dem);
   sets.insert(sets.end(), a.sets.begin(), a.sets.end());
-  const int rc = cmd_run(s, {config}, sets, a.stats, "", {});
+  const int rc = cmd_run(s, {config}, sets, a.stats, "", {}, {});
   if (rc != kOk) return rc;
   // Summary from the fixes file: the status column.
   std::ifstream in(a.out);
@@ -391,6 +435,14 @@ int run_cli(int argc, char** argv, const Setup& setup) {
   run->add_option("--set", sets, "override a parameter: node.param=value (repeatable)");
   run->add_flag("--stats", stats, "print per-node counts, drops and latency percentiles at the end");
   run->add_option("--trace", trace, "write a Chrome trace (JSON) of every node call to this file");
+  LiveOptions live;
+  run->add_option("--record", live.record,
+                  "record every port (or --record-ports) to this MCAP file for Foxglove (an mcap_sink node; docs/foxglove.md)");
+  run->add_option("--record-ports", live.record_ports,
+                  "the ports --record and --foxglove take: NODE.PORT or NODE (repeatable, or comma-separated)")
+      ->delimiter(',');
+  run->add_option("--foxglove", live.foxglove_port,
+                  "serve the run live to Foxglove on ws://127.0.0.1:PORT (a foxglove_server node; 0: any free port)");
 
   auto* validate = app.add_subcommand(
       "validate", "check a config without running it: a pipeline and the files it names, or any kind of job config (its `kind`) with its command's checks; exit 2 with every error");
@@ -461,7 +513,7 @@ int run_cli(int argc, char** argv, const Setup& setup) {
   Session& session = *session_ptr;
   if (embedded && configs.empty()) configs.push_back(Session::kEmbedded);
   if (embedded && config.empty()) config = Session::kEmbedded;
-  if (*run) return cmd_run(session, configs, sets, stats, trace, pins);
+  if (*run) return cmd_run(session, configs, sets, stats, trace, pins, live);
   if (*validate) return cmd_validate(session, config, sets, pins);
   if (*plugins) return cmd_plugins(session);
   if (*describe) return cmd_describe(session, type, all, markdown, messages);

@@ -3,8 +3,8 @@ configure_file(version.h.in ${CMAKE_BINARY_DIR}/generated/skyfix/core/version.h 
 
 skyfix_add_module(core
   SOURCES
-    base/diagnostics.cc base/strings.cc base/log.cc base/time.cc
-    msg/message.cc msg/packet.cc msg/estimates.cc msg/health.cc
+    base/diagnostics.cc base/strings.cc base/json_writer.cc base/log.cc base/time.cc
+    msg/message.cc msg/foxglove.cc msg/packet.cc msg/estimates.cc msg/health.cc
     params/params.cc
     config/graph_spec.cc config/config.cc config/config_kind.cc
     graph/contract.cc graph/describe.cc graph/node.cc graph/registry.cc graph/graph.cc graph/input_state.cc graph/bad_input.cc graph/file_checks.cc
@@ -21,7 +21,7 @@ set_source_files_properties(plugin/plugin_loader.cc PROPERTIES COMPILE_DEFINITIO
 if(SKYFIX_BUILD_TESTS)
   skyfix_add_test(core_test
     SOURCES base/strings_test.cc base/time_test.cc params/params_test.cc config/config_test.cc graph/input_state_test.cc
-            graph/graph_test.cc graph/feedback_test.cc geo/geodesy_test.cc geo/frames_test.cc
+            graph/graph_test.cc graph/feedback_test.cc msg/foxglove_test.cc geo/geodesy_test.cc geo/frames_test.cc
     LIBS skyfix::core
     LABELS unit)
 endif()

@@ -20,8 +20,8 @@ PACKAGES=(
   libceres-dev
   # sensors: GeoTIFF, EXIF/XMP, tile database
   libgdal-dev gdal-bin libexiv2-dev libsqlite3-dev sqlite3
-  # recordings: MCAP chunks (zlib's CRC32, zstd and lz4 compression)
-  zlib1g-dev libzstd-dev liblz4-dev
+  # recordings: MCAP chunks (zlib's CRC32, zstd and lz4 compression); the Foxglove server's JSON parser
+  zlib1g-dev libzstd-dev liblz4-dev nlohmann-json3-dev
   # links: HMAC-SHA256 signing of datagrams (libcrypto); ROS 2 pose topics over DDS (idlc)
   libssl-dev cyclonedds-dev cyclonedds-tools
   # tests and benchmarks (gpsd: the NMEA output's and gpsd_source's integration tests;

@@ -1,10 +1,10 @@
 # skyfix::sensors — what sensor data means physically and how it is read.
 skyfix_add_module(sensors
-  SOURCES io/csv.cc io/image_folder.cc io/udp.cc io/link_auth.cc io/link_datagram.cc io/link_receiver.cc io/photo_metadata.cc io/ulog.cc io/dataflash.cc io/mavlink_messages.cc io/mavlink_frame.cc io/mavlink_transport.cc io/mavlink_clock.cc io/mavlink_link.cc io/mavlink_sensors.cc io/mavlink_streams.cc io/dataset.cc io/nmea.cc io/track_files.cc io/byte_stream.cc io/point_files.cc io/multiview_dataset.cc io/gpsd.cc io/video_capture.cc io/mcap_writer.cc camera/camera_model.cc camera/gray_image.cc map/geo_raster.cc map/dem.cc
+  SOURCES io/csv.cc io/image_folder.cc io/udp.cc io/link_auth.cc io/link_datagram.cc io/link_receiver.cc io/photo_metadata.cc io/ulog.cc io/dataflash.cc io/mavlink_messages.cc io/mavlink_frame.cc io/mavlink_transport.cc io/mavlink_clock.cc io/mavlink_link.cc io/mavlink_sensors.cc io/mavlink_streams.cc io/dataset.cc io/nmea.cc io/track_files.cc io/byte_stream.cc io/point_files.cc io/multiview_dataset.cc io/gpsd.cc io/video_capture.cc io/mcap_writer.cc io/foxglove_topics.cc io/foxglove_server.cc camera/camera_model.cc camera/gray_image.cc map/geo_raster.cc map/dem.cc
     gnss/gnss_track.cc gnss/lever_arm.cc
     sim/world.cc sim/sensor_noise.cc sim/trajectory.cc sim/renderer.cc sim/simulator.cc sim/terrain.cc sim/query_frames.cc sim/vehicle.cc sim/cage.cc sim/cage_render.cc
   PUBLIC_LIBS skyfix::core opencv_imgproc opencv_imgcodecs
-  PRIVATE_LIBS exiv2lib tomlplusplus::tomlplusplus GDAL::GDAL OpenSSL::Crypto opencv_videoio ZLIB::ZLIB PkgConfig::ZSTD
+  PRIVATE_LIBS nlohmann_json::nlohmann_json exiv2lib tomlplusplus::tomlplusplus GDAL::GDAL OpenSSL::Crypto opencv_videoio ZLIB::ZLIB PkgConfig::ZSTD
     PkgConfig::LZ4)
 target_compile_definitions(skyfix_sensors PRIVATE SKYFIX_HAVE_ZSTD SKYFIX_HAVE_LZ4)
 

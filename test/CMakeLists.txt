@@ -40,7 +40,7 @@ skyfix_add_test(mavlink_plugins_test SOURCES mavlink_plugins_test.cc LIBS skyfix
 skyfix_add_test(mavlink_peer_test SOURCES mavlink_peer_test.cc LIBS skyfix::estimators skyfix::sensors LABELS realtime SERIAL
   ONE_PROCESS)
 # MCAP recordings against @mcap/core (npm, installed by scripts/mcap/install.sh).
-skyfix_add_test(mcap_peer_test SOURCES mcap_peer_test.cc LIBS skyfix::sensors LABELS plugins)
+skyfix_add_test(mcap_peer_test SOURCES mcap_peer_test.cc LIBS skyfix::sensors nlohmann_json::nlohmann_json LABELS plugins)
 skyfix_add_test(swarm_trial_test SOURCES swarm_trial_test.cc LIBS skyfix::sensors LABELS realtime SERIAL ONE_PROCESS)
 skyfix_add_test(faults_test SOURCES faults_test.cc LIBS skyfix_testkit skyfix::sensors opencv_imgcodecs opencv_imgproc
   LABELS plugins)

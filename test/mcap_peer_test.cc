@@ -1,7 +1,8 @@
-// What McapWriter (sensors/io/mcap_writer.h) writes, read back by an independent reader: the
-// @mcap/core package from npm, run by node (scripts/mcap/read.mjs, installed by
+// What McapWriter (sensors/io/mcap_writer.h) and mcap_sink write, read back by an independent
+// reader: the @mcap/core package from npm, run by node (scripts/mcap/read.mjs, installed by
 // scripts/mcap/install.sh into the build tree; not vendored). Through the summary and index and
-// as a stream, with every CRC checked.
+// as a stream, with every CRC checked. And foxglove_server, spoken to by @foxglove/ws-protocol's
+// client (scripts/mcap/ws_client.mjs).
 #include <gtest/gtest.h>
 
 #include <sys/resource.h>
@@ -10,7 +11,12 @@
 #include <fstream>
 #include <sstream>
 
+#include <nlohmann/json.hpp>
+
+#include <thread>
+
 #include "skyfix/core/base/strings.h"
+#include "skyfix/sensors/io/csv.h"
 #include "skyfix/sensors/io/mcap_writer.h"
 #include "skyfix/test/kit/shell.h"
 #include "skyfix/test/kit/temp_dir.h"
@@ -169,6 +175,253 @@ TEST_F(McapPeer, AFullDiskEndsTheFileWithAValidSummaryOfWhatWasWritten) {
   EXPECT_EQ(r.summary.at("messages"), std::to_string(written));
   EXPECT_EQ(r.summary.at("read_messages"), std::to_string(written));
   EXPECT_EQ(r.summary.at("stream_done"), "true");
+}
+
+
+// The demo pipeline (configs/demo.toml) on a short simulated flight, recorded with
+// `skyfix run --record`: every port is a topic, every message comes back in order with its
+// schema, and the recording agrees packet for packet with the CSV sinks of the same run.
+class RecordedDemo : public McapPeer {
+ protected:
+  static void SetUpTestSuite() {
+    McapPeer::SetUpTestSuite();
+    dir_ = new testing::TempDir("recorded_demo");
+    const auto ds = dir_->path() / "ds";
+    testing::ShellResult s = testing::run_shell(
+        kBin + "/skyfix simulate -q " + kSrc + "/configs/sim/demo.toml --set output.path=" + ds.string() +
+        " --set flight.length_m=200 --set flight.width_m=0 --set 'gnss.outages=[10, 20]' --set 'gnss.spoofs=[]'");
+    ASSERT_EQ(s.code, 0) << s.output;
+    const auto out = dir_->path() / "out";
+    std::string sets;
+    for (const char* kv : {"data.path=ds", "odometry.rig=ds/rig.toml", "map.path=ds/world.tif", "fused_log.path=out/fused.csv",
+                           "fused_geojson.path=out/fused.geojson", "fused_kml.path=out/fused.kml",
+                           "gnss_log.path=out/gnss.csv", "vgps_log.path=out/vgps.csv"})
+      sets += std::string(" --set ") + kv;
+    s = testing::run_shell("cd " + dir_->path().string() + " && " + kBin + "/skyfix run " + kSrc + "/configs/demo.toml" +
+                           sets + " --record out/run.mcap 2>&1");
+    log_ = new std::string(s.output);
+    ASSERT_EQ(s.code, 0) << s.output;
+    s = testing::run_shell("node " + kBin + "/../test-peers/mcap/read.mjs " + (out / "run.mcap").string());
+    ASSERT_EQ(s.code, 0) << s.output;
+    json_ = new nlohmann::json(nlohmann::json::parse(s.output));
+  }
+  static void TearDownTestSuite() {
+    delete json_;
+    delete log_;
+    delete dir_;
+  }
+  void SetUp() override {
+    McapPeer::SetUp();
+    ASSERT_TRUE(json_) << (log_ ? *log_ : "");
+  }
+  static std::vector<const nlohmann::json*> on(const std::string& topic) {
+    std::vector<const nlohmann::json*> out;
+    for (const auto& m : (*json_)["messages"])
+      if (m["topic"] == topic) out.push_back(&m);
+    return out;
+  }
+  static inline testing::TempDir* dir_ = nullptr;
+  static inline std::string* log_ = nullptr;
+  static inline nlohmann::json* json_ = nullptr;
+};
+
+TEST_F(RecordedDemo, EveryMessageComesBackThroughTheIndexAndAsAStream) {
+  const auto& j = *json_;
+  const std::size_t n = j["messages"].size();
+  EXPECT_GT(n, 10000u);
+  EXPECT_EQ(j["statistics"]["messageCount"].get<std::size_t>(), n);
+  EXPECT_EQ(j["stream"]["messages"].get<std::size_t>(), n);
+  EXPECT_TRUE(j["stream"]["done"].get<bool>());
+  EXPECT_GT(j["chunks"].get<int>(), 1) << "chunked, with a chunk index";
+  std::int64_t last = 0;
+  for (const auto& m : j["messages"]) {
+    ASSERT_GE(m["logTime"].get<std::int64_t>(), last) << "in log-time order through the index";
+    last = m["logTime"].get<std::int64_t>();
+    ASSERT_EQ(m["logTime"], m["publishTime"]) << "both are the sensor time";
+    ASSERT_EQ(m["encoding"], "json");
+  }
+}
+
+TEST_F(RecordedDemo, EveryPortOfTheGraphIsATopicWithItsOwnSchema) {
+  std::map<std::string, std::string> schema_of;
+  for (const auto& m : (*json_)["messages"]) schema_of[m["topic"]] = m["schema"];
+  const std::map<std::string, std::string> ports = {
+      {"/data/image", "skyfix.Image"},         {"/data/imu", "skyfix.ImuSample"},
+      {"/data/attitude", "skyfix.Attitude"},   {"/data/baro", "skyfix.BaroSample"},
+      {"/data/gnss", "skyfix.GnssFix"},        {"/tracker/matches", "skyfix.Matches"},
+      {"/odometry/delta", "skyfix.Displacement"}, {"/odometry/pose", "skyfix.PoseEstimate"},
+      {"/vgps_frames/out", "skyfix.Image"},    {"/features/features", "skyfix.Features"},
+      {"/map/fix", "skyfix.PoseEstimate"},     {"/fusion/pose", "skyfix.PoseEstimate"}};
+  for (const auto& [topic, schema] : ports) EXPECT_EQ(schema_of[topic], schema) << topic;
+  const std::map<std::string, std::string> views = {{"/data/image/image", "foxglove.CompressedImage"},
+                                                    {"/data/gnss/fix", "foxglove.LocationFix"},
+                                                    {"/map/fix/fix", "foxglove.LocationFix"},
+                                                    {"/fusion/pose/fix", "foxglove.LocationFix"},
+                                                    {"/fusion/pose/pose", "foxglove.PoseInFrame"},
+                                                    {"/tracker/matches/annotations", "foxglove.ImageAnnotations"},
+                                                    {"/features/features/annotations", "foxglove.ImageAnnotations"}};
+  for (const auto& [topic, schema] : views) EXPECT_EQ(schema_of[topic], schema) << topic;
+  for (const auto& s : (*json_)["schemas"]) {
+    EXPECT_EQ(s["encoding"], "jsonschema");
+    const auto schema = nlohmann::json::parse(s["data"].get<std::string>(), nullptr, false);
+    ASSERT_FALSE(schema.is_discarded()) << s["name"];
+    EXPECT_EQ(schema["title"], s["name"]);
+    EXPECT_TRUE(schema["properties"].is_object()) << s["name"];
+  }
+}
+
+TEST_F(RecordedDemo, TheRecordingAgreesPacketForPacketWithTheCsvSinks) {
+  for (const auto& [topic, csv] : std::map<std::string, std::string>{
+           {"/fusion/pose", "fused.csv"}, {"/data/gnss", "gnss.csv"}, {"/map/fix", "vgps.csv"}}) {
+    const CsvTable t = CsvTable::read(dir_->path() / "out" / csv);
+    const auto msgs = on(topic);
+    ASSERT_EQ(msgs.size(), t.rows()) << topic;
+    ASSERT_GT(t.rows(), 10u) << topic;
+    const int lat = t.column("lat");
+    for (std::size_t r = 0; r < t.rows(); ++r) {
+      ASSERT_EQ(std::to_string((*msgs[r])["logTime"].get<std::int64_t>()), t.cell(r, 0)) << topic << " row " << r;
+      const auto& data = (*msgs[r])["data"];
+      if (t.number(r, lat)) {
+        ASSERT_NEAR(data["lat"].get<double>(), *t.number(r, lat), 1e-9) << topic << " row " << r;
+      }
+    }
+  }
+}
+
+TEST_F(RecordedDemo, ImagesAreJpegsAndFixesLieOnTheMap) {
+  const auto images = on("/data/image/image");
+  ASSERT_EQ(images.size(), on("/data/image").size());
+  for (const auto* m : images) {
+    ASSERT_EQ((*m)["data"]["format"], "jpeg");
+    ASSERT_EQ((*m)["data"]["data"].get<std::string>().rfind("/9j/", 0), 0u) << "base64 of a JPEG's FF D8 FF";
+    ASSERT_EQ((*m)["data"]["timestamp"]["sec"].get<std::int64_t>() * 1000000000 + (*m)["data"]["timestamp"]["nsec"].get<std::int64_t>(),
+              (*m)["logTime"].get<std::int64_t>());
+  }
+  const auto fixes = on("/map/fix/fix");
+  ASSERT_GT(fixes.size(), 10u);
+  for (const auto* m : fixes) {
+    const auto& d = (*m)["data"];
+    EXPECT_NEAR(d["latitude"].get<double>(), 47.0, 0.01);  // configs/sim/demo.toml's world
+    EXPECT_NEAR(d["longitude"].get<double>(), 9.0, 0.015);
+    EXPECT_EQ(d["position_covariance"].size(), 9u);
+  }
+  std::size_t with_points = 0;
+  for (const auto* m : on("/tracker/matches/annotations")) with_points += !(*m)["data"]["points"].empty();
+  EXPECT_GT(with_points, on("/tracker/matches").size() / 2) << "the tracks drawn over the frames";
+}
+
+// A full disk while recording: the run goes on, says so, and the file holds a valid summary of
+// what it kept. The disk is "full" at 16 MB for every file (RLIMIT_FSIZE, SIGXFSZ ignored); the
+// writer keeps 8 MB for the summary, and 300,000 uncompressed messages need about 27 MB.
+TEST_F(McapPeer, ARunWhoseRecordingFillsTheDiskEndsTheFileCleanly) {
+  testing::TempDir dir("mcap_full_run");
+  dir.write("p.toml", R"(
+[[node]]
+name = "src"
+type = "signal_source"
+rate_hz = 1000
+duration_s = 300
+waveform = "sine"
+[[node]]
+name = "out"
+type = "null_sink"
+inputs = { in = "src" }
+[[node]]
+name = "record"
+type = "mcap_sink"
+path = "run.mcap"
+compression = "none"
+)");
+  // bash: its ulimit -f counts KiB (dash's counts 512-byte blocks).
+  const testing::ShellResult s = testing::run_shell("bash -c \"trap '' XFSZ; ulimit -f 16384; " + kBin + "/skyfix run " +
+                                                    (dir.path() / "p.toml").string() + "\" 2>&1");
+  EXPECT_EQ(s.code, 0) << "the pipeline's run is not lost to its recording: " << s.output;
+  EXPECT_NE(s.output.find("is complete up to there"), std::string::npos) << s.output;
+  const Reading r = read(dir.path() / "run.mcap");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_GT(std::stoul(r.summary.at("messages")), 50000u);
+  EXPECT_LT(std::stoul(r.summary.at("messages")), 300000u);
+  EXPECT_EQ(r.summary.at("read_messages"), r.summary.at("messages"));
+  EXPECT_EQ(r.summary.at("stream_done"), "true");
+}
+
+// foxglove_server in a running pipeline: @foxglove/ws-protocol's client subscribes to a topic
+// and gets its messages; a client that sends garbage or drops does not stop the server, and the
+// next client is served.
+TEST_F(McapPeer, AFoxgloveClientSubscribesToARunningPipeline) {
+  testing::TempDir dir("foxglove_live");
+  int port = 0;
+  {
+    const testing::ShellResult p = testing::run_shell(
+        "node -e \"const s=require('net').createServer().listen(0,'127.0.0.1',()=>{console.log(s.address().port);s.close()})\"");
+    port = std::stoi(p.output);
+  }
+  dir.write("p.toml", R"(
+[executor]
+type = "realtime"
+[[node]]
+name = "src"
+type = "signal_source"
+rate_hz = 20
+duration_s = 12
+waveform = "ramp"
+[[node]]
+name = "out"
+type = "null_sink"
+inputs = { in = "src" }
+[[node]]
+name = "live"
+type = "foxglove_server"
+port = )" + std::to_string(port) + "\n");
+  testing::ShellResult run;
+  std::thread pipeline([&] { run = testing::run_shell(kBin + "/skyfix run " + (dir.path() / "p.toml").string() + " 2>&1"); });
+  const std::string url = "ws://127.0.0.1:" + std::to_string(port);
+  const std::string client = "node " + kBin + "/../test-peers/mcap/ws_client.mjs ";
+  testing::ShellResult first;
+  for (int attempt = 0; attempt < 50; ++attempt) {  // until the server listens
+    first = testing::run_shell(client + url + " /src/out 5 2>&1");
+    if (first.output.find("ECONNREFUSED") == std::string::npos) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  const testing::ShellResult garbage = testing::run_shell(client + "--garbage " + url + " 2>&1");
+  const testing::ShellResult after = testing::run_shell(client + url + " /src/out 3 2>&1");
+  pipeline.join();
+  EXPECT_EQ(first.code, 0) << first.output;
+  EXPECT_NE(first.output.find("advertised /src/out skyfix.Scalar"), std::string::npos) << first.output;
+  std::size_t messages = 0;
+  double last = -1;
+  for (const auto& line : split(first.output, '\n')) {
+    if (line.rfind("message /src/out ", 0) != 0) continue;
+    ++messages;
+    const auto value = nlohmann::json::parse(line.substr(line.find('{')))["value"].get<double>();
+    EXPECT_GT(value, last) << "a ramp, in order: " << line;
+    last = value;
+  }
+  EXPECT_EQ(messages, 5u) << first.output;
+  EXPECT_EQ(garbage.code, 0) << garbage.output;
+  EXPECT_NE(garbage.output.find("not a JSON operation"), std::string::npos) << garbage.output;
+  EXPECT_NE(garbage.output.find("subscribe: no channel 99999"), std::string::npos) << garbage.output;
+  EXPECT_EQ(after.code, 0) << "served after the bad client: " << after.output;
+  EXPECT_EQ(run.code, 0) << run.output;
+  EXPECT_NE(run.output.find("sent an unmasked frame; disconnected"), std::string::npos) << run.output;
+}
+
+TEST_F(McapPeer, TheFoxgloveServerRefusesANonLoopbackAddressUnlessAllowed) {
+  testing::TempDir dir("foxglove_remote");
+  dir.write("p.toml", R"(
+[[node]]
+name = "src"
+type = "signal_source"
+[[node]]
+name = "live"
+type = "foxglove_server"
+host = "0.0.0.0"
+port = 0
+)");
+  const testing::ShellResult s = testing::run_shell(kBin + "/skyfix run " + (dir.path() / "p.toml").string() + " 2>&1");
+  EXPECT_NE(s.code, 0);
+  EXPECT_NE(s.output.find("host '0.0.0.0' is not a loopback address"), std::string::npos) << s.output;
+  EXPECT_NE(s.output.find("allow_remote = true"), std::string::npos) << s.output;
 }
 
 }  // namespace

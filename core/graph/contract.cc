@@ -26,6 +26,7 @@ std::string PortSpec::type_str() const {
 }
 
 bool NodeContract::is_source() const {
+  if (recorder) return false;
   for (const auto& p : inputs)
     if (p.policy != InputPolicy::kFeedback) return false;
   return true;

@@ -58,8 +58,12 @@ struct NodeContract {
   // A run monitor (the `health` node type): no inputs and no code of its own; the executor
   // emits its reports on its one output (docs/architecture.md, "Health and the watchdog").
   bool monitor = false;
+  // A recorder (the `mcap_sink` node type): no ports; the executor hands it the packets other
+  // nodes emit, on the ports it chooses (Node::record_port, Node::record), and closes it after
+  // every other node. See docs/architecture.md, "Recorders".
+  bool recorder = false;
 
-  // No input but feedback ports: it runs by produce(), not by its inputs.
+  // No input but feedback ports: it runs by produce(), not by its inputs. Not a recorder.
   bool is_source() const;
   int input_index(std::string_view name) const;   // -1 when absent
   int output_index(std::string_view name) const;  // -1 when absent
@@ -101,6 +105,8 @@ class ContractBuilder {
   ContractBuilder& lossless();
   // Marks the type as a run monitor (see NodeContract::monitor).
   ContractBuilder& monitor() { c_.monitor = true; return *this; }
+  // Marks the type as a recorder (see NodeContract::recorder).
+  ContractBuilder& recorder() { c_.recorder = true; return *this; }
 
  private:
   ContractBuilder& add_input(std::string name, const MessageType* t, InputPolicy p, std::string doc, bool opt) {

@@ -283,7 +283,7 @@ struct Builder {
         d.error(n.spec.where, "required input '" + c.inputs[in].name + "' of node '" + n.spec.name + "' (" +
                                   n.spec.type + ") is not connected; add inputs = { " + c.inputs[in].name +
                                   " = \"NODE.PORT\" } (" + c.inputs[in].doc + ")");
-    if (!c.is_source()) {
+    if (!c.is_source() && !c.recorder) {
       // Reported only when no required trigger input is missing (that error says it already).
       bool any_trigger = false, required_trigger_missing = false;
       for (std::size_t in = 0; in < c.inputs.size(); ++in) {

@@ -147,6 +147,20 @@ class Node {
   // produce() or process() call, in arrival order. Store what it says; do not emit here.
   virtual void feedback(std::size_t port, const Packet& packet) {}
   virtual void close(Outputs& out) {}
+
+  // Recorders only (ContractBuilder::recorder()). After every node has opened, record_port()
+  // is called once for each output port of every other node of the graph: return a channel
+  // number (>= 0) to be handed that port's packets, or -1. `message` is null when the port's
+  // type is decided at run time. record() then gets every packet routed on those ports, after
+  // the executor's checks, in routing order (the replay executor's is timestamp order); the
+  // realtime executor calls it under its lock, so hand the work to a thread of your own.
+  // close() follows every other node's close().
+  struct RecordedPort {
+    std::string node, node_type, port;
+    const MessageType* message = nullptr;
+  };
+  virtual int record_port(const RecordedPort& port) { return -1; }
+  virtual void record(int channel, const Packet& packet) {}
 };
 
 }  // namespace skyfix

@@ -42,7 +42,10 @@ class RealtimeRun {
         capacity_(static_cast<std::size_t>(opt.queue_size)), queued_(count_, 0), running_(count_, 0),
         rerun_(count_, 0), monitor_(rt.monitor()), watch_(monitor_ || opt.watchdog_s > 0),
         utc_(opt.clock == "utc") {
-    for (const auto& n : nodes_) sources_ += n.is_source ? 1 : 0;
+    for (const auto& n : nodes_) {
+      sources_ += n.is_source ? 1 : 0;
+      closed_ += n.is_recorder ? 1 : 0;  // closed by Runtime::finish
+    }
   }
 
   RunStats run();

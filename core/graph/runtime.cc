@@ -68,6 +68,7 @@ Runtime::Runtime(const Graph& graph, const RunOptions& options)
     n.last_out.assign(c.outputs.size(), kTimestampMin);
     n.consumers.resize(c.outputs.size());
     n.feedback_to.resize(c.outputs.size());
+    n.recorded_by.resize(c.outputs.size());
     for (std::size_t o = 0; o < c.outputs.size(); ++o)
       for (const auto& e : g.consumers[o]) (e.back ? n.feedback_to : n.consumers)[o].push_back({position[e.node], e.port});
     NodeContext ctx;
@@ -93,6 +94,11 @@ Runtime::Runtime(const Graph& graph, const RunOptions& options)
       monitor_ = n.index;
       n.is_monitor = true;
       n.is_source = false;
+    }
+    if (c.recorder) {
+      // Outside the executors' bookkeeping from the start: never scheduled, closed by finish().
+      n.is_recorder = true;
+      n.closed = true;
     }
     try {
       n.node = g.entry->type.create(g.spec.params, ctx);
@@ -148,6 +154,22 @@ void Runtime::open_all() {
       n.node->open();
     } catch (const std::exception& e) {
       rethrow(n, "open", e);
+    }
+  }
+  for (auto& r : nodes_) {
+    if (!r.is_recorder) continue;
+    for (auto& n : nodes_) {
+      if (&n == &r) continue;
+      const auto& outputs = n.info->contract().outputs;
+      for (std::size_t o = 0; o < outputs.size(); ++o) {
+        int channel = -1;
+        try {
+          channel = r.node->record_port({n.info->spec.name, n.info->spec.type, outputs[o].name, n.info->output_types[o]});
+        } catch (const std::exception& e) {
+          rethrow(r, "open", e);
+        }
+        if (channel >= 0) n.recorded_by[o].push_back({r.index, channel});
+      }
     }
   }
 }
@@ -210,6 +232,15 @@ void Runtime::refill(RtNode& n) {
 }
 
 RunStats Runtime::finish(double wall_s, bool stopped) {
+  for (auto& n : nodes_) {
+    if (!n.is_recorder) continue;
+    try {
+      timed(n, 0, [&] { n.node->close(*n.out); }, false);
+    } catch (const std::exception& e) {
+      rethrow(n, "close", e);
+    }
+    n.out->pending().clear();
+  }
   RunStats s;
   s.wall_s = wall_s;
   s.stopped = stopped;

@@ -73,6 +73,8 @@ struct RtNode {
   // Health and the watchdog (runtime.cc, health_report/watch_stalls). Under the realtime
   // executor's lock unless noted.
   bool is_monitor = false;                   // the health node: the executor emits its reports
+  bool is_recorder = false;                  // handed other nodes' packets; closed by finish()
+  std::vector<std::vector<std::pair<int, int>>> recorded_by;  // per output: (recorder's runtime index, channel)
   using WallTime = std::chrono::steady_clock::time_point;
   std::vector<float> step_ms;                // step times since the last report (steps_mutex_)
   WallTime last_step_end{};                  // when its last step finished (steps_mutex_)
@@ -131,7 +133,9 @@ class Runtime {
   template <class F>
   void timed(RtNode& n, int thread, F&& f, bool counted = true);
 
+  // Opens every node, then asks each recorder which ports it records.
   void open_all();
+  // Closes the recorders (after every other node has closed) and collects the stats.
   RunStats finish(double wall_s, bool stopped);
   // The health node (at most one per graph), or nullptr; its report period in seconds.
   RtNode* monitor() { return monitor_ < 0 ? nullptr : &nodes_[monitor_]; }
@@ -212,6 +216,14 @@ void Runtime::route(RtNode& n, Timestamp t, Push&& push) {
                     nodes_[c].info->contract().inputs[cport].name + "' expects " + in_type->name + ", got " +
                     p.type_name() + " from node '" + n.info->spec.name + "'");
       push(c, cport, p);
+    }
+    for (const auto& [r, channel] : n.recorded_by[port]) {
+      ++nodes_[r].calls;
+      try {
+        nodes_[r].node->record(channel, p);
+      } catch (const std::exception& e) {
+        rethrow(nodes_[r], "record", e);
+      }
     }
     for (const auto& [c, cport] : n.feedback_to[port]) {
       const MessageType* in_type = nodes_[c].info->contract().inputs[cport].type;

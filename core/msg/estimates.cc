@@ -39,6 +39,20 @@ void MessageTraits<msg::PoseEstimate>::csv_row(const msg::PoseEstimate& m, std::
   c.push_back(m.reason);
 }
 
+void MessageTraits<msg::PoseEstimate>::foxglove(const msg::PoseEstimate& m, Timestamp t, FoxgloveViews& v) {
+  if (m.status != msg::FixStatus::kOk) return;
+  const std::string frame = m.source.empty() ? "skyfix" : m.source;
+  if (std::isfinite(m.lat_deg) && std::isfinite(m.lon_deg))
+    v.add("fix", "foxglove.LocationFix", foxglove_location_fix(t, frame, m.lat_deg, m.lon_deg, m.alt_m, m.covariance_enu));
+  if (std::isfinite(m.east_m) && std::isfinite(m.north_m)) {
+    const std::string world = m.utm_zone == 0 ? std::string("enu")
+                                              : "utm" + std::to_string(m.utm_zone) + (m.north_hemisphere ? "n" : "s");
+    v.add("pose", "foxglove.PoseInFrame",
+          foxglove_pose_in_frame(t, world, {m.east_m, m.north_m, m.alt_m},
+                                 enu_orientation(m.heading_deg, m.pitch_deg, m.roll_deg)));
+  }
+}
+
 void MessageTraits<msg::PoseEstimate>::serialize(const msg::PoseEstimate& m, WireWriter& w) {
   w.put<std::int32_t>(static_cast<std::int32_t>(m.status));
   w.put_string(m.reason);

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "skyfix/core/msg/csv_cells.h"
+#include "skyfix/core/msg/foxglove.h"
 #include "skyfix/core/msg/message.h"
 
 namespace skyfix::msg {
@@ -137,7 +138,11 @@ struct MessageTraits<msg::PoseEstimate> {
                        "inliers", "std_east_m", "std_north_m", "std_up_m", "ve_mps", "vn_mps", "vu_mps", "pitch_deg",
                        "roll_deg", "agl_m", "ground_alt_m", "std_ground_m", "ground_source", "source", "reason"});
   }
+  static constexpr const char* kCsvText = "image,status,ground_source,source,reason";
   static void csv_row(const msg::PoseEstimate& m, std::vector<std::string>& c);
+  // "fix": foxglove.LocationFix (the Map panel), "pose": foxglove.PoseInFrame in the UTM zone's
+  // (or the local ENU) frame; both only when the estimate is ok.
+  static void foxglove(const msg::PoseEstimate& m, Timestamp t, FoxgloveViews& v);
   static void serialize(const msg::PoseEstimate& m, WireWriter& w);
   static msg::PoseEstimate deserialize(WireReader& r);
 };
@@ -150,6 +155,7 @@ struct MessageTraits<msg::Displacement> {
     c.insert(c.end(), {"valid", "dt_s", "de_m", "dn_m", "du_m", "sigma_e_m", "sigma_n_m", "sigma_u_m", "heading_deg",
                        "inliers", "matches", "scale_ratio", "reason"});
   }
+  static constexpr const char* kCsvText = "reason";
   static void csv_row(const msg::Displacement& m, std::vector<std::string>& c) {
     push_cells(c, {double(m.valid), m.dt_s, m.delta_enu.x(), m.delta_enu.y(), m.delta_enu.z(),
                    std::sqrt(m.covariance(0, 0)), std::sqrt(m.covariance(1, 1)), std::sqrt(m.covariance(2, 2)),
@@ -165,6 +171,7 @@ struct MessageTraits<msg::Detection2D> {
   static void csv_header(std::vector<std::string>& c) {
     c.insert(c.end(), {"camera_id", "frame", "x_px", "y_px", "width_px", "height_px", "score"});
   }
+  static constexpr const char* kCsvText = "camera_id";
   static void csv_row(const msg::Detection2D& m, std::vector<std::string>& c) {
     c.push_back(m.camera_id);
     c.push_back(std::to_string(m.frame));
@@ -205,6 +212,12 @@ struct MessageTraits<msg::Track3D> {
   static void csv_header(std::vector<std::string>& c) {
     c.insert(c.end(), {"x_m", "y_m", "z_m", "std_x_m", "std_y_m", "std_z_m", "vx_mps", "vy_mps", "vz_mps",
                        "reprojection_px", "status", "method"});
+  }
+  static constexpr const char* kCsvText = "status,method";
+  // "pose": foxglove.PoseInFrame in the tracker's world frame ("ground").
+  static void foxglove(const msg::Track3D& m, Timestamp t, FoxgloveViews& v) {
+    if (m.position_m.allFinite())
+      v.add("pose", "foxglove.PoseInFrame", foxglove_pose_in_frame(t, "ground", m.position_m, Eigen::Quaterniond::Identity()));
   }
   static void csv_row(const msg::Track3D& m, std::vector<std::string>& c) {
     push_cells(c, {m.position_m.x(), m.position_m.y(), m.position_m.z(), std::sqrt(m.covariance(0, 0)),
@@ -249,7 +262,14 @@ struct MessageTraits<msg::AgentState> {
     c.insert(c.end(), {"agent_id", "status", "lat", "lon", "alt_m", "east_m", "north_m", "utm_zone", "heading_deg",
                        "ve_mps", "vn_mps", "vu_mps", "std_east_m", "std_north_m", "std_up_m"});
   }
+  static constexpr const char* kCsvText = "agent_id,status";
   static void csv_row(const msg::AgentState& m, std::vector<std::string>& c);
+  // "fix": foxglove.LocationFix, when its localization is ok.
+  static void foxglove(const msg::AgentState& m, Timestamp t, FoxgloveViews& v) {
+    if (m.status == msg::FixStatus::kOk && std::isfinite(m.lat_deg) && std::isfinite(m.lon_deg))
+      v.add("fix", "foxglove.LocationFix",
+            foxglove_location_fix(t, m.agent_id, m.lat_deg, m.lon_deg, m.alt_m, m.covariance_enu));
+  }
   static void serialize(const msg::AgentState& m, WireWriter& w);
   static msg::AgentState deserialize(WireReader& r);
 };
@@ -262,6 +282,7 @@ struct MessageTraits<msg::Setpoint> {
     c.insert(c.end(), {"mode", "east_m", "north_m", "up_m", "utm_zone", "ve_mps", "vn_mps", "vu_mps", "heading_deg",
                        "separation_m", "along_error_m", "reason"});
   }
+  static constexpr const char* kCsvText = "mode,reason";
   static void csv_row(const msg::Setpoint& m, std::vector<std::string>& c);
   static void serialize(const msg::Setpoint& m, WireWriter& w);
   static msg::Setpoint deserialize(WireReader& r);

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "skyfix/core/msg/csv_cells.h"
+#include "skyfix/core/msg/foxglove.h"
 #include "skyfix/core/msg/message.h"
 
 namespace skyfix::msg {
@@ -35,6 +36,11 @@ struct MessageTraits<msg::Image> {
   static constexpr const char* kDoc = "a camera frame (cv::Mat, shared), with camera id and exposure";
   static void csv_header(std::vector<std::string>& c) {
     c.insert(c.end(), {"camera_id", "source", "width", "height", "channels", "exposure_s"});
+  }
+  static constexpr const char* kCsvText = "camera_id,source";
+  // "image": foxglove.CompressedImage (JPEG).
+  static void foxglove(const msg::Image& m, Timestamp, FoxgloveViews& v) {
+    if (!m.pixels.empty()) v.add_image("image", m.pixels, m.camera_id.empty() ? "camera" : m.camera_id);
   }
   static void csv_row(const msg::Image& m, std::vector<std::string>& c) {
     c.push_back(m.camera_id);

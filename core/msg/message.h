@@ -14,6 +14,10 @@
 //     // optional: makes links between graphs (udp_sink/udp_source) able to carry it (wire.h)
 //     static void serialize(const Scalar& m, WireWriter& w);
 //     static Scalar deserialize(WireReader& r);
+//     // optional: the csv columns that hold text (recorders type the others as numbers)
+//     static constexpr const char* kCsvText = "reason,source";
+//     // optional: views in Foxglove's well-known schemas for recorders (foxglove.h)
+//     static void foxglove(const Scalar& m, Timestamp t, FoxgloveViews& views);
 //   };
 //
 // Types are identified by name through one registry in skyfix_core, so a type seen from the
@@ -31,6 +35,10 @@
 #include "skyfix/core/msg/wire.h"
 
 namespace skyfix {
+class FoxgloveViews;
+}
+
+namespace skyfix {
 
 struct MessageType {
   std::string name;
@@ -43,6 +51,10 @@ struct MessageType {
   // csv_row appends k rows (k x the columns, each row after the cells already there, which it
   // repeats): a message holding a list, such as Health (MessageTraits::kCsvMultiRow = true).
   bool csv_multi_row = false;
+  // The csv columns that hold text, comma-separated (MessageTraits::kCsvText); empty: not said.
+  std::string csv_text;
+  // Views in Foxglove's schemas for recorders (foxglove.h); null when the type has none.
+  void (*foxglove)(const void* message, Timestamp t, FoxgloveViews& views) = nullptr;
   // Binary form for links between graphs (see wire.h); null when the type has none.
   void (*serialize)(const void* message, std::string& out) = nullptr;
   std::shared_ptr<const void> (*deserialize)(const char* data, std::size_t size) = nullptr;
@@ -77,6 +89,18 @@ struct HasCsvMultiRow<T, std::void_t<decltype(MessageTraits<T>::kCsvMultiRow)>>
     : std::integral_constant<bool, MessageTraits<T>::kCsvMultiRow> {};
 
 template <class T, class = void>
+struct HasCsvText : std::false_type {};
+template <class T>
+struct HasCsvText<T, std::void_t<decltype(MessageTraits<T>::kCsvText)>> : std::true_type {};
+
+template <class T, class = void>
+struct HasFoxglove : std::false_type {};
+template <class T>
+struct HasFoxglove<T, std::void_t<decltype(MessageTraits<T>::foxglove(std::declval<const T&>(), Timestamp{},
+                                                                       std::declval<FoxgloveViews&>()))>>
+    : std::true_type {};
+
+template <class T, class = void>
 struct HasWire : std::false_type {};
 template <class T>
 struct HasWire<T, std::void_t<decltype(MessageTraits<T>::deserialize(std::declval<WireReader&>()))>>
@@ -99,6 +123,12 @@ MessageType make_message_type() {
       MessageTraits<T>::csv_row(*static_cast<const T*>(msg), cells);
     };
     m.csv_multi_row = HasCsvMultiRow<T>::value;
+    if constexpr (HasCsvText<T>::value) m.csv_text = MessageTraits<T>::kCsvText;
+  }
+  if constexpr (HasFoxglove<T>::value) {
+    m.foxglove = [](const void* msg, Timestamp t, FoxgloveViews& v) {
+      MessageTraits<T>::foxglove(*static_cast<const T*>(msg), t, v);
+    };
   }
   if constexpr (HasWire<T>::value) {
     m.serialize = [](const void* msg, std::string& out) {

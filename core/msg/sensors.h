@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "skyfix/core/msg/csv_cells.h"
+#include "skyfix/core/msg/foxglove.h"
 #include "skyfix/core/msg/message.h"
 
 namespace skyfix::msg {
@@ -103,6 +104,16 @@ struct MessageTraits<msg::GnssFix> {
   }
   static void csv_header(std::vector<std::string>& c) {
     c.insert(c.end(), {"lat", "lon", "alt_m", "h_std_m", "v_std_m", "fix_type", "num_sats"});
+  }
+  // "fix": foxglove.LocationFix (the Map panel), when it is a fix.
+  static void foxglove(const msg::GnssFix& m, Timestamp t, FoxgloveViews& v) {
+    if (m.fix_type <= 0) return;
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Constant(NAN);
+    if (m.h_std_m > 0 && m.v_std_m > 0) {
+      const double h2 = m.h_std_m * m.h_std_m / 2;  // h_std is the horizontal radius: half on each axis
+      cov = Eigen::Vector3d(h2, h2, m.v_std_m * m.v_std_m).asDiagonal();
+    }
+    v.add("fix", "foxglove.LocationFix", foxglove_location_fix(t, "gnss", m.lat_deg, m.lon_deg, m.alt_m, cov, true));
   }
   static void csv_row(const msg::GnssFix& m, std::vector<std::string>& c) {
     push_cells(c, {m.lat_deg, m.lon_deg, m.alt_m, m.h_std_m, m.v_std_m, double(m.fix_type), double(m.num_sats)});

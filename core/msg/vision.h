@@ -44,7 +44,17 @@ template <>
 struct MessageTraits<msg::Features> {
   static constexpr const char* kName = "Features";
   static constexpr const char* kDoc = "keypoints with descriptors from one image";
+  static constexpr const char* kCsvText = "extractor";
   static void csv_header(std::vector<std::string>& c) { c.insert(c.end(), {"extractor", "count"}); }
+  // "annotations": foxglove.ImageAnnotations, the keypoints over their frame (image panel).
+  static void foxglove(const msg::Features& m, Timestamp t, FoxgloveViews& v) {
+    AnnotationPoints a;
+    a.colors = {cv::Scalar(1, 0.85, 0, 1)};
+    a.size = 3;
+    for (const auto& k : m.keypoints) a.points.push_back(k.pt * (1 / m.scale));
+    v.add("annotations", "foxglove.ImageAnnotations",
+          foxglove_image_annotations(t, {a}, std::to_string(m.keypoints.size()) + " " + m.extractor + " keypoints"));
+  }
   static void csv_row(const msg::Features& m, std::vector<std::string>& c) {
     c.push_back(m.extractor);
     push_cells(c, {double(m.keypoints.size())});
@@ -56,6 +66,23 @@ struct MessageTraits<msg::Matches> {
   static constexpr const char* kName = "Matches";
   static constexpr const char* kDoc = "putative or filtered correspondences between two feature sets";
   static void csv_header(std::vector<std::string>& c) { c.insert(c.end(), {"matches", "inliers"}); }
+  // "annotations": foxglove.ImageAnnotations over the query frame: inliers green, the others red.
+  static void foxglove(const msg::Matches& m, Timestamp t, FoxgloveViews& v) {
+    AnnotationPoints in, out;
+    in.colors = {cv::Scalar(0.2, 1, 0.3, 1)};
+    out.colors = {cv::Scalar(1, 0.2, 0.2, 0.8)};
+    const double s = m.query.scale > 0 ? 1 / m.query.scale : 1;
+    for (std::size_t k = 0; k < m.matches.size(); ++k) {
+      const int q = m.matches[k].queryIdx;
+      if (q < 0 || q >= static_cast<int>(m.query.keypoints.size())) continue;
+      const bool inlier = m.inlier_mask.empty() || (k < m.inlier_mask.size() && m.inlier_mask[k]);
+      (inlier ? in : out).points.push_back(m.query.keypoints[static_cast<std::size_t>(q)].pt * s);
+    }
+    v.add("annotations", "foxglove.ImageAnnotations",
+          foxglove_image_annotations(t, {out, in},
+                                     std::to_string(in.points.size()) + " of " + std::to_string(m.matches.size()) +
+                                         " matches kept"));
+  }
   static void csv_row(const msg::Matches& m, std::vector<std::string>& c) {
     double inl = 0;
     for (auto v : m.inlier_mask) inl += v ? 1 : 0;
