@@ -2,6 +2,7 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include <algorithm>
 #include <fstream>
 #include <iostream>
 #include <memory>
@@ -9,6 +10,7 @@
 #include "skyfix/apps/cli.h"
 #include "skyfix/estimators/evaluation/flight_report.h"
 #include "skyfix/estimators/evaluation/trajectory.h"
+#include "skyfix/sensors/io/mcap_reader.h"
 #include "skyfix/sensors/map/geo_raster.h"
 
 namespace skyfix::cli {
@@ -56,13 +58,43 @@ int run_eval(const EvalArgs& a) {
 
 struct ReportArgs {
   std::string dataset, fused, gnss, vgps, png, json;
+  std::string mcap, fused_topic = "/fusion/pose", gnss_topic = "/data/gnss", vgps_topic = "/map/fix";
   int size = 1400;
 };
 
-int run_report(const ReportArgs& a) {
+// --mcap: the recording's topics back as the csv_sink files they stand for, beside the
+// report's outputs ("<stem>.fused.csv", ...). A topic missing from the recording is an error
+// for the fused poses, and leaves GNSS or visual GPS out of the report.
+void csvs_from_recording(ReportArgs& a) {
+  const auto msgs = read_mcap_messages(a.mcap, {a.fused_topic, a.gnss_topic, a.vgps_topic});
+  const std::string stem = std::filesystem::path(a.mcap).replace_extension().string();
+  auto take = [&](const std::string& topic, std::string& csv, bool required) {
+    auto it = msgs.find(topic);
+    if (it == msgs.end()) {
+      if (required)
+        throw Error(a.mcap + " has no topic " + topic + "; name the fused poses' topic with --fused-topic (" +
+                    "`skyfix run --record` writes /NODE/PORT)");
+      std::cerr << "skyfix report: " << a.mcap << " has no topic " << topic << "; left out\n";
+      return;
+    }
+    csv = stem + "." + std::filesystem::path(topic).relative_path().string();
+    std::replace(csv.begin() + static_cast<std::ptrdiff_t>(stem.size()), csv.end(), '/', '_');
+    csv += ".csv";
+    mcap_topic_to_csv(it->second, csv);
+  };
+  take(a.fused_topic, a.fused, true);
+  take(a.gnss_topic, a.gnss, false);
+  take(a.vgps_topic, a.vgps, false);
+}
+
+int run_report(ReportArgs a) {
   try {
+    if (!a.mcap.empty() && !a.fused.empty()) throw Error("give --fused (CSV files) or --mcap (a recording), not both");
+    if (a.mcap.empty() && a.fused.empty()) throw Error("give --fused FUSED.csv, or --mcap RUN.mcap (skyfix run --record)");
+    if (!a.mcap.empty()) csvs_from_recording(a);
     const FlightReport r = make_flight_report({a.dataset, a.fused, a.gnss, a.vgps});
-    const std::filesystem::path stem = std::filesystem::path(a.fused).replace_extension();
+    const std::filesystem::path stem =
+        std::filesystem::path(a.mcap.empty() ? a.fused : a.mcap).replace_extension();
     const std::string png = a.png.empty() ? stem.string() + ".report.png" : a.png;
     const std::string json = a.json.empty() ? stem.string() + ".report.json" : a.json;
     std::ofstream(json) << to_json(r);
@@ -86,10 +118,14 @@ std::function<int()> add_report_command(CLI::App& app) {
   auto a = std::make_shared<ReportArgs>();
   auto* c = app.add_subcommand("report", "a GNSS-denied flight in ten seconds: fused and GNSS errors, spoof flags, a picture");
   c->add_option("--dataset", a->dataset, "the simulated dataset folder (truth.csv, manifest.toml, world.tif)")->required();
-  c->add_option("--fused", a->fused, "csv_sink of the fused PoseEstimate")->required();
+  c->add_option("--fused", a->fused, "csv_sink of the fused PoseEstimate (or --mcap)");
+  c->add_option("--mcap", a->mcap, "a recording (skyfix run --record) instead of the CSV files: its topics below");
+  c->add_option("--fused-topic", a->fused_topic, "--mcap: the fused poses' topic")->capture_default_str();
+  c->add_option("--gnss-topic", a->gnss_topic, "--mcap: the GnssFix topic (left out when absent)")->capture_default_str();
+  c->add_option("--vgps-topic", a->vgps_topic, "--mcap: the visual GPS fixes' topic (left out when absent)")->capture_default_str();
   c->add_option("--gnss", a->gnss, "csv_sink of the GnssFix stream (GNSS alone, for comparison)");
   c->add_option("--vgps", a->vgps, "csv_sink of the visual GPS fixes (frames localized)");
-  c->add_option("--png", a->png, "picture of truth, GNSS and fused over the map (default: FUSED + .report.png)");
+  c->add_option("--png", a->png, "picture of truth, GNSS and fused over the map (default: FUSED or MCAP + .report.png)");
   c->add_option("--json", a->json, "metrics (default: FUSED + .report.json)");
   c->add_option("--size", a->size, "long side of the picture, px")->check(CLI::Range(64, 20000))->capture_default_str();
   c->fallthrough();

@@ -15,8 +15,10 @@
 
 #include <thread>
 
+#include "skyfix/core/base/diagnostics.h"
 #include "skyfix/core/base/strings.h"
 #include "skyfix/sensors/io/csv.h"
+#include "skyfix/sensors/io/mcap_reader.h"
 #include "skyfix/sensors/io/mcap_writer.h"
 #include "skyfix/test/kit/shell.h"
 #include "skyfix/test/kit/temp_dir.h"
@@ -178,6 +180,42 @@ TEST_F(McapPeer, AFullDiskEndsTheFileWithAValidSummaryOfWhatWasWritten) {
 }
 
 
+// The reader `skyfix report --mcap` uses (sensors/io/mcap_reader.h) reads what the writer wrote,
+// for every compression, and a file cut short up to its last whole chunk.
+TEST(McapReader, ReadsWhatTheWriterWroteAndAFileCutShortUpToItsLastChunk) {
+  testing::TempDir dir("mcap_reader");
+  for (const std::string how : {"", "zstd", "lz4"}) {
+    const auto f = dir.path() / ("r" + how + ".mcap");
+    {
+      McapOptions o;
+      o.compression = how;
+      o.chunk_bytes = 4096;
+      McapWriter w(f, o);
+      const auto s = w.add_schema("skyfix.Scalar", "jsonschema", "{}");
+      const auto a = w.add_channel("/a", s, "json"), b = w.add_channel("/b", s, "json");
+      for (int i = 0; i < 1000; ++i) {
+        const std::string j = "{\"value\":" + std::to_string(i) + "}";
+        w.write(i % 2 ? b : a, std::uint64_t(i) * 1000, std::uint64_t(i) * 1000, j.data(), j.size());
+      }
+    }
+    const auto msgs = read_mcap_messages(f, {"/b"});
+    ASSERT_EQ(msgs.size(), 1u) << how;
+    ASSERT_EQ(msgs.at("/b").size(), 500u) << how;
+    EXPECT_EQ(msgs.at("/b")[7].log_time, 15000u);
+    EXPECT_EQ(msgs.at("/b")[7].data, "{\"value\":15}");
+    EXPECT_EQ(mcap_topic_to_csv(msgs.at("/b"), dir.path() / "b.csv"), 500u);
+    const CsvTable t = CsvTable::read(dir.path() / "b.csv");
+    EXPECT_EQ(t.cell(7, t.column("value")), "15");
+    // Cut in the middle: the chunks before the cut are read.
+    std::filesystem::resize_file(f, std::filesystem::file_size(f) / 2);
+    const auto part = read_mcap_messages(f);
+    EXPECT_GT(part.at("/a").size(), 50u) << how;
+    EXPECT_LT(part.at("/a").size(), 500u) << how;
+  }
+  dir.write("not.mcap", "hello");
+  EXPECT_THROW(read_mcap_messages(dir.path() / "not.mcap"), Error);
+}
+
 // The demo pipeline (configs/demo.toml) on a short simulated flight, recorded with
 // `skyfix run --record`: every port is a topic, every message comes back in order with its
 // schema, and the recording agrees packet for packet with the CSV sinks of the same run.
@@ -310,6 +348,23 @@ TEST_F(RecordedDemo, ImagesAreJpegsAndFixesLieOnTheMap) {
   EXPECT_GT(with_points, on("/tracker/matches").size() / 2) << "the tracks drawn over the frames";
 }
 
+// `skyfix report --mcap` reads the recording's topics and gives the report the CSV sinks give.
+TEST_F(RecordedDemo, TheFlightReportFromTheRecordingEqualsTheOneFromTheCsvSinks) {
+  const std::string cd = "cd " + dir_->path().string() + " && " + kBin + "/skyfix report --dataset ds ";
+  const testing::ShellResult csv = testing::run_shell(cd + "--fused out/fused.csv --gnss out/gnss.csv --vgps out/vgps.csv");
+  const testing::ShellResult mcap = testing::run_shell(cd + "--mcap out/run.mcap");
+  ASSERT_EQ(csv.code, 0) << csv.output;
+  ASSERT_EQ(mcap.code, 0) << mcap.output;
+  auto figures = [](const std::string& out) { return out.substr(0, out.find("picture:")); };
+  EXPECT_EQ(figures(mcap.output), figures(csv.output));
+  EXPECT_NE(mcap.output.find("visual GPS localized"), std::string::npos) << mcap.output;
+  EXPECT_TRUE(std::filesystem::exists(dir_->path() / "out" / "run.report.png"));
+  const testing::ShellResult wrong = testing::run_shell(cd + "--mcap out/run.mcap --fused-topic /nothing 2>&1");
+  EXPECT_NE(wrong.code, 0);
+  EXPECT_NE(wrong.output.find("has no topic /nothing; name the fused poses' topic with --fused-topic"), std::string::npos)
+      << wrong.output;
+}
+
 // A full disk while recording: the run goes on, says so, and the file holds a valid summary of
 // what it kept. The disk is "full" at 16 MB for every file (RLIMIT_FSIZE, SIGXFSZ ignored); the
 // writer keeps 8 MB for the summary, and 300,000 uncompressed messages need about 27 MB.
@@ -343,6 +398,33 @@ compression = "none"
   EXPECT_LT(std::stoul(r.summary.at("messages")), 300000u);
   EXPECT_EQ(r.summary.at("read_messages"), r.summary.at("messages"));
   EXPECT_EQ(r.summary.at("stream_done"), "true");
+}
+
+// --record-ports takes the ports named, and says so of a name that matches none.
+TEST_F(McapPeer, RecordPortsTakesTheNamedPortsAndWarnsOfAMisspelledOne) {
+  testing::TempDir dir("mcap_ports");
+  dir.write("p.toml", R"(
+[[node]]
+name = "a"
+type = "signal_source"
+duration_s = 2
+[[node]]
+name = "b"
+type = "signal_source"
+duration_s = 2
+[[node]]
+name = "health"
+type = "health"
+)");
+  const std::string f = (dir.path() / "run.mcap").string();
+  const testing::ShellResult s = testing::run_shell(kBin + "/skyfix run " + (dir.path() / "p.toml").string() +
+                                                    " --record " + f + " --record-ports b.out,healht 2>&1");
+  ASSERT_EQ(s.code, 0) << s.output;
+  EXPECT_NE(s.output.find("ports entry 'healht' names no port of the graph"), std::string::npos) << s.output;
+  const Reading r = read(f);
+  ASSERT_EQ(r.code, 0) << r.output;
+  ASSERT_EQ(r.messages.size(), 200u) << r.output;  // b only: 2 s at 100 Hz
+  for (const auto& m : r.messages) EXPECT_EQ(m.at(0), "/b/out");
 }
 
 // foxglove_server in a running pipeline: @foxglove/ws-protocol's client subscribes to a topic

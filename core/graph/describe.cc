@@ -42,7 +42,7 @@ std::string describe_text(const NodeContract& c, const std::string& library) {
   std::string o = fmt::format("{}\n  {}\n", c.type, c.doc);
   if (!c.description.empty()) o += "\n" + c.description + "\n";
   o += fmt::format("\nLibrary: {}\n\nInputs:\n", library);
-  if (c.inputs.empty()) o += "  (none: a source)\n";
+  if (c.inputs.empty()) o += c.recorder ? "  (none: a recorder, handed the packets of the ports it takes)\n" : "  (none: a source)\n";
   for (const auto& p : c.inputs)
     o += fmt::format("  {:<20} {:<14} {:<12}{}{} {}\n", p.name, p.type_str(), to_string(p.policy),
                      p.optional ? " optional" : "", p.lossless ? " lossless" : "", p.doc);

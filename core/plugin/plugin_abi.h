@@ -24,7 +24,7 @@
 #include "skyfix/core/graph/node_type.h"
 #include "skyfix/core/version.h"
 
-#define SKYFIX_PLUGIN_ABI_VERSION 3u
+#define SKYFIX_PLUGIN_ABI_VERSION 4u
 
 #define SKYFIX_STRINGIFY2(x) #x
 #define SKYFIX_STRINGIFY(x) SKYFIX_STRINGIFY2(x)

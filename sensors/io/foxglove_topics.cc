@@ -22,7 +22,9 @@ std::string FoxgloveTopics::compressed_image(Timestamp t, const FoxgloveViews::V
   const cv::Mat& m = v.pixels;
   std::string* b64 = nullptr;
   for (auto& j : jpegs_)
-    if (j.data == m.data && j.rows == m.rows && j.cols == m.cols && j.type == m.type()) b64 = &j.base64;
+    if (j.pixels.data == m.data && j.pixels.rows == m.rows && j.pixels.cols == m.cols && j.pixels.type() == m.type() &&
+        j.pixels.step == m.step)
+      b64 = &j.base64;
   if (!b64) {
     cv::Mat img = m;
     if (img.depth() != CV_8U) img.convertTo(img, CV_8U);
@@ -33,8 +35,7 @@ std::string FoxgloveTopics::compressed_image(Timestamp t, const FoxgloveViews::V
     std::vector<unsigned char> bytes;
     cv::imencode(".jpg", img, bytes, {cv::IMWRITE_JPEG_QUALITY, o_.jpeg_quality});
     if (jpegs_.size() >= 4) jpegs_.pop_front();
-    jpegs_.push_back({m.data, m.rows, m.cols, m.type(),
-                      base64_encode(std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()))});
+    jpegs_.push_back({m, base64_encode(std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()))});
     b64 = &jpegs_.back().base64;
   }
   JsonWriter j;

@@ -52,10 +52,10 @@ class FoxgloveTopics {
   FoxgloveTopicsOptions o_;
   std::vector<Channel> channels_;
   std::map<std::pair<std::string, std::string>, int> index_;  // (topic, schema name) -> channel
-  // The last few images' JPEGs (base64) by pixel buffer: one frame on several ports is encoded once.
+  // The last few images' JPEGs (base64) by pixel buffer: one frame on several ports is encoded
+  // once. The entry holds the cv::Mat, so its buffer cannot be freed and reused by a later frame.
   struct Jpeg {
-    const unsigned char* data;
-    int rows, cols, type;
+    cv::Mat pixels;
     std::string base64;
   };
   std::deque<Jpeg> jpegs_;

@@ -19,24 +19,12 @@
 
 #include "skyfix/core/base/diagnostics.h"
 #include "skyfix/core/base/log.h"
+#include "skyfix/sensors/io/mcap_format.h"
 
 namespace skyfix {
 namespace {
 
-constexpr char kMagic[] = {'\x89', 'M', 'C', 'A', 'P', '0', '\r', '\n'};
-enum Op : std::uint8_t {
-  kHeader = 0x01,
-  kFooter = 0x02,
-  kSchema = 0x03,
-  kChannel = 0x04,
-  kMessage = 0x05,
-  kChunk = 0x06,
-  kMessageIndex = 0x07,
-  kChunkIndex = 0x08,
-  kStatistics = 0x0B,
-  kSummaryOffset = 0x0E,
-  kDataEnd = 0x0F,
-};
+using namespace mcap;
 
 // Little-endian serialization of the specification's types.
 struct Bytes {
