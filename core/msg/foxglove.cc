@@ -1,6 +1,7 @@
 #include "skyfix/core/msg/foxglove.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdlib>
 
@@ -97,13 +98,35 @@ void color(JsonWriter& j, const cv::Scalar& c) {
   j.begin_object().field("r", c[0]).field("g", c[1]).field("b", c[2]).field("a", c[3]).end_object();
 }
 
-// A cell as JSON: a number when all of it is one, null when empty, else a string.
-bool is_number(const std::string& cell) {
-  if (cell.empty()) return false;
-  char* end = nullptr;
-  std::strtod(cell.c_str(), &end);
-  return end == cell.c_str() + cell.size() && cell != "inf" && cell != "nan";
+// A cell that is a JSON number as written: -?(0|[1-9][0-9]*)(.[0-9]+)?([eE][+-]?[0-9]+)?
+bool is_json_number(const std::string& c) {
+  std::size_t i = 0;
+  auto digits = [&] {
+    const std::size_t from = i;
+    while (i < c.size() && std::isdigit(static_cast<unsigned char>(c[i]))) ++i;
+    return i > from;
+  };
+  if (i < c.size() && c[i] == '-') ++i;
+  if (i < c.size() && c[i] == '0') ++i;
+  else if (!digits()) return false;
+  if (i < c.size() && c[i] == '.' && (++i, !digits())) return false;
+  if (i < c.size() && (c[i] == 'e' || c[i] == 'E')) {
+    ++i;
+    if (i < c.size() && (c[i] == '+' || c[i] == '-')) ++i;
+    if (!digits()) return false;
+  }
+  return i == c.size();
 }
+
+// A cell that reads as a number some other way ("+5", "5.", "inf"): its value, else NaN.
+double other_number(const std::string& c) {
+  if (c.empty()) return NAN;
+  char* end = nullptr;
+  const double v = std::strtod(c.c_str(), &end);
+  return end == c.c_str() + c.size() ? v : NAN;
+}
+
+bool is_number(const std::string& c) { return is_json_number(c) || std::isfinite(other_number(c)); }
 
 std::vector<std::string> columns_of(const MessageType& type) {
   std::vector<std::string> h;
@@ -211,8 +234,9 @@ std::string message_json(const MessageType& type, const void* message) {
       const std::string& c = cells[at + k];
       j.key(name);
       if (c.empty()) j.null();
-      else if (is_number(c)) j.raw(c);
-      else j.value(c);
+      else if (is_json_number(c)) j.raw(c);  // as written: an integer keeps every digit
+      else if (std::isfinite(other_number(c))) j.value(other_number(c));
+      else j.value(c);  // text, and "inf", which JSON has no number for
     }
     j.end_object();
   };

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "skyfix/core/base/json_writer.h"
+#include "skyfix/core/msg/basic.h"
 #include "skyfix/core/msg/estimates.h"
 #include "skyfix/core/msg/health.h"
 #include "skyfix/core/msg/image.h"
@@ -114,6 +115,13 @@ TEST(MessageJson, ColumnsAreFieldsNumbersStayNumbersEmptyCellsAreNull) {
   EXPECT_NE(s.find(R"("lat":{"type":"number"})"), std::string::npos) << s;
   EXPECT_NE(s.find(R"("ground_source":{"type":"string"})"), std::string::npos) << s;
   EXPECT_NE(s.find(R"("reason":{"type":"string"})"), std::string::npos) << s;
+}
+
+TEST(MessageJson, EveryCellIsValidJsonWhateverItHolds) {
+  msg::Vector v;
+  v.values = {INFINITY, -INFINITY, 1e300, -0.5, 3};
+  const std::string j = message_json(*message_type<msg::Vector>(), &v);
+  EXPECT_EQ(j, R"({"v0":"inf","v1":"-inf","v2":1e+300,"v3":-0.5,"v4":3})");
 }
 
 TEST(MessageJson, AMultiRowTypeIsAListOfRows) {
