@@ -9,12 +9,5 @@
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 dest=${1:?usage: install.sh DEST}
-command -v npm >/dev/null || { echo "mcap peer: npm is not installed (scripts/install-deps.sh installs nodejs)"; exit 1; }
-mkdir -p "$dest"
-cp "$here/package.json" "$here/package-lock.json" "$here/read.mjs" "$here/ws_client.mjs" "$dest/"
-if [[ -f $dest/node_modules/.package-lock.json ]] && cmp -s "$here/package-lock.json" "$dest/.installed-lock.json"; then
-  exit 0  # already installed from this lock file
-fi
-(cd "$dest" && npm ci --no-audit --no-fund --loglevel=error)
-cp "$here/package-lock.json" "$dest/.installed-lock.json"
-echo "mcap peer: @mcap/core $(cd "$dest" && node -p "require('./node_modules/@mcap/core/package.json').version") in $dest"
+source "$here/../lib/install-npm-peer.sh"
+install_npm_peer "mcap peer" "$here" "$dest" @mcap/core read.mjs ws_client.mjs
