@@ -63,7 +63,7 @@ struct ReportArgs {
 };
 
 // --mcap: the recording's topics back as the csv_sink files they stand for, beside the
-// report's outputs ("<stem>.fused.csv", ...). A topic missing from the recording is an error
+// report's outputs ("<stem>.fusion_pose.csv", ...). A topic missing from the recording is an error
 // for the fused poses, and leaves GNSS or visual GPS out of the report.
 void csvs_from_recording(ReportArgs& a) {
   const auto msgs = read_mcap_messages(a.mcap, {a.fused_topic, a.gnss_topic, a.vgps_topic});
